@@ -1,0 +1,77 @@
+"""Eq. 5: the stress of the second-order model for a general velocity gradient.
+
+Index convention, fixed once for all of granflow: ``L[..., i, j] = dv_i / dx_j`` with components
+ordered (x, y, z).  Stresses are negative in compression.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _deviator(A):
+    tr = np.trace(A, axis1=-2, axis2=-1)
+    return A - tr[..., None, None] / 3.0 * np.eye(3)
+
+
+def strain_rate_parts(L, gdot_reg: float = 0.0):
+    """Strain-rate tensor, spin tensor and shear rate of a velocity gradient.
+
+    Parameters
+    ----------
+    L : array_like, shape (..., 3, 3)
+        Velocity gradient ``L_ij = dv_i/dx_j``.
+    gdot_reg : float
+        Regularisation of the shear rate, ``gdot = sqrt(2 D':D' + gdot_reg^2)``; zero by default.
+
+    Returns
+    -------
+    D, W : ndarray, shape (..., 3, 3)
+        ``D = (L + L^T)/2`` and ``W = (L - L^T)/2``.
+    gdot : ndarray, shape (...)
+        ``sqrt(2 D':D')`` (plus the regularisation).
+    """
+    L = np.asarray(L, dtype=float)
+    Lt = np.swapaxes(L, -1, -2)
+    D = 0.5 * (L + Lt)
+    W = 0.5 * (L - Lt)
+    Dp = _deviator(D)
+    gdot = np.sqrt(2.0 * np.einsum("...ij,...ij->...", Dp, Dp) + gdot_reg**2)
+    return D, W, gdot
+
+
+def second_order_stress(L, P, mu1, mu2, mu3, gdot_reg: float = 0.0):
+    """Cauchy stress of the second-order model, Eq. 5.
+
+    ``sigma = P [ -1 + mu1 (2/gdot) D' - mu2 (2/gdot)^2 (D^2)' - mu3 (2/gdot)^2 (D W - W D) ]``
+
+    In simple shear ``v_x(z)`` this gives ``sigma_xz = mu1 P sign(dv_x/dz)``,
+    ``N1 = sigma_xx - sigma_zz = 4 mu3 P`` and ``N2 = sigma_zz - sigma_yy = -(mu2 + 2 mu3) P``
+    (Eq. 14).
+
+    Parameters
+    ----------
+    L : array_like, shape (..., 3, 3)
+        Velocity gradient, ``L_ij = dv_i/dx_j``.
+    P : array_like, shape (...)
+        Pressure ``-tr(sigma)/3``.
+    mu1, mu2, mu3 : array_like, broadcastable to shape (...)
+        Coefficients of the three deviatoric terms.
+    gdot_reg : float
+        Shear-rate regularisation passed to :func:`strain_rate_parts`.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+    """
+    D, W, gdot = strain_rate_parts(L, gdot_reg)
+    P = np.asarray(P, dtype=float)[..., None, None]
+    mu1 = np.asarray(mu1, dtype=float)[..., None, None]
+    mu2 = np.asarray(mu2, dtype=float)[..., None, None]
+    mu3 = np.asarray(mu3, dtype=float)[..., None, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = (2.0 / gdot)[..., None, None]
+    Dp = _deviator(D)
+    D2p = _deviator(D @ D)
+    corot = D @ W - W @ D
+    return P * (-np.eye(3) + mu1 * a * Dp - mu2 * a**2 * D2p - mu3 * a**2 * corot)
