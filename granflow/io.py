@@ -1,0 +1,112 @@
+"""netCDF output: CF global attributes, encodings and atomic writes.
+
+Every file granflow writes goes through :func:`write_netcdf`: it is written to a temporary file in
+the target folder and renamed into place, so a killed process never leaves a truncated file that
+looks complete.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+PAPER_DOI = "doi:10.3389/fphy.2023.1092233"
+REFERENCES = (
+    "Kim, S. & Kamrin, K. (2023). A second-order non-local model for granular flows. "
+    f"Front. Phys. 11:1092233, {PAPER_DOI}"
+)
+
+
+def git_commit(default: str = "unknown") -> str:
+    """The current git commit of the granflow checkout (with ``-dirty`` when modified)."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        rev = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "granflow"],
+            capture_output=True, text=True, check=True,
+        ).stdout.strip()
+        return rev + ("-dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return default
+
+
+def cf_global_attrs(title: str, source: str, history: str) -> dict:
+    """CF-1.10 global attributes shared by every granflow file."""
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return {
+        "Conventions": "CF-1.10",
+        "title": title,
+        "institution": "granflow",
+        "source": source,
+        "history": f"{stamp} {history}",
+        "references": REFERENCES,
+        "granflow_git_commit": git_commit(),
+    }
+
+
+def json_attr(obj) -> str:
+    """Serialise a parameter mapping for a netCDF attribute."""
+    return json.dumps(obj, sort_keys=True, default=float)
+
+
+def default_encoding(ds: xr.Dataset, float32: bool = False, zlib: bool = True,
+                     chunks: dict | None = None) -> dict:
+    """Encoding for :func:`write_netcdf`: no fill value on coordinates, optional float32 and
+    compression on data variables, optional chunk sizes by dimension name."""
+    enc = {}
+    for name, var in ds.variables.items():
+        e = {}
+        if name in ds.coords or name in ds.dims:
+            e["_FillValue"] = None
+        elif np.issubdtype(var.dtype, np.floating):
+            if float32:
+                e["dtype"] = "float32"
+            if zlib:
+                e.update(zlib=True, complevel=1)
+            if chunks and var.dims:
+                e["chunksizes"] = tuple(min(chunks.get(d, var.sizes[d]), var.sizes[d]) for d in var.dims)
+        enc[name] = e
+    return enc
+
+
+def write_netcdf(ds: xr.Dataset, path, encoding: dict | None = None) -> Path:
+    """Write ``ds`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not os.access(path.parent, os.W_OK):
+        raise PermissionError(f"output folder is not writable: {path.parent}")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, encoding=encoding if encoding is not None else default_encoding(ds),
+                     engine="netcdf4")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def check_writable(path) -> Path:
+    """Refuse an output path that cannot be written, before any work starts."""
+    path = Path(path)
+    parent = path.parent if str(path.parent) else Path(".")
+    probe = parent
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK):
+        raise PermissionError(f"output path is not writable: {path}")
+    if path.exists() and path.is_dir():
+        raise IsADirectoryError(f"output path is a directory: {path}")
+    return path

@@ -1,0 +1,63 @@
+"""Parameter functions of the second-order model (Section 2.3).
+
+``mu1 = f1(I) Theta^(-p1)``, ``mu2 = f2(I) Theta^(-p2)``, ``mu3 = f3(I)``.  Any set of parameter
+functions, the paper's or one fitted from our data, shares the :class:`ParameterFunctions`
+interface: ``params.mu(I, Theta) -> (mu1, mu2, mu3)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PowerSum:
+    """``f(I) = sum_k c_k I^e_k``."""
+
+    coefficients: tuple[float, ...]
+    exponents: tuple[float, ...]
+
+    def __call__(self, I):
+        I = np.asarray(I, dtype=float)
+        return sum(c * I**e for c, e in zip(self.coefficients, self.exponents))
+
+
+@dataclass(frozen=True)
+class ParameterFunctions:
+    """``mu_k(I, Theta)`` of the second-order model.
+
+    Parameters
+    ----------
+    f1, f2, f3 : callable
+        Master curves of I.
+    p1, p2 : float
+        Theta exponents: ``mu1 = f1(I) Theta^(-p1)``, ``mu2 = f2(I) Theta^(-p2)``.
+    name : str
+        Label recorded with every result that uses these functions.
+    """
+
+    f1: PowerSum
+    f2: PowerSum
+    f3: PowerSum
+    p1: float = 1.0 / 6.0
+    p2: float = 1.0 / 6.0
+    name: str = "custom"
+    meta: dict = field(default_factory=dict, compare=False)
+
+    def mu(self, I, Theta):
+        """Return ``(mu1, mu2, mu3)`` at inertial number ``I`` and dimensionless temperature ``Theta``."""
+        Theta = np.asarray(Theta, dtype=float)
+        return self.f1(I) * Theta ** (-self.p1), self.f2(I) * Theta ** (-self.p2), self.f3(I)
+
+
+#: The paper's fits for mu_p = 0.4, used by its FDM runs (Section 2.3; f3 without chute data).
+PAPER = ParameterFunctions(
+    f1=PowerSum((0.141, 0.132, 0.29, -0.050), (0.21, 0.4, 0.8, 1.6)),
+    f2=PowerSum((0.093, 0.195, -0.035), (0.29, 1.2, 2.0)),
+    f3=PowerSum((-0.045,), (1.0,)),
+    p1=1.0 / 6.0,
+    p2=1.0 / 6.0,
+    name="kim_kamrin_2023",
+)
