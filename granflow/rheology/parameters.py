@@ -61,3 +61,22 @@ PAPER = ParameterFunctions(
     p2=1.0 / 6.0,
     name="kim_kamrin_2023",
 )
+
+
+def from_calibration(cal, name: str | None = None) -> ParameterFunctions:
+    """Parameter functions from a calibration Dataset of :func:`granflow.calibrate.calibrate`.
+
+    Reads ``f1_coefficient``/``f1_exponent`` (likewise f2, f3) and the exponents ``p1``, ``p2``
+    with which f1 and f2 were fitted.
+    """
+
+    def power_sum(k):
+        return PowerSum(tuple(float(c) for c in np.asarray(cal[f"f{k}_coefficient"])),
+                        tuple(float(e) for e in np.asarray(cal[f"f{k}_exponent"])))
+
+    return ParameterFunctions(
+        f1=power_sum(1), f2=power_sum(2), f3=power_sum(3),
+        p1=float(cal["p1"]), p2=float(cal["p2"]),
+        name=name or cal.attrs.get("calibration_name", "calibrated"),
+        meta={"source": cal.attrs.get("title", ""), "history": cal.attrs.get("history", "")},
+    )
