@@ -99,14 +99,21 @@ def write_netcdf(ds: xr.Dataset, path, encoding: dict | None = None) -> Path:
 
 
 def check_writable(path) -> Path:
-    """Refuse an output path that cannot be written, before any work starts."""
+    """Refuse an output path that cannot be written, before any work starts.
+
+    Probes the nearest existing folder on the way to ``path`` with a temporary file, which is
+    removed again; nothing is left behind.
+    """
     path = Path(path)
-    parent = path.parent if str(path.parent) else Path(".")
-    probe = parent
-    while not probe.exists():
-        probe = probe.parent
-    if not os.access(probe, os.W_OK):
-        raise PermissionError(f"output path is not writable: {path}")
     if path.exists() and path.is_dir():
         raise IsADirectoryError(f"output path is a directory: {path}")
+    probe = path.parent
+    while not probe.exists():
+        probe = probe.parent
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".granflow-probe.", dir=probe)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise PermissionError(f"output path is not writable: {path} ({exc.strerror})") from None
     return path

@@ -1,0 +1,74 @@
+"""The ``granflow`` command: parses arguments and calls the library, nothing more."""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from granflow.scenes import SCALES, SCENE_NAMES, SceneError, make_scene
+
+
+def _parse_sets(pairs: tuple[str, ...]) -> dict:
+    out = {}
+    for pair in pairs:
+        if "=" not in pair:
+            raise click.BadParameter(f"expected key=value, got {pair!r}", param_hint="--set")
+        key, value = pair.split("=", 1)
+        out[key.strip()] = value.strip()
+    return out
+
+
+@click.group()
+@click.version_option(package_name="granflow")
+def main():
+    """granflow: DEM scenes, coarse-graining, calibration and the chute solver of Kim & Kamrin (2023)."""
+
+
+@main.command()
+def scenes():
+    """List the scenes and their scales (particles, time step, step budget)."""
+    click.echo(f"{'scene':<16}{'scale':<7}{'particles':>10}{'k_n':>11}{'dt':>11}{'max steps':>11}"
+               f"{'atom-steps':>12}")
+    for name in SCENE_NAMES:
+        for scale in SCALES:
+            s = make_scene(name, scale)
+            n, steps = s.n_particles(), s.total_steps_max()
+            click.echo(f"{name:<16}{scale:<7}{n:>10}{s.resolved_material.k_n:>11.4g}{s.dt:>11.3g}"
+                       f"{steps:>11.3g}{n * steps:>12.3g}")
+
+
+@main.command()
+@click.argument("scene")
+@click.option("--scale", type=click.Choice(SCALES), default="quick", show_default=True)
+@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="override a scene parameter")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="trajectory file [default: runs/SCENE_SCALE.traj.nc]")
+@click.option("--resume", is_flag=True, help="continue a killed run from its last checkpoint")
+@click.option("--np", "n_ranks", type=int, default=1, show_default=True, help="MPI ranks (mpiexec)")
+@click.option("--omp", "omp_threads", type=int, default=1, show_default=True, help="OpenMP threads")
+@click.option("--checkpoint-every", type=float, default=300.0, show_default=True,
+              help="wall seconds between checkpoints")
+@click.option("--halt-after-checkpoint", type=int, default=None, hidden=True)
+def run(scene, scale, sets, out, resume, n_ranks, omp_threads, checkpoint_every, halt_after_checkpoint):
+    """Run SCENE in LAMMPS and write its particle trajectory (netCDF)."""
+    from granflow.dem import RunError, Runner
+    from granflow.dem.mpi import run_scene_mpi
+
+    try:
+        sc = make_scene(scene, scale, **_parse_sets(sets))
+        out = out or f"runs/{scene}_{scale}.traj.nc"
+        if n_ranks > 1:
+            path = run_scene_mpi(sc, out, n_ranks, resume=resume, checkpoint_every=checkpoint_every)
+        else:
+            path = Runner(sc, out, resume=resume, omp_threads=omp_threads,
+                          checkpoint_every=checkpoint_every,
+                          halt_after_checkpoint=halt_after_checkpoint).run()
+    except (SceneError, RunError, PermissionError, IsADirectoryError) as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(2)
+    click.echo(str(path))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,35 @@
+"""Global checks of a trajectory: the largest pressure and the stiffness number reached."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def bottom_pressure(ds, slab: float = 2.0) -> float | None:
+    """Mean pressure ``-tr(sigma)/3`` of the mobile particles within ``slab`` of the bottom.
+
+    The bottom is the top of the frozen wall or base (kind 1).  Contact stress only (the
+    kinetic part is small in dense flow); ``None`` if the trajectory has no stress.
+    """
+    if "stress_xx" not in ds:
+        return None
+    kind = ds["kind"].values
+    z = ds["z"].values
+    z_base = z[:, kind == 1].max()
+    r = ds["radius"].values
+    volume = 4.0 / 3.0 * np.pi * r**3
+    trace = (ds["stress_xx"].values + ds["stress_yy"].values + ds["stress_zz"].values) / 3.0
+    sel = (kind == 0)[None, :] & (z > z_base) & (z < z_base + slab)
+    area = float(ds.attrs["Lx"]) * float(ds.attrs["Ly"])
+    per_frame = -(np.where(sel, trace * volume, 0.0)).sum(axis=1) / (area * slab)
+    return float(per_frame.mean())
+
+
+def stiffness_number_reached(ds, scene) -> float:
+    """``k_n / (P_max d)`` with ``P_max`` the largest of the bottom-slab pressure and the
+    measured top-wall pressure (the scene's estimate when neither was extracted)."""
+    candidates = [p for p in (bottom_pressure(ds),) if p is not None]
+    if "wall_pressure" in ds:
+        candidates.append(float(ds["wall_pressure"].mean()))
+    p_max = max(candidates) if candidates else scene.p_max_estimate()
+    return float(scene.resolved_material.k_n / (p_max * scene.material.d_mean))

@@ -1,0 +1,153 @@
+"""Frames gathered from LAMMPS, and their assembly into a labelled trajectory Dataset.
+
+The Dataset follows ``docs/DATA_MODEL.md`` section 1: dims ``(frame, particle)``, positions and
+velocities as ``x, y, z, vx, vy, vz``, per-particle contact stress ``stress_ab`` (divided by the
+particle volume), LAMMPS's own global pair virial per frame, and the run's provenance in the
+attributes.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from granflow.io import cf_global_attrs, default_encoding, json_attr, write_netcdf
+
+STRESS_COMPONENTS = ("xx", "yy", "zz", "xy", "xz", "yz")
+KIND_OF_TYPE = {1: 0, 2: 1, 3: 2}  # LAMMPS type -> kind (0 mobile, 1 bottom/base, 2 top wall)
+
+_ATTRS = {
+    "x": ("particle x position (wrapped into the periodic box)", "1", "in units of d"),
+    "y": ("particle y position (wrapped into the periodic box)", "1", "in units of d"),
+    "z": ("particle z position", "1", "in units of d"),
+    "vx": ("particle x velocity", "1", "reduced velocity"),
+    "vy": ("particle y velocity", "1", "reduced velocity"),
+    "vz": ("particle z velocity", "1", "reduced velocity"),
+    "radius": ("particle radius", "1", "in units of d"),
+    "kind": ("particle kind: 0 mobile, 1 bottom wall or frozen base, 2 top wall", "1", None),
+    "step": ("LAMMPS time step", "1", None),
+    "sim_time": ("simulated time since the start of the flow phase", "1", "reduced time"),
+    "wall_top_z": ("mean z of the top-wall particles", "1", "in units of d"),
+    "wall_pressure": ("contact force on the top wall over Lx Ly, averaged over the frame interval",
+                      "1", "reduced stress"),
+}
+for _c in STRESS_COMPONENTS:
+    _ATTRS[f"stress_{_c}"] = (
+        f"per-particle contact stress component {_c} (Eq. 10), compressive negative",
+        "1", "reduced stress; LAMMPS compute stress/atom NULL pair divided by the particle volume",
+    )
+    _ATTRS[f"virial_{_c}"] = (
+        f"LAMMPS global pair virial component {_c}: -(compute pressure NULL pair) x volume",
+        "1", "reduced stress x volume; equals the sum over all particles of V_i stress_i",
+    )
+
+
+def _label(name: str) -> dict:
+    long_name, units, comment = _ATTRS[name]
+    attrs = {"long_name": long_name, "units": units}
+    if comment:
+        attrs["comment"] = comment
+    return attrs
+
+
+def gather_frame(lmp, fields: tuple, box: dict, frame_globals: list[str]) -> dict:
+    """Per-atom arrays of the current step, ordered by atom id, plus frame globals.
+
+    ``gather`` collects across MPI ranks in id order (ids are 1..N, no atoms are deleted).
+    """
+    def per_atom(name, dtype, count):
+        arr = np.ctypeslib.as_array(lmp.gather(name, dtype, count))
+        return arr.reshape(-1, count) if count > 1 else arr
+
+    out = {}
+    x = per_atom("x", 1, 3)
+    for k, axis in enumerate("xy"):
+        lo, length = box[f"{axis}lo"], box[f"L{axis}"]
+        out[axis] = (lo + np.mod(x[:, k] - lo, length)).astype(np.float32)
+    out["z"] = x[:, 2].astype(np.float32)
+    if "velocity" in fields:
+        v = per_atom("v", 1, 3)
+        for k, name in enumerate(("vx", "vy", "vz")):
+            out[name] = v[:, k].astype(np.float32)
+    if "stress" in fields:
+        r = per_atom("radius", 1, 1)
+        volume = 4.0 / 3.0 * math.pi * r**3
+        s = per_atom("f_frame_stress", 1, 6)
+        for k, c in enumerate(STRESS_COMPONENTS):
+            out[f"stress_{c}"] = (s[:, k] / volume).astype(np.float32)
+        vol = lmp.extract_variable("box_volume")
+        for k, c in enumerate(STRESS_COMPONENTS):
+            out[f"virial_{c}"] = np.float64(-lmp.extract_fix("frame_virial", 0, 1, k) * vol)
+    for name in frame_globals:
+        out[name] = np.float64(lmp.extract_variable(f"frm_{name}"))
+    return out
+
+
+def static_particle_data(lmp) -> dict:
+    ids = np.ctypeslib.as_array(lmp.gather("id", 0, 1)).astype(np.int64)
+    types = np.ctypeslib.as_array(lmp.gather("type", 0, 1))
+    radius = np.ctypeslib.as_array(lmp.gather("radius", 1, 1)).astype(np.float32)
+    kind = np.vectorize(KIND_OF_TYPE.get, otypes=[np.int8])(types)
+    return {"particle": ids, "kind": kind, "radius": radius}
+
+
+def save_block(path: Path, frames: list[dict], steps: list[int], times: list[float]) -> None:
+    """Write a block of frames to ``path`` (``.npz``) atomically."""
+    arrays = {name: np.stack([f[name] for f in frames]) for name in frames[0]}
+    arrays["step"] = np.asarray(steps, dtype=np.int64)
+    arrays["sim_time"] = np.asarray(times, dtype=np.float64)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez(tmp, **arrays)
+    tmp.replace(path)
+
+
+def assemble(blocks: list[Path], static: dict, attrs: dict) -> xr.Dataset:
+    """Concatenate frame blocks into the trajectory Dataset."""
+    parts = [dict(np.load(b)) for b in blocks]
+    data = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
+    n_frames = data["step"].size
+    ds = xr.Dataset(coords={
+        "frame": ("frame", np.arange(n_frames), {"long_name": "frame index", "units": "1"}),
+        "particle": ("particle", static["particle"], {"long_name": "LAMMPS atom id", "units": "1"}),
+    })
+    ds["step"] = ("frame", data.pop("step"), _label("step"))
+    ds["sim_time"] = ("frame", data.pop("sim_time"), _label("sim_time"))
+    ds = ds.set_coords(["step", "sim_time"])
+    ds["radius"] = ("particle", static["radius"], _label("radius"))
+    ds["kind"] = ("particle", static["kind"], _label("kind"))
+    for name, arr in data.items():
+        dims = ("frame", "particle") if arr.ndim == 2 else ("frame",)
+        ds[name] = (dims, arr, _label(name))
+    ds.attrs.update(attrs)
+    return ds
+
+
+def write_trajectory(ds: xr.Dataset, path: Path) -> Path:
+    """netCDF4, float32 per-particle data, chunked by frame, compressed; atomic."""
+    n_particle = ds.sizes["particle"]
+    chunk = {"frame": max(1, min(ds.sizes["frame"], 2**20 // max(n_particle, 1))), "particle": n_particle}
+    enc = default_encoding(ds, zlib=True, chunks=chunk)
+    return write_netcdf(ds, path, encoding=enc)
+
+
+def provenance_attrs(scene, lammps_version: str, lammps_input: str, stats: dict) -> dict:
+    attrs = cf_global_attrs(
+        title=f"granflow DEM trajectory: {scene.name} ({scene.scale})",
+        source=f"LAMMPS {lammps_version} (PyPI lammps wheel) driven by granflow",
+        history=f"granflow run {scene.name} --scale {scene.scale}",
+    )
+    attrs.update(
+        scene=scene.name,
+        scale=scene.scale,
+        scene_params=json_attr(scene.resolved()),
+        material=json_attr(scene.resolved_material.to_dict()),
+        lammps_version=lammps_version,
+        lammps_input=lammps_input,
+        seed=scene.seed,
+    )
+    for key, value in stats.items():
+        attrs[key] = json_attr(value) if isinstance(value, (dict, list)) else value
+    return attrs

@@ -1,0 +1,222 @@
+"""What every DEM scene shares: the material, the run schedule and validation.
+
+A scene is a frozen dataclass with defaults in one place; ``resolved()`` gives every parameter,
+derived ones included, as they travel into the trajectory's attributes.  ``commands_*`` methods
+return the LAMMPS input lines of each phase; the driver in :mod:`granflow.dem` runs them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+from granflow.material import Material, sphere_volume
+
+SCALES = ("tiny", "quick", "paper")
+FIELDS = ("velocity", "stress")  # positions and radii are always extracted
+
+
+class SceneError(ValueError):
+    """A scene parameter that cannot give a valid run; the message names the culprit."""
+
+
+def mean_sphere_volume(d_min: float, d_max: float) -> float:
+    """Mean volume of spheres with diameters uniform in [d_min, d_max]: (pi/6) E[d^3]."""
+    if d_max == d_min:
+        return sphere_volume(d_min)
+    e_d3 = (d_max**4 - d_min**4) / (4.0 * (d_max - d_min))
+    return math.pi / 6.0 * e_d3
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Parameters every scene shares.
+
+    Parameters
+    ----------
+    scale : str
+        ``tiny``, ``quick`` or ``paper``; only recorded here, the scale's values are the
+        defaults chosen by :func:`granflow.scenes.make_scene`.
+    seed : int
+        Seed of particle insertion and diameters.
+    stiffness_number : float
+        Target ``k_n / (P_max d)`` at the largest pressure expected in the box; ``k_n`` follows
+        from it.  Refused below 1e4 (the rigid-limit bound).
+    Lx, Ly : float
+        Periodic box lengths (in d).
+    t_settle : float
+        Time of the settling phase that builds the packing.
+    t_steady_max : float
+        Longest time the flow phase may take to reach steady state.
+    steady_window : float
+        Length of the moving window in which steady state is judged.
+    require_steady : bool
+        If true, a run that does not reach steady state stops with a report instead of
+        sampling a transient.
+    n_frames, frame_dt : int, float
+        Frames sampled once steady, and the simulated time between them.
+    monitor_dt : float
+        Interval at which kinetic energy and wall height are read for the steady-state test.
+    fields : tuple of str
+        Per-particle fields to extract besides position and radius: any of ``velocity``,
+        ``stress``.
+    material : Material
+        Contact model; its ``k_n`` is replaced by the one the stiffness number implies.
+    """
+
+    name: ClassVar[str] = "scene"
+    family: ClassVar[str] = "scene"
+
+    scale: str = "quick"
+    seed: int = 12345
+    stiffness_number: float = 1.0e4
+    Lx: float = 10.0
+    Ly: float = 10.0
+    t_settle: float = 20.0
+    t_steady_max: float = 200.0
+    steady_window: float = 20.0
+    require_steady: bool = True
+    n_frames: int = 100
+    frame_dt: float = 1.0
+    monitor_dt: float = 0.5
+    fields: tuple = FIELDS
+    material: Material = field(default_factory=Material)
+
+    # ---- derived quantities -------------------------------------------------------------
+    def p_max_estimate(self) -> float:
+        """Largest pressure expected in the box (reduced units); sets ``k_n``."""
+        raise NotImplementedError
+
+    def n_particles(self) -> int:
+        """Total number of particles (walls and frozen base included)."""
+        raise NotImplementedError
+
+    @property
+    def resolved_material(self) -> Material:
+        k_n = self.stiffness_number * self.p_max_estimate() * self.material.d_mean
+        return dataclasses.replace(self.material, k_n=k_n)
+
+    @property
+    def dt(self) -> float:
+        return self.resolved_material.dt
+
+    def steps(self, t: float) -> int:
+        """Number of time steps covering simulated time ``t`` (at least one)."""
+        return max(1, int(round(t / self.dt)))
+
+    @property
+    def frame_steps(self) -> int:
+        return self.steps(self.frame_dt)
+
+    @property
+    def monitor_steps(self) -> int:
+        return self.steps(self.monitor_dt)
+
+    @property
+    def mean_particle_volume(self) -> float:
+        return mean_sphere_volume(self.material.d_min, self.material.d_max)
+
+    def total_steps_max(self) -> int:
+        """Upper bound of the run's length in steps (settle + flow + sampling)."""
+        return (self.steps(self.t_settle) + self.steps(self.t_steady_max)
+                + self.n_frames * self.frame_steps)
+
+    # ---- validation ---------------------------------------------------------------------
+    def validate(self) -> "Scene":
+        """Refuse parameters that cannot give a valid run; returns ``self``."""
+        if self.scale not in SCALES:
+            raise SceneError(f"{self.name}: scale must be one of {SCALES}, got {self.scale!r}")
+        if self.stiffness_number < 1e4:
+            raise SceneError(
+                f"{self.name}: stiffness_number = {self.stiffness_number:g} is below 1e4 "
+                "(the rigid-particle limit needs k_n/(P d) >= 1e4)")
+        for key in ("Lx", "Ly", "t_settle", "t_steady_max", "steady_window", "frame_dt",
+                    "monitor_dt"):
+            value = getattr(self, key)
+            if not (isinstance(value, (int, float)) and value > 0 and math.isfinite(value)):
+                raise SceneError(f"{self.name}: {key} must be positive, got {value!r}")
+        if not (isinstance(self.n_frames, int) and self.n_frames >= 1):
+            raise SceneError(f"{self.name}: n_frames must be a positive integer, got {self.n_frames!r}")
+        bad = set(self.fields) - set(FIELDS)
+        if bad:
+            raise SceneError(f"{self.name}: unknown field(s) {sorted(bad)}; choose from {FIELDS}")
+        min_side = 2.0 * self.material.d_max
+        for key in ("Lx", "Ly"):
+            if getattr(self, key) < min_side:
+                raise SceneError(
+                    f"{self.name}: {key} = {getattr(self, key)} is shorter than two largest "
+                    f"diameters ({min_side}); periodic images would touch")
+        return self
+
+    def resolved(self) -> dict:
+        """Every parameter, derived ones included, for the output's provenance."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "material"}
+        out["fields"] = list(self.fields)
+        out.update(
+            scene=self.name,
+            family=self.family,
+            material=self.resolved_material.to_dict(),
+            p_max_estimate=self.p_max_estimate(),
+            n_particles=self.n_particles(),
+            dt=self.dt,
+            frame_steps=self.frame_steps,
+            monitor_steps=self.monitor_steps,
+            total_steps_max=self.total_steps_max(),
+        )
+        return out
+
+    # ---- LAMMPS commands common to all scenes ------------------------------------------
+    def commands_settings(self) -> list[str]:
+        """Settings that a restart file does not keep and every phase needs."""
+        mat = self.resolved_material
+        return [
+            f"timestep {mat.dt:.10g}",
+            f"neighbor {0.25 * mat.d_max:.6g} bin",
+            "neigh_modify delay 0 every 1 check yes",
+            "comm_modify vel yes",
+        ]
+
+    def commands_box(self, zlo: float, zhi: float, ylo: float = 0.0, n_types: int = 2) -> list[str]:
+        """Box, atom style and contact model (the first lines of the input)."""
+        mat = self.resolved_material
+        return [
+            "units lj",
+            "atom_style sphere",
+            "atom_modify map array",
+            "dimension 3",
+            "boundary p p fm",
+            "newton off",
+            "processors * * 1",
+            f"region box block 0 {self.Lx:.10g} {ylo:.10g} {ylo + self.Ly:.10g} "
+            f"{zlo:.10g} {zhi:.10g} units box",
+            f"create_box {n_types} box",
+            *mat.lammps_pair_commands(),
+        ]
+
+    def commands_insert(self, n: int, zlo: float, zhi: float, ylo: float = 0.0) -> list[str]:
+        """Random insertion of ``n`` non-overlapping spheres with uniform diameters."""
+        mat = self.resolved_material
+        return [
+            f"region insert block 0 {self.Lx:.10g} {ylo:.10g} {ylo + self.Ly:.10g} "
+            f"{zlo:.10g} {zhi:.10g} units box",
+            f"create_atoms 1 random {n} {self.seed} insert overlap {mat.d_max:.6g} maxtry 1000",
+            f"variable dinit atom {mat.d_min:.10g}+{mat.d_max - mat.d_min:.10g}*random(0,1,{self.seed + 1})",
+            "set group all diameter v_dinit",
+            f"set group all density {mat.rho_s:.10g}",
+            "variable dinit delete",
+        ]
+
+    def insertion_height(self, n: int, zlo: float, fill: float = 0.15) -> float:
+        """Top of a region that holds ``n`` spheres at packing fraction ``fill``
+        (random insertion with an overlap check jams near 0.2)."""
+        return zlo + n * self.mean_particle_volume / (fill * self.Lx * self.Ly)
+
+    def commands_floor(self) -> list[str]:
+        """A flat frictional floor at z = 0 for the settling phase."""
+        mat = self.resolved_material
+        return [
+            f"fix floor all wall/gran hooke/history {mat.k_n:.10g} {mat.k_t:.10g} "
+            f"{mat.gamma_n_per_mass:.10g} 0.0 {mat.mu_p:.10g} 1 zplane 0.0 NULL",
+        ]

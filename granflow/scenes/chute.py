@@ -1,0 +1,149 @@
+"""The rough-walled inclined chute of Section 3.1 (Fig. 10).
+
+Periodic in x and y, ``L_y = 40 d``; particles whose centre lies below ``z = 3 d`` are frozen and
+form the rough base; the top is a free surface.  Gravity is
+``G (sin(theta) x_hat - cos(theta) z_hat)`` in the middle zone ``|y| < 10 d`` and
+``G (-sin(theta) x_hat - cos(theta) z_hat)`` outside, so ``v_x`` and ``v_y`` vanish at
+``y = +-10 d`` without side walls.
+
+The flow is invariant in x, so a shorter periodic ``L_x`` is legitimate at a smaller scale; the
+amount of material per unit area (``particles_per_area``; the paper's 131,566 particles over
+120 d x 40 d is 27.4 per d^2) sets the depth and is kept at ``quick`` scale.  The base is frozen
+from a randomly inserted, settled pile: a nearly ordered base lets the flow slip and accelerate
+without bound (PHYSICS.md section 2).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from granflow.scenes.base import Scene, SceneError
+
+MOBILE, BASE = 1, 2
+PAPER_PARTICLES_PER_AREA = 131566 / (120.0 * 40.0)
+ANGLES_TAN = (0.47, 0.50, 0.55, 0.60)
+
+
+@dataclass(frozen=True)
+class InclinedChute(Scene):
+    """Rough-walled inclined chute with +x / -x gravity zones.
+
+    Parameters
+    ----------
+    tan_theta : float
+        Tangent of the inclination; the paper's are 0.47, 0.50, 0.55, 0.60.
+    G : float
+        Gravity magnitude (the unit of acceleration).
+    particles_per_area : float
+        Particles (frozen base included) per d^2 of the x-y plane.
+    base_height : float
+        Particles with centre below this height are frozen.
+    zone_half_width : float
+        Half-width of the +x gravity zone.
+    phi_guess : float
+        Packing fraction used to estimate the depth and the largest pressure.
+    """
+
+    name = "inclined_chute"
+    family = "chute"
+    #: Steady-state tolerances ``(rtol, atol)`` of the ``mon_*`` monitors.
+    monitor_tolerances = {"ke": (0.10, 0.0), "vx_middle": (0.05, 0.005)}
+
+    Ly: float = 40.0
+    tan_theta: float = 0.60
+    G: float = 1.0
+    particles_per_area: float = PAPER_PARTICLES_PER_AREA
+    base_height: float = 3.0
+    zone_half_width: float = 10.0
+    phi_guess: float = 0.6
+
+    @property
+    def theta(self) -> float:
+        return math.atan(self.tan_theta)
+
+    @property
+    def depth_estimate(self) -> float:
+        return self.particles_per_area * self.mean_particle_volume / self.phi_guess
+
+    def p_max_estimate(self) -> float:
+        return self.phi_guess * self.G * math.cos(self.theta) * self.depth_estimate
+
+    def n_particles(self) -> int:
+        return int(round(self.particles_per_area * self.Lx * self.Ly))
+
+    def validate(self) -> "InclinedChute":
+        super().validate()
+        if not self.tan_theta > 0 or not math.isfinite(self.tan_theta):
+            raise SceneError(
+                f"inclined_chute: tan_theta = {self.tan_theta} gives an angle outside (0, 90) deg")
+        for key in ("G", "particles_per_area", "base_height", "zone_half_width", "phi_guess"):
+            if not getattr(self, key) > 0:
+                raise SceneError(f"inclined_chute: {key} must be positive, got {getattr(self, key)!r}")
+        if not self.zone_half_width < 0.5 * self.Ly:
+            raise SceneError(
+                f"inclined_chute: zone_half_width = {self.zone_half_width} leaves no outer zone "
+                f"in Ly = {self.Ly}")
+        if self.depth_estimate < self.base_height + 4.0 * self.material.d_max:
+            raise SceneError(
+                f"inclined_chute: particles_per_area = {self.particles_per_area} gives a pile of "
+                f"about {self.depth_estimate:.1f} d, too shallow above the {self.base_height} d base")
+        return self
+
+    @property
+    def ylo(self) -> float:
+        return -0.5 * self.Ly
+
+    def build_geometry(self) -> dict:
+        n = self.n_particles()
+        z_ins = self.insertion_height(n, 0.6)
+        t_auto = 1.5 * math.sqrt(2.0 * z_ins / self.G) + 5.0 * math.sqrt(self.depth_estimate / self.G)
+        return dict(n=n, z_ins=z_ins, t_settle=self.t_settle or t_auto)
+
+    def commands_build(self) -> list[str]:
+        """Create the box, insert the spheres and settle them under normal gravity."""
+        b = self.build_geometry()
+        return [
+            *self.commands_box(0.0, b["z_ins"] + 2.0, ylo=self.ylo, n_types=2),
+            *self.commands_insert(b["n"], 0.6, b["z_ins"], ylo=self.ylo),
+            *self.commands_settings(),
+            *self.commands_floor(),
+            f"fix settle_g all gravity {self.G:.10g} vector 0 0 -1",
+            "fix settle_int all nve/sphere",
+        ]
+
+    def settle_steps(self) -> int:
+        return self.steps(self.build_geometry()["t_settle"])
+
+    def commands_after_settle(self, z, radius) -> list[str]:
+        """Freeze every particle with centre below ``base_height``."""
+        return [
+            "unfix settle_g",
+            "unfix settle_int",
+            "unfix floor",
+            f"region base_band block INF INF INF INF INF {self.base_height:.10g} units box",
+            f"set region base_band type {BASE}",
+            "region base_band delete",
+            "velocity all set 0.0 0.0 0.0 units box",
+            "set group all omega 0.0 0.0 0.0",
+        ]
+
+    def commands_flow(self) -> list[str]:
+        """Gravity zones and monitors (re-issued after a restart)."""
+        gs = self.G * math.sin(self.theta)
+        gc = self.G * math.cos(self.theta)
+        w = self.zone_half_width
+        return [
+            f"group mobile type {MOBILE}",
+            f"group base type {BASE}",
+            f"neigh_modify exclude type {BASE} {BASE}",
+            "fix integ mobile nve/sphere",
+            f"variable g_x atom mass*{gs:.10g}*(2*(abs(y)<{w:.10g})-1)",
+            f"variable g_z atom -mass*{gc:.10g}",
+            "fix grav mobile addforce v_g_x 0.0 v_g_z",
+            "compute ke mobile ke",
+            "variable mon_ke equal c_ke/count(mobile)",
+            f"variable vx_middle atom vx*(abs(y)<{w:.10g})",
+            "compute vx_middle mobile reduce sum v_vx_middle",
+            f"variable mon_vx_middle equal c_vx_middle/count(mobile)*{self.Ly / (2 * w):.10g}",
+        ]

@@ -1,0 +1,213 @@
+"""Planar shear flows of Fig. 2: rough frozen-particle walls, periodic in x and y.
+
+The top wall moves in z to hold ``P_wall`` and in x at constant ``V_wall``; the bottom wall is
+frozen.  Gravity, when present, is ``G (sin(theta) x_hat - cos(theta) z_hat)`` with ``theta`` the
+wall inclination: 0 for shear under gravity (Fig. 2B), 90 deg for the vertical chute and 60 deg
+for the tilted chute (Fig. 2C).  The concave flow (Fig. 2D) adds the body force
+``F_z = (m_i G_c / d)(z - z0)`` with ``z0`` midway between the walls.
+
+Construction (our choice; the paper's supplement is not available): spheres are inserted at
+random with an overlap check, settled onto a flat floor under a settling gravity that gives the
+bottom a pressure of order ``p_max_estimate``, then the bottom ``wall_thickness`` of the pile
+becomes the frozen bottom wall (type 2) and the top ``wall_thickness`` the rigid top wall
+(type 3).  Both walls are therefore as rough as a random packing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from granflow.scenes.base import Scene, SceneError
+
+#: Wall inclination theta (deg) of each planar geometry; None: no gravity.
+GEOMETRIES = {
+    "simple_shear": None,
+    "shear_gravity": 0.0,
+    "vertical_chute": 90.0,
+    "tilted_chute": 60.0,
+    "concave": None,
+}
+
+MOBILE, BOTTOM, TOP = 1, 2, 3
+
+
+@dataclass(frozen=True)
+class PlanarShear(Scene):
+    """A planar shear flow between two rough walls (Fig. 2).
+
+    Parameters
+    ----------
+    geometry : str
+        One of ``simple_shear``, ``shear_gravity``, ``vertical_chute``, ``tilted_chute``,
+        ``concave``.
+    H : float
+        Gap between the two walls' inner surfaces, in d (set at construction; the top wall then
+        moves to hold ``P_wall``).
+    wall_thickness : float
+        Thickness of each frozen-particle wall.
+    P_wall : float
+        Pressure the top wall holds.
+    V_wall : float
+        Top-wall velocity in x.
+    G : float
+        Gravity magnitude (0 for none).
+    theta_deg : float
+        Wall inclination that sets gravity's direction.
+    G_concave : float
+        Strength of the concave body force (``concave`` only).
+    phi_guess : float
+        Packing fraction used to size the particle count.
+    """
+
+    family = "planar"
+    #: Steady-state tolerances ``(rtol, atol)`` of the ``mon_*`` monitors.
+    monitor_tolerances = {"ke": (0.10, 0.0), "wall_z": (0.0, 0.1)}
+
+    geometry: str = "simple_shear"
+    H: float = 20.0
+    wall_thickness: float = 2.0
+    P_wall: float = 1.0
+    V_wall: float = 1.0
+    G: float = 0.0
+    theta_deg: float = 0.0
+    G_concave: float = 0.0
+    phi_guess: float = 0.6
+
+    @property
+    def name(self) -> str:  # type: ignore[override]
+        return self.geometry
+
+    @property
+    def area(self) -> float:
+        return self.Lx * self.Ly
+
+    @property
+    def gravity_vector(self) -> tuple[float, float, float]:
+        th = math.radians(self.theta_deg)
+        return (math.sin(th), 0.0, -math.cos(th))
+
+    def p_max_estimate(self) -> float:
+        g_normal = self.G * max(0.0, math.cos(math.radians(self.theta_deg)))
+        return self.P_wall + self.phi_guess * g_normal * self.H
+
+    def p_mid_estimate(self) -> float:
+        """Pressure at mid-gap of the concave flow: ``P_wall - phi G_c (H/2)^2 / 2``."""
+        return self.P_wall - self.phi_guess * self.G_concave * (0.5 * self.H) ** 2 / 2.0
+
+    def n_particles(self) -> int:
+        height = self.H + 2.0 * self.wall_thickness
+        return int(round(self.phi_guess * self.area * height / self.mean_particle_volume))
+
+    def validate(self) -> "PlanarShear":
+        super().validate()
+        if self.geometry not in GEOMETRIES:
+            raise SceneError(f"unknown planar geometry {self.geometry!r}; choose from {sorted(GEOMETRIES)}")
+        for key in ("H", "wall_thickness", "P_wall", "phi_guess"):
+            if not getattr(self, key) > 0:
+                raise SceneError(f"{self.name}: {key} must be positive, got {getattr(self, key)!r}")
+        for key in ("G", "G_concave", "V_wall"):
+            if not getattr(self, key) >= 0:
+                raise SceneError(f"{self.name}: {key} must be non-negative, got {getattr(self, key)!r}")
+        if self.wall_thickness < self.material.d_max:
+            raise SceneError(
+                f"{self.name}: wall_thickness = {self.wall_thickness} is thinner than the largest "
+                f"particle ({self.material.d_max}); the wall would have holes")
+        if self.H < 4.0 * self.material.d_max:
+            raise SceneError(
+                f"{self.name}: H = {self.H} leaves no room between the walls "
+                f"(need at least {4.0 * self.material.d_max} d)")
+        if not 0.0 <= self.theta_deg <= 90.0:
+            raise SceneError(f"{self.name}: theta_deg must lie in [0, 90], got {self.theta_deg}")
+        if self.geometry == "concave" and self.p_mid_estimate() <= 0.2 * self.P_wall:
+            raise SceneError(
+                f"concave: G_concave = {self.G_concave} pulls the mid-gap pressure down to "
+                f"{self.p_mid_estimate():.3g} (P_wall = {self.P_wall}); lower G_concave or raise P_wall")
+        return self
+
+    # ---- phases (see granflow.dem.runner for the order) ---------------------------------
+    def build_geometry(self) -> dict:
+        """Particle count, insertion height, settling gravity and settling time."""
+        n = self.n_particles()
+        z_ins = self.insertion_height(n, 0.6)
+        height = self.H + 2.0 * self.wall_thickness
+        g_settle = self.p_max_estimate() / (self.phi_guess * height)
+        t_auto = 1.5 * math.sqrt(2.0 * z_ins / g_settle) + 5.0 * math.sqrt(height / g_settle)
+        return dict(n=n, z_ins=z_ins, g_settle=g_settle, t_settle=self.t_settle or t_auto)
+
+    def commands_build(self) -> list[str]:
+        """Create the box, insert the spheres and let them settle onto a floor."""
+        b = self.build_geometry()
+        return [
+            *self.commands_box(0.0, b["z_ins"] + 2.0, n_types=3),
+            *self.commands_insert(b["n"], 0.6, b["z_ins"]),
+            *self.commands_settings(),
+            *self.commands_floor(),
+            f"fix settle_g all gravity {b['g_settle']:.10g} vector 0 0 -1",
+            "fix settle_int all nve/sphere",
+        ]
+
+    def settle_steps(self) -> int:
+        return self.steps(self.build_geometry()["t_settle"])
+
+    def commands_after_settle(self, z, radius) -> list[str]:
+        """Freeze the settled pile's bottom and top layers into the two walls.
+
+        The pile's top surface is taken as the 99th percentile of ``z + radius``.
+        """
+        import numpy as np
+
+        z_top = float(np.percentile(np.asarray(z) + np.asarray(radius), 99.0))
+        wt = self.wall_thickness
+        return [
+            "unfix settle_g",
+            "unfix settle_int",
+            "unfix floor",
+            f"region bot_band block INF INF INF INF INF {wt:.10g} units box",
+            f"region top_band block INF INF INF INF {z_top - wt:.10g} INF units box",
+            f"set region bot_band type {BOTTOM}",
+            f"set region top_band type {TOP}",
+            "region bot_band delete",
+            "region top_band delete",
+            "velocity all set 0.0 0.0 0.0 units box",
+            "set group all omega 0.0 0.0 0.0",
+        ]
+
+    def commands_flow(self) -> list[str]:
+        """Groups, driving and monitors of the flow phase (re-issued after a restart).
+
+        The top wall is one rigid body in z: every wall particle gets the wall's mean contact
+        force plus ``-P_wall A / N_top`` (``fix aveforce``), its x and y forces are zeroed and
+        its x velocity is held at ``V_wall``.  Monitors (``mon_*``) are read for the
+        steady-state test; frame globals (``frm_*``) are stored with every frame.
+        """
+        gx, gy, gz = self.gravity_vector
+        fs = self.frame_steps
+        cmds = [
+            f"group mobile type {MOBILE}",
+            f"group bottom type {BOTTOM}",
+            f"group top type {TOP}",
+            f"neigh_modify exclude type {BOTTOM} {BOTTOM} exclude type {TOP} {TOP} "
+            f"exclude type {BOTTOM} {TOP}",
+            "fix integ mobile nve/sphere",
+            "fix top_int top nve",
+            f"variable top_fz equal {-self.P_wall * self.area:.10g}/count(top)",
+            "fix top_force top aveforce NULL NULL v_top_fz",
+            "fix top_xy top setforce 0.0 0.0 NULL",
+            f"velocity top set {self.V_wall:.10g} 0.0 NULL units box",
+            "compute ke mobile ke",
+            "variable mon_ke equal c_ke/count(mobile)",
+            "variable mon_wall_z equal xcm(top,z)",
+            f"fix wall_p all ave/time 1 {fs} {fs} f_top_force[3]",
+            f"variable frm_wall_pressure equal f_wall_p/{self.area:.10g}",
+            "variable frm_wall_top_z equal xcm(top,z)",
+        ]
+        if self.G > 0:
+            cmds.append(f"fix grav mobile gravity {self.G:.10g} vector {gx:.10g} {gy:.10g} {gz:.10g}")
+        if self.geometry == "concave" and self.G_concave > 0:
+            cmds += [
+                "variable z_mid equal 0.5*(xcm(bottom,z)+xcm(top,z))",
+                f"variable f_concave atom mass*{self.G_concave:.10g}*(z-v_z_mid)",
+                "fix concave mobile addforce 0.0 0.0 v_f_concave",
+            ]
+        return cmds
