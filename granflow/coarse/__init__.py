@@ -1,0 +1,37 @@
+"""Coarse-graining: particle trajectories to continuum fields (Section 2.2.1, Eqs. 6-10).
+
+Layers: :mod:`~granflow.coarse.kernels` (fused deposit on plain arrays),
+:mod:`~granflow.coarse.fields` (which columns a request needs; Eqs. 6-9 from the sums),
+:mod:`~granflow.coarse.derived` (P, T, Theta, L, gdot, I), :mod:`~granflow.coarse.averaging`
+(blocking standard errors, cut masks), :mod:`~granflow.coarse.symmetry` (chute mirror) and
+:mod:`~granflow.coarse.api` (labelled Datasets, dask chunking, files).
+"""
+
+from granflow.coarse.api import (
+    coarse_grain,
+    coarse_grain_file,
+    default_grid,
+    open_trajectory,
+    time_average,
+)
+from granflow.coarse.averaging import blocking_standard_error
+from granflow.coarse.derived import derived_fields, strain_rate, velocity_gradient
+from granflow.coarse.grids import Box, LineGrid, PlaneGrid, parse_grid
+from granflow.coarse.symmetry import mirror_y
+
+__all__ = [
+    "Box",
+    "LineGrid",
+    "PlaneGrid",
+    "blocking_standard_error",
+    "coarse_grain",
+    "coarse_grain_file",
+    "default_grid",
+    "derived_fields",
+    "mirror_y",
+    "open_trajectory",
+    "parse_grid",
+    "strain_rate",
+    "time_average",
+    "velocity_gradient",
+]

@@ -1,0 +1,325 @@
+"""The labelled layer: trajectory Dataset in, coarse-grained Dataset out.
+
+:func:`coarse_grain` turns a particle trajectory (``docs/DATA_MODEL.md`` section 1) into
+instantaneous fields per frame, lazily and chunked along frames when the trajectory is dask-backed,
+so memory stays bounded however many frames it holds; :func:`time_average` reduces them to the
+steady-state fields with standard errors, derived fields and the cut masks; :func:`coarse_grain_file`
+does both from file to file, reading only the variables the requested fields need.
+
+Which particles enter the fields is the ``kinds`` parameter.  By default all of them do (mobile,
+frozen base and wall particles alike): phi and the contact stress count the material that is
+there, and frozen particles enter the velocity with their zero velocity.  The cut masks exclude
+the points within 3 d of a wall, where wall particles matter.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import dask
+import numpy as np
+import xarray as xr
+
+from granflow.coarse.averaging import block_length, blocking_standard_error, shear_mask, wall_mask
+from granflow.coarse.derived import derived_fields
+from granflow.coarse.fields import GROUPS, FieldPlan
+from granflow.coarse.grids import Box, Grid, LineGrid, PlaneGrid
+from granflow.coarse.kernels import deposit_lines, deposit_planes
+from granflow.coarse.metadata import describe
+from granflow.coarse.symmetry import mirror_y
+from granflow.io import check_writable, cf_global_attrs, default_encoding, json_attr, write_netcdf
+
+#: Scenes coarse-grained on planes; a scene whose name otherwise contains "chute" gets lines.
+PLANAR_SCENES = ("simple_shear", "shear_gravity", "vertical_chute", "tilted_chute", "concave")
+#: Wall kinds of the trajectory (``kind`` variable) and which side of the flow they bound.
+WALL_KINDS = {"bottom": 1, "top": 2}
+
+
+def default_grid(traj: xr.Dataset) -> Grid:
+    """The paper's grid for the trajectory's scene: planes every 0.25 d through the box for the
+    planar scenes, the 97 x 97 line grid for the inclined chute.
+
+    Raises
+    ------
+    ValueError
+        If the ``scene`` attribute names neither.
+    """
+    scene = str(traj.attrs.get("scene", ""))
+    if scene in PLANAR_SCENES:
+        return PlaneGrid.for_box(Box.from_attrs(traj.attrs))
+    if "chute" in scene:
+        return LineGrid()
+    raise ValueError(f"no default grid for scene {scene!r}; pass a PlaneGrid or LineGrid")
+
+
+def required_variables(plan: FieldPlan, grid: Grid) -> tuple[str, ...]:
+    """The trajectory variables a request reads: positions, per-particle columns and metadata."""
+    positions = ("y", "z") if isinstance(grid, LineGrid) else ("z",)
+    return positions + plan.columns + ("radius", "kind", "sim_time")
+
+
+def _rho_s(attrs: dict) -> float:
+    material = attrs.get("material")
+    if material is None:
+        return 1.0
+    return float(json.loads(material).get("rho_s", 1.0))
+
+
+def _validate(traj: xr.Dataset, names, box: Box, grid: Grid) -> None:
+    missing = [n for n in names if n not in traj.variables]
+    if missing:
+        raise ValueError(f"trajectory: missing variable(s) {', '.join(missing)} "
+                         f"needed by the requested fields")
+    expected = {"radius": ("particle",), "kind": ("particle",), "sim_time": ("frame",)}
+    for n in names:
+        dims = expected.get(n, ("frame", "particle"))
+        if traj[n].dims != dims:
+            raise ValueError(f"trajectory: variable {n} has dims {traj[n].dims}, expected {dims}")
+    if grid.points_inside(box) == 0:
+        raise ValueError(f"grid {grid.to_dict()} has no point inside the box "
+                         f"lo={box.lo}, hi={box.hi}")
+    radius = np.asarray(traj.radius.values, dtype=float)
+    bad = ~(np.isfinite(radius) & (radius > 0))
+    if bad.any():
+        raise ValueError(f"trajectory: radius is not positive and finite for particle "
+                         f"{traj.particle.values[np.argmax(bad)]}")
+    if isinstance(grid, LineGrid) and box.periodic[1] and radius.max() >= box.lengths[1] / 2:
+        raise ValueError("trajectory: a particle diameter exceeds the periodic box length L_y")
+
+
+def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, period, rho_s):
+    """Instantaneous fields of one chunk of frames: arrays (n_frames, n_particles) in ``names``
+    order (positions then columns); returns (n_frames, *grid.shape, n_fields)."""
+    for name, a in zip(names, arrays):
+        bad = ~np.isfinite(a)
+        if bad.any():
+            f, i = np.unravel_index(np.argmax(bad), bad.shape)
+            raise ValueError(f"trajectory: {name} is not finite at frame {frames[f]}, "
+                             f"particle {particles[i]}")
+    npos = len(grid.dims)
+    nf, n = arrays[0].shape
+    columns = (np.stack(arrays[npos:], dtype=np.float64) if len(arrays) > npos
+               else np.zeros((0, nf, n)))
+    if isinstance(grid, LineGrid):
+        sums = deposit_lines(arrays[0], arrays[1], radius, columns, plan.pairs, grid.y0, grid.dy,
+                             grid.ny, grid.z0, grid.dz, grid.nz, period)
+    else:
+        sums = deposit_planes(arrays[0], radius, columns, plan.pairs, grid.z0, grid.dz, grid.nz)
+    return plan.finalize(sums, norm, rho_s)
+
+
+def _label(ds: xr.Dataset) -> xr.Dataset:
+    for name in list(ds.variables):
+        if name not in ("i", "j"):
+            ds[name].attrs.update(describe(name))
+    return ds
+
+
+def _wall_surfaces(traj: xr.Dataset, kinds) -> dict:
+    """Per-frame wall surfaces: highest ``z + r`` of the bottom wall, lowest ``z - r`` of the top."""
+    out = {}
+    kind = traj.kind.values
+    for side, k in WALL_KINDS.items():
+        sel = np.nonzero(kind == k)[0]
+        if sel.size == 0 or (kinds is not None and k not in kinds):
+            continue
+        z = traj.z.isel(particle=sel).astype(np.float64)
+        r = traj.radius.isel(particle=sel).astype(np.float64)
+        out[f"wall_surface_{side}"] = ((z + r).max("particle") if side == "bottom"
+                                       else (z - r).min("particle"))
+    return out
+
+
+def coarse_grain(traj: xr.Dataset, grid: Grid | None = None, fields=GROUPS, kinds=None) -> xr.Dataset:
+    """Instantaneous coarse-grained fields of every frame (Eqs. 6-9).
+
+    Parameters
+    ----------
+    traj : Dataset
+        Particle trajectory (``docs/DATA_MODEL.md`` section 1), in memory or dask-backed (chunked
+        along ``frame``, one chunk along ``particle``); the result is lazy in the second case.
+    grid : PlaneGrid or LineGrid, optional
+        Default :func:`default_grid`.
+    fields : iterable of str or str
+        Field groups ``phi``, ``v``, ``T``, ``sigma`` (see :mod:`granflow.coarse.fields`).
+    kinds : iterable of int, optional
+        Particle kinds that enter the fields; default all.
+
+    Returns
+    -------
+    Dataset
+        dims ``(frame, z)`` or ``(frame, y, z)``; the per-frame wall surfaces used by the wall cut.
+
+    Raises
+    ------
+    ValueError
+        For a missing variable, wrong dims, a grid with no point inside the box, or (when the
+        values are computed) a non-finite position or column, each naming the culprit.
+    """
+    plan = FieldPlan.from_request(fields)
+    grid = default_grid(traj) if grid is None else grid
+    box = Box.from_attrs(traj.attrs)
+    names = required_variables(plan, grid)
+    _validate(traj, names, box, grid)
+    radius = np.asarray(traj.radius.values, dtype=float)
+    if kinds is not None:
+        radius = np.where(np.isin(traj.kind.values, list(kinds)), radius, 0.0)
+    inputs = names[:len(grid.dims)] + plan.columns
+    if any(traj[n].chunks for n in inputs):
+        traj = traj.chunk({"particle": -1})
+    out = xr.apply_ufunc(
+        _frame_block, traj.frame, *(traj[n] for n in inputs),
+        input_core_dims=[[]] + [["particle"]] * len(inputs),
+        output_core_dims=[list(grid.dims) + ["field"]],
+        dask="parallelized", output_dtypes=[np.float64],
+        dask_gufunc_kwargs={"output_sizes": {**dict(zip(grid.dims, grid.shape)),
+                                             "field": len(plan.outputs)}},
+        kwargs=dict(names=inputs, particles=traj.particle.values, radius=radius, plan=plan,
+                    grid=grid, norm=grid.normalisation(box),
+                    period=box.lengths[1] if box.periodic[1] else 0.0,
+                    rho_s=_rho_s(traj.attrs)),
+    )
+    ds = xr.Dataset({name: out.isel(field=k, drop=True) for k, name in enumerate(plan.outputs)})
+    ds = ds.assign(_wall_surfaces(traj, kinds)).assign_coords(grid.coords())
+    ds = ds.assign_coords(sim_time=traj.sim_time.variable)
+    ds.attrs = {"coarse_graining": json_attr({
+        "grid": grid.to_dict(), "fields": list(plan.groups), "kinds": "all" if kinds is None
+        else sorted(int(k) for k in kinds), "normalisation": grid.normalisation(box),
+        "rho_s": _rho_s(traj.attrs), "period_y": box.lengths[1] if box.periodic[1] else 0.0,
+        "weights": "cross-sectional area (planes)" if isinstance(grid, PlaneGrid)
+        else "overlap length, minimum image in y (lines)"})}
+    return _label(ds.transpose("frame", ...))
+
+
+def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False,
+                 wall_distance: float = 3.0, min_shear: float = 1.0) -> xr.Dataset:
+    """Steady-state fields: time means, standard errors, derived fields and the cut masks.
+
+    Every instantaneous field is averaged over all frames (NaN frames, where no particle reaches a
+    point, skipped).  Standard errors come from automated blocking
+    (:func:`granflow.coarse.averaging.blocking_standard_error`) of the means of ``n_frames //
+    n_blocks``-frame blocks (at least ``n_blocks`` blocks), computed in the same pass; derived
+    fields (:func:`granflow.coarse.derived.derived_fields`) are computed from the means, and their
+    errors from the same fields computed block by block.
+
+    Parameters
+    ----------
+    per_frame : Dataset
+        Output of :func:`coarse_grain` over the steady window.
+    n_blocks : int
+        Number of first-level blocks for the standard errors.
+    mirror : bool
+        Average each field with its ``y -> -y`` mirror image (chute only,
+        :func:`granflow.coarse.symmetry.mirror_y`).
+    wall_distance, min_shear : float
+        The cuts of Section 2.2.1 (3 d from a wall, total local shear 1).
+
+    Returns
+    -------
+    Dataset
+        Fields on the grid, ``<name>_se``, ``mask_shear``, ``mask_wall``, ``valid``; attributes
+        record the window, the averaging time and the options.
+    """
+    nf = per_frame.sizes["frame"]
+    b = block_length(nf, n_blocks)
+    nb = nf // b
+    mean, blocks = dask.compute(
+        per_frame.mean("frame", keep_attrs=True),
+        per_frame.isel(frame=slice(0, nb * b)).coarsen(frame=b).mean())
+    blocks = blocks.drop_vars(["frame", "sim_time"])
+    if mirror:
+        mean, blocks = mirror_y(mean), mirror_y(blocks)
+    params = json.loads(per_frame.attrs["coarse_graining"])
+    rho_s = params["rho_s"]
+    walls = [v for v in mean.data_vars if v.startswith("wall_surface_")]
+    fields = mean.drop_vars(walls)
+    mean = xr.merge([fields, derived_fields(fields, rho_s), mean[walls]])
+    blocks = xr.merge([blocks.drop_vars(walls), derived_fields(blocks.drop_vars(walls), rho_s)])
+    se = xr.apply_ufunc(blocking_standard_error, blocks, input_core_dims=[["frame"]],
+                        kwargs={"axis": -1})
+    out = mean.drop_vars(["sim_time"], errors="ignore")
+    out = out.assign({f"{n}_se": se[n] for n in se.data_vars})
+    t = per_frame.sim_time.values
+    averaging_time = float(t[-1] - t[0]) if nf > 1 else 0.0
+    masks = {}
+    if "gdot" in out:
+        masks["mask_shear"] = shear_mask(out.gdot, averaging_time, min_shear)
+    nan = xr.DataArray(np.nan)
+    masks["mask_wall"] = wall_mask(out.z, out.get("wall_surface_bottom", nan),
+                                   out.get("wall_surface_top", nan),
+                                   wall_distance).broadcast_like(out.phi)
+    keep = (out.phi > 0) & ~masks["mask_wall"]
+    if "mask_shear" in masks:
+        keep = keep & ~masks["mask_shear"]
+    out = out.assign(masks).assign(valid=keep)
+    out.attrs = dict(per_frame.attrs)
+    out.attrs["time_averaging"] = json_attr({
+        "frames": [int(per_frame.frame.values[0]), int(per_frame.frame.values[-1])],
+        "n_frames": nf, "sim_time_window": [float(t[0]), float(t[-1])],
+        "averaging_time": averaging_time, "block_frames": b, "n_blocks": nb,
+        "standard_error": "automated blocking (Jonsson 2018) of block means",
+        "mirror_y": bool(mirror), "wall_distance": wall_distance, "min_shear": min_shear,
+        "wall_surface": "bottom: max(z_i + r_i) of kind 1; top: min(z_i - r_i) of kind 2"})
+    out.attrs["mirror_y"] = int(bool(mirror))
+    return _label(out)
+
+
+def open_trajectory(path, fields=GROUPS, grid: Grid | None = None,
+                    frames_per_chunk: int = 16) -> xr.Dataset:
+    """Open a trajectory lazily with only the variables ``fields`` need (the others are dropped
+    before anything is read), chunked along frames."""
+    with xr.open_dataset(path) as probe:
+        names = set(probe.variables)
+        attrs = dict(probe.attrs)
+    grid = default_grid(xr.Dataset(attrs=attrs)) if grid is None else grid
+    keep = set(required_variables(FieldPlan.from_request(fields), grid)) | {"frame", "particle"}
+    return xr.open_dataset(path, drop_variables=sorted(names - keep),
+                           chunks={"frame": frames_per_chunk, "particle": -1})
+
+
+def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, fields=GROUPS,
+                      kinds=None, frames: slice | None = None, mirror: bool = False,
+                      n_blocks: int = 32, frames_per_chunk: int = 16,
+                      per_frame: bool = False) -> Path:
+    """Coarse-grain a stored trajectory into a fields file (atomic write; nothing on error).
+
+    Parameters
+    ----------
+    trajectory_path, out_path : path
+        Input trajectory netCDF and output fields netCDF.
+    grid, fields, kinds
+        As :func:`coarse_grain`.
+    frames : slice, optional
+        Frame positions of the steady window (default all frames).
+    mirror, n_blocks
+        As :func:`time_average`.
+    frames_per_chunk : int
+        Frames per dask chunk (memory ~ this times the particle count times the columns).
+    per_frame : bool
+        Write the instantaneous fields of every frame instead of the time average.
+
+    Returns
+    -------
+    Path
+        ``out_path``.
+    """
+    check_writable(out_path)
+    with open_trajectory(trajectory_path, fields, grid, frames_per_chunk) as traj:
+        if frames is not None:
+            traj = traj.isel(frame=frames)
+        fields_ds = coarse_grain(traj, grid, fields, kinds)
+        if not per_frame:
+            fields_ds = time_average(fields_ds, n_blocks=n_blocks, mirror=mirror)
+        attrs = {k: v for k, v in traj.attrs.items()}
+        old_history = attrs.pop("history", "")
+        attrs.update(fields_ds.attrs)
+        attrs.update(cf_global_attrs(
+            title=f"coarse-grained fields of {attrs.get('scene', 'a DEM run')}",
+            source=f"granflow.coarse from {Path(trajectory_path).name}",
+            history=f"granflow coarse-grain {trajectory_path}"))
+        if old_history:
+            attrs["history"] += "\n" + old_history
+        attrs["source_trajectory"] = str(trajectory_path)
+        fields_ds.attrs = attrs
+        return write_netcdf(fields_ds, out_path, default_encoding(fields_ds))

@@ -1,0 +1,84 @@
+"""Time averaging with correlated-frame standard errors, and the data cuts of Section 2.2.1.
+
+Plain arrays (numpy, or xarray objects through their operators).
+
+Standard errors use the automated blocking method of Jonsson (2018, Phys. Rev. E 98, 043304),
+a Flyvbjerg-Petersen blocking transformation with a hypothesis test that picks the block length:
+the series is repeatedly halved by averaging neighbour pairs (an odd last element is dropped), and
+the first level ``j`` at which the remaining levels' lag-1 autocorrelations are consistent with
+zero, ``M_j = sum_{k >= j} n_k (gamma_k / s_k^2)^2 < chi2_{0.99}(levels left)``, gives the error
+``sqrt(s_j^2 / n_j)``.  When no level passes (too few frames for the correlation time), the
+coarsest level with at least four blocks is used: the error is then a lower bound.
+
+Memory stays bounded because blocking starts from block means of a few frames each (see
+:func:`block_length`), computed in the same pass as the mean; the method is unchanged by starting
+at a coarser level as long as that first block length is not longer than needed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.stats import chi2
+
+
+def block_length(n_frames: int, n_blocks: int) -> int:
+    """Frames per first-level block so that at least ``n_blocks`` blocks fit (1 if too few frames)."""
+    if n_frames < 1 or n_blocks < 1:
+        raise ValueError(f"need frames and blocks, got n_frames={n_frames}, n_blocks={n_blocks}")
+    return max(n_frames // n_blocks, 1)
+
+
+def blocking_standard_error(series, axis: int = 0, alpha: float = 0.01) -> np.ndarray:
+    """Standard error of the mean of a correlated series (automated blocking, Jonsson 2018).
+
+    Parameters
+    ----------
+    series : array_like
+        Samples (frames, or means of equal-length consecutive blocks of frames) along ``axis``;
+        other axes are independent series (grid points).
+    axis : int
+        The sample axis.
+    alpha : float
+        Significance level of the autocorrelation test.
+
+    Returns
+    -------
+    ndarray
+        The standard error for each independent series; NaN where a sample is NaN or fewer than
+        two samples exist.
+    """
+    x = np.moveaxis(np.asarray(series, dtype=float), axis, 0)
+    levels = []
+    while x.shape[0] >= 4 or not levels:
+        n = x.shape[0]
+        dev = x - x.mean(axis=0)
+        s2 = (dev**2).mean(axis=0)
+        gamma = (dev[:-1] * dev[1:]).sum(axis=0) / n
+        with np.errstate(invalid="ignore", divide="ignore"):
+            stat = n * (gamma / s2) ** 2
+        levels.append((n, s2, np.where(s2 > 0, stat, 0.0)))
+        if n < 2:
+            break
+        m = n // 2
+        x = 0.5 * (x[0:2 * m:2] + x[1:2 * m:2])
+    n_lev = len(levels)
+    stats = np.stack([lv[2] for lv in levels])
+    tail = np.cumsum(stats[::-1], axis=0)[::-1]                   # M_j, j = 0 .. n_lev-1
+    q = chi2.ppf(1.0 - alpha, np.arange(n_lev, 0, -1))             # n_lev - j degrees of freedom
+    passed = tail < q.reshape((-1,) + (1,) * (tail.ndim - 1))
+    first = np.where(passed.any(axis=0), passed.argmax(axis=0), n_lev - 1)
+    var = np.stack([lv[1] / max(lv[0] - 1, 1) for lv in levels])  # s_j^2 / (n_j - 1)
+    se = np.sqrt(np.take_along_axis(var, first[None], axis=0)[0])
+    return np.where(levels[0][0] >= 2, se, np.nan)
+
+
+def shear_mask(gdot, averaging_time: float, min_shear: float = 1.0):
+    """True where the total local shear ``gdot * averaging_time`` is below ``min_shear`` (or
+    unknown): the first cut of Section 2.2.1."""
+    return ~(gdot * averaging_time >= min_shear)
+
+
+def wall_mask(z, bottom, top, distance: float = 3.0):
+    """True within ``distance`` of a wall surface at height ``bottom`` (below) or ``top`` (above):
+    the second cut of Section 2.2.1.  A NaN surface means no such wall."""
+    return ((z - bottom) < distance) | ((top - z) < distance)

@@ -1,0 +1,130 @@
+"""Which per-particle columns a field request needs, and the instantaneous fields from the sums.
+
+Plain arrays only.  Field groups a user can request:
+
+* ``phi``: packing fraction (Eq. 6) and local mean diameter ``d_bar``; always computed, since the
+  weight sum is the denominator of every other field;
+* ``v``: velocity (Eq. 7);
+* ``T``: temperature tensor (Eq. 8), computed in the same pass as
+  ``T_ab = <v_a v_b> - <v_a><v_b>`` with the weights of Eq. 7; implies ``v``;
+* ``sigma``: contact stress (Eq. 9, second term), kinetic stress ``-rho_s phi T`` and their sum;
+  implies ``T``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from granflow.coarse.kernels import n_sums
+
+AXES = ("x", "y", "z")
+#: Symmetric-tensor components, in the trajectory's order (``stress_xx ... stress_yz``).
+TENSOR = ("xx", "yy", "zz", "xy", "xz", "yz")
+GROUPS = ("phi", "v", "T", "sigma")
+
+
+@dataclass(frozen=True)
+class FieldPlan:
+    """The columns, pair products and output fields of a request.
+
+    Parameters
+    ----------
+    velocity, temperature, stress : bool
+        Whether the ``v``, ``T`` and ``sigma`` groups are computed.
+    """
+
+    velocity: bool
+    temperature: bool
+    stress: bool
+
+    @classmethod
+    def from_request(cls, fields) -> "FieldPlan":
+        """Resolve a request such as ``("phi", "v")`` or ``"phi,v,T,sigma"`` with its implications.
+
+        Raises
+        ------
+        ValueError
+            For an unknown field group.
+        """
+        if isinstance(fields, str):
+            fields = [f.strip() for f in fields.split(",") if f.strip()]
+        unknown = sorted(set(fields) - set(GROUPS))
+        if unknown:
+            raise ValueError(f"unknown field(s) {unknown}; choose from {list(GROUPS)}")
+        stress = "sigma" in fields
+        temperature = stress or "T" in fields
+        return cls(velocity=temperature or "v" in fields, temperature=temperature, stress=stress)
+
+    @property
+    def groups(self) -> tuple[str, ...]:
+        return ("phi",) + (("v",) if self.velocity else ()) + (("T",) if self.temperature else ()) \
+            + (("sigma",) if self.stress else ())
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """Trajectory variables stacked as kernel columns, in order."""
+        cols = tuple(f"v{a}" for a in AXES) if self.velocity else ()
+        return cols + (tuple(f"stress_{c}" for c in TENSOR) if self.stress else ())
+
+    @property
+    def pairs(self) -> np.ndarray:
+        """Velocity column pairs of the second moments (Eq. 8), in :data:`TENSOR` order."""
+        if not self.temperature:
+            return np.zeros((0, 2), dtype=np.int64)
+        return np.array([(AXES.index(c[0]), AXES.index(c[1])) for c in TENSOR], dtype=np.int64)
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        """Names of the instantaneous fields, in the order of :meth:`finalize`'s last axis."""
+        out = ["phi", "d_bar"]
+        if self.velocity:
+            out += [f"v_{a}" for a in AXES]
+        if self.temperature:
+            out += [f"T_{c}" for c in TENSOR]
+        if self.stress:
+            for part in ("sigma_c", "sigma_k", "sigma"):
+                out += [f"{part}_{c}" for c in TENSOR]
+        return tuple(out)
+
+    @property
+    def n_sums(self) -> int:
+        return n_sums(len(self.columns), len(self.pairs))
+
+    def finalize(self, sums: np.ndarray, norm: float, rho_s: float) -> np.ndarray:
+        """Instantaneous fields (Eqs. 6-9) from the kernel's weighted sums.
+
+        Parameters
+        ----------
+        sums : ndarray, shape (..., n_sums)
+            Output of a deposit kernel for this plan.
+        norm : float
+            ``A`` of Eq. 6 (the box's horizontal area for planes, ``L_x`` for lines).
+        rho_s : float
+            Solid density of the kinetic stress ``-rho_s phi T``.
+
+        Returns
+        -------
+        ndarray, shape (..., len(outputs))
+            Where no particle touches a grid point, ``phi`` and the contact stress are 0 and the
+            weighted means (``d_bar``, ``v``, ``T``, kinetic and total stress) are NaN.
+        """
+        w = sums[..., 0]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            inv = np.where(w > 0, 1.0 / w, np.nan)[..., None]
+        phi = w / norm
+        parts = [phi[..., None], sums[..., 1:2] * inv]
+        ncol = len(self.columns)
+        if self.velocity:
+            v = sums[..., 2:5] * inv
+            parts.append(v)
+        if self.temperature:
+            a, b = self.pairs[:, 0], self.pairs[:, 1]
+            T = sums[..., 2 + ncol:] * inv - v[..., a] * v[..., b]
+            parts.append(T)
+        if self.stress:
+            sc = sums[..., 5:5 + len(TENSOR)] / norm
+            sk = -rho_s * phi[..., None] * T
+            parts += [sc, sk, sc + sk]
+        return np.concatenate(parts, axis=-1)

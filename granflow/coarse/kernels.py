@@ -1,0 +1,170 @@
+"""Fused deposit kernels on plain arrays (Eqs. 6-9, Section 2.2.1).
+
+One pass over the particles of every frame accumulates, at every grid point a particle touches,
+all the weighted sums the requested fields need::
+
+    sums[..., 0]              = sum_i w_ki                       (Eq. 6 numerator)
+    sums[..., 1]              = sum_i w_ki d_i                    (local mean diameter)
+    sums[..., 2 + c]          = sum_i w_ki col_c,i                (Eqs. 7, 9: v_i, sigma_i)
+    sums[..., 2 + nc + p]     = sum_i w_ki col_a,i col_b,i        (Eq. 8 second moments, pair p = (a, b))
+
+Weights (PHYSICS.md section 3):
+
+* planes ``z = z_k``: ``w_ki = pi (r_i^2 - (z_i - z_k)^2)_+``, the cross-section of sphere i;
+* x-parallel lines through ``(y_j, z_k)``: ``w_ki = 2 sqrt(r_i^2 - dy^2 - (z_i - z_k)^2)_+``, the
+  chord of sphere i, with ``dy`` the minimum-image distance ``y_i - y_j`` when the box is periodic
+  in y (every periodic image of the particle that reaches the grid is visited; for ``r_i < L_y/2``
+  at most one image touches a grid point).
+
+Particles with ``r_i <= 0`` are skipped: that is how a caller leaves out particle kinds.
+Heights are not periodic (every scene has walls or a free surface in z).  Kernels release the GIL,
+so dask's threads run frame chunks in parallel.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, inline="always")
+def _accumulate(out, w, d, vals, pairs):
+    """Add one particle's weighted contributions to one grid point's row ``out``."""
+    nc = vals.shape[0]
+    out[0] += w
+    out[1] += w * d
+    for c in range(nc):
+        out[2 + c] += w * vals[c]
+    for p in range(pairs.shape[0]):
+        out[2 + nc + p] += w * vals[pairs[p, 0]] * vals[pairs[p, 1]]
+
+
+@numba.njit(cache=True, nogil=True)
+def _planes(z, radius, columns, pairs, z0, dz, nz, out):
+    nf, n = z.shape
+    nc = columns.shape[0]
+    vals = np.empty(nc)
+    for f in range(nf):
+        for i in range(n):
+            r = radius[i]
+            if r <= 0.0:
+                continue
+            zi = z[f, i]
+            k0 = max(int(math.ceil((zi - r - z0) / dz)), 0)
+            k1 = min(int(math.floor((zi + r - z0) / dz)), nz - 1)
+            if k1 < k0:
+                continue
+            for c in range(nc):
+                vals[c] = columns[c, f, i]
+            for k in range(k0, k1 + 1):
+                s = zi - (z0 + k * dz)
+                w = math.pi * (r * r - s * s)
+                if w > 0.0:
+                    _accumulate(out[f, k], w, 2.0 * r, vals, pairs)
+
+
+@numba.njit(cache=True, nogil=True)
+def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, out):
+    nf, n = z.shape
+    nc = columns.shape[0]
+    vals = np.empty(nc)
+    y_last = y0 + (ny - 1) * dy
+    for f in range(nf):
+        for i in range(n):
+            r = radius[i]
+            if r <= 0.0:
+                continue
+            zi = z[f, i]
+            k0 = max(int(math.ceil((zi - r - z0) / dz)), 0)
+            k1 = min(int(math.floor((zi + r - z0) / dz)), nz - 1)
+            if k1 < k0:
+                continue
+            yi = y[f, i]
+            if period > 0.0:
+                m0 = int(math.ceil((y0 - r - yi) / period))
+                m1 = int(math.floor((y_last + r - yi) / period))
+            else:
+                m0, m1 = 0, 0
+            for c in range(nc):
+                vals[c] = columns[c, f, i]
+            for m in range(m0, m1 + 1):
+                yc = yi + m * period
+                j0 = max(int(math.ceil((yc - r - y0) / dy)), 0)
+                j1 = min(int(math.floor((yc + r - y0) / dy)), ny - 1)
+                for j in range(j0, j1 + 1):
+                    sy = yc - (y0 + j * dy)
+                    for k in range(k0, k1 + 1):
+                        sz = zi - (z0 + k * dz)
+                        q = r * r - sy * sy - sz * sz
+                        if q > 0.0:
+                            _accumulate(out[f, j, k], 2.0 * math.sqrt(q), 2.0 * r, vals, pairs)
+
+
+def n_sums(n_columns: int, n_pairs: int) -> int:
+    """Length of the last axis of the sums: weight, diameter, columns, pair products."""
+    return 2 + n_columns + n_pairs
+
+
+def _prepare(radius, columns, pairs, nf, n):
+    radius = np.ascontiguousarray(radius, dtype=np.float64)
+    columns = np.ascontiguousarray(columns, dtype=np.float64).reshape(-1, nf, n)
+    pairs = np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2)
+    if radius.shape != (n,):
+        raise ValueError(f"radius has shape {radius.shape}, expected ({n},)")
+    if pairs.size and (pairs.min() < 0 or pairs.max() >= columns.shape[0]):
+        raise ValueError("pairs index a column that does not exist")
+    return radius, columns, pairs
+
+
+def deposit_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int) -> np.ndarray:
+    """Weighted sums on planes ``z_k = z0 + k dz`` (cross-section weights, Eq. 6).
+
+    Parameters
+    ----------
+    z : ndarray, shape (n_frames, n_particles)
+        Particle heights.
+    radius : ndarray, shape (n_particles,)
+        Radii; particles with ``r <= 0`` are skipped.
+    columns : ndarray, shape (n_columns, n_frames, n_particles)
+        Per-particle quantities to average (velocity and stress components).
+    pairs : ndarray of int, shape (n_pairs, 2)
+        Column pairs whose weighted products are accumulated too (for Eq. 8).
+    z0, dz, nz : float, float, int
+        The uniform plane grid.
+
+    Returns
+    -------
+    ndarray, shape (n_frames, nz, 2 + n_columns + n_pairs)
+        Sums in the order given in the module docstring (unnormalised).
+    """
+    z = np.ascontiguousarray(z, dtype=np.float64)
+    nf, n = z.shape
+    radius, columns, pairs = _prepare(radius, columns, pairs, nf, n)
+    out = np.zeros((nf, nz, n_sums(columns.shape[0], pairs.shape[0])))
+    _planes(z, radius, columns, pairs, float(z0), float(dz), int(nz), out)
+    return out
+
+
+def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z0: float,
+                  dz: float, nz: int, period_y: float = 0.0) -> np.ndarray:
+    """Weighted sums on x-parallel lines through ``(y0 + j dy, z0 + k dz)`` (chord weights).
+
+    Parameters are those of :func:`deposit_planes`, plus the particles' ``y`` (same shape as
+    ``z``), the y grid, and ``period_y`` (the box length ``L_y`` when y is periodic, else 0).
+
+    Returns
+    -------
+    ndarray, shape (n_frames, ny, nz, 2 + n_columns + n_pairs)
+    """
+    z = np.ascontiguousarray(z, dtype=np.float64)
+    y = np.ascontiguousarray(y, dtype=np.float64)
+    nf, n = z.shape
+    if y.shape != z.shape:
+        raise ValueError(f"y has shape {y.shape}, z has {z.shape}")
+    radius, columns, pairs = _prepare(radius, columns, pairs, nf, n)
+    out = np.zeros((nf, ny, nz, n_sums(columns.shape[0], pairs.shape[0])))
+    _lines(y, z, radius, columns, pairs, float(y0), float(dy), int(ny), float(z0), float(dz),
+           int(nz), float(period_y), out)
+    return out
