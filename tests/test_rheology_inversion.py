@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 import xarray as xr
+from rheology_fixtures import PLANTED, synthetic_run
 
 from granflow.rheology.inversion import basis_tensors, planar_inversion, project_stress
 from granflow.rheology.labelled import invert_planar, normal_stresses, project
 from granflow.rheology.model import second_order_stress
 from granflow.rheology.parameters import from_calibration
-from rheology_fixtures import PLANTED, synthetic_run
 
 
 def ddot(A, B):

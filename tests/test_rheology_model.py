@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 import xarray as xr
+from rheology_fixtures import PLANTED, synthetic_run
 
 from granflow.rheology.labelled import model_stress
 from granflow.rheology.model import second_order_stress, strain_rate_parts
-from rheology_fixtures import PLANTED, synthetic_run
 
 
 def random_rotation(rng, shape=()):

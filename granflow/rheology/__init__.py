@@ -1,5 +1,21 @@
-"""The second-order non-local constitutive law (Eqs. 3-5) and its parameter functions."""
+"""The second-order non-local constitutive law (Eqs. 3-5), its inversion (Eq. 15), normal stress
+differences and the parameter functions (Section 2.3).
 
+Array functions: :func:`second_order_stress`, :func:`strain_rate_parts`, :func:`planar_inversion`,
+:func:`project_stress`, :func:`basis_tensors`, :func:`normal_stress_differences`,
+:func:`normal_stress_ratios`.  The xarray layer (component variables of docs/DATA_MODEL.md):
+:func:`model_stress`, :func:`invert_planar`, :func:`project`, :func:`normal_stresses`.
+"""
+
+from granflow.rheology.inversion import basis_tensors, planar_inversion, project_stress
+from granflow.rheology.labelled import invert_planar, model_stress, normal_stresses, project
 from granflow.rheology.model import second_order_stress, strain_rate_parts
+from granflow.rheology.normal_stress import normal_stress_differences, normal_stress_ratios
+from granflow.rheology.parameters import PAPER, ParameterFunctions, PowerSum, from_calibration
 
-__all__ = ["second_order_stress", "strain_rate_parts"]
+__all__ = [
+    "PAPER", "ParameterFunctions", "PowerSum", "basis_tensors", "from_calibration",
+    "invert_planar", "model_stress", "normal_stress_differences", "normal_stress_ratios",
+    "normal_stresses", "planar_inversion", "project", "project_stress", "second_order_stress",
+    "strain_rate_parts",
+]

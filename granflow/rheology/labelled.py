@@ -44,7 +44,7 @@ def tensor(ds: xr.Dataset, prefix: str, symmetric: bool) -> xr.DataArray:
             name = f"{prefix}_{a}{b}" if not symmetric or f"{a}{b}" in SYMMETRIC else f"{prefix}_{b}{a}"
             if symmetric and name not in ds:
                 raise KeyError(f"stress component {name} is missing")
-            row.append(ds[name] if name in ds else template)
+            row.append(ds.get(name, template))
         rows.append(xr.concat(row, dim="j"))
     T = xr.concat(rows, dim="i").transpose(..., "i", "j")
     return T if T.chunks is None else T.chunk(i=-1, j=-1)

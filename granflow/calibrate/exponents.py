@@ -1,0 +1,96 @@
+"""Theta exponents p1, p2 of Eqs. 16-17: the paper's panel method and a global fit.
+
+Panel method (Section 2.3.3, Figure 5C): in each panel ``0.9 I* < I < 1.1 I*`` the data follow
+``log mu = log f(I*) - p log Theta``; one slope is shared by all panels, each has its intercept.
+Global fit (ours): all points at once, ``log mu = g(log I) - p log Theta`` with g a polynomial of
+low degree standing in for ``log f``; it uses every point rather than the panels' few, at the price
+of a model for f.  Both report ordinary least-squares standard errors, which assume independent
+points: neighbouring points of one profile are correlated, so these errors are lower bounds (the
+paper says as much of its own +- 0.014).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from granflow.calibrate.regression import panel_regression, weighted_lstsq
+
+#: Panel centres I* of Figure 5C.
+PANEL_I_STAR = (3e-4, 6e-4, 1.2e-3, 2.4e-3, 4.8e-3)
+
+
+def panel_index(I: xr.DataArray, I_star=PANEL_I_STAR, width: float = 0.1) -> xr.DataArray:
+    """Panel of each point, ``-1`` outside every panel ``(1 - width) I* < I < (1 + width) I*``."""
+    centre = xr.DataArray(np.asarray(I_star, dtype=float), dims="I_star")
+    inside = (I > (1.0 - width) * centre) & (I < (1.0 + width) * centre)
+    if (inside.sum("I_star") > 1).any():
+        raise ValueError(f"panels of half-width {width} around I* = {I_star} overlap")
+    return inside.argmax("I_star").where(inside.any("I_star"), -1)
+
+
+def _log_positive(mu: xr.DataArray) -> xr.DataArray:
+    return np.log(mu.where(mu > 0))
+
+
+def panel_exponent(pts: xr.Dataset, mu: str, I_star=PANEL_I_STAR, width: float = 0.1) -> xr.Dataset:
+    """Panel estimate of the exponent p of ``mu = f(I) Theta^(-p)``.
+
+    Parameters
+    ----------
+    pts : xarray.Dataset
+        Points along ``point`` with ``I``, ``Theta`` and the coefficient named ``mu``.
+    mu : str
+        ``"mu1"`` or ``"mu2"``.  Points with ``mu <= 0`` have no logarithm and are left out.
+    I_star, width : sequence of float, float
+        Panel centres and relative half-width (0.1 in the paper).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``p``, ``p_se``, ``dof`` and, along ``I_star``, ``intercept`` (``log f(I*)``),
+        ``intercept_se`` and ``count``.
+
+    Raises
+    ------
+    ValueError
+        If a panel holds fewer than three usable points (naming its I*).
+    """
+    panel = panel_index(pts["I"], I_star, width)
+    res = panel_regression(np.log(pts["Theta"]).values, _log_positive(pts[mu]).values,
+                           panel.values, len(I_star),
+                           names=[f"{mu} panel I* = {s:g}" for s in I_star])
+    one = {"units": "1"}
+    return xr.Dataset(
+        {"p": ((), -res["slope"], {"long_name": f"Theta exponent of {mu}, panel method", **one}),
+         "p_se": ((), res["slope_se"], {"long_name": f"standard error of p ({mu}, panels)", **one}),
+         "dof": ((), res["dof"], {"long_name": "residual degrees of freedom", **one}),
+         "intercept": ("I_star", res["intercept"],
+                       {"long_name": f"panel intercept log(f(I*)) of log {mu}", **one}),
+         "intercept_se": ("I_star", res["intercept_se"],
+                          {"long_name": "standard error of the panel intercept", **one}),
+         "count": ("I_star", res["count"].astype(int),
+                   {"long_name": "points in the panel", **one})},
+        coords={"I_star": ("I_star", np.asarray(I_star, dtype=float),
+                           {"long_name": "panel centre inertial number", **one})},
+        attrs={"panel_half_width": width},
+    )
+
+
+def global_exponent(pts: xr.Dataset, mu: str, degree: int = 3) -> xr.Dataset:
+    """Global estimate of p: ``log mu = sum_m c_m u^m - p log Theta`` over every point.
+
+    ``u`` is ``log I`` centred and scaled to unit standard deviation; ``degree`` is the degree of the
+    polynomial standing in for ``log f(I)``.  Returns ``p``, ``p_se`` and ``n_points``.
+    """
+    lnI = np.log(pts["I"].values)
+    u = (lnI - lnI.mean()) / lnI.std()
+    X = np.column_stack([u**m for m in range(degree + 1)] + [np.log(pts["Theta"].values)])
+    y = _log_positive(pts[mu]).values
+    beta, cov = weighted_lstsq(X, y, np.ones_like(y))
+    one = {"units": "1"}
+    return xr.Dataset({
+        "p": ((), -beta[-1], {"long_name": f"Theta exponent of {mu}, global fit", **one}),
+        "p_se": ((), np.sqrt(cov[-1, -1]), {"long_name": f"standard error of p ({mu}, global)", **one}),
+        "n_points": ((), int(np.isfinite(y).sum()), {"long_name": "points in the fit", **one}),
+    }, attrs={"log_f_polynomial_degree": degree})

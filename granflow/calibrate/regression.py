@@ -1,0 +1,105 @@
+"""Regression kernels on plain arrays, vectorised over any leading (replicate or seed) axes.
+
+Excluded points are NaN in ``x`` or ``y`` (or weight zero); every function works on arrays of shape
+``(..., n)`` for n points and returns arrays with the leading shape ``(...)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def panel_regression(x, y, panel, n_panels: int, min_points: int = 3, names=None):
+    """Least squares with one shared slope and one intercept per panel.
+
+    ``y_i = a_{k(i)} + b x_i + e_i`` with independent errors of equal variance (the paper's
+    "multivariate linear regression" of Figure 5C, with ``x = log Theta``, ``y = log mu2`` and
+    ``b = -p2``).  The slope is the pooled within-panel estimate ``S_xy / S_xx``.
+
+    Parameters
+    ----------
+    x, y : array_like, shape (..., n)
+        Regressor and response; NaN excludes a point.
+    panel : array_like of int, shape (n,)
+        Panel of each point, ``-1`` for none.
+    n_panels : int
+        Number of panels K.
+    min_points : int
+        Fewest points a panel may hold (three: two for its intercept and slope, one for error).
+    names : sequence of str, optional
+        Panel names for error messages.
+
+    Returns
+    -------
+    dict
+        ``slope``, ``slope_se`` (shape ``(...)``), ``intercept``, ``intercept_se``, ``count``
+        (shape ``(..., K)``) and ``dof`` (residual degrees of freedom ``N - K - 1``).
+
+    Raises
+    ------
+    ValueError
+        If a panel holds fewer than ``min_points`` points.
+    """
+    x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    panel = np.asarray(panel)
+    onehot = (panel[:, None] == np.arange(n_panels)).astype(float)
+    w = (np.isfinite(x) & np.isfinite(y) & (panel >= 0)).astype(float)
+    xw, yw = np.where(w > 0, x, 0.0), np.where(w > 0, y, 0.0)
+    count = w @ onehot
+    short = np.nonzero((count < min_points).any(axis=tuple(range(count.ndim - 1))))[0]
+    if short.size:
+        k = int(short[0])
+        label = names[k] if names is not None else f"panel {k}"
+        raise ValueError(f"{label} has {int(count[..., k].min())} points, fewer than the "
+                         f"{min_points} a panel regression needs")
+    xbar, ybar = (xw @ onehot) / count, (yw @ onehot) / count
+    dx = np.where(w > 0, xw - xbar @ onehot.T, 0.0)
+    dy = np.where(w > 0, yw - ybar @ onehot.T, 0.0)
+    sxx = (dx * dx).sum(-1)
+    slope = (dx * dy).sum(-1) / sxx
+    dof = w.sum(-1) - n_panels - 1
+    s2 = ((dy - slope[..., None] * dx) ** 2).sum(-1) / dof
+    intercept = ybar - slope[..., None] * xbar
+    return {
+        "slope": slope,
+        "slope_se": np.sqrt(s2 / sxx),
+        "intercept": intercept,
+        "intercept_se": np.sqrt(s2[..., None] * (1.0 / count + xbar**2 / sxx[..., None])),
+        "count": count,
+        "dof": dof,
+    }
+
+
+def weighted_lstsq(X, y, w):
+    """Weighted least squares ``min sum_i w_i (y_i - X_i . beta)^2``, batched.
+
+    Parameters
+    ----------
+    X : array_like, shape (..., n, p)
+        Design matrix (broadcast against the leading axes of ``y`` and ``w``).
+    y, w : array_like, shape (..., n)
+        Response and non-negative weights; a point with ``w = 0`` or a NaN is left out.
+
+    Returns
+    -------
+    beta : ndarray, shape (..., p)
+        NaN for a replicate whose weighted design has rank below p.
+    cov : ndarray, shape (..., p, p)
+        ``s^2 (X^T W X)^-1`` with ``s^2 = sum w r^2 / (n_used - p)``: the ordinary least-squares
+        covariance when the weights are 0 or 1.
+    """
+    X, y, w = (np.asarray(a, dtype=float) for a in (X, y, w))
+    use = (w > 0) & np.isfinite(y) & np.isfinite(X).all(-1)
+    w = np.where(use, w, 0.0)
+    Xz, yz = np.where(use[..., None], X, 0.0), np.where(use, y, 0.0)
+    A = np.einsum("...ni,...n,...nj->...ij", Xz, w, Xz)
+    b = np.einsum("...ni,...n,...n->...i", Xz, w, yz)
+    p = A.shape[-1]
+    full = np.linalg.matrix_rank(A) == p
+    Ainv = np.linalg.pinv(A)
+    beta = np.where(full[..., None], np.einsum("...ij,...j->...i", Ainv, b), np.nan)
+    r = yz - np.einsum("...ni,...i->...n", Xz, np.nan_to_num(beta))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s2 = (w * r**2).sum(-1) / (use.sum(-1) - p)
+    cov = np.where(full[..., None, None], s2[..., None, None] * Ainv, np.nan)
+    return beta, cov

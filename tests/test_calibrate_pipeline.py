@@ -1,0 +1,157 @@
+"""Pooling, the cuts, bad input and the whole calibration on synthetic runs with planted answers."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+from rheology_fixtures import PLANTED, synthetic_run, synthetic_runs
+
+from granflow.calibrate import (
+    CalibrationSettings,
+    add_cut_masks,
+    apply_cuts,
+    calibrate,
+    comparison_table,
+    pool_planar,
+)
+from granflow.io import write_netcdf
+from granflow.rheology.parameters import PowerSum, from_calibration
+
+#: The chutes get a different mu3 (Section 2.3.4's anomaly): the f3 fit must not see it.
+CHUTE_PARAMS = dataclasses.replace(PLANTED, f3=PowerSum((-0.05, 0.01), (1.0, 0.0)))
+EXACT = CalibrationSettings(p1=PLANTED.p1, p2=PLANTED.p2, n_boot=40)
+
+
+@pytest.fixture(scope="module")
+def runs():
+    runs = synthetic_runs()
+    for name, ds in runs.items():
+        if "chute" in name:
+            runs[name] = synthetic_run(ds.attrs["scene"], (float(np.log10(ds.I[0])),
+                                       float(np.log10(ds.I[-1]))), float(ds.Theta[0] / ds.I[0]**0.8),
+                                       CHUTE_PARAMS)
+    return runs
+
+
+@pytest.fixture(scope="module")
+def cal(runs):
+    return calibrate(pool_planar(runs), EXACT)
+
+
+def test_pool_stacks_runs_with_geometry_and_run(runs):
+    pooled = pool_planar(runs)
+    assert pooled.sizes["point"] == sum(ds.sizes["z"] for ds in runs.values())
+    assert set(pooled["geometry"].values) == {ds.attrs["scene"] for ds in runs.values()}
+    first = next(iter(runs))
+    sel = pooled.isel(point=np.flatnonzero(pooled["run"].values == first))
+    np.testing.assert_array_equal(sel["z"], runs[first]["z"])
+    np.testing.assert_array_equal(sel["sigma_xz"], runs[first]["sigma_xz"])
+
+
+def test_pool_rejects_unusable_runs():
+    ds = synthetic_run("simple_shear", (-3, -1), 1.0, n_z=10)
+    with pytest.raises(ValueError, match="run 'a': geometry 'couette'"):
+        pool_planar({"a": ds.assign_attrs(scene="couette")})
+    with pytest.raises(ValueError, match="run 'b' has neither `valid`"):
+        pool_planar({"b": ds.drop_vars(["valid", "mask_wall"])})
+    with pytest.raises(ValueError, match=r"run 'c': \['sigma_xx'"):
+        pool_planar({"c": ds.assign(sigma_xx=ds["sigma_xx"].expand_dims(frame=2))})
+    with pytest.raises(ValueError, match=r"run 'd' lacks the fields \['Theta_yy'\]"):
+        pool_planar({"d": ds.drop_vars("Theta_yy")})
+
+
+def test_section_cuts_remove_exactly_the_planted_points():
+    ds = synthetic_run("shear_gravity", (-4, -1), 1.0, n_z=40)
+    ds["gdot"] = ds["gdot"].copy(data=np.where(np.arange(40) % 7 == 0, 0.5, 2.0))
+    out = add_cut_masks(ds, averaging_time=1.0, z_bottom=0.0, z_top=20.5)
+    z = ds["z"].values
+    want_wall = (z >= 3.0) & (z <= 17.5)
+    np.testing.assert_array_equal(out["mask_wall"], want_wall)
+    np.testing.assert_array_equal(out["mask_shear"], np.arange(40) % 7 != 0)
+    np.testing.assert_array_equal(out["valid"], want_wall & (np.arange(40) % 7 != 0))
+
+
+def test_apply_cuts_removes_exactly_invalid_and_broken_points():
+    ds = synthetic_run("concave", (-3, -1), 1.0, n_z=20)
+    ds["I"][5] = np.nan
+    ds["Theta"][6] = 0.0
+    ds["sigma_yy"][7] = np.inf
+    ds["P"][0] = -1.0  # below the wall cut: not valid, so not an error
+    kept = apply_cuts(pool_planar({"r": ds}))
+    want = np.flatnonzero(ds["valid"].values & ~np.isin(np.arange(20), [5, 6, 7]))
+    np.testing.assert_array_equal(kept["z"], ds["z"].values[want])
+
+
+def test_negative_pressure_names_the_run():
+    ds = synthetic_run("concave", (-3, -1), 1.0, n_z=20)
+    ds["P"][10] = -0.3
+    with pytest.raises(ValueError, match=r"non-positive pressure P at 1 valid points, in runs "
+                                         r"\['bad_run'\] \(first at z = 5\.5\)"):
+        apply_cuts(pool_planar({"good": synthetic_run("concave", (-3, -1), 1.0), "bad_run": ds}))
+
+
+def test_no_point_passing_the_cuts_fails_clearly():
+    ds = synthetic_run("simple_shear", (-3, -1), 1.0, n_z=10)
+    ds["valid"][:] = False
+    with pytest.raises(ValueError, match=r"no point of any run passes the cuts.*'r0': 0"):
+        calibrate(pool_planar({"r0": ds, "r1": ds}))
+
+
+def test_missing_panel_fails_naming_it():
+    runs = {f"r{k}": synthetic_run("simple_shear", (-3.9, -2.5), 1.0 + k) for k in range(3)}
+    with pytest.raises(ValueError, match=r"mu1 panel I\* = 0\.0048 has 0 points"):
+        calibrate(pool_planar(runs), EXACT)
+
+
+def test_calibration_recovers_planted_coefficients(cal, runs):
+    for k, f in ((1, PLANTED.f1), (2, PLANTED.f2), (3, PLANTED.f3)):
+        np.testing.assert_allclose(cal[f"f{k}_coefficient"], f.coefficients, rtol=1e-7, atol=1e-10)
+        np.testing.assert_allclose(cal[f"f{k}_exponent"], f.exponents)
+    assert int(cal["f3_runs"]) == 6  # the four chute runs are left out of f3
+    for k, p in ((1, PLANTED.p1), (2, PLANTED.p2)):
+        assert abs(float(cal[f"p{k}_panel"]) - p) < 2e-3  # log f varies inside a +-10 % panel
+        assert abs(float(cal[f"p{k}_global"]) - p) < 2e-3
+    assert from_calibration(cal).f1 == PowerSum(tuple(cal["f1_coefficient"].values.tolist()),
+                                                PLANTED.f1.exponents)
+    # Eq. 20 data: -mu3 + 0.4 (Theta_xx - Theta_yy)^(1/6) is finite wherever dTheta > 0
+    assert np.isfinite(cal["f3A_coefficient"]).all()
+    assert json.loads(cal.attrs["runs_used"]) == sorted(runs)
+
+
+def test_binned_data_count_every_point_once(cal):
+    counts = cal["mu1_count"]
+    assert int(counts.sel(geometry="all").sum()) == cal.attrs["points_used"]
+    assert int(counts.drop_sel(geometry="all").sum()) == cal.attrs["points_used"]
+    assert int(cal["run_points_used"].sum()) == cal.attrs["points_used"]
+    for name in ("mu2_scaled", "Theta_xx_minus_yy", "N1_minus_N2_corrected", "ratio_N1_plus_N2_over_P"):
+        assert cal[name].attrs["units"] == "1" and cal[name].attrs["long_name"]
+    # noise-free planted data: the binned mu2 Theta^p2 lies on f2 at the bin centres (+- bin width)
+    all_ = cal.sel(geometry="all")
+    good = all_["mu2_scaled_count"] > 0
+    np.testing.assert_allclose(all_["mu2_scaled"].where(good, drop=True),
+                               PLANTED.f2(all_["I_bin"].where(good, drop=True)), rtol=0.15)
+
+
+def test_noisy_calibration_has_bootstrap_errors_that_cover_the_truth():
+    runs = synthetic_runs(copies=3, noise=0.01, seed=3)
+    cal = calibrate(pool_planar(runs), dataclasses.replace(EXACT, n_boot=100))
+    se = cal["f1_coefficient_se"].values
+    assert np.all(se > 0)
+    I = np.array([1e-3, 1e-2, 1e-1])
+    ours = (I[None, :] ** cal["f1_exponent"].values[:, None]).T @ cal["f1_coefficient"].values
+    np.testing.assert_allclose(ours, PLANTED.f1(I), rtol=0.05)
+    assert abs(float(cal["p2_panel"]) - PLANTED.p2) < 4 * float(cal["p2_panel_se"]) + 2e-3
+
+
+def test_calibration_round_trips_through_netcdf_and_tables(cal, tmp_path):
+    path = write_netcdf(cal, tmp_path / "calibration.nc")
+    with xr.open_dataset(path) as back:
+        params = from_calibration(back)
+        assert params.name == EXACT.name
+        np.testing.assert_allclose(params.f2.coefficients, PLANTED.f2.coefficients, rtol=1e-7)
+        table = comparison_table(back)
+    assert f"| p2, panel method | {float(cal['p2_panel']):.4g} ± " in table
+    assert "| p2, panel method" in table and "0.154 ± 0.014" in table
+    assert table.count("\n") == 2 + 3 * 2 + (4 + 3) + (3 + 3) + (1 + 3) + 1
