@@ -1,0 +1,169 @@
+"""The labelled layer: hand-placed spheres, dask chunking, the one-pass temperature, laziness,
+files and bad input."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from coarse_fixtures import (STRESS, hand_trajectory, raising_like, synthetic_chute,
+                             synthetic_trajectory)
+from granflow.coarse import LineGrid, PlaneGrid, coarse_grain, coarse_grain_file, open_trajectory
+from granflow.coarse import reference
+
+PLANES = PlaneGrid.spanning(0.0, 10.0, 0.25)
+
+
+def test_hand_placed_spheres_phi_v_and_temperature():
+    # spheres r = 0.5 at z = 2.1 and r = 0.6 at z = 1.8: both cut the plane z = 2
+    traj = hand_trajectory([[1, 1, 2.1], [3, 2, 1.8]], [0.5, 0.6], [[1.0, 0, 0], [-2.0, 0.5, 0]])
+    f = coarse_grain(traj, PLANES, fields="T").sel(z=2.0).isel(frame=0)
+    a = np.pi * np.array([0.25 - 0.01, 0.36 - 0.04])
+    assert f.phi.item() == pytest.approx(a.sum() / 30.0, rel=1e-12)
+    assert f.d_bar.item() == pytest.approx(a @ [1.0, 1.2] / a.sum(), rel=1e-12)
+    vx = (a @ [1.0, -2.0]) / a.sum()
+    assert f.v_x.item() == pytest.approx(vx, rel=1e-12)
+    assert f.T_xx.item() == pytest.approx(a @ (np.array([1.0, -2.0]) - vx) ** 2 / a.sum(), rel=1e-12)
+    # only the r = 0.6 sphere reaches z = 1.25
+    g = coarse_grain(traj, PLANES, fields="T").sel(z=1.25).isel(frame=0)
+    assert g.v_y.item() == pytest.approx(0.5, rel=1e-12) and g.T_yy.item() == pytest.approx(0, abs=1e-15)
+    empty = coarse_grain(traj, PLANES, fields="v").sel(z=5.0).isel(frame=0)
+    assert empty.phi.item() == 0 and np.isnan(empty.v_x.item())
+
+
+def test_stress_fields_of_one_sphere():
+    sig = [-1.0, -2.0, -3.0, 0.5, 0.25, -0.125]
+    traj = hand_trajectory([[1, 1, 2.0]], [0.5], [[0.3, 0, 0]], stress=[sig])
+    f = coarse_grain(traj, PLANES, fields="sigma").sel(z=2.0).isel(frame=0)
+    area = np.pi * 0.25
+    for c, s in zip(STRESS, sig):
+        assert f[f"sigma_c_{c}"].item() == pytest.approx(area * s / 30.0, rel=1e-12)
+        assert f[f"sigma_k_{c}"].item() == pytest.approx(0.0, abs=1e-15)  # one particle: T = 0
+        assert f[f"sigma_{c}"].item() == pytest.approx(area * s / 30.0, rel=1e-12)
+
+
+def test_temperature_equals_two_pass_computation(rng):
+    traj = synthetic_trajectory(n_particles=500, n_frames=1, seed=7, stress=False)
+    f = coarse_grain(traj, PLANES, fields="T").isel(frame=0)
+    z = traj.z.values[0].astype(float)
+    r = traj.radius.values.astype(float)
+    v = np.stack([traj[f"v{a}"].values[0].astype(float) for a in "xyz"])
+    p, k, w = reference.plane_triples(z, r, PLANES.z0, PLANES.dz, PLANES.nz)
+    wsum = np.bincount(k, w, PLANES.nz)
+    with np.errstate(invalid="ignore"):
+        mean = np.stack([np.bincount(k, w * v[a][p], PLANES.nz) / wsum for a in range(3)])
+        for name, (a, b) in {"xx": (0, 0), "xz": (0, 2), "yy": (1, 1), "yz": (1, 2)}.items():
+            dva, dvb = v[a][p] - mean[a][k], v[b][p] - mean[b][k]
+            two_pass = np.bincount(k, w * dva * dvb, PLANES.nz) / wsum
+            np.testing.assert_allclose(f[f"T_{name}"].values, two_pass, rtol=1e-9, atol=1e-13)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(chunks=st.lists(st.integers(1, 4), min_size=1, max_size=7), chute=st.booleans())
+def test_dask_equals_numpy_for_any_chunking(chunks, chute):
+    traj = (synthetic_chute(n_particles=200, n_frames=7) if chute
+            else synthetic_trajectory(n_particles=150, n_frames=7))
+    grid = LineGrid(ny=25, nz=25, y0=-3.0) if chute else PLANES
+    sizes = []
+    for c in chunks:
+        if sum(sizes) < 7:
+            sizes.append(min(c, 7 - sum(sizes)))
+    if sum(sizes) < 7:
+        sizes.append(7 - sum(sizes))
+    eager = coarse_grain(traj, grid)
+    lazy = coarse_grain(traj.chunk(frame=tuple(sizes)), grid)
+    assert lazy.phi.chunks is not None
+    xr.testing.assert_identical(eager, lazy.compute())
+
+
+def test_phi_and_v_never_touch_stress():
+    traj = synthetic_trajectory(n_particles=100, n_frames=3)
+    for c in STRESS:
+        traj[f"stress_{c}"] = raising_like(traj[f"stress_{c}"])
+    out = coarse_grain(traj, PLANES, fields="phi,v")
+    assert "sigma_xx" not in out and np.isfinite(out.phi.values).all()
+    with pytest.raises(AssertionError, match="must not be read"):
+        coarse_grain(traj, PLANES, fields="sigma").compute()
+
+
+@pytest.fixture
+def trajectory_file(tmp_path):
+    path = tmp_path / "traj.nc"
+    synthetic_trajectory(n_particles=200, n_frames=12, seed=5).to_netcdf(path)
+    return path
+
+
+def test_open_trajectory_drops_unneeded_variables(trajectory_file):
+    with open_trajectory(trajectory_file, fields="phi,v", grid=PLANES) as traj:
+        assert not any(n.startswith("stress_") for n in traj.variables)
+        assert "x" not in traj and traj.vx.chunks is not None
+
+
+def test_coarse_grain_file_output_metadata(trajectory_file, tmp_path):
+    out = coarse_grain_file(trajectory_file, tmp_path / "fields.nc", n_blocks=4)
+    with xr.open_dataset(out, decode_cf=False) as raw:
+        assert "time" not in raw.variables
+        for name, var in raw.variables.items():
+            assert "long_name" in var.attrs and var.attrs["units"] == "1", name
+            assert var.attrs["units"] != "d"
+        for name in ("z",):
+            assert "_FillValue" not in raw[name].attrs
+        params = json.loads(raw.attrs["coarse_graining"])
+        assert params["grid"]["kind"] == "planes" and raw.attrs["scene"] == "simple_shear"
+        assert "synthetic" in raw.attrs["history"] and raw.attrs["Conventions"] == "CF-1.10"
+    with xr.open_dataset(out) as ds:
+        for name in ("phi", "v_x", "T_xx", "sigma_xz", "P", "T", "Theta", "L_xz", "gdot", "I",
+                     "phi_se", "I_se", "mask_shear", "mask_wall", "valid"):
+            assert name in ds, name
+        assert ds.valid.dtype == bool and ds.phi.dims == ("z",)
+        # the wall cut keeps 3 d from each wall surface
+        bottom, top = float(ds.wall_surface_bottom), float(ds.wall_surface_top)
+        kept = ds.z.values[~ds.mask_wall.values]
+        assert kept.min() >= bottom + 3 and kept.max() <= top - 3
+
+
+def test_mirror_symmetrises_with_sign_flips(tmp_path):
+    traj = synthetic_chute(n_particles=800, n_frames=4)
+    path = tmp_path / "chute.nc"
+    traj.to_netcdf(path)
+    grid = LineGrid(y0=-4.0, ny=33, z0=3.0, nz=33)
+    out = coarse_grain_file(path, tmp_path / "f.nc", grid=grid, mirror=True, n_blocks=2)
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["mirror_y"] == 1
+        flip = ds.isel(y=slice(None, None, -1)).assign_coords(y=ds.y)
+        for name, sign in (("v_y", -1), ("T_xy", -1), ("sigma_yz", -1), ("sigma_c_xy", -1),
+                           ("v_x", 1), ("T_yy", 1), ("phi", 1), ("sigma_xz", 1)):
+            xr.testing.assert_allclose(ds[name], sign * flip[name])
+
+
+@pytest.mark.parametrize("case, match", [
+    ("missing", "missing variable.*vx"),
+    ("dims", "variable z has dims"),
+    ("grid", "no point inside the box"),
+    ("nan", "z is not finite at frame 3, particle 18"),
+])
+def test_bad_input_is_refused_and_nothing_written(tmp_path, case, match):
+    traj = synthetic_trajectory(n_particles=50, n_frames=5)
+    grid = PLANES
+    if case == "missing":
+        traj = traj.drop_vars("vx")
+    elif case == "dims":
+        traj["z"] = traj.z.T
+    elif case == "grid":
+        grid = PlaneGrid.spanning(50.0, 60.0)
+    elif case == "nan":
+        traj["z"][3, 17] = np.nan
+    path, out = tmp_path / "bad.nc", tmp_path / "out" / "fields.nc"
+    traj.to_netcdf(path)
+    with pytest.raises(ValueError, match=match):
+        coarse_grain_file(path, out, grid=grid, frames_per_chunk=2)
+    assert not out.exists()
+    assert not out.parent.exists() or not any(out.parent.iterdir())
+
+
+def test_unknown_field_is_refused():
+    with pytest.raises(ValueError, match="unknown field"):
+        coarse_grain(synthetic_trajectory(n_frames=1), PLANES, fields="phi,rho")
