@@ -1,0 +1,73 @@
+"""The discrete problem: grid, DEM inputs sampled where the equations need them, law, gravity."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from granflow.solver.grid import Grid
+
+
+@dataclass(frozen=True)
+class Staggered:
+    """A scalar input at cell centres ``c`` (ny, nz), y-faces ``fy`` (ny+1, nz), z-faces ``fz``."""
+
+    c: np.ndarray
+    fy: np.ndarray
+    fz: np.ndarray
+
+    @classmethod
+    def sample(cls, grid: Grid, fn) -> "Staggered":
+        """Evaluate ``fn(Y, Z)`` at the three positions of ``grid``."""
+        return cls(*(np.asarray(fn(*grid.points(w)), dtype=float) * np.ones(grid.points(w)[0].shape)
+                     for w in ("c", "fy", "fz")))
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything the residual needs.
+
+    Parameters
+    ----------
+    grid : Grid
+    rho : Staggered
+        Density ``rho_s phi`` from DEM (Eq. 21).
+    theta : Staggered
+        Dimensionless temperature Theta from DEM.
+    traction : ndarray, shape (3, ny)
+        ``sigma . z_hat`` at the top face centres (x, y, z components).
+    gravity : ndarray, shape (3,)
+        ``G (sin theta, 0, -cos theta)``.
+    law : GranularLaw or ConstantLaw
+    gdot_reg : float
+        Shear-rate regularisation ``gdot = sqrt(2 D':D' + gdot_reg^2)``.
+    stabilisation : float
+        Time scale ``delta`` of the Rhie-Chow pressure term in the mass flux (units sqrt(d/G)).
+    source : ndarray, shape (4, ny, nz), optional
+        Body sources added to the three momentum equations and to the mass balance (manufactured
+        solutions only).
+    """
+
+    grid: Grid
+    rho: Staggered
+    theta: Staggered
+    traction: np.ndarray
+    gravity: np.ndarray
+    law: object
+    gdot_reg: float = 1e-3
+    stabilisation: float = 1e-2
+    source: np.ndarray | None = field(default=None)
+
+    def with_reg(self, gdot_reg: float) -> "Problem":
+        return replace(self, gdot_reg=float(gdot_reg))
+
+    def describe(self) -> dict:
+        return {"grid": self.grid.as_dict(), "law": self.law.describe(), "gdot_reg": self.gdot_reg,
+                "stabilisation": self.stabilisation, "gravity": [float(g) for g in self.gravity]}
+
+
+def gravity(angle_tan: float, G: float = 1.0) -> np.ndarray:
+    """``G (sin theta x_hat - cos theta z_hat)`` for ``tan theta = angle_tan``."""
+    c = 1.0 / np.hypot(1.0, angle_tan)
+    return np.array([G * angle_tan * c, 0.0, -G * c])

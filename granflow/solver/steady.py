@@ -1,0 +1,128 @@
+"""Direct steady solver: damped Newton with sparse LU, continuation in the gdot regularisation.
+
+The steady equations of :mod:`.equations` (Eq. 21 without the time derivative, and
+div(rho v) = 0) are solved for ``(v, P)`` together.  Each Newton step assembles the exact sparse
+Jacobian by coloured differences (:mod:`.jacobian`, 100 residual evaluations on any grid) and
+solves it with SuperLU; a backtracking line search on the scaled residual norm globalises it.
+Because the effective viscosity ``mu1 P / gdot`` is unbounded as ``gdot -> 0``, the solve starts
+at a large regularisation and lowers it geometrically to the requested one, each level starting
+from the previous solution; a level that fails is bisected (in log gdot_reg) before giving up.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from granflow.solver.diagnostics import History, SolverDivergence, worst
+from granflow.solver.equations import residual, residual_scales
+from granflow.solver.jacobian import ColouredJacobian
+from granflow.solver.problem import Problem
+
+
+def continuation_levels(target: float, start: float, factor: float = 10.0) -> list[float]:
+    """Regularisations from ``start`` down to ``target`` (geometric, ratio ``factor``)."""
+    if target <= 0.0 or target >= start:
+        return [float(target)]
+    n = int(np.ceil(np.log(start / target) / np.log(factor) - 1e-9))
+    return [float(v) for v in np.geomspace(start, target, n + 1)]
+
+
+def newton(prob: Problem, u0: np.ndarray, tol: float = 1e-9, max_iter: int = 40,
+           history: History | None = None, jac: ColouredJacobian | None = None) -> np.ndarray:
+    """Damped Newton iteration on one problem (fixed regularisation).
+
+    Converged when ``max |R| / scale < tol`` in every row (scales of
+    :func:`.equations.residual_scales`).  Raises :class:`SolverDivergence` otherwise.
+    """
+    g = prob.grid
+    scale = residual_scales(prob)[:, None, None]
+    jac = jac or ColouredJacobian(4, 4, g.ny, g.nz)
+    history = history if history is not None else History()
+    fun = lambda x: residual(x, prob)  # noqa: E731
+    u = u0.copy()
+    r = fun(u)
+    norm = _norm(r, scale)
+    for it in range(max_iter + 1):
+        rinf = np.max(np.abs(r / scale)) if np.all(np.isfinite(r)) else np.inf
+        history.add(gdot_reg=prob.gdot_reg, iteration=it, residual_max=rinf, residual_l2=norm)
+        if rinf < tol:
+            return u
+        if it == max_iter or not np.isfinite(rinf):
+            break
+        J = jac(fun, u, r)
+        try:
+            du = spla.splu(J).solve(-r.ravel()).reshape(u.shape)
+        except RuntimeError as exc:  # singular factor
+            raise SolverDivergence(f"singular Newton matrix at gdot_reg={prob.gdot_reg:g}, "
+                                   f"iteration {it}: {exc}",
+                                   {"iteration": it, "gdot_reg": prob.gdot_reg, **worst(r / scale, g)})
+        lam = 1.0
+        while lam > 1e-4:
+            un = u + lam * du
+            rn = fun(un)
+            nn = _norm(rn, scale)
+            if np.isfinite(nn) and nn < (1.0 - 1e-4 * lam) * norm:
+                break
+            lam *= 0.5
+        else:
+            break
+        u, r, norm = un, rn, nn
+    info = {"iteration": it, "gdot_reg": prob.gdot_reg, **worst(r / scale, g)}
+    raise SolverDivergence(
+        f"Newton stopped at gdot_reg={prob.gdot_reg:g}, iteration {it}: worst residual "
+        f"{info['residual']} = {info['value']:.3g} (scaled) at y={info['y']:.3g}, z={info['z']:.3g}",
+        info)
+
+
+def _norm(r, scale):
+    return float(np.sqrt(np.mean((r / scale) ** 2)))
+
+
+def solve_steady(prob: Problem, u0: np.ndarray, reg_start: float = 0.1, factor: float = 10.0,
+                 tol: float = 1e-9, max_iter: int = 40, max_bisections: int = 4):
+    """Steady solution at ``prob.gdot_reg`` by continuation from ``reg_start``.
+
+    Parameters
+    ----------
+    prob : Problem
+    u0 : ndarray, shape (4, ny, nz)
+        Initial guess ``(v_x, v_y, v_z, P)``.
+    reg_start : float
+        First regularisation of the continuation (not above the target's order of magnitude: the
+        target is always the last level).
+    tol : float
+        Scaled residual tolerance of every level.
+
+    Returns
+    -------
+    u : ndarray
+    info : dict
+        ``history`` (:class:`History`), ``iterations`` (Newton steps in all), ``levels``,
+        ``wall_time`` (s), ``converged``.
+    """
+    t0 = time.perf_counter()
+    g = prob.grid
+    jac = ColouredJacobian(4, 4, g.ny, g.nz)
+    history = History()
+    levels = continuation_levels(prob.gdot_reg, reg_start, factor)
+    done = []
+    u = u0.copy()
+    pending = list(levels)
+    bisections = 0
+    while pending:
+        reg = pending[0]
+        try:
+            u = newton(prob.with_reg(reg), u, tol, max_iter, history, jac)
+            done.append(pending.pop(0))
+        except SolverDivergence:
+            if not done or bisections >= max_bisections:
+                raise
+            bisections += 1
+            pending.insert(0, float(np.sqrt(done[-1] * reg)))
+    iters = int(np.sum(np.diff(history.column("iteration")) > 0))
+    return u, {"history": history, "iterations": iters, "levels": done,
+               "wall_time": time.perf_counter() - t0, "converged": True,
+               "criterion": f"max scaled steady residual < {tol:g} at every level"}
