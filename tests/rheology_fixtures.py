@@ -37,8 +37,9 @@ def synthetic_run(geometry: str, log_I: tuple, theta_scale: float, params=PLANTE
     """A synthetic planar run (docs/DATA_MODEL.md section 2) built from ``params`` with Eq. 5.
 
     ``I`` is log-spaced over ``log_I`` along z; ``Theta = theta_scale I^0.8`` (the near-linear rise of
-    Theta with I); relative Gaussian noise of size ``noise`` is added to the stresses.  Cut masks:
-    the lowest and highest three points are near a wall, all points pass the shear cut.
+    Theta with I); relative Gaussian noise of size ``noise`` is added to the stresses.  Cut masks as
+    :func:`granflow.coarse.time_average` writes them (``mask_*`` true = cut, ``valid`` true = keep):
+    the lowest and highest three points are near a wall, no point fails the shear cut.
     """
     z = np.linspace(0.5, 0.5 * n_z, n_z)
     I = np.logspace(*log_I, n_z)
@@ -56,14 +57,14 @@ def synthetic_run(geometry: str, log_I: tuple, theta_scale: float, params=PLANTE
     comp = {c: sigma[:, "xyz".index(c[0]), "xyz".index(c[1])] for c in
             ("xx", "yy", "zz", "xy", "xz", "yz")}
     dtheta = 0.5 * theta  # Theta_xx - Theta_yy
-    wall = np.zeros(n_z, bool)
-    wall[3:-3] = True
+    near_wall = np.ones(n_z, bool)
+    near_wall[3:-3] = False
     data = {f"sigma_{c}": ("z", v) for c, v in comp.items()}
     data.update(
         P=("z", P_meas), I=("z", I), Theta=("z", theta), gdot=("z", gdot), L_xz=("z", gdot),
         d_bar=("z", np.ones(n_z)), Theta_xx=("z", theta + dtheta / 2),
         Theta_yy=("z", theta - dtheta / 2), Theta_zz=("z", theta + 0.1 * theta),
-        mask_shear=("z", np.ones(n_z, bool)), mask_wall=("z", wall), valid=("z", wall.copy()),
+        mask_shear=("z", np.zeros(n_z, bool)), mask_wall=("z", near_wall), valid=("z", ~near_wall),
     )
     return xr.Dataset(data, coords={"z": z}, attrs={"scene": geometry})
 

@@ -10,7 +10,6 @@ from rheology_fixtures import PLANTED, synthetic_run, synthetic_runs
 
 from granflow.calibrate import (
     CalibrationSettings,
-    add_cut_masks,
     apply_cuts,
     calibrate,
     comparison_table,
@@ -54,23 +53,12 @@ def test_pool_rejects_unusable_runs():
     ds = synthetic_run("simple_shear", (-3, -1), 1.0, n_z=10)
     with pytest.raises(ValueError, match="run 'a': geometry 'couette'"):
         pool_planar({"a": ds.assign_attrs(scene="couette")})
-    with pytest.raises(ValueError, match="run 'b' has neither `valid`"):
-        pool_planar({"b": ds.drop_vars(["valid", "mask_wall"])})
+    with pytest.raises(ValueError, match="run 'b' has no `valid` mask"):
+        pool_planar({"b": ds.drop_vars("valid")})
     with pytest.raises(ValueError, match=r"run 'c': \['sigma_xx'"):
         pool_planar({"c": ds.assign(sigma_xx=ds["sigma_xx"].expand_dims(frame=2))})
     with pytest.raises(ValueError, match=r"run 'd' lacks the fields \['Theta_yy'\]"):
         pool_planar({"d": ds.drop_vars("Theta_yy")})
-
-
-def test_section_cuts_remove_exactly_the_planted_points():
-    ds = synthetic_run("shear_gravity", (-4, -1), 1.0, n_z=40)
-    ds["gdot"] = ds["gdot"].copy(data=np.where(np.arange(40) % 7 == 0, 0.5, 2.0))
-    out = add_cut_masks(ds, averaging_time=1.0, z_bottom=0.0, z_top=20.5)
-    z = ds["z"].values
-    want_wall = (z >= 3.0) & (z <= 17.5)
-    np.testing.assert_array_equal(out["mask_wall"], want_wall)
-    np.testing.assert_array_equal(out["mask_shear"], np.arange(40) % 7 != 0)
-    np.testing.assert_array_equal(out["valid"], want_wall & (np.arange(40) % 7 != 0))
 
 
 def test_apply_cuts_removes_exactly_invalid_and_broken_points():
@@ -121,16 +109,17 @@ def test_calibration_recovers_planted_coefficients(cal, runs):
 
 
 def test_binned_data_count_every_point_once(cal):
-    counts = cal["mu1_count"]
+    counts = cal["binned_mu1_count"]
     assert int(counts.sel(geometry="all").sum()) == cal.attrs["points_used"]
     assert int(counts.drop_sel(geometry="all").sum()) == cal.attrs["points_used"]
     assert int(cal["run_points_used"].sum()) == cal.attrs["points_used"]
-    for name in ("mu2_scaled", "Theta_xx_minus_yy", "N1_minus_N2_corrected", "ratio_N1_plus_N2_over_P"):
+    for name in ("binned_mu2_scaled", "binned_Theta_xx_minus_yy", "binned_N1_minus_N2_corrected",
+                 "ratio_binned_N1_plus_N2_over_P"):
         assert cal[name].attrs["units"] == "1" and cal[name].attrs["long_name"]
     # noise-free planted data: the binned mu2 Theta^p2 lies on f2 at the bin centres (+- bin width)
     all_ = cal.sel(geometry="all")
-    good = all_["mu2_scaled_count"] > 0
-    np.testing.assert_allclose(all_["mu2_scaled"].where(good, drop=True),
+    good = all_["binned_mu2_scaled_count"] > 0
+    np.testing.assert_allclose(all_["binned_mu2_scaled"].where(good, drop=True),
                                PLANTED.f2(all_["I_bin"].where(good, drop=True)), rtol=0.15)
 
 

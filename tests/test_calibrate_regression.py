@@ -57,7 +57,7 @@ def test_panel_exponent_on_labelled_points(rng):
                       "mu1": ("point", 0.5 * I**0.3 * theta**-0.17)})
     out = panel_exponent(pts, "mu1")
     np.testing.assert_allclose(out["p"], 0.17, atol=0.01)  # I varies +-10 % inside a panel
-    assert int(out["count"].sum()) == n and out["p"].attrs["units"] == "1"
+    assert int(out["p_count"].sum()) == n and out["p"].attrs["units"] == "1"
 
 
 def test_weighted_lstsq_matches_ordinary_least_squares(rng):
@@ -94,4 +94,4 @@ def test_global_exponent_recovers_planted(rng):
     pts = xr.Dataset({"I": ("point", I), "Theta": ("point", theta), "mu2": ("point", mu)})
     out = global_exponent(pts, "mu2", degree=4)
     assert abs(float(out["p"]) - 0.15) < 4 * float(out["p_se"]) + 2e-3
-    assert int(out["n_points"]) == n
+    assert int(out["p_n_points"]) == n

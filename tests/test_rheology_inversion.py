@@ -125,3 +125,16 @@ def test_parameter_functions_from_calibration_dataset():
     assert params == PLANTED
     I, Th = np.array([1e-3, 0.1]), np.array([1e-3, 0.05])
     np.testing.assert_allclose(np.stack(params.mu(I, Th)), np.stack(PLANTED.mu(I, Th)))
+
+
+def test_projection_is_frame_independent(rng, mus):
+    """The coefficients are scalars: rotating stress and velocity gradient together leaves them."""
+    mu1, mu2, mu3, P = mus
+    L = rng.standard_normal((len(P), 3, 3))
+    s = second_order_stress(L, P, mu1, mu2, mu3)
+    Q = np.linalg.qr(rng.standard_normal((len(P), 3, 3)))[0]  # rotations and reflections
+    Qt = np.swapaxes(Q, 1, 2)
+    got = project_stress(Q @ s @ Qt, Q @ L @ Qt)
+    ref = project_stress(s, L)
+    for g, r in zip(got, ref):
+        np.testing.assert_allclose(g, r, rtol=1e-8, atol=1e-10)

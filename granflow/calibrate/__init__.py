@@ -7,7 +7,7 @@ Figures 3-9; :func:`comparison_table` sets the result beside the paper's values.
 """
 
 from granflow.calibrate.compare import comparison_table
-from granflow.calibrate.cuts import add_cut_masks, apply_cuts, section_masks
+from granflow.calibrate.cuts import apply_cuts
 from granflow.calibrate.exponents import PANEL_I_STAR, global_exponent, panel_exponent
 from granflow.calibrate.master import binned, fit_master_curve, power_sum_fit
 from granflow.calibrate.pipeline import CalibrationSettings, calibrate
@@ -15,8 +15,7 @@ from granflow.calibrate.pool import CHUTES, GEOMETRIES, pool_planar
 from granflow.calibrate.regression import panel_regression, weighted_lstsq
 
 __all__ = [
-    "CHUTES", "GEOMETRIES", "PANEL_I_STAR", "CalibrationSettings", "add_cut_masks", "apply_cuts",
-    "binned", "calibrate", "comparison_table", "fit_master_curve", "global_exponent",
-    "panel_exponent", "panel_regression", "pool_planar", "power_sum_fit", "section_masks",
-    "weighted_lstsq",
+    "CHUTES", "GEOMETRIES", "PANEL_I_STAR", "CalibrationSettings", "apply_cuts", "binned",
+    "calibrate", "comparison_table", "fit_master_curve", "global_exponent", "panel_exponent",
+    "panel_regression", "pool_planar", "power_sum_fit", "weighted_lstsq",
 ]

@@ -33,7 +33,8 @@ def _log_positive(mu: xr.DataArray) -> xr.DataArray:
     return np.log(mu.where(mu > 0))
 
 
-def panel_exponent(pts: xr.Dataset, mu: str, I_star=PANEL_I_STAR, width: float = 0.1) -> xr.Dataset:
+def panel_exponent(pts: xr.Dataset, mu: str, I_star=PANEL_I_STAR, width: float = 0.1,
+                   name: str = "p") -> xr.Dataset:
     """Panel estimate of the exponent p of ``mu = f(I) Theta^(-p)``.
 
     Parameters
@@ -44,12 +45,14 @@ def panel_exponent(pts: xr.Dataset, mu: str, I_star=PANEL_I_STAR, width: float =
         ``"mu1"`` or ``"mu2"``.  Points with ``mu <= 0`` have no logarithm and are left out.
     I_star, width : sequence of float, float
         Panel centres and relative half-width (0.1 in the paper).
+    name : str
+        Name of the estimate and prefix of the other variables.
 
     Returns
     -------
     xarray.Dataset
-        ``p``, ``p_se``, ``dof`` and, along ``I_star``, ``intercept`` (``log f(I*)``),
-        ``intercept_se`` and ``count``.
+        ``<name>``, ``<name>_se``, ``<name>_dof`` and, along ``I_star``, ``<name>_intercept``
+        (``log f(I*)``), ``<name>_intercept_se`` and ``<name>_count``.
 
     Raises
     ------
@@ -62,26 +65,27 @@ def panel_exponent(pts: xr.Dataset, mu: str, I_star=PANEL_I_STAR, width: float =
                            names=[f"{mu} panel I* = {s:g}" for s in I_star])
     one = {"units": "1"}
     return xr.Dataset(
-        {"p": ((), -res["slope"], {"long_name": f"Theta exponent of {mu}, panel method", **one}),
-         "p_se": ((), res["slope_se"], {"long_name": f"standard error of p ({mu}, panels)", **one}),
-         "dof": ((), res["dof"], {"long_name": "residual degrees of freedom", **one}),
-         "intercept": ("I_star", res["intercept"],
-                       {"long_name": f"panel intercept log(f(I*)) of log {mu}", **one}),
-         "intercept_se": ("I_star", res["intercept_se"],
-                          {"long_name": "standard error of the panel intercept", **one}),
-         "count": ("I_star", res["count"].astype(int),
-                   {"long_name": "points in the panel", **one})},
+        {name: ((), -res["slope"], {"long_name": f"Theta exponent of {mu}, panel method", **one}),
+         f"{name}_se": ((), res["slope_se"],
+                        {"long_name": f"standard error of the {mu} exponent (panels)", **one}),
+         f"{name}_dof": ((), res["dof"], {"long_name": "residual degrees of freedom", **one}),
+         f"{name}_intercept": ("I_star", res["intercept"],
+                               {"long_name": f"panel intercept log(f(I*)) of log {mu}", **one}),
+         f"{name}_intercept_se": ("I_star", res["intercept_se"],
+                                  {"long_name": "standard error of the panel intercept", **one}),
+         f"{name}_count": ("I_star", res["count"].astype(int),
+                           {"long_name": f"points in the panel ({mu})", **one})},
         coords={"I_star": ("I_star", np.asarray(I_star, dtype=float),
                            {"long_name": "panel centre inertial number", **one})},
-        attrs={"panel_half_width": width},
     )
 
 
-def global_exponent(pts: xr.Dataset, mu: str, degree: int = 3) -> xr.Dataset:
+def global_exponent(pts: xr.Dataset, mu: str, degree: int = 3, name: str = "p") -> xr.Dataset:
     """Global estimate of p: ``log mu = sum_m c_m u^m - p log Theta`` over every point.
 
     ``u`` is ``log I`` centred and scaled to unit standard deviation; ``degree`` is the degree of the
-    polynomial standing in for ``log f(I)``.  Returns ``p``, ``p_se`` and ``n_points``.
+    polynomial standing in for ``log f(I)``.  Returns ``<name>``, ``<name>_se`` and
+    ``<name>_n_points``.
     """
     lnI = np.log(pts["I"].values)
     u = (lnI - lnI.mean()) / lnI.std()
@@ -90,7 +94,9 @@ def global_exponent(pts: xr.Dataset, mu: str, degree: int = 3) -> xr.Dataset:
     beta, cov = weighted_lstsq(X, y, np.ones_like(y))
     one = {"units": "1"}
     return xr.Dataset({
-        "p": ((), -beta[-1], {"long_name": f"Theta exponent of {mu}, global fit", **one}),
-        "p_se": ((), np.sqrt(cov[-1, -1]), {"long_name": f"standard error of p ({mu}, global)", **one}),
-        "n_points": ((), int(np.isfinite(y).sum()), {"long_name": "points in the fit", **one}),
-    }, attrs={"log_f_polynomial_degree": degree})
+        name: ((), -beta[-1], {"long_name": f"Theta exponent of {mu}, global fit", **one}),
+        f"{name}_se": ((), np.sqrt(cov[-1, -1]),
+                       {"long_name": f"standard error of the {mu} exponent (global fit)", **one}),
+        f"{name}_n_points": ((), int(np.isfinite(y).sum()),
+                             {"long_name": f"points in the global fit ({mu})", **one}),
+    })

@@ -96,11 +96,12 @@ def fit_master_curve(pts: xr.Dataset, y: xr.DataArray, exponents, edges, n_boot:
     )
 
 
-def binned(pts: xr.Dataset, variables, by: str, edges, dim: str) -> xr.Dataset:
+def binned(pts: xr.Dataset, variables, by: str, edges, dim: str, prefix: str = "") -> xr.Dataset:
     """Mean, standard error and count of ``variables`` in bins of ``by``, per geometry and for all.
 
     Returns a Dataset with dims ``(geometry, dim)``; ``geometry`` gains the label ``"all"``.  The
-    bin coordinate ``dim`` holds the geometric bin centres; ``<dim>_edges`` the edges.
+    bin coordinate ``dim`` holds the geometric bin centres; ``<dim>_edges`` the edges.  Variables
+    are named ``<prefix><v>``, ``<prefix><v>_se`` and ``<prefix><v>_count``.
     """
     centres = np.sqrt(edges[1:] * edges[:-1])
     sub = pts[list(variables)].assign_coords({by: pts[by]})
@@ -121,4 +122,6 @@ def binned(pts: xr.Dataset, variables, by: str, edges, dim: str) -> xr.Dataset:
         out[f"{v}_se"].attrs = {"long_name": f"standard error of the bin mean of {long}", "units": "1"}
         out[f"{v}_count"].attrs = {"long_name": f"points in the bin ({v})", "units": "1"}
     out[dim].attrs = {"long_name": f"geometric bin centre of {by}", "units": "1"}
+    out["geometry"].attrs = {"long_name": "planar geometry (Figure 2), 'all' for every one"}
+    out = out.rename({v: prefix + v for v in out.data_vars})
     return out.assign_coords({f"{dim}_edges": (f"{dim}_edge", edges, {"units": "1"})})

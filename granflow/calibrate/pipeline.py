@@ -67,7 +67,12 @@ class CalibrationSettings:
 
 def derived_fields(pts: xr.Dataset, s: CalibrationSettings) -> xr.Dataset:
     """Add mu1..3 (Eq. 15), the master-curve data of Eqs. 16-18 and 20, the normal stress
-    differences over P, the stress ratios and the Fig. 9E combination to the points."""
+    differences over P, the stress ratios and the Fig. 9E combination to the points.
+
+    Where ``Theta_xx <= Theta_yy`` the power ``(Theta_xx - Theta_yy)^(1/6)`` of Eq. 20 and Fig. 9E
+    is not real; those points are NaN in ``f3A_data`` and ``N1_minus_N2_corrected`` and drop out
+    of the f3A fit and of those bins.
+    """
     pts = pts.assign(invert_planar(pts).data_vars).assign(normal_stresses(pts).data_vars)
     dtheta = pts["Theta_xx"] - pts["Theta_yy"]
     aniso = dtheta.where(dtheta > 0) ** s.theta_power
@@ -97,10 +102,6 @@ BINNED_VS_I = ("mu1", "mu2", "mu3", "mu1_scaled", "mu2_scaled", "Theta_xx_minus_
 BINNED_VS_RATIO = ("N1_over_P", "N2_over_P", "N1_plus_N2_over_P", "N1_minus_N2_over_P")
 
 
-def _prefixed(ds: xr.Dataset, prefix: str) -> xr.Dataset:
-    return ds.rename({v: f"{prefix}_{v}" for v in ds.data_vars}).drop_attrs(deep=False)
-
-
 def _runs(pooled: xr.Dataset, pts: xr.Dataset) -> xr.Dataset:
     names = np.unique(pooled["run"].values.astype(str))
     total = pooled["valid"].groupby("run").count().reindex(run=names)
@@ -110,7 +111,7 @@ def _runs(pooled: xr.Dataset, pts: xr.Dataset) -> xr.Dataset:
         "run_geometry": geometry.astype(str).assign_attrs(long_name="geometry of the run"),
         "run_points": total.assign_attrs(long_name="profile points of the run", units="1"),
         "run_points_used": used.assign_attrs(long_name="points that passed the cuts", units="1"),
-    }).assign_coords(run=names.astype(object))
+    }).assign_coords(run=("run", names.astype(object), {"long_name": "catalog name of the run"}))
 
 
 def calibrate(pooled: xr.Dataset, settings: CalibrationSettings = CalibrationSettings()) -> xr.Dataset:
@@ -128,8 +129,9 @@ def calibrate(pooled: xr.Dataset, settings: CalibrationSettings = CalibrationSet
         ``p1``, ``p2`` (the exponents f1, f2 were fitted with); panel (``p1_panel``, ``_se``,
         ``_intercept``, ``_count`` along ``I_star``) and global (``p1_global``, ``_se``) estimates;
         coefficients, standard errors and bootstrap replicates of f1, f2, f3 (Eqs. 16-18) and f3A
-        (Eq. 20); binned data against I (``geometry``, ``I_bin``) and against
-        ``|sigma_xz/sigma_zz|`` (``ratio_<name>`` along ``ratio_bin``); and the runs that entered.
+        (Eq. 20); binned data against I (``binned_<name>`` along ``geometry``, ``I_bin``) and
+        against ``|sigma_xz/sigma_zz|`` (``ratio_binned_<name>`` along ``geometry``,
+        ``ratio_bin``); and the runs that entered (``run_*`` along ``run``).
         :func:`granflow.rheology.parameters.from_calibration` turns it into ``ParameterFunctions``.
     """
     s = settings
@@ -139,10 +141,8 @@ def calibrate(pooled: xr.Dataset, settings: CalibrationSettings = CalibrationSet
     parts = [_runs(pooled, pts)]
     for k, p in ((1, s.p1), (2, s.p2)):
         mu = f"mu{k}"
-        parts += [_prefixed(panel_exponent(pts, mu, s.I_star, s.panel_half_width), f"p{k}_panel")
-                  .rename({f"p{k}_panel_p": f"p{k}_panel", f"p{k}_panel_p_se": f"p{k}_panel_se"}),
-                  _prefixed(global_exponent(pts, mu, s.global_degree), f"p{k}_global")
-                  .rename({f"p{k}_global_p": f"p{k}_global", f"p{k}_global_p_se": f"p{k}_global_se"}),
+        parts += [panel_exponent(pts, mu, s.I_star, s.panel_half_width, name=f"p{k}_panel"),
+                  global_exponent(pts, mu, s.global_degree, name=f"p{k}_global"),
                   xr.Dataset({f"p{k}": ((), p, {"long_name": f"Theta exponent used with f{k}",
                                                 "units": "1"})})]
     fits = {"f1": (pts, pts["mu1_scaled"], s.f1_exponents),
@@ -152,10 +152,10 @@ def calibrate(pooled: xr.Dataset, settings: CalibrationSettings = CalibrationSet
     fits["f3A"] = (pts, pts["f3A_data"], s.f3A_exponents)
     for name, (sub, y, exps) in fits.items():
         parts.append(fit_master_curve(sub, y, exps, edges, s.n_boot, rng, name))
-    parts.append(binned(pts, BINNED_VS_I, "I", edges, "I_bin"))
+    parts.append(binned(pts, BINNED_VS_I, "I", edges, "I_bin", "binned_"))
     ratio_edges = log_bins(pts["stress_ratio"].values, s.bins_per_decade)
-    parts.append(_prefixed(binned(pts, BINNED_VS_RATIO, "stress_ratio", ratio_edges, "ratio_bin"),
-                           "ratio"))
+    parts.append(binned(pts, BINNED_VS_RATIO, "stress_ratio", ratio_edges, "ratio_bin",
+                        "ratio_binned_"))
     cal = xr.merge(parts, compat="no_conflicts", join="outer")
     settings_json = json_attr(asdict(s))
     return cal.assign_attrs(

@@ -27,12 +27,10 @@ def _geometry(name: str, ds: xr.Dataset, geometry: Mapping[str, str] | None) -> 
 
 
 def _valid(name: str, ds: xr.Dataset) -> xr.DataArray:
-    if "valid" in ds:
-        return ds["valid"].astype(bool)
-    if "mask_shear" in ds and "mask_wall" in ds:
-        return ds["mask_shear"].astype(bool) & ds["mask_wall"].astype(bool)
-    raise ValueError(f"run {name!r} has neither `valid` nor `mask_shear` and `mask_wall`: "
-                     "apply the cuts of Section 2.2.1 first (granflow.calibrate.add_cut_masks)")
+    if "valid" not in ds:
+        raise ValueError(f"run {name!r} has no `valid` mask: time-average it with "
+                         "granflow.coarse.time_average, which applies the cuts of Section 2.2.1")
+    return ds["valid"].astype(bool)
 
 
 def _points(name: str, ds: xr.Dataset, geometry: Mapping[str, str] | None) -> xr.Dataset:
@@ -59,8 +57,8 @@ def pool_planar(runs: Mapping[str, xr.Dataset],
     ----------
     runs : mapping of str to xarray.Dataset
         Run name (catalog entry) to its time-averaged coarse-grained fields, dims ``(z,)``
-        (docs/DATA_MODEL.md section 2).  Each needs the fields :data:`REQUIRED` and either
-        ``valid`` or both ``mask_shear`` and ``mask_wall`` (True where a point passes).
+        (docs/DATA_MODEL.md section 2).  Each needs the fields :data:`REQUIRED` and ``valid``
+        (True where a point passes the cuts of Section 2.2.1).
     geometry : mapping of str to str, optional
         Geometry of each run; otherwise the run's ``geometry`` or ``scene`` attribute.
 
