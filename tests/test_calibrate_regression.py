@@ -95,3 +95,36 @@ def test_global_exponent_recovers_planted(rng):
     out = global_exponent(pts, "mu2", degree=4)
     assert abs(float(out["p"]) - 0.15) < 4 * float(out["p_se"]) + 2e-3
     assert int(out["p_n_points"]) == n
+
+
+def test_frequency_weights_equal_repeated_points(rng):
+    panel = np.repeat(np.arange(3), 8)
+    x, y = rng.standard_normal(24), rng.standard_normal(24)
+    w = rng.integers(0, 3, 24)
+    w[[0, 1, 2, 8, 9, 10, 16, 17, 18]] = 1
+    got = panel_regression(x, y, panel, 3, weights=w)
+    rep = panel_regression(np.repeat(x, w), np.repeat(y, w), np.repeat(panel, w), 3)
+    for key in ("slope", "slope_se", "intercept", "intercept_se", "count", "dof"):
+        np.testing.assert_allclose(got[key], rep[key], rtol=1e-12)
+    w2 = np.stack([np.ones(24), np.r_[np.ones(16), np.zeros(8)]])
+    res = panel_regression(x, y, panel, 3, weights=w2, strict=False)
+    assert np.isfinite(res["slope"][0]) and np.isnan(res["slope"][1])
+
+
+def test_run_bootstrap_sees_errors_shared_within_a_run(rng):
+    """A random factor per run (as a run-level calibration error would be) makes the points of a
+    run correlated: the OLS error misses it, the bootstrap over runs does not."""
+    n_runs, per_run = 40, 30
+    run = np.repeat(np.arange(n_runs), per_run)
+    I = rng.choice(PANEL_I_STAR, run.size) * rng.uniform(0.92, 1.08, run.size)
+    theta = 10 ** (rng.uniform(-3, -1, n_runs)[run] + rng.normal(0, 0.05, run.size))
+    mu2 = 0.1 * I**0.3 * theta**-0.15 * np.exp(rng.normal(0, 0.1, n_runs)[run]
+                                                + rng.normal(0, 0.01, run.size))
+    pts = xr.Dataset({"I": ("point", I), "Theta": ("point", theta), "mu2": ("point", mu2)},
+                     coords={"run": ("point", [f"r{k:02d}" for k in run])})
+    out = panel_exponent(pts, "mu2", n_boot=200, rng=rng)
+    assert float(out["p_boot_se"]) > 3 * float(out["p_se"])
+    assert int(out["p_boot_n"]) == 200
+    assert abs(float(out["p"]) - 0.15) < 4 * float(out["p_boot_se"])
+    glob = global_exponent(pts, "mu2", degree=2, n_boot=100, rng=rng)
+    assert float(glob["p_boot_se"]) > 3 * float(glob["p_se"])

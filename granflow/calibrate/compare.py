@@ -15,6 +15,13 @@ def _pm(value, se) -> str:
     return f"{value:.4g} ± {se:.2g}" if np.isfinite(se) else f"{value:.4g}"
 
 
+def _exponent(cal: xr.Dataset, name: str) -> str:
+    text = _pm(float(cal[name]), float(cal[f"{name}_se"]))
+    if f"{name}_boot_se" in cal:
+        text += f" (runs: ± {float(cal[f'{name}_boot_se']):.2g})"
+    return text
+
+
 def _curve_rows(cal: xr.Dataset, name: str, paper_f, I_values) -> list[str]:
     coef, se = cal[f"{name}_coefficient"].values, cal[f"{name}_coefficient_se"].values
     exps = cal[f"{name}_exponent"].values
@@ -46,14 +53,14 @@ def comparison_table(cal: xr.Dataset, paper: ParameterFunctions = PAPER,
     Returns
     -------
     str
-        Errors are OLS standard errors for the exponents and bootstrap-over-runs standard deviations
-        for the master curves.
+        Errors are OLS standard errors for the exponents (with the bootstrap-over-runs error in
+        brackets where computed) and bootstrap-over-runs standard deviations for the master
+        curves.
     """
     rows = ["| quantity | granflow | Kim & Kamrin 2023 |", "|---|---|---|"]
     for k, paper_p in ((1, paper.p1), (2, paper.p2)):
         panel_ref = _pm(*PAPER_P2_PANEL) if k == 2 else "not reported"
-        panel = _pm(float(cal[f"p{k}_panel"]), float(cal[f"p{k}_panel_se"]))
-        overall = _pm(float(cal[f"p{k}_global"]), float(cal[f"p{k}_global_se"]))
+        panel, overall = (_exponent(cal, f"p{k}_{method}") for method in ("panel", "global"))
         rows += [f"| p{k}, panel method | {panel} | {panel_ref} |",
                  f"| p{k}, global fit | {overall} | not reported |",
                  f"| p{k} used with f{k} | {float(cal[f'p{k}']):.4g} | {paper_p:.4g} |"]

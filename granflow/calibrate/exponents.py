@@ -6,7 +6,8 @@ Global fit (ours): all points at once, ``log mu = g(log I) - p log Theta`` with 
 low degree standing in for ``log f``; it uses every point rather than the panels' few, at the price
 of a model for f.  Both report ordinary least-squares standard errors, which assume independent
 points: neighbouring points of one profile are correlated, so these errors are lower bounds (the
-paper says as much of its own +- 0.014).
+paper says as much of its own +- 0.014).  With ``n_boot > 0`` both also report ``<name>_boot_se``,
+the spread over a bootstrap over runs, which carries the correlation within a run.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from granflow.calibrate.regression import panel_regression, weighted_lstsq
+from granflow.calibrate.regression import panel_regression, run_multiplicities, weighted_lstsq
 
 #: Panel centres I* of Figure 5C.
 PANEL_I_STAR = (3e-4, 6e-4, 1.2e-3, 2.4e-3, 4.8e-3)
@@ -33,8 +34,25 @@ def _log_positive(mu: xr.DataArray) -> xr.DataArray:
     return np.log(mu.where(mu > 0))
 
 
+def _bootstrap(pts: xr.Dataset, n_boot: int, rng) -> np.ndarray:
+    run_index = np.unique(pts["run"].values.astype(str), return_inverse=True)[1]
+    return run_multiplicities(run_index, n_boot, rng)[1:]
+
+
+def _boot_vars(name: str, mu: str, estimates) -> dict:
+    one = {"units": "1"}
+    return {
+        f"{name}_boot_se": ((), np.nanstd(estimates, ddof=1),
+                            {"long_name": f"bootstrap-over-runs standard error of the {mu} "
+                             "exponent", **one}),
+        f"{name}_boot_n": ((), int(np.isfinite(estimates).sum()),
+                           {"long_name": "bootstrap replicates that determined the exponent",
+                            **one}),
+    }
+
+
 def panel_exponent(pts: xr.Dataset, mu: str, I_star=PANEL_I_STAR, width: float = 0.1,
-                   name: str = "p") -> xr.Dataset:
+                   name: str = "p", n_boot: int = 0, rng=None) -> xr.Dataset:
     """Panel estimate of the exponent p of ``mu = f(I) Theta^(-p)``.
 
     Parameters
@@ -47,6 +65,9 @@ def panel_exponent(pts: xr.Dataset, mu: str, I_star=PANEL_I_STAR, width: float =
         Panel centres and relative half-width (0.1 in the paper).
     name : str
         Name of the estimate and prefix of the other variables.
+    n_boot, rng : int, numpy.random.Generator
+        Bootstrap replicates over runs (``pts`` then needs ``run``); replicates that leave a
+        panel with fewer than three points are dropped.
 
     Returns
     -------
@@ -60,10 +81,12 @@ def panel_exponent(pts: xr.Dataset, mu: str, I_star=PANEL_I_STAR, width: float =
         If a panel holds fewer than three usable points (naming its I*).
     """
     panel = panel_index(pts["I"], I_star, width)
-    res = panel_regression(np.log(pts["Theta"]).values, _log_positive(pts[mu]).values,
-                           panel.values, len(I_star),
+    x, y = np.log(pts["Theta"]).values, _log_positive(pts[mu]).values
+    res = panel_regression(x, y, panel.values, len(I_star),
                            names=[f"{mu} panel I* = {s:g}" for s in I_star])
     one = {"units": "1"}
+    boot = {} if not n_boot else _boot_vars(name, mu, -panel_regression(
+        x, y, panel.values, len(I_star), weights=_bootstrap(pts, n_boot, rng), strict=False)["slope"])
     return xr.Dataset(
         {name: ((), -res["slope"], {"long_name": f"Theta exponent of {mu}, panel method", **one}),
          f"{name}_se": ((), res["slope_se"],
@@ -74,18 +97,19 @@ def panel_exponent(pts: xr.Dataset, mu: str, I_star=PANEL_I_STAR, width: float =
          f"{name}_intercept_se": ("I_star", res["intercept_se"],
                                   {"long_name": "standard error of the panel intercept", **one}),
          f"{name}_count": ("I_star", res["count"].astype(int),
-                           {"long_name": f"points in the panel ({mu})", **one})},
+                           {"long_name": f"points in the panel ({mu})", **one}), **boot},
         coords={"I_star": ("I_star", np.asarray(I_star, dtype=float),
                            {"long_name": "panel centre inertial number", **one})},
     )
 
 
-def global_exponent(pts: xr.Dataset, mu: str, degree: int = 3, name: str = "p") -> xr.Dataset:
+def global_exponent(pts: xr.Dataset, mu: str, degree: int = 3, name: str = "p",
+                    n_boot: int = 0, rng=None) -> xr.Dataset:
     """Global estimate of p: ``log mu = sum_m c_m u^m - p log Theta`` over every point.
 
     ``u`` is ``log I`` centred and scaled to unit standard deviation; ``degree`` is the degree of the
     polynomial standing in for ``log f(I)``.  Returns ``<name>``, ``<name>_se`` and
-    ``<name>_n_points``.
+    ``<name>_n_points``, and with ``n_boot`` replicates over runs ``<name>_boot_se``.
     """
     lnI = np.log(pts["I"].values)
     u = (lnI - lnI.mean()) / lnI.std()
@@ -93,10 +117,13 @@ def global_exponent(pts: xr.Dataset, mu: str, degree: int = 3, name: str = "p") 
     y = _log_positive(pts[mu]).values
     beta, cov = weighted_lstsq(X, y, np.ones_like(y))
     one = {"units": "1"}
+    boot = {} if not n_boot else _boot_vars(
+        name, mu, -weighted_lstsq(X, y, _bootstrap(pts, n_boot, rng))[0][:, -1])
     return xr.Dataset({
         name: ((), -beta[-1], {"long_name": f"Theta exponent of {mu}, global fit", **one}),
         f"{name}_se": ((), np.sqrt(cov[-1, -1]),
                        {"long_name": f"standard error of the {mu} exponent (global fit)", **one}),
         f"{name}_n_points": ((), int(np.isfinite(y).sum()),
                              {"long_name": f"points in the global fit ({mu})", **one}),
+        **boot,
     })

@@ -127,7 +127,8 @@ def calibrate(pooled: xr.Dataset, settings: CalibrationSettings = CalibrationSet
     -------
     xarray.Dataset
         ``p1``, ``p2`` (the exponents f1, f2 were fitted with); panel (``p1_panel``, ``_se``,
-        ``_intercept``, ``_count`` along ``I_star``) and global (``p1_global``, ``_se``) estimates;
+        ``_boot_se``, ``_intercept``, ``_count`` along ``I_star``) and global (``p1_global``,
+        ``_se``, ``_boot_se``) estimates;
         coefficients, standard errors and bootstrap replicates of f1, f2, f3 (Eqs. 16-18) and f3A
         (Eq. 20); binned data against I (``binned_<name>`` along ``geometry``, ``I_bin``) and
         against ``|sigma_xz/sigma_zz|`` (``ratio_binned_<name>`` along ``geometry``,
@@ -141,8 +142,10 @@ def calibrate(pooled: xr.Dataset, settings: CalibrationSettings = CalibrationSet
     parts = [_runs(pooled, pts)]
     for k, p in ((1, s.p1), (2, s.p2)):
         mu = f"mu{k}"
-        parts += [panel_exponent(pts, mu, s.I_star, s.panel_half_width, name=f"p{k}_panel"),
-                  global_exponent(pts, mu, s.global_degree, name=f"p{k}_global"),
+        parts += [panel_exponent(pts, mu, s.I_star, s.panel_half_width, name=f"p{k}_panel",
+                                 n_boot=s.n_boot, rng=rng),
+                  global_exponent(pts, mu, s.global_degree, name=f"p{k}_global",
+                                  n_boot=s.n_boot, rng=rng),
                   xr.Dataset({f"p{k}": ((), p, {"long_name": f"Theta exponent used with f{k}",
                                                 "units": "1"})})]
     fits = {"f1": (pts, pts["mu1_scaled"], s.f1_exponents),

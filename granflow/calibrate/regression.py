@@ -9,7 +9,20 @@ from __future__ import annotations
 import numpy as np
 
 
-def panel_regression(x, y, panel, n_panels: int, min_points: int = 3, names=None):
+def run_multiplicities(run_index, n_boot: int, rng) -> np.ndarray:
+    """Point weights of a bootstrap over runs, shape ``(n_boot + 1, n)``.
+
+    Row 0 is the data itself (all ones); each further row draws the runs with replacement, and a
+    point's weight is how often its run was drawn.  ``run_index`` numbers the runs 0 ... R - 1.
+    """
+    run_index = np.asarray(run_index)
+    n_runs = run_index.max() + 1
+    draws = rng.multinomial(n_runs, np.full(n_runs, 1.0 / n_runs), size=n_boot)
+    return np.vstack([np.ones(n_runs), draws])[:, run_index]
+
+
+def panel_regression(x, y, panel, n_panels: int, weights=None, min_points: int = 3, names=None,
+                     strict: bool = True):
     """Least squares with one shared slope and one intercept per panel.
 
     ``y_i = a_{k(i)} + b x_i + e_i`` with independent errors of equal variance (the paper's
@@ -24,10 +37,15 @@ def panel_regression(x, y, panel, n_panels: int, min_points: int = 3, names=None
         Panel of each point, ``-1`` for none.
     n_panels : int
         Number of panels K.
+    weights : array_like, shape (..., n), optional
+        Frequency weights (a point of weight 2 counts as two), e.g. from
+        :func:`run_multiplicities`; 1 by default.
     min_points : int
         Fewest points a panel may hold (three: two for its intercept and slope, one for error).
     names : sequence of str, optional
         Panel names for error messages.
+    strict : bool
+        Raise on a short panel; otherwise return NaN for the affected replicates.
 
     Returns
     -------
@@ -43,31 +61,32 @@ def panel_regression(x, y, panel, n_panels: int, min_points: int = 3, names=None
     x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
     panel = np.asarray(panel)
     onehot = (panel[:, None] == np.arange(n_panels)).astype(float)
-    w = (np.isfinite(x) & np.isfinite(y) & (panel >= 0)).astype(float)
+    w = np.where(np.isfinite(x) & np.isfinite(y) & (panel >= 0),
+                 1.0 if weights is None else np.asarray(weights, dtype=float), 0.0)
     xw, yw = np.where(w > 0, x, 0.0), np.where(w > 0, y, 0.0)
     count = w @ onehot
     short = np.nonzero((count < min_points).any(axis=tuple(range(count.ndim - 1))))[0]
-    if short.size:
+    if short.size and strict:
         k = int(short[0])
         label = names[k] if names is not None else f"panel {k}"
         raise ValueError(f"{label} has {int(count[..., k].min())} points, fewer than the "
                          f"{min_points} a panel regression needs")
-    xbar, ybar = (xw @ onehot) / count, (yw @ onehot) / count
-    dx = np.where(w > 0, xw - xbar @ onehot.T, 0.0)
-    dy = np.where(w > 0, yw - ybar @ onehot.T, 0.0)
-    sxx = (dx * dx).sum(-1)
-    slope = (dx * dy).sum(-1) / sxx
-    dof = w.sum(-1) - n_panels - 1
-    s2 = ((dy - slope[..., None] * dx) ** 2).sum(-1) / dof
-    intercept = ybar - slope[..., None] * xbar
-    return {
-        "slope": slope,
-        "slope_se": np.sqrt(s2 / sxx),
-        "intercept": intercept,
-        "intercept_se": np.sqrt(s2[..., None] * (1.0 / count + xbar**2 / sxx[..., None])),
-        "count": count,
-        "dof": dof,
-    }
+    with np.errstate(divide="ignore", invalid="ignore"):  # empty panels of dropped replicates
+        xbar, ybar = (xw * w @ onehot) / count, (yw * w @ onehot) / count
+        dx = np.where(w > 0, xw - np.nan_to_num(xbar) @ onehot.T, 0.0)
+        dy = np.where(w > 0, yw - np.nan_to_num(ybar) @ onehot.T, 0.0)
+        sxx = (w * dx * dx).sum(-1)
+        slope = np.where((count >= min_points).all(-1), (w * dx * dy).sum(-1) / sxx, np.nan)
+        dof = w.sum(-1) - n_panels - 1
+        s2 = (w * (dy - slope[..., None] * dx) ** 2).sum(-1) / dof
+        return {
+            "slope": slope,
+            "slope_se": np.sqrt(s2 / sxx),
+            "intercept": ybar - slope[..., None] * xbar,
+            "intercept_se": np.sqrt(s2[..., None] * (1.0 / count + xbar**2 / sxx[..., None])),
+            "count": count,
+            "dof": dof,
+        }
 
 
 def weighted_lstsq(X, y, w):
