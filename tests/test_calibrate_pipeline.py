@@ -93,6 +93,12 @@ def test_missing_panel_fails_naming_it():
         calibrate(pool_planar(runs), EXACT)
 
 
+def test_only_chute_runs_leave_nothing_for_f3():
+    runs = {f"c{k}": synthetic_run("tilted_chute", (-3.9, -1.0), 1.0 + k) for k in range(3)}
+    with pytest.raises(ValueError, match=r"f3 fit leaves out \['vertical_chute', 'tilted_chute'\]"):
+        calibrate(pool_planar(runs), EXACT)
+
+
 def test_calibration_recovers_planted_coefficients(cal, runs):
     for k, f in ((1, PLANTED.f1), (2, PLANTED.f2), (3, PLANTED.f3)):
         np.testing.assert_allclose(cal[f"f{k}_coefficient"], f.coefficients, rtol=1e-7, atol=1e-10)

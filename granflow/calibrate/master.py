@@ -67,6 +67,11 @@ def fit_master_curve(pts: xr.Dataset, y: xr.DataArray, exponents, edges, n_boot:
                      rng, name: str) -> xr.Dataset:
     """Fit ``y(I) = sum_k c_k I^e_k`` on points ``pts`` (with ``I`` and ``run``), see module docs.
 
+    Raises
+    ------
+    ValueError
+        If no point has a finite ``y``.
+
     Returns
     -------
     xarray.Dataset
@@ -74,6 +79,9 @@ def fit_master_curve(pts: xr.Dataset, y: xr.DataArray, exponents, edges, n_boot:
         ``<name>_exponent``; ``<name>_coefficient_boot`` along ``(boot, <name>_term)``; and
         ``<name>_runs``, the number of runs that entered.
     """
+    if not np.isfinite(y.values).any():
+        raise ValueError(f"no usable points for the {name} fit ({pts.sizes['point']} points, "
+                         "none with finite data)")
     runs, run_index = np.unique(pts["run"].values.astype(str), return_inverse=True)
     bin_index = np.digitize(pts["I"].values, edges) - 1
     bin_index = np.where((bin_index >= 0) & (bin_index < len(edges) - 1), bin_index, -1)

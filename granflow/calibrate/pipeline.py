@@ -151,6 +151,9 @@ def calibrate(pooled: xr.Dataset, settings: CalibrationSettings = CalibrationSet
     fits = {"f1": (pts, pts["mu1_scaled"], s.f1_exponents),
             "f2": (pts, pts["mu2_scaled"], s.f2_exponents)}
     kept = pts.isel(point=np.flatnonzero(~pts["geometry"].isin(list(s.f3_excluded)).values))
+    if not kept.sizes["point"]:
+        raise ValueError(f"the f3 fit leaves out {list(s.f3_excluded)} and no run of another "
+                         "geometry passed the cuts")
     fits["f3"] = (kept, kept["mu3"], s.f3_exponents)
     fits["f3A"] = (pts, pts["f3A_data"], s.f3A_exponents)
     for name, (sub, y, exps) in fits.items():
