@@ -14,9 +14,9 @@ def test_single_sphere_plane_cross_sections():
     sums = kernels.deposit_planes([[zi]], [r], np.array([[[2.0]]]), np.zeros((0, 2)), z0, dz, nz)
     zk = z0 + dz * np.arange(nz)
     expected = np.pi * np.clip(r**2 - (zi - zk) ** 2, 0, None)
-    np.testing.assert_allclose(sums[0, :, 0], expected, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(sums[0, :, 1], 2 * r * expected, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(sums[0, :, 2], 2.0 * expected, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(sums[0, 0], expected, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(sums[1, 0], 2 * r * expected, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(sums[2, 0], 2.0 * expected, rtol=1e-12, atol=1e-15)
     assert np.count_nonzero(expected) == 10
 
 
@@ -28,7 +28,7 @@ def test_single_sphere_line_chords():
     yk = (y0 + dy * np.arange(ny))[:, None]
     zk = (z0 + dz * np.arange(nz))[None, :]
     chord = 2 * np.sqrt(np.clip(r**2 - (yi - yk) ** 2 - (zi - zk) ** 2, 0, None))
-    np.testing.assert_allclose(sums[0, ..., 0], chord, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(sums[0, 0], chord, rtol=1e-12, atol=1e-15)
 
 
 def test_line_weights_use_the_minimum_image_in_y():
@@ -37,17 +37,17 @@ def test_line_weights_use_the_minimum_image_in_y():
                                  -20.0, 0.25, 3, 5.0, 0.25, 1, period_y=40.0)
     distance = np.array([0.1, 0.35, 0.6])
     expected = 2 * np.sqrt(np.clip(0.25 - distance**2, 0, None))
-    np.testing.assert_allclose(sums[0, :, 0, 0], expected, rtol=1e-12)
+    np.testing.assert_allclose(sums[0, 0, :, 0], expected, rtol=1e-12)
     without = kernels.deposit_lines([[19.9]], [[5.0]], [0.5], np.zeros((0, 1, 1)),
                                     np.zeros((0, 2)), -20.0, 0.25, 3, 5.0, 0.25, 1)
-    assert not without[..., 0].any()
+    assert not without[0].any()
 
 
 def test_two_spheres_on_one_plane_by_hand():
     # both spheres cut by z = 1: areas pi(0.25 - 0.01) and pi(0.36 - 0.04)
     z = np.array([[1.1, 0.8]])
     v = np.array([[1.0, -2.0], [0.5, 0.0], [0.0, 3.0]])[:, None, :]
-    sums = kernels.deposit_planes(z, [0.5, 0.6], v, PAIRS, 1.0, 0.5, 1)[0, 0]
+    sums = kernels.deposit_planes(z, [0.5, 0.6], v, PAIRS, 1.0, 0.5, 1)[:, 0, 0]
     a = np.pi * np.array([0.24, 0.32])
     assert sums[0] == pytest.approx(a.sum(), rel=1e-12)
     assert sums[1] == pytest.approx(a @ [1.0, 1.2], rel=1e-12)
@@ -71,12 +71,12 @@ def test_fused_kernel_equals_bincount_reference(rng, geometry):
     y, z = rng.uniform(-20, 20, n), rng.uniform(0, 30, n)
     cols = rng.normal(size=(9, n))
     if geometry == "planes":
-        got = kernels.deposit_planes(z[None], r, cols[:, None], PAIRS, 0.1, 0.3, 90)[0]
+        got = kernels.deposit_planes(z[None], r, cols[:, None], PAIRS, 0.1, 0.3, 90)[:, 0].T
         p, i, w = reference.plane_triples(z, r, 0.1, 0.3, 90)
         ref = reference.bincount_sums(p, i, w, 90, r, cols, PAIRS)
     else:
         got = kernels.deposit_lines(y[None], z[None], r, cols[:, None], PAIRS, -12, 0.25, 97,
-                                    3, 0.25, 97, 40.0)[0].reshape(97 * 97, -1)
+                                    3, 0.25, 97, 40.0)[:, 0].reshape(-1, 97 * 97).T
         p, i, w = reference.line_triples(y, z, r, -12, 0.25, 97, 3, 0.25, 97, 40.0)
         ref = reference.bincount_sums(p, i, w, 97 * 97, r, cols, PAIRS)
     assert got.shape == ref.shape

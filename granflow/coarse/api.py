@@ -106,7 +106,8 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
                              grid.ny, grid.z0, grid.dz, grid.nz, period)
     else:
         sums = deposit_planes(arrays[0], radius, columns, plan.pairs, grid.z0, grid.dz, grid.nz)
-    return plan.finalize(sums, norm, rho_s)
+    fields = plan.finalize(sums, norm, rho_s)
+    return np.moveaxis(fields, 0, -1)
 
 
 def _label(ds: xr.Dataset) -> xr.Dataset:
@@ -266,12 +267,19 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
 
 
 def open_trajectory(path, fields=GROUPS, grid: Grid | None = None,
-                    frames_per_chunk: int = 16) -> xr.Dataset:
+                    frames_per_chunk: int | None = None) -> xr.Dataset:
     """Open a trajectory lazily with only the variables ``fields`` need (the others are dropped
-    before anything is read), chunked along frames."""
+    before anything is read), chunked along frames.
+
+    ``frames_per_chunk`` defaults to the multiple of the file's own frame chunking closest to 16
+    frames, so that no stored chunk is decompressed twice.
+    """
     with xr.open_dataset(path) as probe:
         names = set(probe.variables)
         attrs = dict(probe.attrs)
+        if frames_per_chunk is None:
+            stored = (probe["z"].encoding.get("chunksizes") or (1,))[0] if "z" in probe else 1
+            frames_per_chunk = stored * max(1, round(16 / stored))
     grid = default_grid(xr.Dataset(attrs=attrs)) if grid is None else grid
     keep = set(required_variables(FieldPlan.from_request(fields), grid)) | {"frame", "particle"}
     return xr.open_dataset(path, drop_variables=sorted(names - keep),
@@ -280,7 +288,7 @@ def open_trajectory(path, fields=GROUPS, grid: Grid | None = None,
 
 def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, fields=GROUPS,
                       kinds=None, frames: slice | None = None, mirror: bool = False,
-                      n_blocks: int = 32, frames_per_chunk: int = 16,
+                      n_blocks: int = 32, frames_per_chunk: int | None = None,
                       per_frame: bool = False) -> Path:
     """Coarse-grain a stored trajectory into a fields file (atomic write; nothing on error).
 
@@ -294,8 +302,9 @@ def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, field
         Frame positions of the steady window (default all frames).
     mirror, n_blocks
         As :func:`time_average`.
-    frames_per_chunk : int
-        Frames per dask chunk (memory ~ this times the particle count times the columns).
+    frames_per_chunk : int, optional
+        Frames per dask chunk (memory ~ this times the particle count times the columns); see
+        :func:`open_trajectory`.
     per_frame : bool
         Write the instantaneous fields of every frame instead of the time average.
 

@@ -97,7 +97,7 @@ class FieldPlan:
 
         Parameters
         ----------
-        sums : ndarray, shape (..., n_sums)
+        sums : ndarray, shape (n_sums, ...)
             Output of a deposit kernel for this plan.
         norm : float
             ``A`` of Eq. 6 (the box's horizontal area for planes, ``L_x`` for lines).
@@ -106,25 +106,27 @@ class FieldPlan:
 
         Returns
         -------
-        ndarray, shape (..., len(outputs))
+        ndarray, shape (len(outputs), ...)
             Where no particle touches a grid point, ``phi`` and the contact stress are 0 and the
             weighted means (``d_bar``, ``v``, ``T``, kinetic and total stress) are NaN.
         """
-        w = sums[..., 0]
+        out = np.empty((len(self.outputs),) + sums.shape[1:])
+        w = sums[0]
+        np.divide(w, norm, out=out[0])
         with np.errstate(invalid="ignore", divide="ignore"):
-            inv = np.where(w > 0, 1.0 / w, np.nan)[..., None]
-        phi = w / norm
-        parts = [phi[..., None], sums[..., 1:2] * inv]
+            inv = np.where(w > 0, 1.0 / w, np.nan)
         ncol = len(self.columns)
-        if self.velocity:
-            v = sums[..., 2:5] * inv
-            parts.append(v)
+        n_mean = 1 + (3 if self.velocity else 0)
+        np.multiply(sums[1:1 + n_mean], inv, out=out[1:1 + n_mean])
         if self.temperature:
-            a, b = self.pairs[:, 0], self.pairs[:, 1]
-            T = sums[..., 2 + ncol:] * inv - v[..., a] * v[..., b]
-            parts.append(T)
+            v = out[2:5]
+            T = out[5:11]
+            for p, (a, b) in enumerate(self.pairs):
+                np.multiply(sums[2 + ncol + p], inv, out=T[p])
+                T[p] -= v[a] * v[b]
         if self.stress:
-            sc = sums[..., 5:5 + len(TENSOR)] / norm
-            sk = -rho_s * phi[..., None] * T
-            parts += [sc, sk, sc + sk]
-        return np.concatenate(parts, axis=-1)
+            sc, sk, total = out[11:17], out[17:23], out[23:29]
+            np.divide(sums[5:11], norm, out=sc)
+            np.multiply(T, -rho_s * out[0], out=sk)
+            np.add(sc, sk, out=total)
+        return out

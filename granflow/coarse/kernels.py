@@ -3,10 +3,14 @@
 One pass over the particles of every frame accumulates, at every grid point a particle touches,
 all the weighted sums the requested fields need::
 
-    sums[..., 0]              = sum_i w_ki                       (Eq. 6 numerator)
-    sums[..., 1]              = sum_i w_ki d_i                    (local mean diameter)
-    sums[..., 2 + c]          = sum_i w_ki col_c,i                (Eqs. 7, 9: v_i, sigma_i)
-    sums[..., 2 + nc + p]     = sum_i w_ki col_a,i col_b,i        (Eq. 8 second moments, pair p = (a, b))
+    sums[0]              = sum_i w_ki                       (Eq. 6 numerator)
+    sums[1]              = sum_i w_ki d_i                    (local mean diameter)
+    sums[2 + c]          = sum_i w_ki col_c,i                (Eqs. 7, 9: v_i, sigma_i)
+    sums[2 + nc + p]     = sum_i w_ki col_a,i col_b,i        (Eq. 8 second moments, pair p = (a, b))
+
+each of shape (n_frames, *grid shape).  Within a frame the kernel accumulates into a point-major
+scratch buffer (all sums of a grid point side by side, so a particle's contributions stay in a
+few cache lines) and stores it sums-major at the end of the frame.
 
 Weights (PHYSICS.md section 3):
 
@@ -30,23 +34,26 @@ import numpy as np
 
 
 @numba.njit(cache=True, inline="always")
-def _accumulate(out, w, d, vals, pairs):
-    """Add one particle's weighted contributions to one grid point's row ``out``."""
+def _accumulate(buf, at, w, d, vals, pairs):
+    """Add one particle's weighted contributions to the sums at ``buf[at:at + n_sums]``."""
     nc = vals.shape[0]
-    out[0] += w
-    out[1] += w * d
+    buf[at] += w
+    buf[at + 1] += w * d
     for c in range(nc):
-        out[2 + c] += w * vals[c]
+        buf[at + 2 + c] += w * vals[c]
     for p in range(pairs.shape[0]):
-        out[2 + nc + p] += w * vals[pairs[p, 0]] * vals[pairs[p, 1]]
+        buf[at + 2 + nc + p] += w * vals[pairs[p, 0]] * vals[pairs[p, 1]]
 
 
 @numba.njit(cache=True, nogil=True)
 def _planes(z, radius, columns, pairs, z0, dz, nz, out):
     nf, n = z.shape
     nc = columns.shape[0]
+    nq = out.shape[0]
     vals = np.empty(nc)
+    buf = np.empty(nz * nq)
     for f in range(nf):
+        buf[:] = 0.0
         for i in range(n):
             r = radius[i]
             if r <= 0.0:
@@ -62,16 +69,22 @@ def _planes(z, radius, columns, pairs, z0, dz, nz, out):
                 s = zi - (z0 + k * dz)
                 w = math.pi * (r * r - s * s)
                 if w > 0.0:
-                    _accumulate(out[f, k], w, 2.0 * r, vals, pairs)
+                    _accumulate(buf, k * nq, w, 2.0 * r, vals, pairs)
+        for q in range(nq):
+            for k in range(nz):
+                out[q, f, k] = buf[k * nq + q]
 
 
 @numba.njit(cache=True, nogil=True)
 def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, out):
     nf, n = z.shape
     nc = columns.shape[0]
+    nq = out.shape[0]
     vals = np.empty(nc)
+    buf = np.empty(ny * nz * nq)
     y_last = y0 + (ny - 1) * dy
     for f in range(nf):
+        buf[:] = 0.0
         for i in range(n):
             r = radius[i]
             if r <= 0.0:
@@ -99,7 +112,12 @@ def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, out):
                         sz = zi - (z0 + k * dz)
                         q = r * r - sy * sy - sz * sz
                         if q > 0.0:
-                            _accumulate(out[f, j, k], 2.0 * math.sqrt(q), 2.0 * r, vals, pairs)
+                            _accumulate(buf, (j * nz + k) * nq, 2.0 * math.sqrt(q), 2.0 * r,
+                                        vals, pairs)
+        for q in range(nq):
+            for j in range(ny):
+                for k in range(nz):
+                    out[q, f, j, k] = buf[(j * nz + k) * nq + q]
 
 
 def n_sums(n_columns: int, n_pairs: int) -> int:
@@ -136,13 +154,13 @@ def deposit_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int) -> 
 
     Returns
     -------
-    ndarray, shape (n_frames, nz, 2 + n_columns + n_pairs)
+    ndarray, shape (2 + n_columns + n_pairs, n_frames, nz)
         Sums in the order given in the module docstring (unnormalised).
     """
     z = np.ascontiguousarray(z, dtype=np.float64)
     nf, n = z.shape
     radius, columns, pairs = _prepare(radius, columns, pairs, nf, n)
-    out = np.zeros((nf, nz, n_sums(columns.shape[0], pairs.shape[0])))
+    out = np.empty((n_sums(columns.shape[0], pairs.shape[0]), nf, nz))
     _planes(z, radius, columns, pairs, float(z0), float(dz), int(nz), out)
     return out
 
@@ -156,7 +174,7 @@ def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z
 
     Returns
     -------
-    ndarray, shape (n_frames, ny, nz, 2 + n_columns + n_pairs)
+    ndarray, shape (2 + n_columns + n_pairs, n_frames, ny, nz)
     """
     z = np.ascontiguousarray(z, dtype=np.float64)
     y = np.ascontiguousarray(y, dtype=np.float64)
@@ -164,7 +182,7 @@ def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z
     if y.shape != z.shape:
         raise ValueError(f"y has shape {y.shape}, z has {z.shape}")
     radius, columns, pairs = _prepare(radius, columns, pairs, nf, n)
-    out = np.zeros((nf, ny, nz, n_sums(columns.shape[0], pairs.shape[0])))
+    out = np.empty((n_sums(columns.shape[0], pairs.shape[0]), nf, ny, nz))
     _lines(y, z, radius, columns, pairs, float(y0), float(dy), int(ny), float(z0), float(dz),
            int(nz), float(period_y), out)
     return out

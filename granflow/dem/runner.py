@@ -201,9 +201,18 @@ class Runner:
             if old and old != restart and (self.work / old).exists():
                 (self.work / old).unlink()
         self.last_checkpoint = time.monotonic()
+        self._log(f"checkpoint {self.state.n_checkpoints}")
         if self.halt_after_checkpoint and self.state.n_checkpoints >= self.halt_after_checkpoint:
             sys.stdout.flush()
             os._exit(137)
+
+    def _log(self, what: str) -> None:
+        """One line per checkpoint on stderr when there is no progress bar (background runs)."""
+        if self.rank == 0 and (self.bar is None or self.bar.disable):
+            rate = self.state.atom_steps / max(self.state.run_seconds, 1e-9)
+            print(f"[granflow] {self.scene.name} {what}: phase {self.state.phase}, step "
+                  f"{self.state.step}, t = {self.sim_time:.2f}, frames {self.state.frames_done}, "
+                  f"{rate:.3g} atom-steps/s", file=sys.stderr, flush=True)
 
     def _tick(self) -> None:
         now = time.monotonic()

@@ -49,10 +49,14 @@ SCALE_PRESETS = {
 GEOMETRY_PRESETS = {
     "simple_shear": dict(P_wall=1.0, V_wall=1.0, G=0.0),
     "shear_gravity": dict(P_wall=2.0, V_wall=2.0, G=1.0, theta_deg=0.0),
-    "vertical_chute": dict(P_wall=15.0, V_wall=0.0, G=1.0, theta_deg=90.0),
-    "tilted_chute": dict(P_wall=10.0, V_wall=0.0, G=1.0, theta_deg=60.0),
+    "vertical_chute": dict(P_wall=8.0, V_wall=0.0, G=1.0, theta_deg=90.0),
+    "tilted_chute": dict(P_wall=5.0, V_wall=0.0, G=1.0, theta_deg=60.0),
     "concave": dict(P_wall=1.0, V_wall=1.0, G=0.0, G_concave=0.01),
 }
+
+#: The gravity chutes' wall friction mu = (weight per area / 2) / P_wall must stay above the
+#: yield value in the tiny box's 8 d gap too, so it holds a lower P_wall.
+TINY_DRIVING = {"vertical_chute": dict(P_wall=3.0), "tilted_chute": dict(P_wall=2.0)}
 
 
 def _coerce(cls, key: str, value):
@@ -108,6 +112,8 @@ def make_scene(name: str, scale: str = "quick", **overrides) -> Scene:
     params: dict = dict(SCALE_PRESETS[(cls.family, scale)])
     if cls is PlanarShear:
         params.update(GEOMETRY_PRESETS[name], geometry=name)
+        if scale == "tiny":
+            params.update(TINY_DRIVING.get(name, {}))
     params["scale"] = scale
     material_overrides = {}
     for key, value in overrides.items():

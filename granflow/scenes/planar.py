@@ -176,9 +176,9 @@ class PlanarShear(Scene):
     def commands_flow(self) -> list[str]:
         """Groups, driving and monitors of the flow phase (re-issued after a restart).
 
-        The top wall is one rigid body in z: every wall particle gets the wall's mean contact
-        force plus ``-P_wall A / N_top`` (``fix aveforce``), its x and y forces are zeroed and
-        its x velocity is held at ``V_wall``.  Monitors (``mon_*``) are read for the
+        The top wall is one rigid body (``fix rigid``) free to translate in z only, pushed down
+        with ``P_wall A`` in total (``fix addforce``, whose global vector is the contact force
+        on the wall before the push is added); its x velocity stays at ``V_wall``.  Monitors (``mon_*``) are read for the
         steady-state test; frame globals (``frm_*``) are stored with every frame.
         """
         gx, gy, gz = self.gravity_vector
@@ -190,11 +190,10 @@ class PlanarShear(Scene):
             f"neigh_modify exclude type {BOTTOM} {BOTTOM} exclude type {TOP} {TOP} "
             f"exclude type {BOTTOM} {TOP}",
             "fix integ mobile nve/sphere",
-            "fix top_int top nve",
-            f"variable top_fz equal {-self.P_wall * self.area:.10g}/count(top)",
-            "fix top_force top aveforce NULL NULL v_top_fz",
-            "fix top_xy top setforce 0.0 0.0 NULL",
             f"velocity top set {self.V_wall:.10g} 0.0 NULL units box",
+            f"variable top_fz equal {-self.P_wall * self.area:.10g}/count(top)",
+            "fix top_force top addforce 0.0 0.0 v_top_fz",
+            "fix top_rigid top rigid single force * off off on torque * off off off",
             "compute ke mobile ke",
             "variable mon_ke equal c_ke/count(mobile)",
             "variable mon_wall_z equal xcm(top,z)",

@@ -145,3 +145,31 @@ def residual_scales(prob: Problem) -> np.ndarray:
     G = float(np.linalg.norm(prob.gravity))
     H = prob.grid.z_max - prob.grid.z_min
     return np.array([rho * G] * 3 + [rho * np.sqrt(G * H) / H])
+
+
+def force_balance(u: np.ndarray, prob: Problem) -> dict:
+    """Down-slope (x) force balance of the domain per unit length in x.
+
+    ``gravity + top + wall + mirror + base - inertia = 0`` at a steady solution, where ``wall`` and
+    ``mirror`` are the shear tractions ``+-sigma_xy`` on y = y_max and y = 0 (the mirror's is zero
+    by symmetry), ``base = -sigma_xz`` on z_min, ``top`` the imposed ``t_x`` and ``inertia`` the
+    integral of ``rho (v . grad) v_x``.  Tractions are the discrete face fluxes of the residual,
+    so the imbalance equals the summed x-momentum residual.
+    """
+    g = prob.grid
+    vp, pp = padded(u)
+    sy = state_at(u, prob, "fy", vp, pp).stress["xy"]
+    sz = state_at(u, prob, "fz", vp, pp).stress["xz"]
+    adv = u[1] * op.ddy_c(vp[0], g.hy) + u[2] * op.ddz_c(vp[0], g.hz)
+    terms = {
+        "gravity": float(np.sum(prob.rho.c) * prob.gravity[0] * g.hy * g.hz),
+        "top": float(np.sum(prob.traction[0]) * g.hy),
+        "wall": float(np.sum(sy[-1]) * g.hz),
+        "mirror": float(-np.sum(sy[0]) * g.hz),
+        "base": float(-np.sum(sz[:, 0]) * g.hy),
+        "inertia": float(np.sum(prob.rho.c * adv) * g.hy * g.hz),
+    }
+    imbalance = (terms["gravity"] + terms["top"] + terms["wall"] + terms["mirror"] + terms["base"]
+                 - terms["inertia"])
+    terms["relative_imbalance"] = float(abs(imbalance) / abs(terms["gravity"]))
+    return terms

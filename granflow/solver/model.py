@@ -46,11 +46,17 @@ class GranularLaw:
     p_floor : float
         Pressure floor used in ``I`` and in the coefficients where the solution's P drops below it
         (near the free surface), in units of rho_s G d.
+    I_max : float
+        Smooth cap of the inertial number fed to the parameter functions,
+        ``I_eff = I (1 + (I/I_max)^4)^(-1/4)`` (1.5 % below I at I = I_max/2): the paper's fits were
+        calibrated for I below about 1 and f1 turns negative near I = 12.5, which would make the
+        law anti-dissipative at the free-surface corner where P -> 0.  ``inf`` disables it.
     """
 
     variant: str = "second_order"
     params: ParameterFunctions = field(default=PAPER)
     p_floor: float = 1e-3
+    I_max: float = 3.0
 
     def __post_init__(self):
         if self.variant not in GRANULAR_VARIANTS:
@@ -60,7 +66,8 @@ class GranularLaw:
         """``(mu1, mu2, mu3, I)`` with the variant's zeros applied."""
         Pp = np.maximum(P, self.p_floor)
         I = gdot / np.sqrt(Pp)
-        mu1, mu2, mu3 = self.params.mu(I, theta)
+        I_eff = I * (1.0 + (I / self.I_max) ** 4) ** -0.25 if np.isfinite(self.I_max) else I
+        mu1, mu2, mu3 = self.params.mu(I_eff, theta)
         keep2, keep3 = GRANULAR_VARIANTS[self.variant]
         return mu1, (mu2 if keep2 else 0.0), (mu3 if keep3 else 0.0), I
 
@@ -73,7 +80,8 @@ class GranularLaw:
 
     def describe(self) -> dict:
         return {"variant": self.variant, "parameter_functions": self.params.name,
-                "p1": self.params.p1, "p2": self.params.p2, "p_floor": self.p_floor}
+                "p1": self.params.p1, "p2": self.params.p2, "p_floor": self.p_floor,
+                "I_max": self.I_max}
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,249 @@
+"""The labelled layer of the chute solver: DEM Dataset in, solution Dataset out.
+
+Only this module knows about xarray.  :func:`solve` samples the DEM inputs (rho = rho_s phi,
+Theta, top traction sigma . z_hat) onto the solver grid, runs the steady or projection solver and
+returns a Dataset on ``(y, z)`` with the solution, stresses, I, gdot, the resolved parameters,
+the residual history and, when the input holds DEM velocities and pressure, the DEM-vs-solver
+error metrics.  :func:`solve_angles` stacks several angles along ``angle``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+from scipy.interpolate import RegularGridInterpolator
+
+from granflow.io import cf_global_attrs, json_attr
+from granflow.rheology.parameters import PAPER, ParameterFunctions
+from granflow.solver.equations import force_balance, state_at
+from granflow.solver.grid import Grid
+from granflow.solver.metrics import error_metrics
+from granflow.solver.model import make_law
+from granflow.solver.problem import Problem, Staggered, gravity
+from granflow.solver.projection import solve_projection
+from granflow.solver.steady import solve_steady
+
+#: Parity of chute fields under the mirror y -> -y (odd fields change sign).
+ODD_IN_Y = ("v_y", "sigma_xy", "sigma_yz")
+REDUCED = "reduced units (d = rho_s = G = 1)"
+
+
+def chute_bounds(ds: xr.Dataset, y_side: float = 10.0, phi_threshold: float = 0.2,
+                 bottom_gap: float = 2.0, z_lowest: float | None = None) -> tuple[float, float]:
+    """``(z_min, z_max)`` as in the paper (Section 3.2).
+
+    ``z_min`` is ``bottom_gap`` (2 d) above the mean height of the lowest mobile particles
+    (``z_lowest``, else the attribute ``z_lowest_mobile`` of ``ds``); ``z_max`` is the highest grid
+    point with ``phi > phi_threshold`` along the line ``y = y_side``.
+    """
+    if z_lowest is None:
+        if "z_lowest_mobile" not in ds.attrs:
+            raise ValueError("z_min needs the mean height of the lowest mobile particles: pass "
+                             "z_lowest or set the attribute z_lowest_mobile")
+        z_lowest = float(ds.attrs["z_lowest_mobile"])
+    column = ds["phi"].sel(y=y_side, method="nearest")
+    full = ds["z"].values[column.values > phi_threshold]
+    if full.size == 0:
+        raise ValueError(f"no point with phi > {phi_threshold} along y = {y_side}")
+    return float(z_lowest + bottom_gap), float(full.max())
+
+
+def _sampler(ds: xr.Dataset, name: str, symmetrise: bool):
+    """``fn(Y, Z)`` interpolating ``ds[name]`` linearly, averaged with its mirror image when the
+    data cover negative y."""
+    da = ds[name].transpose("y", "z")
+    interp = RegularGridInterpolator((da["y"].values, da["z"].values), da.values)
+    sign = -1.0 if name in ODD_IN_Y else 1.0
+    mirror = symmetrise and float(da["y"].min()) < 0.0
+
+    def fn(Y, Z):
+        pts = np.stack([Y, Z], axis=-1)
+        out = interp(pts)
+        if mirror:
+            out = 0.5 * (out + sign * interp(np.stack([-Y, Z], axis=-1)))
+        if not np.all(np.isfinite(out)):
+            raise ValueError(f"input {name!r} is not finite on the solver domain")
+        return out
+
+    return fn
+
+
+def build_problem(inputs: xr.Dataset, angle_tan: float, variant: str = "second_order",
+                  ny: int = 20, nz: int = 40, gdot_reg: float = 1e-3,
+                  params: ParameterFunctions = PAPER, z_min: float | None = None,
+                  z_max: float | None = None, y_max: float = 10.0, symmetrise: bool = True,
+                  p_floor: float = 1e-3, stabilisation: float = 1e-2, theta_floor: float = 1e-10,
+                  law_options: dict | None = None) -> Problem:
+    """Sample a chute Dataset onto the solver grid (see :func:`solve`)."""
+    if z_min is None or z_max is None:
+        zb = chute_bounds(inputs, y_side=y_max)
+        z_min = zb[0] if z_min is None else z_min
+        z_max = zb[1] if z_max is None else z_max
+    grid = Grid(ny, nz, y_max, z_min, z_max)
+    phi = _sampler(inputs, "phi", symmetrise)
+    theta = _sampler(inputs, "Theta", symmetrise)
+    yt = grid.y
+    zt = np.full_like(yt, grid.z_max)
+    traction = np.array([_sampler(inputs, f"sigma_{c}z" if c != "z" else "sigma_zz", symmetrise)(yt, zt)
+                         for c in ("x", "y", "z")])
+    return Problem(grid=grid, rho=Staggered.sample(grid, phi),  # rho = rho_s phi, rho_s = 1
+                   theta=Staggered.sample(grid, lambda Y, Z: np.maximum(theta(Y, Z), theta_floor)),
+                   traction=traction, gravity=gravity(angle_tan),
+                   law=make_law(variant, params, p_floor, **(law_options or {})),
+                   gdot_reg=gdot_reg, stabilisation=stabilisation)
+
+
+def initial_state(prob: Problem, kind="hydrostatic") -> np.ndarray:
+    """Initial ``(v, P)``: ``'zero'``, ``'hydrostatic'`` (v = 0, P from the top normal traction
+    plus the weight of the column above), or an array of shape (4, ny, nz)."""
+    g = prob.grid
+    if isinstance(kind, np.ndarray):
+        return kind.astype(float).copy()
+    u = np.zeros((4,) + g.shape)
+    if kind == "hydrostatic":
+        w = -prob.gravity[2] * prob.rho.c * g.hz
+        above = np.cumsum(w[:, ::-1], axis=1)[:, ::-1] - 0.5 * w
+        u[3] = -prob.traction[2][:, None] + above
+    elif kind != "zero":
+        raise ValueError(f"initial must be 'zero', 'hydrostatic' or an array, got {kind!r}")
+    return u
+
+
+def run(prob: Problem, solver: str = "steady", initial="hydrostatic", **options):
+    """Run one solver on a :class:`Problem`; returns ``(u, info)``."""
+    u0 = initial_state(prob, initial)
+    if solver == "steady":
+        return solve_steady(prob, u0, **options)
+    if solver == "projection":
+        return solve_projection(prob, u0, **options)
+    raise ValueError(f"solver must be 'steady' or 'projection', got {solver!r}")
+
+
+def solve(inputs: xr.Dataset, angle_tan: float, solver: str = "steady",
+          variant: str = "second_order", ny: int = 20, nz: int = 40, gdot_reg: float = 1e-3,
+          params: ParameterFunctions = PAPER, z_min: float | None = None,
+          z_max: float | None = None, y_max: float = 10.0, initial="hydrostatic",
+          symmetrise: bool = True, p_floor: float = 1e-3, stabilisation: float = 1e-2,
+          flow_fraction: float = 1e-2, **options) -> xr.Dataset:
+    """Solve the chute cross-section (Section 3.2, Eqs. 21-24) for DEM inputs.
+
+    Parameters
+    ----------
+    inputs : xr.Dataset
+        Coarse-grained chute fields on ``(y, z)`` (``docs/DATA_MODEL.md`` section 2): ``phi``,
+        ``Theta``, ``sigma_xz``, ``sigma_yz``, ``sigma_zz``; with ``v_x, v_y, v_z, P`` present the
+        DEM-vs-solver metrics are computed.  Any grid covering the solver domain; when it covers
+        negative y the fields are averaged with their mirror image.
+    angle_tan : float
+        tan(theta) of the chute.
+    solver : {'steady', 'projection'}
+    variant : str
+        ``second_order``, ``mu2_zero``, ``mu3_zero``, ``first_order`` (or the verification laws
+        ``newtonian``, ``second_order_fluid`` with ``law_options``).
+    ny, nz : int
+        Solver grid (the paper's 20 x 40).
+    gdot_reg : float
+        Regularisation ``gdot = sqrt(2 D':D' + gdot_reg^2)`` (units sqrt(G/d)).
+    params : ParameterFunctions
+        mu1, mu2, mu3 master curves (default the paper's).
+    z_min, z_max : float, optional
+        Domain; default :func:`chute_bounds`.
+    initial : {'hydrostatic', 'zero'} or ndarray
+    p_floor, stabilisation : float
+        See :class:`.model.GranularLaw` and :class:`.problem.Problem`.
+    flow_fraction : float
+        Threshold of the flowing zone of the metrics.
+    **options
+        Passed to :func:`.steady.solve_steady` or :func:`.projection.solve_projection`
+        (``tol``, ``reg_start``, ``dt``, ``dt_policy``, ...), or ``law_options`` to
+        :func:`.model.make_law`.
+
+    Returns
+    -------
+    xr.Dataset
+    """
+    law_options = options.pop("law_options", None)
+    prob = build_problem(inputs, angle_tan, variant, ny, nz, gdot_reg, params, z_min, z_max, y_max,
+                         symmetrise, p_floor, stabilisation, law_options=law_options)
+    u, info = run(prob, solver, initial, **options)
+    ds = to_dataset(u, prob, info, solver, angle_tan)
+    if all(k in inputs for k in ("v_x", "v_y", "v_z", "P")):
+        ds.attrs["dem_metrics"] = json_attr(dem_metrics(ds, inputs, prob, symmetrise, flow_fraction))
+    return ds
+
+
+def dem_metrics(ds: xr.Dataset, inputs: xr.Dataset, prob: Problem, symmetrise: bool = True,
+                flow_fraction: float = 1e-2) -> dict:
+    """DEM-vs-solver metrics (:func:`.metrics.error_metrics`) with DEM interpolated on the cells."""
+    Y, Z = prob.grid.points("c")
+    dem = {k: _sampler(inputs, k, symmetrise)(Y, Z) for k in ("v_x", "v_y", "v_z", "P")}
+    dem["rho"] = prob.rho.c
+    sol = {k: ds[k].values for k in ("v_x", "v_y", "v_z", "P")}
+    return error_metrics(sol, dem, prob.grid.y, prob.grid.z, prob.grid.hy, flow_fraction)
+
+
+def _var(values, long_name, comment=REDUCED, dims=("y", "z")):
+    return xr.Variable(dims, values, {"long_name": long_name, "units": "1", "comment": comment})
+
+
+def to_dataset(u: np.ndarray, prob: Problem, info: dict, solver: str, angle_tan: float) -> xr.Dataset:
+    """Labelled solution on the cell centres (plus the history on ``iteration``)."""
+    g = prob.grid
+    s = state_at(u, prob, "c")
+    sigma = {k: v - (u[3] if k[0] == k[1] else 0.0) for k, v in s.stress.items()}
+    mu1, mu2, mu3, I = (np.broadcast_to(a, g.shape) for a in prob.law.mu(s.gdot, u[3], prob.theta.c))
+    names = {"v_x": "down-slope velocity", "v_y": "cross-slope velocity", "v_z": "vertical velocity"}
+    data = {k: _var(u[i], n, f"{REDUCED}: sqrt(G d)") for i, (k, n) in enumerate(names.items())}
+    data["P"] = _var(u[3], "pressure -tr(sigma)/3", f"{REDUCED}: rho_s G d")
+    for k, v in sigma.items():
+        data[f"sigma_{k}"] = _var(np.broadcast_to(v, g.shape).copy(), f"stress component {k} (Eq. 5)",
+                                  f"{REDUCED}: rho_s G d; negative in compression")
+    data["gdot"] = _var(s.gdot, "regularised shear rate sqrt(2 D':D' + gdot_reg^2)",
+                        f"{REDUCED}: sqrt(G/d)")
+    data["I"] = _var(I, "inertial number gdot d / sqrt(P / rho_s)", "dimensionless")
+    for k, m in zip(("mu1", "mu2", "mu3"), (mu1, mu2, mu3)):
+        data[k] = _var(np.array(m), f"second-order model coefficient {k}", "dimensionless")
+    data["rho"] = _var(prob.rho.c, "density rho_s phi (DEM input)", f"{REDUCED}: rho_s")
+    data["Theta"] = _var(prob.theta.c, "dimensionless temperature (DEM input)", "dimensionless")
+    h = info["history"]
+    keys = sorted({k for r in h.rows for k in r})
+    for k in keys:
+        data[f"history_{k}"] = _var(h.column(k), f"solver history: {k}", "per iteration or check",
+                                    dims=("iteration",))
+    resolved = {**prob.describe(), "solver": solver, "angle_tan": float(angle_tan),
+                **{k: v for k, v in info.items() if k not in ("history",)}}
+    ds = xr.Dataset(data, coords={
+        "y": ("y", g.y, {"long_name": "cross-slope position of cell centres", "units": "1",
+                         "comment": f"{REDUCED}: d; mirror plane at y = 0"}),
+        "z": ("z", g.z, {"long_name": "height of cell centres", "units": "1",
+                         "comment": f"{REDUCED}: d"})})
+    ds.attrs.update(cf_global_attrs("granflow chute cross-section solution", f"granflow.solver ({solver})",
+                                    "granflow.solver.api.solve"))
+    ds.attrs.update(variant=prob.law.variant, solver=solver, angle_tan=float(angle_tan),
+                    gdot_reg=prob.gdot_reg, grid=json_attr(g.as_dict()),
+                    iterations=int(info["iterations"]), wall_time_s=float(info["wall_time"]),
+                    converged=int(info["converged"]), criterion=info["criterion"],
+                    parameters=json_attr(resolved),
+                    force_balance=json_attr(force_balance(u, prob)))
+    return ds
+
+
+def solve_angles(inputs: dict, **kwargs) -> xr.Dataset:
+    """:func:`solve` for several angles, stacked along ``angle`` (tan theta).
+
+    ``inputs`` maps tan(theta) to its chute Dataset.  Domains differ between angles, so ``z``
+    becomes a cell index and ``height (angle, z)`` holds the cell heights.
+    """
+    out = []
+    for angle_tan, ds_in in sorted(inputs.items()):
+        ds = solve(ds_in, angle_tan, **kwargs)
+        attrs = {k: ds.attrs[k] for k in ("parameters", "force_balance", "iterations", "wall_time_s",
+                                          "converged", "dem_metrics") if k in ds.attrs}
+        ds = ds.assign_coords(height=("z", ds["z"].values, ds["z"].attrs)).drop_vars("z")
+        ds = ds.expand_dims(angle=[float(angle_tan)])
+        for k, v in attrs.items():
+            ds[f"run_{k}"] = ("angle", [v])
+        out.append(ds)
+    res = xr.concat(out, dim="angle", join="outer", combine_attrs="drop_conflicts")
+    res["angle"].attrs.update(long_name="tan of the inclination angle", units="1")
+    return res

@@ -1,0 +1,59 @@
+"""DEM-vs-solver error metrics on the solver grid (plain arrays, shape (ny, nz))."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def streamfunction(rho, vz, hy: float) -> np.ndarray:
+    """Streamfunction of the transverse mass flux, ``d psi/dy = rho v_z``, ``psi = 0`` on the mirror
+    plane y = 0 (cell centres, midpoint integration from y = 0)."""
+    q = rho * vz * hy
+    return np.cumsum(q, axis=0) - 0.5 * q
+
+
+def vortex_centre(psi, y, z) -> tuple[float, float]:
+    """``(y, z)`` of the extremum of ``|psi|`` (the centre of the dominant vortex)."""
+    j, k = np.unravel_index(int(np.argmax(np.abs(psi))), psi.shape)
+    return float(y[j]), float(z[k])
+
+
+def error_metrics(sol: dict, dem: dict, y, z, hy: float, flow_fraction: float = 1e-2) -> dict:
+    """Errors of a solution against DEM fields sampled on the same cells.
+
+    Parameters
+    ----------
+    sol, dem : dict
+        ``v_x, v_y, v_z, P`` (and ``rho`` in ``dem``) arrays of shape (ny, nz).
+    y, z : ndarray
+        Cell-centre coordinates.
+    flow_fraction : float
+        The flowing zone is where DEM ``v_x > flow_fraction max(v_x)``.
+
+    Returns
+    -------
+    dict
+        ``vx_rel_l2_flowing`` (relative L2 error of v_x in the flowing zone),
+        ``transverse_rel_l2`` (relative L2 error of (v_y, v_z)), ``pressure_max_rel_bottom`` and
+        ``pressure_rms_rel_bottom`` (pressure error over the mean DEM bottom pressure),
+        ``vortex_centre_distance`` (d) with both centres.
+    """
+    zone = dem["v_x"] > flow_fraction * np.max(dem["v_x"])
+    dvx = (sol["v_x"] - dem["v_x"])[zone]
+    dt2 = (sol["v_y"] - dem["v_y"]) ** 2 + (sol["v_z"] - dem["v_z"]) ** 2
+    t2 = dem["v_y"] ** 2 + dem["v_z"] ** 2
+    p_bottom = float(np.mean(dem["P"][:, 0]))
+    dp = sol["P"] - dem["P"]
+    cs = vortex_centre(streamfunction(dem["rho"], sol["v_z"], hy), y, z)
+    cd = vortex_centre(streamfunction(dem["rho"], dem["v_z"], hy), y, z)
+    return {
+        "vx_rel_l2_flowing": float(np.sqrt(np.sum(dvx**2) / np.sum(dem["v_x"][zone] ** 2))),
+        "flowing_fraction": float(np.mean(zone)),
+        "transverse_rel_l2": float(np.sqrt(np.sum(dt2) / np.sum(t2))),
+        "pressure_max_rel_bottom": float(np.max(np.abs(dp)) / p_bottom),
+        "pressure_rms_rel_bottom": float(np.sqrt(np.mean(dp**2)) / p_bottom),
+        "bottom_pressure_dem": p_bottom,
+        "vortex_centre_solver": cs,
+        "vortex_centre_dem": cd,
+        "vortex_centre_distance": float(np.hypot(cs[0] - cd[0], cs[1] - cd[1])),
+    }

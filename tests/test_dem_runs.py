@@ -1,0 +1,149 @@
+"""Every scene at tiny scale in LAMMPS, checked for physics (not only for shape)."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from granflow.dem import RunError, run_scene
+from granflow.scenes import SCENE_NAMES, make_scene
+
+pytestmark = pytest.mark.lammps
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    """Run a scene at tiny scale once per module and open its trajectory."""
+    cache = {}
+
+    def get(name, **overrides):
+        key = (name, tuple(sorted(overrides.items())))
+        if key not in cache:
+            out = tmp_path_factory.mktemp("runs") / f"{name}.nc"
+            run_scene(make_scene(name, "tiny", **overrides), out, progress=False)
+            cache[key] = xr.load_dataset(out)
+        return cache[key]
+
+    return get
+
+
+def binned(ds, var, axis="z", n_bins=4, kind=0):
+    """Mean of ``var`` over mobile particles in equal bins of ``axis`` (plain numpy)."""
+    sel = ds["kind"].values == kind
+    coord = ds[axis].values[:, sel].ravel()
+    values = ds[var].values[:, sel].ravel()
+    edges = np.linspace(coord.min(), coord.max() + 1e-6, n_bins + 1)
+    idx = np.digitize(coord, edges) - 1
+    return np.array([values[idx == k].mean() for k in range(n_bins)])
+
+
+@pytest.mark.parametrize("name", SCENE_NAMES)
+def test_frozen_particles_do_not_move(tiny_run, name):
+    ds = tiny_run(name)
+    frozen = ds["kind"].values == 1
+    assert frozen.sum() > 0
+    for axis in "xyz":
+        pos = ds[axis].values[:, frozen]
+        assert np.all(pos == pos[0])
+    for v in ("vx", "vy", "vz"):
+        assert np.all(ds[v].values[:, frozen] == 0.0)
+
+
+@pytest.mark.parametrize("name", [n for n in SCENE_NAMES if n != "inclined_chute"])
+def test_top_wall_is_rigid_and_holds_its_pressure(tiny_run, name):
+    ds = tiny_run(name)
+    scene = make_scene(name, "tiny")
+    top = ds["kind"].values == 2
+    vx = ds["vx"].values[:, top]
+    assert np.allclose(vx, scene.V_wall, atol=1e-6)
+    dz = ds["z"].values[:, top] - ds["z"].values[:1, top]
+    assert np.allclose(dz, dz[:, :1], atol=1e-4)  # rigid in z
+    # the contact force on the wall balances P_wall A on average (5 %: ten short frames)
+    assert float(ds["wall_pressure"].mean()) == pytest.approx(scene.P_wall, rel=0.05)
+
+
+@pytest.mark.parametrize("name", ["simple_shear", "shear_gravity", "concave"])
+def test_wall_driven_flows_have_velocity_increasing_upwards(tiny_run, name):
+    profile = binned(tiny_run(name), "vx")
+    v_wall = make_scene(name, "tiny").V_wall
+    # increasing through the bulk; the bin next to the top wall may lag (wall slip, noise)
+    assert np.all(np.diff(profile[:-1]) > 0), profile
+    assert profile[-1] > max(3 * profile[0], profile[0] + 0.25 * v_wall), profile
+
+
+def test_vertical_chute_is_a_plug_sheared_at_the_walls(tiny_run):
+    profile = binned(tiny_run("vertical_chute"), "vx")
+    assert np.all(profile > 0)
+    assert min(profile[1:3]) > max(profile[0], profile[-1])
+
+
+def test_tilted_chute_flows_down_the_slope(tiny_run):
+    assert np.all(binned(tiny_run("tilted_chute"), "vx") > 0)
+
+
+def test_chute_middle_zone_moves_forward_and_outer_zones_back(tiny_run):
+    ds = tiny_run("inclined_chute")
+    mobile = ds["kind"].values == 0
+    y, vx = ds["y"].values[:, mobile], ds["vx"].values[:, mobile]
+    middle = np.abs(y) < 10
+    assert vx[middle].mean() > 0
+    assert vx[~middle].mean() < 0
+    # mirror symmetry of the driving: both outer zones move back
+    assert vx[y < -10].mean() < 0 and vx[y > 10].mean() < 0
+
+
+@pytest.mark.parametrize("name", ["simple_shear", "inclined_chute"])
+def test_particle_stresses_sum_to_lammps_global_virial(tiny_run, name):
+    """sum_i V_i sigma_i over all atoms equals -(compute pressure NULL pair) x volume."""
+    ds = tiny_run(name)
+    volume = 4.0 / 3.0 * math.pi * ds["radius"].values.astype(float) ** 3
+    for c in ("xx", "yy", "zz", "xy", "xz", "yz"):
+        ours = (ds[f"stress_{c}"].values.astype(float) * volume).sum(axis=1)
+        lammps = ds[f"virial_{c}"].values
+        scale = np.abs(ds["virial_zz"].values).max()
+        assert np.allclose(ours, lammps, rtol=0, atol=1e-5 * scale), c
+    # compressive stresses are negative
+    assert np.all(ds["virial_zz"].values < 0)
+
+
+def test_trajectory_provenance_and_layout(tiny_run):
+    ds = tiny_run("simple_shear")
+    assert ds["x"].dims == ("frame", "particle") and ds["x"].dtype == np.float32
+    for key in ("lammps_version", "lammps_input", "scene_params", "seed", "git_commit",
+                "wall_time_s", "atom_steps_per_s", "stiffness_number", "steady_state"):
+        assert key in ds.attrs, key
+    assert "pair_style gran/hooke/history" in ds.attrs["lammps_input"]
+    assert ds.attrs["stiffness_number"] > 0.8e4
+    steps = ds["step"].values
+    assert np.all(np.diff(steps) == make_scene("simple_shear", "tiny").frame_steps)
+    assert ds.sizes["frame"] == make_scene("simple_shear", "tiny").n_frames
+
+
+def test_only_requested_fields_are_extracted(tiny_run):
+    ds = tiny_run("simple_shear", fields=())
+    assert not any(v.startswith(("stress_", "virial_", "v")) for v in ds.data_vars)
+    assert {"x", "y", "z", "radius", "kind"} <= set(ds.variables)
+
+
+def test_killed_run_resumes_to_a_complete_trajectory(tmp_path):
+    out = tmp_path / "ss.nc"
+    base = [sys.executable, "-m", "granflow", "run", "simple_shear", "--scale", "tiny",
+            "--out", str(out), "--checkpoint-every", "0"]
+    killed = subprocess.run(base + ["--halt-after-checkpoint", "12"], capture_output=True, text=True)
+    assert killed.returncode == 137
+    assert not out.exists()  # nothing that looks complete
+    state = (tmp_path / "ss.nc.work" / "state.json")
+    assert state.exists()
+    with pytest.raises(RunError, match="--resume"):
+        run_scene(make_scene("simple_shear", "tiny"), out)
+    resumed = subprocess.run(base + ["--resume"], capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    ds = xr.load_dataset(out)
+    scene = make_scene("simple_shear", "tiny")
+    assert ds.sizes["frame"] == scene.n_frames
+    assert np.all(np.diff(ds["step"].values) == scene.frame_steps)
+    assert float(ds["wall_pressure"].mean()) == pytest.approx(scene.P_wall, rel=0.05)
+    assert not (tmp_path / "ss.nc.work").exists()

@@ -1,0 +1,93 @@
+"""Scene specifications: presets, derived constants and refusal of bad input."""
+
+import subprocess
+import sys
+
+import pytest
+
+from granflow.scenes import (SCALES, SCENE_NAMES, SceneError, make_scene, scene_from_spec,
+                             scene_spec)
+
+
+@pytest.mark.parametrize("name", SCENE_NAMES)
+@pytest.mark.parametrize("scale", SCALES)
+def test_every_scene_and_scale_is_valid(name, scale):
+    s = make_scene(name, scale)
+    assert scene_from_spec(scene_spec(s)) == s
+    # k_n follows from the stiffness number at the largest expected pressure
+    assert s.resolved_material.k_n / s.p_max_estimate() == pytest.approx(s.stiffness_number)
+    assert s.stiffness_number >= (1e5 if scale == "paper" else 1e4)
+
+
+def test_tiny_scale_stays_small():
+    for name in SCENE_NAMES:
+        s = make_scene(name, "tiny")
+        assert s.n_particles() <= 3000
+        assert s.n_particles() * s.total_steps_max() < 2e8  # well under a minute at ~1e7/s
+
+
+def test_paper_scale_has_the_papers_boxes():
+    chute = make_scene("inclined_chute", "paper")
+    assert (chute.Lx, chute.Ly) == (120.0, 40.0)
+    assert chute.n_particles() == 131566
+    planar = make_scene("simple_shear", "paper")
+    assert (planar.Lx, planar.Ly) == (20.0, 16.0)
+
+
+def test_quick_chute_keeps_the_papers_material_per_area():
+    quick, paper = make_scene("inclined_chute", "quick"), make_scene("inclined_chute", "paper")
+    assert quick.particles_per_area == pytest.approx(paper.particles_per_area)
+    assert quick.Ly == paper.Ly == 40.0
+
+
+def test_gravity_directions():
+    assert make_scene("shear_gravity", "tiny").gravity_vector == pytest.approx((0, 0, -1))
+    assert make_scene("vertical_chute", "tiny").gravity_vector == pytest.approx((1, 0, 0), abs=1e-12)
+    assert make_scene("tilted_chute", "tiny").gravity_vector == pytest.approx(
+        (3**0.5 / 2, 0, -0.5))
+
+
+@pytest.mark.parametrize("name, overrides, culprit", [
+    ("nonsense", {}, "unknown scene"),
+    ("simple_shear", {"bogus": "1"}, "bogus"),
+    ("simple_shear", {"P_wall": "-1"}, "P_wall"),
+    ("simple_shear", {"H": "0"}, "H"),
+    ("simple_shear", {"Lx": "1.0"}, "Lx"),
+    ("simple_shear", {"H": "3"}, "H = 3"),
+    ("simple_shear", {"wall_thickness": "0.5"}, "wall_thickness"),
+    ("simple_shear", {"stiffness_number": "5000"}, "stiffness_number"),
+    ("simple_shear", {"n_frames": "0"}, "n_frames"),
+    ("simple_shear", {"P_wall": "abc"}, "P_wall"),
+    ("concave", {"G_concave": "1.0"}, "G_concave"),
+    ("inclined_chute", {"tan_theta": "0"}, "tan_theta"),
+    ("inclined_chute", {"tan_theta": "inf"}, "tan_theta"),
+    ("inclined_chute", {"particles_per_area": "2"}, "particles_per_area"),
+    ("tilted_chute", {"theta_deg": "120"}, "theta_deg"),
+    ("simple_shear", {"fields": "velocity,pressure"}, "pressure"),
+    ("simple_shear", {"material.restitution": "2"}, "restitution"),
+])
+def test_bad_input_is_refused_naming_the_culprit(name, overrides, culprit):
+    with pytest.raises(SceneError, match=culprit):
+        make_scene(name, "tiny", **overrides)
+
+
+def test_cli_refuses_bad_input_before_lammps_and_writes_nothing(tmp_path):
+    out = tmp_path / "sub" / "t.nc"
+    for args in (["inclined_chute", "--set", "tan_theta=-0.5"],
+                 ["simple_shear", "--set", "stiffness_number=10"],
+                 ["simple_shear", "--set", "nope=1"]):
+        proc = subprocess.run([sys.executable, "-m", "granflow", "run", *args, "--scale", "tiny",
+                               "--out", str(out)], capture_output=True, text=True)
+        assert proc.returncode != 0
+        assert "error:" in proc.stderr
+        assert not out.exists() and not out.parent.exists()
+    proc = subprocess.run([sys.executable, "-m", "granflow", "run", "simple_shear", "--scale",
+                           "tiny", "--out", "/proc/granflow/t.nc"], capture_output=True, text=True)
+    assert proc.returncode != 0 and "not writable" in proc.stderr
+
+
+def test_scenes_command_lists_every_scene_and_scale():
+    proc = subprocess.run([sys.executable, "-m", "granflow", "scenes"], capture_output=True,
+                          text=True, check=True)
+    for name in SCENE_NAMES:
+        assert sum(line.startswith(name + " ") for line in proc.stdout.splitlines()) == 3
