@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from granflow.solver import operators as op
-from granflow.solver.grid import PRESSURE, VELOCITY, pad
+from granflow.solver.grid import RULES, pad
 from granflow.solver.kernel import deviatoric_stress, strain_parts
 from granflow.solver.problem import Problem
 
@@ -33,9 +33,10 @@ class FaceState:
     stress: dict
 
 
-def padded(u: np.ndarray):
-    """Ghost-padded ``(vx, vy, vz)`` and P."""
-    return [pad(u[i], VELOCITY[i]) for i in range(3)], pad(u[3], PRESSURE)
+def padded(u: np.ndarray, prob: Problem):
+    """Ghost-padded ``(vx, vy, vz)`` and P under the problem's boundary rules."""
+    rules = RULES[prob.side]
+    return [pad(u[i], rules[i]) for i in range(3)], pad(u[3], rules[3])
 
 
 def _gradient(vp, hy, hz, where: str) -> list:
@@ -53,7 +54,7 @@ def state_at(u: np.ndarray, prob: Problem, where: str, vp=None, pp=None) -> Face
     """Kinematics and ``sigma'`` (Eq. 5 minus the isotropic part) at ``where``."""
     g = prob.grid
     if vp is None:
-        vp, pp = padded(u)
+        vp, pp = padded(u, prob)
     L = _gradient(vp, g.hy, g.hz, where)
     D, Dp, W, gdot = strain_parts(L, prob.gdot_reg)
     P = {"fy": op.avg_fy, "fz": op.avg_fz, "c": lambda a: a[1:-1, 1:-1]}[where](pp)
@@ -82,7 +83,7 @@ def momentum_parts(u: np.ndarray, prob: Problem, p_top=0.0):
     p_top : ndarray or float
     """
     g = prob.grid
-    vp, pp = padded(u)
+    vp, pp = padded(u, prob)
     sy = state_at(u, prob, "fy", vp, pp)
     sz = state_at(u, prob, "fz", vp, pp)
     if p_top is None:
@@ -114,9 +115,10 @@ def pressure_gradient(pp: np.ndarray, prob: Problem, p_top) -> np.ndarray:
 def mass_flux(u: np.ndarray, prob: Problem):
     """Mass flux ``rho v - delta (Rhie-Chow pressure jump)`` on y-faces and z-faces."""
     g = prob.grid
-    vyp = pad(u[1], VELOCITY[1])
-    vzp = pad(u[2], VELOCITY[2])
-    pp = pad(u[3], PRESSURE)
+    rules = RULES[prob.side]
+    vyp = pad(u[1], rules[1])
+    vzp = pad(u[2], rules[2])
+    pp = pad(u[3], rules[3])
     fy = prob.rho.fy * op.avg_fy(vyp) - prob.stabilisation * op.pressure_jump_fy(pp, g.hy)
     fz = prob.rho.fz * op.avg_fz(vzp) - prob.stabilisation * op.pressure_jump_fz(pp, g.hz)
     return fy, fz
@@ -157,7 +159,7 @@ def force_balance(u: np.ndarray, prob: Problem) -> dict:
     so the imbalance equals the summed x-momentum residual.
     """
     g = prob.grid
-    vp, pp = padded(u)
+    vp, pp = padded(u, prob)
     sy = state_at(u, prob, "fy", vp, pp).stress["xy"]
     sz = state_at(u, prob, "fz", vp, pp).stress["xz"]
     adv = u[1] * op.ddy_c(vp[0], g.hy) + u[2] * op.ddz_c(vp[0], g.hz)

@@ -11,8 +11,8 @@ Section 3.2 of Kim & Kamrin (2023): y in [0, L_y] (L_y = 10 d), z in [z_min, z_m
           y=0               y=L_y
 
 Boundary conditions enter only through one layer of ghost cells, filled by :func:`pad` from a
-:class:`GhostRule` per field.  The rules of the chute (PHYSICS.md section 5) are the module
-constants ``VX``, ``VY``, ``VZ`` and ``PRESSURE``.
+:class:`GhostRule` per field.  The rules of the chute (PHYSICS.md section 5) are ``CHUTE``; the
+verification channel with a real side wall uses ``CHANNEL``.
 """
 
 from __future__ import annotations
@@ -21,10 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Ghost kinds: ``even`` mirrors the first interior value (zero normal derivative at the face),
-#: ``odd`` mirrors it with a sign change (zero value at the face), ``extrap`` extrapolates
-#: quadratically from the three nearest interior cells (no condition imposed).
-GHOST_KINDS = ("even", "odd", "extrap")
+#: Ghost kinds: ``even`` mirrors the first interior value (zero normal derivative at the face; exact
+#: on a symmetry plane), ``odd`` mirrors it with a sign change (zero value; exact on an
+#: antisymmetry plane), ``wall`` is the second-order Dirichlet ghost ``-2 v_0 + v_1/3`` (zero value
+#: on a real wall, quadratic through the wall value and the two nearest cells), ``extrap``
+#: extrapolates quadratically from the three nearest cells (no condition imposed).
+GHOST_KINDS = ("even", "odd", "wall", "extrap")
 
 
 @dataclass(frozen=True)
@@ -112,15 +114,22 @@ class GhostRule:
                 raise ValueError(f"unknown ghost kind {side!r}; have {GHOST_KINDS}")
 
 
-# PHYSICS.md section 5.  y = 0: mirror plane (v_y = 0, v_x and v_z even).  y = y_max: v_x = v_y = 0,
-# v_z even.  z_min: no slip.  z_max: the traction is imposed as a flux, so the velocity ghost only
+# PHYSICS.md section 5.  y = 0: mirror plane (v_y = 0, v_x and v_z even).  y = y_max: the outer zone
+# is the mirror image with x reversed, so v_x and v_y are odd (v_x = v_y = 0) and v_z even.
+# z_min: no-slip wall.  z_max: the traction is imposed as a flux, so the velocity ghost only
 # extrapolates (the paper's "extrapolated velocity gradient").  Pressure even across both sides,
 # extrapolated at bottom and top (it carries no boundary condition of its own there).
-VX = GhostRule(y_lo="even", y_hi="odd", z_lo="odd", z_hi="extrap")
-VY = GhostRule(y_lo="odd", y_hi="odd", z_lo="odd", z_hi="extrap")
-VZ = GhostRule(y_lo="even", y_hi="even", z_lo="odd", z_hi="extrap")
-PRESSURE = GhostRule(y_lo="even", y_hi="even", z_lo="extrap", z_hi="extrap")
-VELOCITY = (VX, VY, VZ)
+CHUTE = (GhostRule(y_lo="even", y_hi="odd", z_lo="wall", z_hi="extrap"),
+         GhostRule(y_lo="odd", y_hi="odd", z_lo="wall", z_hi="extrap"),
+         GhostRule(y_lo="even", y_hi="even", z_lo="wall", z_hi="extrap"),
+         GhostRule(y_lo="even", y_hi="even", z_lo="extrap", z_hi="extrap"))
+# Verification channel: a real no-slip wall at y = y_max, where the pressure is extrapolated.
+CHANNEL = (GhostRule(y_lo="even", y_hi="wall", z_lo="wall", z_hi="extrap"),
+           GhostRule(y_lo="odd", y_hi="wall", z_lo="wall", z_hi="extrap"),
+           GhostRule(y_lo="even", y_hi="wall", z_lo="wall", z_hi="extrap"),
+           GhostRule(y_lo="even", y_hi="extrap", z_lo="extrap", z_hi="extrap"))
+#: Ghost rules ``(v_x, v_y, v_z, P)`` by kind of side boundary at y = y_max.
+RULES = {"mirror": CHUTE, "wall": CHANNEL}
 
 
 def _ghost(kind: str, first, second, third):
@@ -129,6 +138,8 @@ def _ghost(kind: str, first, second, third):
         return first
     if kind == "odd":
         return -first
+    if kind == "wall":
+        return -2.0 * first + second / 3.0
     return 3.0 * first - 3.0 * second + third
 
 

@@ -47,6 +47,9 @@ class Problem:
     source : ndarray, shape (4, ny, nz), optional
         Body sources added to the three momentum equations and to the mass balance (manufactured
         solutions only).
+    side : {'mirror', 'wall'}
+        The boundary y = y_max: the chute's antisymmetry plane, or a no-slip wall (verification
+        channel); see :data:`.grid.RULES`.
     """
 
     grid: Grid
@@ -58,13 +61,14 @@ class Problem:
     gdot_reg: float = 1e-3
     stabilisation: float = 1e-2
     source: np.ndarray | None = field(default=None)
+    side: str = "mirror"
 
     def with_reg(self, gdot_reg: float) -> "Problem":
         return replace(self, gdot_reg=float(gdot_reg))
 
     def describe(self) -> dict:
         return {"grid": self.grid.as_dict(), "law": self.law.describe(), "gdot_reg": self.gdot_reg,
-                "stabilisation": self.stabilisation, "gravity": [float(g) for g in self.gravity]}
+                "stabilisation": self.stabilisation, "side": self.side, "gravity": [float(g) for g in self.gravity]}
 
 
 def gravity(angle_tan: float, G: float = 1.0) -> np.ndarray:

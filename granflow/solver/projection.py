@@ -36,7 +36,7 @@ from granflow import GranflowWarning
 from granflow.solver.diagnostics import History, SolverDivergence, worst
 from granflow.solver.equations import (continuity, momentum_parts, pressure_gradient,
                                        residual, residual_scales, state_at)
-from granflow.solver.grid import PRESSURE, pad
+from granflow.solver.grid import RULES, pad
 from granflow.solver.jacobian import ColouredJacobian
 from granflow.solver.problem import Problem
 
@@ -68,7 +68,7 @@ class _Pressure:
         self.prob, self.dt = prob, dt
 
         def fun(p):
-            v = -dt / prob.rho.c * pressure_gradient(pad(p[0], PRESSURE), prob, 0.0)
+            v = -dt / prob.rho.c * pressure_gradient(pad(p[0], RULES[prob.side][3]), prob, 0.0)
             return continuity(np.concatenate([v, p]), prob)[None]
 
         M = ColouredJacobian(1, 1, g.ny, g.nz, radius=3)(fun, np.zeros((1,) + g.shape), step=np.ones(1))
@@ -138,7 +138,7 @@ def solve_projection(prob: Problem, u0: np.ndarray, dt: float | None = None,
         A, _, p_top = momentum_parts(u, prob, None)
         vstar = u[:3] + dt * A / rho
         P = pressure.solve(vstar, p_top)
-        v = vstar - dt / rho * pressure_gradient(pad(P, PRESSURE), prob, p_top)
+        v = vstar - dt / rho * pressure_gradient(pad(P, RULES[prob.side][3]), prob, p_top)
         n += 1
         t_phys += dt
         if n % check_every and n < max_steps:

@@ -19,17 +19,22 @@ from granflow.solver.model import make_law
 from granflow.solver.problem import Problem, Staggered, gravity
 
 
-def series_velocity(y, z, b: float, H: float, A: float, terms: int = 200):
-    """``w(y, z)`` of the open channel (module docstring), ``terms`` odd modes."""
+def series(y, z, b: float, H: float, A: float, terms: int = 400):
+    """``(w, dw/dy, dw/dz)`` of the open channel (module docstring), ``terms`` odd modes."""
     y, z = np.broadcast_arrays(np.asarray(y, float), np.asarray(z, float))
-    w = 0.5 * (b**2 - y**2)
+    w, wy, wz = 0.5 * (b**2 - y**2), -y, np.zeros_like(z)
     for m in range(terms):
         n = 2 * m + 1
         k = n * np.pi / (2.0 * b)
-        # cosh(k (z - H)) / cosh(k H) without overflow
-        ratio = np.exp(-k * z) * (1.0 + np.exp(-2.0 * k * (H - z))) / (1.0 + np.exp(-2.0 * k * H))
-        w = w - 16.0 * b**2 * (-1) ** m / (n * np.pi) ** 3 * np.cos(k * y) * ratio
-    return A * w
+        # cosh(k (z - H)) / cosh(k H) and sinh(k (z - H)) / cosh(k H) without overflow
+        far, near = np.exp(-k * (2.0 * H - z)), np.exp(-k * z)
+        norm = 1.0 + np.exp(-2.0 * k * H)
+        ch, sh = (far + near) / norm, (far - near) / norm
+        c = 16.0 * b**2 * (-1) ** m / (n * np.pi) ** 3
+        w = w - c * np.cos(k * y) * ch
+        wy = wy + c * k * np.sin(k * y) * ch
+        wz = wz - c * k * np.cos(k * y) * sh
+    return A * w, A * wy, A * wz
 
 
 def problem(ny: int, nz: int, b: float = 10.0, H: float = 10.0, angle_tan: float = 0.5,
@@ -39,7 +44,7 @@ def problem(ny: int, nz: int, b: float = 10.0, H: float = 10.0, angle_tan: float
     return Problem(grid=grid, rho=Staggered.sample(grid, lambda Y, Z: rho),
                    theta=Staggered.sample(grid, lambda Y, Z: 1.0),
                    traction=np.zeros((3, ny)), gravity=gravity(angle_tan),
-                   law=make_law("newtonian", eta=eta), gdot_reg=0.0)
+                   law=make_law("newtonian", eta=eta), gdot_reg=0.0, side="wall")
 
 
 def exact(prob: Problem):
@@ -48,5 +53,5 @@ def exact(prob: Problem):
     Y, Z = g.points("c")
     rho = float(prob.rho.c.mean())
     A = rho * prob.gravity[0] / prob.law.eta
-    return (series_velocity(Y, Z, g.y_max, g.z_max - g.z_min, A, terms=400),
+    return (series(Y, Z - g.z_min, g.y_max, g.z_max - g.z_min, A)[0],
             -rho * prob.gravity[2] * (g.z_max - Z))

@@ -27,7 +27,7 @@ Z_LOWEST_MOBILE = 3.49  # mean height of the lowest mobile particles (frozen bas
 
 
 def synthetic_chute(angle_tan: float = 0.60, y=None, z=None, H0: float = 24.0, dH: float = 0.8,
-                    width: float = 0.8, phi0: float = 0.58, theta_top: float = 3e-2,
+                    width: float = 1.5, phi0: float = 0.58, theta_top: float = 3e-2,
                     decay: float = 2.5, noise: float = 0.0, seed: int = 0) -> xr.Dataset:
     """Synthetic chute-like coarse-grained fields on ``(y, z)`` (module docstring).
 
