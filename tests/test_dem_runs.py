@@ -147,3 +147,20 @@ def test_killed_run_resumes_to_a_complete_trajectory(tmp_path):
     assert np.all(np.diff(ds["step"].values) == scene.frame_steps)
     assert float(ds["wall_pressure"].mean()) == pytest.approx(scene.P_wall, rel=0.05)
     assert not (tmp_path / "ss.nc.work").exists()
+
+
+def test_two_mpi_ranks_give_a_complete_consistent_trajectory(tmp_path):
+    """``--np 2`` runs under mpiexec (processors * * 1); frames are gathered in id order."""
+    out = tmp_path / "np2.nc"
+    proc = subprocess.run([sys.executable, "-m", "granflow", "run", "simple_shear", "--scale",
+                           "tiny", "--np", "2", "--out", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    ds = xr.load_dataset(out)
+    scene = make_scene("simple_shear", "tiny")
+    assert ds.attrs["mpi_ranks"] == 2
+    assert ds.sizes["frame"] == scene.n_frames
+    assert np.array_equal(ds["particle"].values, np.arange(1, scene.n_particles() + 1))
+    volume = 4.0 / 3.0 * math.pi * ds["radius"].values.astype(float) ** 3
+    ours = (ds["stress_zz"].values.astype(float) * volume).sum(axis=1)
+    assert np.allclose(ours, ds["virial_zz"].values, rtol=1e-5)
+    assert float(ds["wall_pressure"].mean()) == pytest.approx(scene.P_wall, rel=0.05)

@@ -263,11 +263,24 @@ class Runner:
         self._setup_flow()
         self.checkpoint(force=True)
 
+    def flow_input(self, restart) -> list[str]:
+        """The commands that continue the flow from a restart file: the input of a resumed run,
+        and of the raw-``lmp`` comparison in ``benchmarks/bench_dem.py``."""
+        return [f"read_restart {restart}", *self.scene.commands_settings(),
+                *self.scene.commands_flow(), *self._sampling_commands()]
+
     def _restore(self) -> None:
-        self.cmd(f"read_restart {self.work / self.state.restart}")
-        for line in self.scene.commands_settings():
+        for line in self.flow_input(self.work / self.state.restart):
             self.cmd(line)
-        self._setup_flow()
+
+    def build_checkpoint(self) -> Path:
+        """Run the build phase only and return its restart file (for benchmarks)."""
+        self._open()
+        try:
+            self._build()
+        finally:
+            self.lmp.close()
+        return self.work / self.state.restart
 
     def _flow(self) -> None:
         sc = self.scene
@@ -369,7 +382,13 @@ class Runner:
             return self._finish()
         finally:
             self.bar.close()
-            self.lmp.close()
+            if self.lmp.extract_setting("world_size") > 1:
+                # every rank waits for rank 0's writes, then MPI is finalised: a rank that
+                # exits without MPI_Finalize makes mpiexec kill the others mid-write
+                self.lmp.gather("id", 0, 1)
+                self.lmp.finalize()
+            else:
+                self.lmp.close()
 
 
 def run_scene(scene: Scene, out, **kwargs) -> Path:
