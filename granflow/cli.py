@@ -70,5 +70,50 @@ def run(scene, scale, sets, out, resume, n_ranks, omp_threads, checkpoint_every,
     click.echo(str(path))
 
 
+@main.group(name="catalog")
+def catalog_group():
+    """Inspect, verify and add to the catalog (catalog/index.json)."""
+
+
+@catalog_group.command(name="list")
+def catalog_list():
+    """One line per entry: name, kind, geometry, parameters, file."""
+    from granflow.catalog import load_index
+
+    for name, e in load_index().items():
+        click.echo(f"{name:<28}{e.kind:<12}{e.geometry:<16}{e.params}  {e.file}")
+
+
+@catalog_group.command(name="verify")
+def catalog_verify():
+    """Check every entry's checksum and schema; exit 1 on any problem."""
+    from granflow.catalog import load_index, verify
+
+    problems = verify()
+    for p in problems:
+        click.echo(f"problem: {p}", err=True)
+    if problems:
+        sys.exit(1)
+    click.echo(f"catalog ok: {len(load_index())} entries")
+
+
+@catalog_group.command(name="add")
+@click.argument("path", type=click.Path(exists=True, dir_okay=False))
+@click.option("--kind", type=click.Choice(["dem_fields", "calibration", "solver"]),
+              default="dem_fields", show_default=True)
+@click.option("--name", default=None, help="entry name [default: from geometry and parameters]")
+@click.option("--replace", is_flag=True, help="replace an entry of the same name")
+def catalog_add(path, kind, name, replace):
+    """Register PATH in the catalog (atomically: a failed add changes nothing)."""
+    from granflow.catalog import CatalogError, add
+
+    try:
+        entry = add(path, kind=kind, name=name, replace=replace)
+    except CatalogError as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(2)
+    click.echo(f"added {entry.name}: {entry.file}")
+
+
 if __name__ == "__main__":
     main()

@@ -186,7 +186,7 @@ class Scene:
             "atom_style sphere",
             "atom_modify map array",
             "dimension 3",
-            "boundary p p fm",
+            "boundary p p fs",
             "newton off",
             "processors * * 1",
             f"region box block 0 {self.Lx:.10g} {ylo:.10g} {ylo + self.Ly:.10g} "

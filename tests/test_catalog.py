@@ -1,0 +1,110 @@
+"""The catalog: atomic add, verify, and the labelled views (on synthetic, not DEM, data)."""
+
+import json
+
+import dask.array as da
+import pytest
+import xarray as xr
+
+from coarse_fixtures import synthetic_chute, synthetic_trajectory
+from granflow import catalog
+from granflow.catalog import CatalogError
+from granflow.catalog.index import INDEX_NAME
+from granflow.coarse import coarse_grain_file
+
+
+def synthetic_fields(tmp_path, name, scene="simple_shear", **params):
+    """Fields of a synthetic trajectory (through the real coarse-graining), labelled as a run."""
+    traj = synthetic_chute() if scene == "inclined_chute" else synthetic_trajectory(scene=scene)
+    traj.attrs.update(scene=scene, scale="tiny", scene_params=json.dumps(params),
+                      steady_state=json.dumps({"reached": True, "time": 5.0}),
+                      lammps_version="synthetic", wall_time_s=1.0, steps=100,
+                      averaging_window=2.0, atom_steps_per_s=1e6)
+    src = tmp_path / f"{name}.traj.nc"
+    traj.to_netcdf(src)
+    return coarse_grain_file(src, tmp_path / f"{name}.fields.nc")
+
+
+@pytest.fixture
+def root(tmp_path):
+    path = tmp_path / "catalog"
+    path.mkdir()
+    return path
+
+
+def test_add_then_verify(tmp_path, root):
+    f = synthetic_fields(tmp_path, "a", V_wall=1.0, P_wall=1.0)
+    entry = catalog.add(f, root=root)
+    assert entry.name == "simple_shear_V1"
+    assert entry.params == {"V_wall": 1.0, "P_wall": 1.0}
+    assert entry.summary["steady_state_time"] == 5.0
+    assert (root / entry.file).exists()
+    assert catalog.verify(root) == []
+    index = json.loads((root / INDEX_NAME).read_text())
+    assert [e["name"] for e in index["entries"]] == ["simple_shear_V1"]
+
+
+def test_verify_finds_a_changed_file_and_a_stray_one(tmp_path, root):
+    entry = catalog.add(synthetic_fields(tmp_path, "a", V_wall=1.0), root=root)
+    with open(root / entry.file, "ab") as fh:
+        fh.write(b"\0")
+    (root / "dem_fields" / "stray.nc").write_bytes(b"x")
+    problems = catalog.verify(root)
+    assert any("sha256" in p for p in problems)
+    assert any("stray.nc is not in the index" in p for p in problems)
+
+
+def test_a_failed_add_leaves_the_catalog_as_it_was(tmp_path, root, monkeypatch):
+    catalog.add(synthetic_fields(tmp_path, "a", V_wall=1.0), root=root)
+    before = {p: p.read_bytes() for p in root.rglob("*") if p.is_file()}
+    second = synthetic_fields(tmp_path, "b", V_wall=2.0)
+    # a name already taken
+    with pytest.raises(CatalogError, match="exists"):
+        catalog.add(second, name="simple_shear_V1", root=root)
+    # a file without the schema's variables
+    bad = tmp_path / "bad.nc"
+    xr.open_dataset(second).drop_vars(["phi", "P_se"]).to_netcdf(bad)
+    with pytest.raises(CatalogError, match="'phi'"):
+        catalog.add(bad, root=root)
+    # a crash while the index is rewritten
+    import granflow.catalog.store as store
+
+    def crash(*a, **k):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(store, "save_index", crash)
+    with pytest.raises(OSError, match="disk full"):
+        catalog.add(second, root=root)
+    after = {p: p.read_bytes() for p in root.rglob("*") if p.is_file()}
+    assert after == before
+
+
+def test_replace_keeps_one_file_per_entry(tmp_path, root):
+    catalog.add(synthetic_fields(tmp_path, "a", V_wall=1.0), root=root)
+    other = synthetic_fields(tmp_path, "b", V_wall=1.0, seed_note=2)
+    ds = xr.load_dataset(other)
+    ds["phi"] = ds["phi"] * 1.0001
+    changed = tmp_path / "changed.nc"
+    ds.to_netcdf(changed)
+    entry = catalog.add(changed, name="simple_shear_V1", replace=True, root=root)
+    files = sorted(p.name for p in (root / "dem_fields").glob("*.nc"))
+    assert files == [entry.file.split("/")[-1]]
+    assert catalog.verify(root) == []
+
+
+def test_open_is_lazy_and_views_label_what_they_pool(tmp_path, root):
+    catalog.add(synthetic_fields(tmp_path, "a", V_wall=1.0), root=root)
+    catalog.add(synthetic_fields(tmp_path, "b", scene="inclined_chute", tan_theta=0.6), root=root)
+    catalog.add(synthetic_fields(tmp_path, "c", scene="inclined_chute", tan_theta=0.47), root=root)
+    tree = catalog.open(root)
+    phi = tree["dem_fields/simple_shear_V1"]["phi"]
+    assert isinstance(phi.data, da.Array)
+    chute = catalog.chute_fields(root)
+    assert list(chute["angle"].values) == [0.47, 0.6]
+    assert chute["phi"].dims == ("angle", "y", "z")
+    # the stacked values are the entries' own
+    single = xr.open_dataset(root / catalog.load_index(root)["inclined_chute_t0.60"].file)
+    assert float(abs(chute["phi"].sel(angle=0.6) - single["phi"]).max()) == 0.0
+    with pytest.raises(CatalogError, match="0.55"):
+        catalog.chute_fields(root, angles=[0.55])
+    assert list(catalog.planar_fields(root)) == ["simple_shear_V1"]
