@@ -32,6 +32,8 @@ from granflow.io import check_writable, cf_global_attrs, default_encoding, json_
 
 #: Scenes coarse-grained on planes; a scene whose name otherwise contains "chute" gets lines.
 PLANAR_SCENES = ("simple_shear", "shear_gravity", "vertical_chute", "tilted_chute", "concave")
+#: Upper bound on the per-frame fields of one dask chunk (below glibc's largest mmap threshold).
+OUTPUT_CHUNK_BYTES = 2**24
 #: Wall kinds of the trajectory (``kind`` variable) and which side of the flow they bound.
 WALL_KINDS = {"bottom": 1, "top": 2}
 
@@ -90,7 +92,7 @@ def _validate(traj: xr.Dataset, names, box: Box, grid: Grid) -> None:
 
 def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, period, rho_s):
     """Instantaneous fields of one chunk of frames: arrays (n_frames, n_particles) in ``names``
-    order (positions then columns); returns (n_frames, *grid.shape, n_fields)."""
+    order (positions then columns); returns (n_frames, n_fields, *grid.shape)."""
     for name, a in zip(names, arrays):
         bad = ~np.isfinite(a)
         if bad.any():
@@ -106,8 +108,10 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
                              grid.ny, grid.z0, grid.dz, grid.nz, period)
     else:
         sums = deposit_planes(arrays[0], radius, columns, plan.pairs, grid.z0, grid.dz, grid.nz)
-    fields = plan.finalize(sums, norm, rho_s)
-    return np.moveaxis(fields, 0, -1)
+    out = np.empty((nf, len(plan.outputs)) + grid.shape)
+    for f in range(nf):  # frame by frame: each frame's sums stay in cache
+        plan.finalize(sums[:, f], norm, rho_s, out=out[f])
+    return out
 
 
 def _label(ds: xr.Dataset) -> xr.Dataset:
@@ -168,11 +172,18 @@ def coarse_grain(traj: xr.Dataset, grid: Grid | None = None, fields=GROUPS, kind
         radius = np.where(np.isin(traj.kind.values, list(kinds)), radius, 0.0)
     inputs = names[:len(grid.dims)] + plan.columns
     if any(traj[n].chunks for n in inputs):
-        traj = traj.chunk({"particle": -1})
+        # compute chunks hold at most OUTPUT_CHUNK_BYTES of fields (reused by malloc instead of
+        # fresh pages); a stored chunk is still read once and split
+        per_frame = 8 * len(plan.outputs) * int(np.prod(grid.shape))
+        step = max(1, OUTPUT_CHUNK_BYTES // per_frame)
+        stored_chunks = next(traj[n].chunks[0] for n in inputs if traj[n].chunks)
+        chunks = tuple(c for stored in stored_chunks
+                       for c in [step] * (stored // step) + [stored % step] if c)
+        traj = traj.chunk({"frame": chunks, "particle": -1})
     out = xr.apply_ufunc(
         _frame_block, traj.frame, *(traj[n] for n in inputs),
         input_core_dims=[[]] + [["particle"]] * len(inputs),
-        output_core_dims=[list(grid.dims) + ["field"]],
+        output_core_dims=[["field"] + list(grid.dims)],
         dask="parallelized", output_dtypes=[np.float64],
         dask_gufunc_kwargs={"output_sizes": {**dict(zip(grid.dims, grid.shape)),
                                              "field": len(plan.outputs)}},
@@ -225,18 +236,22 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
     nf = per_frame.sizes["frame"]
     b = block_length(nf, n_blocks)
     nb = nf // b
-    mean, blocks = dask.compute(
-        per_frame.mean("frame", keep_attrs=True),
-        per_frame.isel(frame=slice(0, nb * b)).coarsen(frame=b).mean())
-    blocks = blocks.drop_vars(["frame", "sim_time"])
+    # one stacked array: a few dask tasks per chunk instead of a few per field and chunk
+    on_grid = [v for v in per_frame.data_vars if per_frame[v].dims == per_frame.phi.dims]
+    stacked = per_frame[on_grid].drop_vars("sim_time").to_dataarray("field")
+    others = per_frame.drop_vars(on_grid + ["sim_time"])
+    mean, blocks, others = dask.compute(
+        stacked.mean("frame"), stacked.isel(frame=slice(0, nb * b)).coarsen(frame=b).mean(),
+        others.mean("frame"))
+    mean = xr.merge([mean.to_dataset("field"), others])
+    blocks = blocks.to_dataset("field").drop_vars("frame")
     if mirror:
         mean, blocks = mirror_y(mean), mirror_y(blocks)
     params = json.loads(per_frame.attrs["coarse_graining"])
     rho_s = params["rho_s"]
-    walls = [v for v in mean.data_vars if v.startswith("wall_surface_")]
-    fields = mean.drop_vars(walls)
-    mean = xr.merge([fields, derived_fields(fields, rho_s), mean[walls]])
-    blocks = xr.merge([blocks.drop_vars(walls), derived_fields(blocks.drop_vars(walls), rho_s)])
+    fields = mean.drop_vars(list(others.data_vars))
+    mean = xr.merge([fields, derived_fields(fields, rho_s), others])
+    blocks = xr.merge([blocks, derived_fields(blocks, rho_s)])
     se = xr.apply_ufunc(blocking_standard_error, blocks, input_core_dims=[["frame"]],
                         kwargs={"axis": -1})
     out = mean.drop_vars(["sim_time"], errors="ignore")
@@ -331,4 +346,5 @@ def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, field
             attrs["history"] += "\n" + old_history
         attrs["source_trajectory"] = str(trajectory_path)
         fields_ds.attrs = attrs
-        return write_netcdf(fields_ds, out_path, default_encoding(fields_ds))
+        # uncompressed: a fields file is small, and HDF5's per-variable zlib cost dominates
+        return write_netcdf(fields_ds, out_path, default_encoding(fields_ds, zlib=False))

@@ -92,7 +92,8 @@ class FieldPlan:
     def n_sums(self) -> int:
         return n_sums(len(self.columns), len(self.pairs))
 
-    def finalize(self, sums: np.ndarray, norm: float, rho_s: float) -> np.ndarray:
+    def finalize(self, sums: np.ndarray, norm: float, rho_s: float,
+                 out: np.ndarray | None = None) -> np.ndarray:
         """Instantaneous fields (Eqs. 6-9) from the kernel's weighted sums.
 
         Parameters
@@ -103,6 +104,8 @@ class FieldPlan:
             ``A`` of Eq. 6 (the box's horizontal area for planes, ``L_x`` for lines).
         rho_s : float
             Solid density of the kinetic stress ``-rho_s phi T``.
+        out : ndarray, optional
+            Where to write the result.
 
         Returns
         -------
@@ -110,7 +113,8 @@ class FieldPlan:
             Where no particle touches a grid point, ``phi`` and the contact stress are 0 and the
             weighted means (``d_bar``, ``v``, ``T``, kinetic and total stress) are NaN.
         """
-        out = np.empty((len(self.outputs),) + sums.shape[1:])
+        if out is None:
+            out = np.empty((len(self.outputs),) + sums.shape[1:])
         w = sums[0]
         np.divide(w, norm, out=out[0])
         with np.errstate(invalid="ignore", divide="ignore"):

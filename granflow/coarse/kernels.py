@@ -34,24 +34,30 @@ import numpy as np
 
 
 @numba.njit(cache=True, inline="always")
-def _accumulate(buf, at, w, d, vals, pairs):
-    """Add one particle's weighted contributions to the sums at ``buf[at:at + n_sums]``."""
-    nc = vals.shape[0]
-    buf[at] += w
-    buf[at + 1] += w * d
+def _load(vals, columns, pairs, f, i):
+    """Fill ``vals`` with particle i's columns in frame f, then its pair products (Eq. 8)."""
+    nc = columns.shape[0]
     for c in range(nc):
-        buf[at + 2 + c] += w * vals[c]
+        vals[c] = columns[c, f, i]
     for p in range(pairs.shape[0]):
-        buf[at + 2 + nc + p] += w * vals[pairs[p, 0]] * vals[pairs[p, 1]]
+        vals[nc + p] = vals[pairs[p, 0]] * vals[pairs[p, 1]]
+
+
+@numba.njit(cache=True, inline="always")
+def _accumulate(row, w, d, vals):
+    """Add one particle's weighted contributions to one grid point's sums ``row``."""
+    row[0] += w
+    row[1] += w * d
+    for c in range(vals.shape[0]):
+        row[2 + c] += w * vals[c]
 
 
 @numba.njit(cache=True, nogil=True)
 def _planes(z, radius, columns, pairs, z0, dz, nz, out):
     nf, n = z.shape
-    nc = columns.shape[0]
     nq = out.shape[0]
-    vals = np.empty(nc)
-    buf = np.empty(nz * nq)
+    vals = np.empty(columns.shape[0] + pairs.shape[0])
+    buf = np.empty((nz, nq))
     for f in range(nf):
         buf[:] = 0.0
         for i in range(n):
@@ -63,25 +69,23 @@ def _planes(z, radius, columns, pairs, z0, dz, nz, out):
             k1 = min(int(math.floor((zi + r - z0) / dz)), nz - 1)
             if k1 < k0:
                 continue
-            for c in range(nc):
-                vals[c] = columns[c, f, i]
+            _load(vals, columns, pairs, f, i)
             for k in range(k0, k1 + 1):
                 s = zi - (z0 + k * dz)
                 w = math.pi * (r * r - s * s)
                 if w > 0.0:
-                    _accumulate(buf, k * nq, w, 2.0 * r, vals, pairs)
+                    _accumulate(buf[k], w, 2.0 * r, vals)
         for q in range(nq):
             for k in range(nz):
-                out[q, f, k] = buf[k * nq + q]
+                out[q, f, k] = buf[k, q]
 
 
 @numba.njit(cache=True, nogil=True)
 def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, out):
     nf, n = z.shape
-    nc = columns.shape[0]
     nq = out.shape[0]
-    vals = np.empty(nc)
-    buf = np.empty(ny * nz * nq)
+    vals = np.empty(columns.shape[0] + pairs.shape[0])
+    buf = np.empty((ny, nz, nq))
     y_last = y0 + (ny - 1) * dy
     for f in range(nf):
         buf[:] = 0.0
@@ -100,8 +104,7 @@ def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, out):
                 m1 = int(math.floor((y_last + r - yi) / period))
             else:
                 m0, m1 = 0, 0
-            for c in range(nc):
-                vals[c] = columns[c, f, i]
+            _load(vals, columns, pairs, f, i)
             for m in range(m0, m1 + 1):
                 yc = yi + m * period
                 j0 = max(int(math.ceil((yc - r - y0) / dy)), 0)
@@ -112,12 +115,11 @@ def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, out):
                         sz = zi - (z0 + k * dz)
                         q = r * r - sy * sy - sz * sz
                         if q > 0.0:
-                            _accumulate(buf, (j * nz + k) * nq, 2.0 * math.sqrt(q), 2.0 * r,
-                                        vals, pairs)
+                            _accumulate(buf[j, k], 2.0 * math.sqrt(q), 2.0 * r, vals)
         for q in range(nq):
             for j in range(ny):
                 for k in range(nz):
-                    out[q, f, j, k] = buf[(j * nz + k) * nq + q]
+                    out[q, f, j, k] = buf[j, k, q]
 
 
 def n_sums(n_columns: int, n_pairs: int) -> int:

@@ -1,0 +1,188 @@
+"""Coarse-graining benchmarks (issue 3, Performance).
+
+1. The fused numba deposit kernel against a per-field ``np.bincount`` loop
+   (:mod:`granflow.coarse.reference`) on 1e5 particles, the paper's 97 x 97 chute grid, all fields.
+2. End-to-end :func:`granflow.coarse.coarse_grain_file` of a stored synthetic trajectory (written
+   by the DEM stage's own writer: float32, zlib, chunked by frame) against merely reading the same
+   variables of the same frames.
+3. Cost versus particles and frames (fitted exponents) and peak traced memory versus frames.
+
+Run: ``python -m benchmarks coarse`` (about 2 cpu-minutes).
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from granflow.coarse import LineGrid, coarse_grain_file, kernels, reference
+from granflow.coarse.fields import FieldPlan
+from granflow.dem.trajectory import write_trajectory
+
+GRID = LineGrid()
+PERIOD = 40.0
+STRESS = ("xx", "yy", "zz", "xy", "xz", "yz")
+
+
+def _median_time(fn, repeat=5):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def _particles(rng, n, n_frames=1):
+    """Synthetic particles inside the chute grid region (every particle contributes)."""
+    r = rng.uniform(0.4, 0.6, n)
+    y = rng.uniform(-12, 12, (n_frames, n))
+    z = rng.uniform(3, 27, (n_frames, n))
+    cols = rng.normal(size=(9, n_frames, n))
+    return r, y, z, cols
+
+
+def _kernel(y, z, r, cols, pairs):
+    return kernels.deposit_lines(y, z, r, cols, pairs, GRID.y0, GRID.dy, GRID.ny, GRID.z0,
+                                 GRID.dz, GRID.nz, PERIOD)
+
+
+def bench_kernel(rng) -> str:
+    n = 100_000
+    pairs = FieldPlan.from_request("sigma").pairs
+    r, y, z, cols = _particles(rng, n)
+    _kernel(y, z, r, cols, pairs)  # compile / load cache
+    t_fused = _median_time(lambda: _kernel(y, z, r, cols, pairs))
+    fused = _kernel(y, z, r, cols, pairs)[:, 0].reshape(-1, GRID.ny * GRID.nz).T
+
+    def triples():
+        return reference.line_triples(y[0], z[0], r, GRID.y0, GRID.dy, GRID.ny, GRID.z0,
+                                      GRID.dz, GRID.nz, PERIOD)
+
+    p, i, w = triples()
+    t_triples = _median_time(triples, 3)
+    t_bin = _median_time(lambda: reference.bincount_sums(p, i, w, GRID.ny * GRID.nz, r,
+                                                         cols[:, 0], pairs), 3)
+    ref = reference.bincount_sums(p, i, w, GRID.ny * GRID.nz, r, cols[:, 0], pairs)
+    err = float(np.max(np.abs(fused - ref)) / np.max(np.abs(ref)))
+    return (
+        "### Fused kernel vs per-field np.bincount\n\n"
+        f"1e5 particles inside the paper's 97 x 97 line grid (radii 0.4-0.6 d, spacing 0.25 d, "
+        f"{len(w) / n:.1f} contributions per particle), all fields ({fused.shape[1]} weighted sums: "
+        "weight, diameter, 3 velocity, 6 stress, 6 second moments), one frame.\n\n"
+        "| method | time (ms) | speed-up of fused |\n|---|---|---|\n"
+        f"| fused numba kernel | {1e3 * t_fused:.1f} | 1 |\n"
+        f"| np.bincount per field (triples given) | {1e3 * t_bin:.1f} | {t_bin / t_fused:.1f}x |\n"
+        f"| np.bincount per field incl. building the triples | {1e3 * (t_bin + t_triples):.1f} | "
+        f"{(t_bin + t_triples) / t_fused:.1f}x |\n\n"
+        f"Goal >= 8x: {'met' if t_bin / t_fused >= 8 else 'NOT met'} (against the bincounts "
+        f"alone).  Max relative difference {err:.1e} (goal 1e-12).\n"
+    )
+
+
+def _synthetic_chute_file(path: Path, rng, n, n_frames) -> Path:
+    """A synthetic chute trajectory file (not DEM output) in the DEM writer's format."""
+    r, y, z, cols = _particles(rng, n, n_frames)
+    data = {"radius": ("particle", r.astype(np.float32)),
+            "kind": ("particle", np.where(z[0] < 3.5, 1, 0).astype(np.int8)),
+            "sim_time": ("frame", 0.5 * np.arange(n_frames)),
+            "x": (("frame", "particle"), rng.uniform(0, 10, (n_frames, n)).astype(np.float32)),
+            "y": (("frame", "particle"), y.astype(np.float32)),
+            "z": (("frame", "particle"), z.astype(np.float32))}
+    for k, a in enumerate("xyz"):
+        data[f"v{a}"] = (("frame", "particle"), cols[k].astype(np.float32))
+    for k, c in enumerate(STRESS):
+        data[f"stress_{c}"] = (("frame", "particle"), cols[3 + k].astype(np.float32))
+    box = {"xlo": 0.0, "xhi": 10.0, "ylo": -20.0, "yhi": 20.0, "zlo": 0.0, "zhi": 30.0}
+    ds = xr.Dataset(data, coords={"frame": np.arange(n_frames), "particle": np.arange(1, n + 1)},
+                    attrs={"scene": "inclined_chute", "box": json.dumps(box),
+                           "comment": "synthetic benchmark trajectory"})
+    return write_trajectory(ds, path)
+
+
+def _read(path):
+    names = ["y", "z", "radius", "kind", "sim_time", "vx", "vy", "vz"] + \
+        [f"stress_{c}" for c in STRESS]
+    with xr.open_dataset(path) as ds:
+        ds[names].load()
+
+
+def bench_end_to_end(rng, tmp: Path) -> str:
+    n = 20_000
+    rows, t_read, t_cg = [], {}, {}
+    frame_counts = (16, 64)
+    for n_frames in frame_counts:
+        path = _synthetic_chute_file(tmp / f"traj_{n_frames}.nc", rng, n, n_frames)
+        out = tmp / "fields.nc"
+        coarse_grain_file(path, out, n_blocks=4)  # warm the numba cache and the page cache
+        t_read[n_frames] = _median_time(lambda: _read(path), 5)
+        t_cg[n_frames] = _median_time(lambda: coarse_grain_file(path, out, n_blocks=4), 5)
+        rows.append(f"| {n:,} | {n_frames} | {path.stat().st_size / 2**20:.0f} | "
+                    f"{t_read[n_frames]:.2f} | {t_cg[n_frames]:.2f} | "
+                    f"{t_cg[n_frames] / t_read[n_frames]:.1f} |")
+    lo, hi = frame_counts
+    marginal = (t_cg[hi] - t_cg[lo]) / (t_read[hi] - t_read[lo])
+    fixed = t_cg[lo] - lo * (t_cg[hi] - t_cg[lo]) / (hi - lo)
+    return (
+        "### End-to-end coarse-graining vs reading the frames\n\n"
+        "Synthetic chute trajectory in the DEM writer's format (float32, zlib, chunked by frame, "
+        "page cache warm), all fields on the 97 x 97 grid, time average with standard errors and "
+        "masks, written to netCDF; against loading the same 16 variables.\n\n"
+        "| particles | frames | file (MiB) | read (s) | coarse-grain (s) | ratio |\n"
+        "|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n"
+        f"Marginal cost per frame, coarse-grain over read: **{marginal:.1f}x**; fixed cost per "
+        f"file (derived fields, standard errors, writing ~100 output variables): {fixed:.2f} s.  "
+        "Goal: ratio <= 2.\n"
+    )
+
+
+def _slope(x, t):
+    return float(np.polyfit(np.log(x), np.log(t), 1)[0])
+
+
+def bench_scaling(rng, tmp: Path) -> str:
+    pairs = FieldPlan.from_request("sigma").pairs
+    ns = (12_500, 25_000, 50_000, 100_000)
+    t_n = []
+    for n in ns:
+        r, y, z, cols = _particles(rng, n, 4)
+        t_n.append(_median_time(lambda: _kernel(y, z, r, cols, pairs), 3))
+    frames = (4, 8, 16, 32)
+    r, y, z, cols = _particles(rng, 25_000, max(frames))
+    t_f = [_median_time(lambda: _kernel(y[:f], z[:f], r, cols[:, :f], pairs), 3) for f in frames]
+    peaks = []
+    mem_frames = (16, 32, 64, 128)
+    for f in mem_frames:
+        path = _synthetic_chute_file(tmp / f"mem_{f}.nc", rng, 10_000, f)
+        tracemalloc.start()
+        coarse_grain_file(path, tmp / "mem_out.nc", n_blocks=4, frames_per_chunk=8)
+        peaks.append(tracemalloc.get_traced_memory()[1] / 2**20)
+        tracemalloc.stop()
+    return (
+        "### Cost versus particles and frames\n\n"
+        "Fused kernel, all fields, 97 x 97 grid.\n\n"
+        "| particles (4 frames) | " + " | ".join(f"{n:,}" for n in ns) + " |\n|---|"
+        + "---|" * len(ns) + "\n| time (ms) | " + " | ".join(f"{1e3 * t:.1f}" for t in t_n)
+        + f" |\n\nFitted exponent in particles: **{_slope(ns, t_n):.2f}**.\n\n"
+        "| frames (25,000 particles) | " + " | ".join(str(f) for f in frames) + " |\n|---|"
+        + "---|" * len(frames) + "\n| time (ms) | " + " | ".join(f"{1e3 * t:.1f}" for t in t_f)
+        + f" |\n\nFitted exponent in frames: **{_slope(frames, t_f):.2f}**.\n\n"
+        "Peak traced memory (tracemalloc, numpy buffers included) of `coarse_grain_file`, 10,000 "
+        "particles, 8 frames per chunk:\n\n"
+        "| frames | " + " | ".join(str(f) for f in mem_frames) + " |\n|---|"
+        + "---|" * len(mem_frames) + "\n| peak (MiB) | "
+        + " | ".join(f"{p:.0f}" for p in peaks) + " |\n"
+    )
+
+
+def run() -> str:
+    rng = np.random.default_rng(3)
+    with tempfile.TemporaryDirectory() as tmp:
+        parts = [bench_kernel(rng), bench_end_to_end(rng, Path(tmp)), bench_scaling(rng, Path(tmp))]
+    return "## coarse: coarse-graining (issue 3)\n\n" + "\n".join(parts)
