@@ -85,7 +85,7 @@ class _Pressure:
 def solve_projection(prob: Problem, u0: np.ndarray, dt: float | None = None,
                      dt_policy: str = "reduce", tol: float = 1e-6, safety: float = 0.5,
                      check_every: int = 50, max_steps: int = 10_000_000,
-                     max_wall_time: float = 3600.0, v_limit: float = 1e3):
+                     max_wall_time: float = 3600.0, v_limit: float = 1e3, callback=None):
     """March Eqs. 22-24 to steady state.
 
     Parameters
@@ -104,6 +104,9 @@ def solve_projection(prob: Problem, u0: np.ndarray, dt: float | None = None,
         Budget; exceeding it raises :class:`SolverDivergence` (``exc.state`` holds the last state).
     v_limit : float
         Speed (units sqrt(G d)) taken as a blow-up.
+    callback : callable, optional
+        ``callback(step, u, elapsed_s) -> bool`` at every check; ``True`` stops the march as
+        converged on the caller's criterion (benchmarks: time to a given error).
 
     Returns
     -------
@@ -131,6 +134,13 @@ def solve_projection(prob: Problem, u0: np.ndarray, dt: float | None = None,
                       GranflowWarning, stacklevel=2)
         dt, dt_reduced = dt_lim, True
     pressure = _Pressure(prob, dt)
+    with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is diagnosed below
+        return _march(prob, u, dt, auto, dt_reduced, pressure, tol, safety, check_every,
+                      max_steps, max_wall_time, v_limit, callback, G, scale, t0)
+
+
+def _march(prob, u, dt, auto, dt_reduced, pressure, tol, safety, check_every, max_steps,
+           max_wall_time, v_limit, callback, G, scale, t0):
     history = History()
     rho = prob.rho.c
     n, t_phys = 0, 0.0
@@ -152,10 +162,12 @@ def solve_projection(prob: Problem, u0: np.ndarray, dt: float | None = None,
             raise SolverDivergence(f"projection blew up at step {n} (dt = {dt:g}): "
                                    f"{worst(r, prob.grid)}", {"iteration": n, "dt": dt,
                                                               **worst(r, prob.grid)})
-        if rate < tol:
+        stop = callback is not None and callback(n, u, time.perf_counter() - t0)
+        if rate < tol or stop:
             return u, {"history": history, "iterations": n, "wall_time": time.perf_counter() - t0,
                        "converged": True, "dt": dt, "dt_reduced": dt_reduced, "time": t_phys,
-                       "criterion": f"max|dv/dt|/G < {tol:g}"}
+                       "criterion": "caller's callback" if stop and rate >= tol
+                       else f"max|dv/dt|/G < {tol:g}"}
         if n >= max_steps or time.perf_counter() - t0 > max_wall_time:
             r = residual(u, prob) / scale
             exc = SolverDivergence(

@@ -54,7 +54,7 @@ def newton(prob: Problem, u0: np.ndarray, tol: float = 1e-9, max_iter: int = 40,
             break
         J = jac(fun, u, r)
         try:
-            du = spla.splu(J).solve(-r.ravel()).reshape(u.shape)
+            du = spla.splu(J, permc_spec="MMD_ATA").solve(-r.ravel()).reshape(u.shape)
         except RuntimeError as exc:  # singular factor
             raise SolverDivergence(f"singular Newton matrix at gdot_reg={prob.gdot_reg:g}, "
                                    f"iteration {it}: {exc}",
@@ -82,7 +82,8 @@ def _norm(r, scale):
 
 
 def solve_steady(prob: Problem, u0: np.ndarray, reg_start: float = 0.1, factor: float = 10.0,
-                 tol: float = 1e-9, max_iter: int = 40, max_bisections: int = 4):
+                 tol: float = 1e-9, max_iter: int = 40, max_bisections: int = 4,
+                 level_callback=None):
     """Steady solution at ``prob.gdot_reg`` by continuation from ``reg_start``.
 
     Parameters
@@ -95,6 +96,9 @@ def solve_steady(prob: Problem, u0: np.ndarray, reg_start: float = 0.1, factor: 
         target is always the last level).
     tol : float
         Scaled residual tolerance of every level.
+    level_callback : callable, optional
+        ``level_callback(gdot_reg, u, elapsed_s)`` after each converged level (convergence studies
+        in the regularisation take all levels from one continuation).
 
     Returns
     -------
@@ -117,6 +121,8 @@ def solve_steady(prob: Problem, u0: np.ndarray, reg_start: float = 0.1, factor: 
         try:
             u = newton(prob.with_reg(reg), u, tol, max_iter, history, jac)
             done.append(pending.pop(0))
+            if level_callback is not None:
+                level_callback(reg, u, time.perf_counter() - t0)
         except SolverDivergence:
             if not done or bisections >= max_bisections:
                 raise

@@ -1,0 +1,90 @@
+"""The labelled layer: inputs from a chute Dataset, output Dataset, DEM metrics, angles."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from granflow.io import write_netcdf
+from granflow.solver.api import build_problem, chute_bounds, solve, solve_angles
+from granflow.solver.problems.synthetic_chute import synthetic_chute
+
+
+@pytest.fixture(scope="module")
+def inputs():
+    return synthetic_chute(0.6)
+
+
+@pytest.fixture(scope="module")
+def result(inputs):
+    return solve(inputs, 0.6, ny=10, nz=20, gdot_reg=1e-2)
+
+
+def test_domain_as_in_the_paper(inputs):
+    z_min, z_max = chute_bounds(inputs)
+    assert z_min == pytest.approx(5.49)
+    assert z_max == pytest.approx(24.25)
+    with pytest.raises(ValueError, match="lowest mobile"):
+        chute_bounds(inputs.drop_attrs())
+
+
+def test_output_dataset(result, tmp_path):
+    ds = result
+    for name in ("v_x", "v_y", "v_z", "P", "sigma_xx", "sigma_yy", "sigma_zz", "sigma_xy",
+                 "sigma_xz", "sigma_yz", "I", "gdot", "mu1", "mu2", "mu3", "rho", "Theta"):
+        assert ds[name].dims == ("y", "z"), name
+        assert ds[name].attrs["units"] != "d" and ds[name].attrs["long_name"]
+        assert np.all(np.isfinite(ds[name]))
+    assert ds.attrs["variant"] == "second_order" and ds.attrs["solver"] == "steady"
+    assert ds.attrs["converged"] == 1 and ds.attrs["gdot_reg"] == 1e-2
+    assert json.loads(ds.attrs["grid"])["ny"] == 10
+    assert np.all(np.diff(ds["history_gdot_reg"].values) <= 0)  # continuation goes down
+    assert json.loads(ds.attrs["force_balance"])["relative_imbalance"] < 1e-8
+    # pressure is minus a third of the trace of the stress
+    trace = ds.sigma_xx + ds.sigma_yy + ds.sigma_zz
+    assert np.allclose(-trace / 3, ds.P, atol=1e-12)
+    metrics = json.loads(ds.attrs["dem_metrics"])
+    assert set(metrics) >= {"vx_rel_l2_flowing", "transverse_rel_l2", "pressure_max_rel_bottom",
+                            "vortex_centre_distance"}
+    write_netcdf(ds, tmp_path / "sol.nc")
+    back = xr.open_dataset(tmp_path / "sol.nc")
+    assert np.allclose(back.v_x, ds.v_x)
+
+
+def test_metrics_vanish_against_itself(result, inputs):
+    """A 'DEM' made of the solution itself on another grid gives (nearly) zero errors."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    y = np.linspace(0.0, 10.0, 41)
+    z = np.linspace(5.0, 25.0, 81)
+    pts = np.stack(np.meshgrid(y, z, indexing="ij"), axis=-1)
+    fake = {k: (("y", "z"), RegularGridInterpolator((result.y.values, result.z.values),
+                                                     result[k].values, bounds_error=False,
+                                                     fill_value=None)(pts))
+            for k in ("v_x", "v_y", "v_z", "P")}
+    dem = inputs.interp(y=y, z=z).drop_vars(list(fake)).assign(fake)
+    dem.attrs = inputs.attrs
+    ds = solve(dem, 0.6, ny=10, nz=20, gdot_reg=1e-2, z_min=5.49, z_max=24.25)
+    m = json.loads(ds.attrs["dem_metrics"])
+    assert m["vx_rel_l2_flowing"] < 0.05
+    assert m["pressure_max_rel_bottom"] < 0.02
+    assert m["vortex_centre_distance"] < 1.5
+
+
+def test_inputs_on_any_grid(inputs, result):
+    """Inputs on a coarser half-chute grid give the same solution to interpolation accuracy."""
+    coarse = inputs.sel(y=slice(0, None)).isel(y=slice(None, None, 2))
+    ds = solve(coarse, 0.6, ny=10, nz=20, gdot_reg=1e-2)
+    assert float(abs(ds.v_x - result.v_x).max() / result.v_x.max()) < 0.02
+
+
+def test_variants_and_angles(inputs):
+    first = build_problem(inputs, 0.6, "first_order", ny=10, nz=20)
+    assert first.law.variant == "first_order"
+    with pytest.raises(ValueError, match="unknown variant"):
+        build_problem(inputs, 0.6, "third_order")
+    both = solve_angles({0.55: synthetic_chute(0.55), 0.6: inputs}, ny=6, nz=12, gdot_reg=0.1)
+    assert both.sizes["angle"] == 2 and both.v_x.dims == ("angle", "y", "z")
+    assert both.height.dims == ("angle", "z") or both.height.dims == ("z",)
+    assert float(both.v_x.sel(angle=0.6).max()) > float(both.v_x.sel(angle=0.55).max())
