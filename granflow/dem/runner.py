@@ -48,6 +48,7 @@ class RunState:
     scene: dict
     phase: str = "build"
     step: int = 0
+    settle_end_step: int = 0
     flow_start_step: int = 0
     sample_start_step: int = 0
     frames_done: int = 0
@@ -251,7 +252,7 @@ class Runner:
             raise RunError(
                 f"{self.scene.name}: random insertion placed {self.natoms} of {wanted} particles; "
                 "the insertion region is too crowded")
-        self.advance(self.scene.settle_steps())
+        self._settle()
         static = static_particle_data(self.lmp)
         import numpy as np
 
@@ -268,6 +269,22 @@ class Runner:
         and of the raw-``lmp`` comparison in ``benchmarks/bench_dem.py``."""
         return [f"read_restart {restart}", *self.scene.commands_settings(),
                 *self.scene.commands_flow(), *self._sampling_commands()]
+
+    def _settle(self) -> None:
+        """Settle for the scene's shortest time, then on until the pile is at rest."""
+        sc = self.scene
+        self.advance(sc.settle_steps())
+        extra, limit = 0, 4 * sc.settle_steps()
+        while self.lmp.extract_variable("settle_ke") > sc.settle_threshold():
+            if extra >= limit:
+                raise RunError(
+                    f"{sc.name}: the pile is still moving after {extra + sc.settle_steps()} "
+                    f"settling steps (kinetic energy per particle "
+                    f"{self.lmp.extract_variable('settle_ke'):.3g} > {sc.settle_threshold():.3g})")
+            step = max(1, sc.settle_steps() // 4)
+            self.advance(step)
+            extra += step
+        self.state.settle_end_step = self.state.step
 
     def _restore(self) -> None:
         for line in self.flow_input(self.work / self.state.restart):
@@ -337,6 +354,7 @@ class Runner:
             "Lx": self.scene.Lx,
             "Ly": self.scene.Ly,
             "steady_state": self.state.steady,
+            "settle_steps": self.state.settle_end_step,
             "flow_start_step": self.state.flow_start_step,
             "sample_start_step": self.state.sample_start_step,
             "averaging_window": self.scene.n_frames * self.scene.frame_steps * self.scene.dt,

@@ -46,8 +46,10 @@ class Scene:
         from it.  Refused below 1e4 (the rigid-limit bound).
     Lx, Ly : float
         Periodic box lengths (in d).
-    t_settle : float
-        Time of the settling phase that builds the packing.
+    t_settle : float or None
+        Shortest settling phase; ``None``: twice the free-fall time from the insertion
+        height plus relaxation.  Settling then goes on until the pile is at rest (kinetic
+        energy per particle below ``settle_ke`` x m g d).
     t_steady_max : float
         Longest time the flow phase may take to reach steady state.
     steady_window : float
@@ -74,10 +76,11 @@ class Scene:
     stiffness_number: float = 1.0e4
     Lx: float = 10.0
     Ly: float = 10.0
-    t_settle: float = 20.0
+    t_settle: float | None = None
     t_steady_max: float = 200.0
     steady_window: float = 20.0
     require_steady: bool = True
+    settle_ke: float = 1e-5
     n_frames: int = 100
     frame_dt: float = 1.0
     monitor_dt: float = 0.5
@@ -85,6 +88,10 @@ class Scene:
     material: Material = field(default_factory=Material)
 
     # ---- derived quantities -------------------------------------------------------------
+    def settle_steps(self) -> int:
+        """Shortest settling phase in steps (scene-specific)."""
+        raise NotImplementedError
+
     def p_max_estimate(self) -> float:
         """Largest pressure expected in the box (reduced units); sets ``k_n``."""
         raise NotImplementedError
@@ -120,7 +127,7 @@ class Scene:
 
     def total_steps_max(self) -> int:
         """Upper bound of the run's length in steps (settle + flow + sampling)."""
-        return (self.steps(self.t_settle) + self.steps(self.t_steady_max)
+        return (self.settle_steps() + self.steps(self.t_steady_max)
                 + self.n_frames * self.frame_steps)
 
     # ---- validation ---------------------------------------------------------------------
@@ -132,8 +139,10 @@ class Scene:
             raise SceneError(
                 f"{self.name}: stiffness_number = {self.stiffness_number:g} is below 1e4 "
                 "(the rigid-particle limit needs k_n/(P d) >= 1e4)")
-        for key in ("Lx", "Ly", "t_settle", "t_steady_max", "steady_window", "frame_dt",
-                    "monitor_dt"):
+        if self.t_settle is not None and not self.t_settle > 0:
+            raise SceneError(f"{self.name}: t_settle must be positive or None, got {self.t_settle!r}")
+        for key in ("Lx", "Ly", "t_steady_max", "steady_window", "frame_dt", "monitor_dt",
+                    "settle_ke"):
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and value > 0 and math.isfinite(value)):
                 raise SceneError(f"{self.name}: {key} must be positive, got {value!r}")
@@ -212,6 +221,27 @@ class Scene:
         """Top of a region that holds ``n`` spheres at packing fraction ``fill``
         (random insertion with an overlap check jams near 0.2)."""
         return zlo + n * self.mean_particle_volume / (fill * self.Lx * self.Ly)
+
+    def settle_threshold(self) -> float:
+        """Kinetic energy per particle below which the settling pile counts as at rest."""
+        return self.settle_ke * self.material.mass * self.settle_gravity() * self.material.d_mean
+
+    def settle_gravity(self) -> float:
+        raise NotImplementedError
+
+    def commands_settle(self) -> list[str]:
+        """Floor, settling gravity, integrator and the at-rest monitor of the build phase."""
+        return [
+            *self.commands_floor(),
+            f"fix settle_g all gravity {self.settle_gravity():.10g} vector 0 0 -1",
+            "fix settle_int all nve/sphere",
+            "compute settle_ke all ke",
+            "variable settle_ke equal c_settle_ke/atoms",
+        ]
+
+    def commands_end_settle(self) -> list[str]:
+        return ["unfix settle_g", "unfix settle_int", "unfix floor", "variable settle_ke delete",
+                "uncompute settle_ke"]
 
     def commands_floor(self) -> list[str]:
         """A flat frictional floor at z = 0 for the settling phase."""

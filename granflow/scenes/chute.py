@@ -94,10 +94,14 @@ class InclinedChute(Scene):
     def ylo(self) -> float:
         return -0.5 * self.Ly
 
+    def settle_gravity(self) -> float:
+        return self.G
+
     def build_geometry(self) -> dict:
+        """Particle count, insertion height and shortest settling time."""
         n = self.n_particles()
         z_ins = self.insertion_height(n, 0.6)
-        t_auto = 1.5 * math.sqrt(2.0 * z_ins / self.G) + 5.0 * math.sqrt(self.depth_estimate / self.G)
+        t_auto = 2.0 * math.sqrt(2.0 * z_ins / self.G) + 5.0 * math.sqrt(self.depth_estimate / self.G)
         return dict(n=n, z_ins=z_ins, t_settle=self.t_settle or t_auto)
 
     def commands_build(self) -> list[str]:
@@ -107,9 +111,7 @@ class InclinedChute(Scene):
             *self.commands_box(0.0, b["z_ins"] + 2.0, ylo=self.ylo, n_types=2),
             *self.commands_insert(b["n"], 0.6, b["z_ins"], ylo=self.ylo),
             *self.commands_settings(),
-            *self.commands_floor(),
-            f"fix settle_g all gravity {self.G:.10g} vector 0 0 -1",
-            "fix settle_int all nve/sphere",
+            *self.commands_settle(),
         ]
 
     def settle_steps(self) -> int:
@@ -118,9 +120,7 @@ class InclinedChute(Scene):
     def commands_after_settle(self, z, radius) -> list[str]:
         """Freeze every particle with centre below ``base_height``."""
         return [
-            "unfix settle_g",
-            "unfix settle_int",
-            "unfix floor",
+            *self.commands_end_settle(),
             f"region base_band block INF INF INF INF INF {self.base_height:.10g} units box",
             f"set region base_band type {BASE}",
             "region base_band delete",

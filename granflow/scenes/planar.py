@@ -126,14 +126,17 @@ class PlanarShear(Scene):
         return self
 
     # ---- phases (see granflow.dem.runner for the order) ---------------------------------
+    def settle_gravity(self) -> float:
+        """Settling gravity that gives the pile's bottom a pressure of ``p_max_estimate``."""
+        return self.p_max_estimate() / (self.phi_guess * (self.H + 2.0 * self.wall_thickness))
+
     def build_geometry(self) -> dict:
-        """Particle count, insertion height, settling gravity and settling time."""
+        """Particle count, insertion height and shortest settling time."""
         n = self.n_particles()
         z_ins = self.insertion_height(n, 0.6)
-        height = self.H + 2.0 * self.wall_thickness
-        g_settle = self.p_max_estimate() / (self.phi_guess * height)
-        t_auto = 1.5 * math.sqrt(2.0 * z_ins / g_settle) + 5.0 * math.sqrt(height / g_settle)
-        return dict(n=n, z_ins=z_ins, g_settle=g_settle, t_settle=self.t_settle or t_auto)
+        g, height = self.settle_gravity(), self.H + 2.0 * self.wall_thickness
+        t_auto = 2.0 * math.sqrt(2.0 * z_ins / g) + 5.0 * math.sqrt(height / g)
+        return dict(n=n, z_ins=z_ins, t_settle=self.t_settle or t_auto)
 
     def commands_build(self) -> list[str]:
         """Create the box, insert the spheres and let them settle onto a floor."""
@@ -142,9 +145,7 @@ class PlanarShear(Scene):
             *self.commands_box(0.0, b["z_ins"] + 2.0, n_types=3),
             *self.commands_insert(b["n"], 0.6, b["z_ins"]),
             *self.commands_settings(),
-            *self.commands_floor(),
-            f"fix settle_g all gravity {b['g_settle']:.10g} vector 0 0 -1",
-            "fix settle_int all nve/sphere",
+            *self.commands_settle(),
         ]
 
     def settle_steps(self) -> int:
@@ -160,9 +161,7 @@ class PlanarShear(Scene):
         z_top = float(np.percentile(np.asarray(z) + np.asarray(radius), 99.0))
         wt = self.wall_thickness
         return [
-            "unfix settle_g",
-            "unfix settle_int",
-            "unfix floor",
+            *self.commands_end_settle(),
             f"region bot_band block INF INF INF INF INF {wt:.10g} units box",
             f"region top_band block INF INF INF INF {z_top - wt:.10g} INF units box",
             f"set region bot_band type {BOTTOM}",
