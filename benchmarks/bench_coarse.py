@@ -24,6 +24,7 @@ import xarray as xr
 from granflow.coarse import LineGrid, coarse_grain_file, kernels, reference
 from granflow.coarse.fields import FieldPlan
 from granflow.dem.trajectory import write_trajectory
+from granflow.io import default_encoding, write_netcdf
 
 GRID = LineGrid()
 PERIOD = 40.0
@@ -86,8 +87,9 @@ def bench_kernel(rng) -> str:
     )
 
 
-def _synthetic_chute_file(path: Path, rng, n, n_frames) -> Path:
-    """A synthetic chute trajectory file (not DEM output) in the DEM writer's format."""
+def _synthetic_chute_file(path: Path, rng, n, n_frames, frame_chunk=None) -> Path:
+    """A synthetic chute trajectory file (not DEM output) in the DEM writer's format, or with
+    ``frame_chunk`` frames per stored chunk."""
     r, y, z, cols = _particles(rng, n, n_frames)
     data = {"radius": ("particle", r.astype(np.float32)),
             "kind": ("particle", np.where(z[0] < 3.5, 1, 0).astype(np.int8)),
@@ -103,7 +105,10 @@ def _synthetic_chute_file(path: Path, rng, n, n_frames) -> Path:
     ds = xr.Dataset(data, coords={"frame": np.arange(n_frames), "particle": np.arange(1, n + 1)},
                     attrs={"scene": "inclined_chute", "box": json.dumps(box),
                            "comment": "synthetic benchmark trajectory"})
-    return write_trajectory(ds, path)
+    if frame_chunk is None:
+        return write_trajectory(ds, path)
+    chunks = {"frame": frame_chunk, "particle": n}
+    return write_netcdf(ds, path, default_encoding(ds, zlib=True, chunks=chunks))
 
 
 def _read(path):
@@ -148,7 +153,7 @@ def _slope(x, t):
 
 def bench_scaling(rng, tmp: Path) -> str:
     pairs = FieldPlan.from_request("sigma").pairs
-    ns = (12_500, 25_000, 50_000, 100_000)
+    ns = (25_000, 50_000, 100_000, 200_000)
     t_n = []
     for n in ns:
         r, y, z, cols = _particles(rng, n, 4)
@@ -156,14 +161,16 @@ def bench_scaling(rng, tmp: Path) -> str:
     frames = (4, 8, 16, 32)
     r, y, z, cols = _particles(rng, 25_000, max(frames))
     t_f = [_median_time(lambda: _kernel(y[:f], z[:f], r, cols[:, :f], pairs), 3) for f in frames]
-    peaks = []
-    mem_frames = (16, 32, 64, 128)
-    for f in mem_frames:
-        path = _synthetic_chute_file(tmp / f"mem_{f}.nc", rng, 10_000, f)
-        tracemalloc.start()
-        coarse_grain_file(path, tmp / "mem_out.nc", n_blocks=4, frames_per_chunk=8)
-        peaks.append(tracemalloc.get_traced_memory()[1] / 2**20)
-        tracemalloc.stop()
+    mem_frames = (16, 64, 256)
+    paths = {f: _synthetic_chute_file(tmp / f"mem_{f}.nc", rng, 10_000, f, frame_chunk=8)
+             for f in mem_frames}
+    peaks = {}
+    for n_blocks in (32, 4):
+        for f in mem_frames:
+            tracemalloc.start()
+            coarse_grain_file(paths[f], tmp / "mem_out.nc", n_blocks=n_blocks)
+            peaks[n_blocks, f] = tracemalloc.get_traced_memory()[1] / 2**20
+            tracemalloc.stop()
     return (
         "### Cost versus particles and frames\n\n"
         "Fused kernel, all fields, 97 x 97 grid.\n\n"
@@ -174,10 +181,14 @@ def bench_scaling(rng, tmp: Path) -> str:
         + "---|" * len(frames) + "\n| time (ms) | " + " | ".join(f"{1e3 * t:.1f}" for t in t_f)
         + f" |\n\nFitted exponent in frames: **{_slope(frames, t_f):.2f}**.\n\n"
         "Peak traced memory (tracemalloc, numpy buffers included) of `coarse_grain_file`, 10,000 "
-        "particles, 8 frames per chunk:\n\n"
-        "| frames | " + " | ".join(str(f) for f in mem_frames) + " |\n|---|"
-        + "---|" * len(mem_frames) + "\n| peak (MiB) | "
-        + " | ".join(f"{p:.0f}" for p in peaks) + " |\n"
+        "particles, 8 frames per stored chunk, all fields on the 97 x 97 grid:\n\n"
+        "| averaging blocks | " + " | ".join(f"{f} frames" for f in mem_frames) + " |\n|---|"
+        + "---|" * len(mem_frames) + "\n"
+        + "".join(f"| {nb}{' (default)' if nb == 32 else ''} | "
+                  + " | ".join(f"{peaks[nb, f]:.0f} MiB" for f in mem_frames) + " |\n"
+                  for nb in (32, 4))
+        + "\nWith the default 32 blocks the block means and their derived fields dominate (about "
+        "10 MiB per block on this grid), independent of the number of frames.\n"
     )
 
 

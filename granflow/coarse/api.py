@@ -21,7 +21,8 @@ import dask
 import numpy as np
 import xarray as xr
 
-from granflow.coarse.averaging import block_length, blocking_standard_error, shear_mask, wall_mask
+from granflow.coarse.averaging import (block_length, block_sums, blocking_standard_error,
+                                       shear_mask, wall_mask)
 from granflow.coarse.derived import derived_fields
 from granflow.coarse.fields import GROUPS, FieldPlan
 from granflow.coarse.grids import Box, Grid, LineGrid, PlaneGrid
@@ -211,7 +212,8 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
     Every instantaneous field is averaged over all frames (NaN frames, where no particle reaches a
     point, skipped).  Standard errors come from automated blocking
     (:func:`granflow.coarse.averaging.blocking_standard_error`) of the means of ``n_frames //
-    n_blocks``-frame blocks (at least ``n_blocks`` blocks), computed in the same pass; derived
+    n_blocks``-frame blocks (at least ``n_blocks`` blocks; the frames left over enter the mean
+    only), computed in the same pass (:func:`granflow.coarse.averaging.block_sums`); derived
     fields (:func:`granflow.coarse.derived.derived_fields`) are computed from the means, and their
     errors from the same fields computed block by block.
 
@@ -238,13 +240,16 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
     nb = nf // b
     # one stacked array: a few dask tasks per chunk instead of a few per field and chunk
     on_grid = [v for v in per_frame.data_vars if per_frame[v].dims == per_frame.phi.dims]
-    stacked = per_frame[on_grid].drop_vars("sim_time").to_dataarray("field")
+    stacked = per_frame[on_grid].drop_vars("sim_time").to_dataarray("field").transpose("frame", ...)
     others = per_frame.drop_vars(on_grid + ["sim_time"])
-    mean, blocks, others = dask.compute(
-        stacked.mean("frame"), stacked.isel(frame=slice(0, nb * b)).coarsen(frame=b).mean(),
-        others.mean("frame"))
-    mean = xr.merge([mean.to_dataset("field"), others])
-    blocks = blocks.to_dataset("field").drop_vars("frame")
+    sums, others = dask.compute(block_sums(stacked.data, b, nb), others.mean("frame"))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_data = sums[:, 0].sum(axis=0) / sums[:, 1].sum(axis=0)
+        block_data = sums[:nb, 0] / sums[:nb, 1]
+    template = stacked.isel(frame=0, drop=True)
+    mean = xr.merge([template.copy(data=mean_data).to_dataset("field"), others])
+    blocks = xr.DataArray(block_data, dims=("frame",) + template.dims,
+                          coords=template.coords).to_dataset("field")
     if mirror:
         mean, blocks = mirror_y(mean), mirror_y(blocks)
     params = json.loads(per_frame.attrs["coarse_graining"])

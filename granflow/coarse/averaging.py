@@ -10,13 +10,14 @@ zero, ``M_j = sum_{k >= j} n_k (gamma_k / s_k^2)^2 < chi2_{0.99}(levels left)``,
 ``sqrt(s_j^2 / n_j)``.  When no level passes (too few frames for the correlation time), the
 coarsest level with at least four blocks is used: the error is then a lower bound.
 
-Memory stays bounded because blocking starts from block means of a few frames each (see
-:func:`block_length`), computed in the same pass as the mean; the method is unchanged by starting
+Memory stays bounded because blocking starts from block means (see :func:`block_length` and
+:func:`block_sums`), computed in the same pass as the mean; the method is unchanged by starting
 at a coarser level as long as that first block length is not longer than needed.
 """
 
 from __future__ import annotations
 
+import dask.array as da
 import numpy as np
 from scipy.stats import chi2
 
@@ -26,6 +27,43 @@ def block_length(n_frames: int, n_blocks: int) -> int:
     if n_frames < 1 or n_blocks < 1:
         raise ValueError(f"need frames and blocks, got n_frames={n_frames}, n_blocks={n_blocks}")
     return max(n_frames // n_blocks, 1)
+
+
+def _nansum_count(chunk):
+    """Sum over frames of the finite values of one chunk, and their count: shape (2, ...)."""
+    ok = np.isfinite(chunk)
+    return np.stack([np.where(ok, chunk, 0.0).sum(axis=0), ok.sum(axis=0, dtype=np.float64)])
+
+
+def block_sums(data, b: int, nb: int):
+    """Per-block sums and counts of the finite samples of a series, lazily, in bounded memory.
+
+    Parameters
+    ----------
+    data : numpy or dask array, shape (n_frames, ...)
+        Per-frame values (NaN where undefined).
+    b, nb : int
+        Block length and number of full blocks; frames after ``nb * b`` form a last, partial
+        block that enters the mean but not the standard error.
+
+    Returns
+    -------
+    dask array, shape (n_groups, 2, ...)
+        For each block (the full ones, then the partial one if any), the sum of the finite values
+        and their count.  Frame chunks are split at block edges, never merged, so no chunk holds
+        more frames than it did, and each block is reduced by a tree of additions.
+    """
+    data = da.asarray(data)
+    nf = data.shape[0]
+    edges = np.unique(np.concatenate([np.cumsum((0,) + data.chunks[0]),
+                                      np.arange(0, nb * b + 1, b), [nf]]))
+    data = data.rechunk({0: tuple(np.diff(edges))})
+    n_chunks = len(edges) - 1
+    partial = data.map_blocks(_nansum_count, dtype=np.float64,
+                              chunks=((2,) * n_chunks,) + data.chunks[1:])
+    partial = partial.reshape((n_chunks, 2) + data.shape[1:])
+    group = np.minimum(edges[:-1] // b, nb)
+    return da.stack([partial[group == g].sum(axis=0) for g in np.unique(group)])
 
 
 def blocking_standard_error(series, axis: int = 0, alpha: float = 0.01) -> np.ndarray:
