@@ -7,11 +7,15 @@ solves it with SuperLU; a backtracking line search on the scaled residual norm g
 Because the effective viscosity ``mu1 P / gdot`` is unbounded as ``gdot -> 0``, the solve starts
 at a large regularisation and lowers it geometrically to the requested one, each level starting
 from the previous solution; a level that fails is bisected (in log gdot_reg) before giving up.
+If the first level fails from the given guess (a poor one such as v = P = 0, where the law has
+no strength), the solve restarts once from the Stokes solution of a Newtonian fluid with the same
+inputs and boundary conditions (one linear solve).
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 import scipy.sparse.linalg as spla
@@ -19,6 +23,7 @@ import scipy.sparse.linalg as spla
 from granflow.solver.diagnostics import History, SolverDivergence, worst
 from granflow.solver.equations import residual, residual_scales
 from granflow.solver.jacobian import ColouredJacobian
+from granflow.solver.model import make_law
 from granflow.solver.problem import Problem
 
 
@@ -59,22 +64,32 @@ def newton(prob: Problem, u0: np.ndarray, tol: float = 1e-9, max_iter: int = 40,
             raise SolverDivergence(f"singular Newton matrix at gdot_reg={prob.gdot_reg:g}, "
                                    f"iteration {it}: {exc}",
                                    {"iteration": it, "gdot_reg": prob.gdot_reg, **worst(r / scale, g)})
-        lam = 1.0
-        while lam > 1e-4:
-            un = u + lam * du
-            rn = fun(un)
-            nn = _norm(rn, scale)
-            if np.isfinite(nn) and nn < (1.0 - 1e-4 * lam) * norm:
-                break
-            lam *= 0.5
-        else:
+        step = _line_search(fun, u, du, norm, scale)
+        if step is None:
             break
-        u, r, norm = un, rn, nn
+        u, r, norm = step
     info = {"iteration": it, "gdot_reg": prob.gdot_reg, **worst(r / scale, g)}
     raise SolverDivergence(
         f"Newton stopped at gdot_reg={prob.gdot_reg:g}, iteration {it}: worst residual "
         f"{info['residual']} = {info['value']:.3g} (scaled) at y={info['y']:.3g}, z={info['z']:.3g}",
         info)
+
+
+_SIGMA_START = 10.0  # first pseudo-transient shift (1 / pseudo time step, units sqrt(G/d))
+_SIGMA_NEWTON = 1e-6  # shift (1/time, units sqrt(G/d)) below which PTC hands back to Newton
+
+
+def _line_search(fun, u, du, norm, scale):
+    """Backtracking on the scaled residual norm; ``(u, r, norm)`` or None when it stalls."""
+    lam = 1.0
+    while lam > 1e-4:
+        un = u + lam * du
+        rn = fun(un)
+        nn = _norm(rn, scale)
+        if np.isfinite(nn) and nn < (1.0 - 1e-4 * lam) * norm:
+            return un, rn, nn
+        lam *= 0.5
+    return None
 
 
 def _norm(r, scale):
@@ -83,7 +98,7 @@ def _norm(r, scale):
 
 def solve_steady(prob: Problem, u0: np.ndarray, reg_start: float = 0.1, factor: float = 10.0,
                  tol: float = 1e-9, max_iter: int = 40, max_bisections: int = 4,
-                 level_callback=None):
+                 level_callback=None, stokes_viscosity: float = 10.0):
     """Steady solution at ``prob.gdot_reg`` by continuation from ``reg_start``.
 
     Parameters
@@ -96,6 +111,8 @@ def solve_steady(prob: Problem, u0: np.ndarray, reg_start: float = 0.1, factor: 
         target is always the last level).
     tol : float
         Scaled residual tolerance of every level.
+    stokes_viscosity : float
+        Viscosity (units rho_s sqrt(G d^3)) of the Newtonian restart.
     level_callback : callable, optional
         ``level_callback(gdot_reg, u, elapsed_s)`` after each converged level (convergence studies
         in the regularisation take all levels from one continuation).
@@ -115,7 +132,7 @@ def solve_steady(prob: Problem, u0: np.ndarray, reg_start: float = 0.1, factor: 
     done = []
     u = u0.copy()
     pending = list(levels)
-    bisections = 0
+    bisections, restarted = 0, False
     while pending:
         reg = pending[0]
         try:
@@ -124,11 +141,16 @@ def solve_steady(prob: Problem, u0: np.ndarray, reg_start: float = 0.1, factor: 
             if level_callback is not None:
                 level_callback(reg, u, time.perf_counter() - t0)
         except SolverDivergence:
+            if not done and not restarted:
+                restarted = True
+                stokes = replace(prob, law=make_law("newtonian", eta=stokes_viscosity))
+                u = newton(stokes, u0, tol, max_iter, history, jac)
+                continue
             if not done or bisections >= max_bisections:
                 raise
             bisections += 1
             pending.insert(0, float(np.sqrt(done[-1] * reg)))
     iters = int(np.sum(np.diff(history.column("iteration")) > 0))
-    return u, {"history": history, "iterations": iters, "levels": done,
+    return u, {"history": history, "iterations": iters, "levels": done, "stokes_restart": restarted,
                "wall_time": time.perf_counter() - t0, "converged": True,
                "criterion": f"max scaled steady residual < {tol:g} at every level"}

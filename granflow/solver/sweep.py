@@ -1,0 +1,76 @@
+"""Numerical-stability sweep of the chute solver (issue 5): every case must end converged, with
+its residual re-checked independently, or stopped with a diagnostic; never a silent NaN."""
+
+from __future__ import annotations
+
+import itertools
+import time
+
+import numpy as np
+
+from granflow.solver.api import build_problem, initial_state
+from granflow.solver.diagnostics import SolverDivergence
+from granflow.solver.equations import residual, residual_scales
+from granflow.solver.problems.synthetic_chute import synthetic_chute
+from granflow.solver.projection import solve_projection, stable_dt
+from granflow.solver.steady import solve_steady
+
+
+def steady_case(angle_tan: float, grid: tuple[int, int], gdot_reg: float, noise: float,
+                initial: str, tol: float = 1e-9) -> dict:
+    """One steady solve of the synthetic chute; the outcome and its evidence as a row."""
+    row = {"solver": "steady", "angle_tan": angle_tan, "grid": f"{grid[0]}x{grid[1]}",
+           "gdot_reg": gdot_reg, "noise": noise, "initial": initial}
+    prob = build_problem(synthetic_chute(angle_tan, noise=noise, seed=7), angle_tan, ny=grid[0],
+                         nz=grid[1], gdot_reg=gdot_reg)
+    t0 = time.perf_counter()
+    try:
+        u, info = solve_steady(prob, initial_state(prob, initial), tol=tol)
+    except SolverDivergence as exc:
+        return {**row, "outcome": "diagnosed", "time_s": time.perf_counter() - t0,
+                "iterations": exc.info.get("iteration"), "detail": str(exc)}
+    r = residual(u, prob) / residual_scales(prob)[:, None, None]
+    finite = bool(np.all(np.isfinite(u)))
+    ok = finite and float(np.max(np.abs(r))) < tol
+    return {**row, "outcome": "converged" if ok else "GARBAGE", "time_s": info["wall_time"],
+            "iterations": info["iterations"], "residual": float(np.max(np.abs(r))),
+            "detail": f"levels {len(info['levels'])}, max v_x {np.max(u[0]):.3g}, "
+                      f"max |v_t| {np.max(np.hypot(u[1], u[2])):.3g}"}
+
+
+def projection_dt_cases(angle_tan: float = 0.6, grid=(10, 20), gdot_reg: float = 0.1,
+                        factor: float = 100.0) -> list[dict]:
+    """A user time step ``factor`` times the stable limit: refused, or reduced and marched."""
+    prob = build_problem(synthetic_chute(angle_tan), angle_tan, ny=grid[0], nz=grid[1],
+                         gdot_reg=gdot_reg)
+    u0 = initial_state(prob)
+    dt = factor * stable_dt(u0, prob)
+    rows = []
+    base = {"solver": "projection", "angle_tan": angle_tan, "grid": f"{grid[0]}x{grid[1]}",
+            "gdot_reg": gdot_reg, "noise": 0.0, "initial": "hydrostatic"}
+    try:
+        solve_projection(prob, u0, dt=dt, dt_policy="refuse", max_steps=10)
+        rows.append({**base, "outcome": "GARBAGE", "detail": "accepted an unstable dt"})
+    except ValueError as exc:
+        rows.append({**base, "outcome": "refused", "detail": str(exc)})
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            u, info = solve_projection(prob, u0, dt=dt, max_steps=2000, check_every=100)
+            outcome = "converged"
+        except SolverDivergence as exc:
+            u, info = exc.state, {"dt": exc.info["dt"]}
+            outcome = "reduced, budget reached" if np.all(np.isfinite(u)) else "GARBAGE"
+    rows.append({**base, "outcome": outcome,
+                 "detail": f"dt {dt:.3g} -> {info['dt']:.3g}; warning: {len(caught) > 0}; "
+                           f"fields finite: {bool(np.all(np.isfinite(u)))}"})
+    return rows
+
+
+def sweep(angles=(0.40, 0.50, 0.60, 0.70), grids=((10, 20), (20, 40)), regs=(1e-2, 1e-4, 1e-6),
+          noises=(0.0, 0.05), initials=("hydrostatic", "zero")) -> list[dict]:
+    """The full product of :func:`steady_case` arguments."""
+    return [steady_case(a, g, r, n, i)
+            for a, g, r, n, i in itertools.product(angles, grids, regs, noises, initials)]
