@@ -126,8 +126,9 @@ def bench_end_to_end(rng, tmp: Path) -> str:
         path = _synthetic_chute_file(tmp / f"traj_{n_frames}.nc", rng, n, n_frames)
         out = tmp / "fields.nc"
         coarse_grain_file(path, out, n_blocks=4)  # warm the numba cache and the page cache
-        t_read[n_frames] = _median_time(lambda: _read(path), 5)
-        t_cg[n_frames] = _median_time(lambda: coarse_grain_file(path, out, n_blocks=4), 5)
+        t_read[n_frames] = _median_time(lambda path=path: _read(path), 5)
+        t_cg[n_frames] = _median_time(
+            lambda path=path, out=out: coarse_grain_file(path, out, n_blocks=4), 5)
         rows.append(f"| {n:,} | {n_frames} | {path.stat().st_size / 2**20:.0f} | "
                     f"{t_read[n_frames]:.2f} | {t_cg[n_frames]:.2f} | "
                     f"{t_cg[n_frames] / t_read[n_frames]:.1f} |")
@@ -157,10 +158,11 @@ def bench_scaling(rng, tmp: Path) -> str:
     t_n = []
     for n in ns:
         r, y, z, cols = _particles(rng, n, 4)
-        t_n.append(_median_time(lambda: _kernel(y, z, r, cols, pairs), 3))
+        t_n.append(_median_time(lambda a=(y, z, r, cols, pairs): _kernel(*a), 3))
     frames = (4, 8, 16, 32)
     r, y, z, cols = _particles(rng, 25_000, max(frames))
-    t_f = [_median_time(lambda: _kernel(y[:f], z[:f], r, cols[:, :f], pairs), 3) for f in frames]
+    t_f = [_median_time(lambda f=f: _kernel(y[:f], z[:f], r, cols[:, :f], pairs), 3)
+           for f in frames]
     mem_frames = (16, 64, 256)
     paths = {f: _synthetic_chute_file(tmp / f"mem_{f}.nc", rng, 10_000, f, frame_chunk=8)
              for f in mem_frames}

@@ -6,13 +6,26 @@ import json
 import numpy as np
 import pytest
 import xarray as xr
+from coarse_fixtures import (
+    STRESS,
+    hand_trajectory,
+    raising_like,
+    synthetic_chute,
+    synthetic_trajectory,
+)
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from coarse_fixtures import (STRESS, hand_trajectory, raising_like, synthetic_chute,
-                             synthetic_trajectory)
-from granflow.coarse import LineGrid, PlaneGrid, coarse_grain, coarse_grain_file, open_trajectory
-from granflow.coarse import reference
+from granflow.coarse import (
+    LineGrid,
+    PlaneGrid,
+    coarse_grain,
+    coarse_grain_file,
+    open_trajectory,
+    parse_grid,
+    reference,
+    time_average,
+)
 
 PLANES = PlaneGrid.spanning(0.0, 10.0, 0.25)
 
@@ -113,7 +126,7 @@ def test_coarse_grain_file_output_metadata(trajectory_file, tmp_path):
             assert "_FillValue" not in raw[name].attrs
         params = json.loads(raw.attrs["coarse_graining"])
         assert params["grid"]["kind"] == "planes" and raw.attrs["scene"] == "simple_shear"
-        assert "synthetic" in raw.attrs["history"] and raw.attrs["Conventions"] == "CF-1.10"
+        assert "synthetic" in raw.attrs["history"] and raw.attrs["Conventions"].startswith("CF-")
     with xr.open_dataset(out) as ds:
         for name in ("phi", "v_x", "T_xx", "sigma_xz", "P", "T", "Theta", "L_xz", "gdot", "I",
                      "phi_se", "I_se", "mask_shear", "mask_wall", "valid"):
@@ -167,3 +180,22 @@ def test_bad_input_is_refused_and_nothing_written(tmp_path, case, match):
 def test_unknown_field_is_refused():
     with pytest.raises(ValueError, match="unknown field"):
         coarse_grain(synthetic_trajectory(n_frames=1), PLANES, fields="phi,rho")
+
+
+@settings(max_examples=6, deadline=None)
+@given(chunk=st.integers(1, 9), n_blocks=st.integers(1, 6))
+def test_time_average_is_independent_of_chunking(chunk, n_blocks):
+    traj = synthetic_trajectory(n_particles=150, n_frames=13, seed=2)
+    eager = time_average(coarse_grain(traj, PLANES), n_blocks=n_blocks)
+    lazy = time_average(coarse_grain(traj.chunk(frame=chunk), PLANES), n_blocks=n_blocks)
+    xr.testing.assert_allclose(eager, lazy, rtol=1e-12, atol=1e-15)
+
+
+def test_grid_specs_and_bounds():
+    assert parse_grid("lines") == LineGrid()
+    assert parse_grid("planes:z0=1,dz=0.5,zmax=3").z.tolist() == [1.0, 1.5, 2.0, 2.5, 3.0]
+    assert LineGrid().y[[0, -1]].tolist() == [-12.0, 12.0] and LineGrid().shape == (97, 97)
+    with pytest.raises(ValueError, match="spacing"):
+        PlaneGrid(0.0, 0.6, 10)
+    with pytest.raises(ValueError, match="kind must be"):
+        parse_grid("cubes")

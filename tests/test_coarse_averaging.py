@@ -84,7 +84,7 @@ def test_derived_fields_of_planar_shear():
     np.testing.assert_allclose(d.T, 0.01)
     np.testing.assert_allclose(d.Theta, 0.005)
     np.testing.assert_allclose(d.I, (0.3 + 0.2 * z) / np.sqrt(2.0), rtol=1e-12)
-    assert set(k for k in d if k.startswith("L_")) == {"L_xz", "L_yz", "L_zz"}
+    assert {k for k in d if k.startswith("L_")} == {"L_xz", "L_yz", "L_zz"}
 
 
 def test_derived_fields_of_chute_cross_section():

@@ -1,9 +1,11 @@
 """Conservation: grid integrals of phi and of the contact stress against particle sums."""
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
-
 from coarse_fixtures import synthetic_chute, synthetic_trajectory
+
 from granflow.coarse import LineGrid, PlaneGrid, coarse_grain
 
 SPACINGS = (0.5, 0.25, 0.1, 0.05)
@@ -31,7 +33,7 @@ def test_plane_integral_of_phi_and_contact_stress_converge():
     phi_err = _relative_errors([res[0] for res in results], vol.sum())
     stress_err = _relative_errors([res[1] for res in results], exact_stress)
     for err in (phi_err, stress_err):
-        assert all(a > b for a, b in zip(err, err[1:])), err
+        assert all(a > b for a, b in pairwise(err)), err
         assert err[-1] < 1e-3
         assert err[-1] < err[0] / 30
 
@@ -45,7 +47,7 @@ def test_line_integral_of_one_sphere_converges(rng):
     exact = 4.0 / 3.0 * np.pi * r**3
     errs = []
     for h in (0.25, 0.125, 0.0625):
-        n = int(round(24 / h)) + 1
+        n = round(24 / h) + 1
         phi = coarse_grain(traj, LineGrid(-12.0, h, n, 3.0, h, n), fields="phi").phi
         errs.append(np.abs(phi.sum(("y", "z")).values * h * h * 4.0 - exact).max() / exact)
     assert errs[0] > errs[1] > errs[2]

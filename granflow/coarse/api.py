@@ -21,15 +21,20 @@ import dask
 import numpy as np
 import xarray as xr
 
-from granflow.coarse.averaging import (block_length, block_sums, blocking_standard_error,
-                                       shear_mask, wall_mask)
+from granflow.coarse.averaging import (
+    block_length,
+    block_sums,
+    blocking_standard_error,
+    shear_mask,
+    wall_mask,
+)
 from granflow.coarse.derived import derived_fields
 from granflow.coarse.fields import GROUPS, FieldPlan
 from granflow.coarse.grids import Box, Grid, LineGrid, PlaneGrid
 from granflow.coarse.kernels import deposit_lines, deposit_planes
 from granflow.coarse.metadata import describe
 from granflow.coarse.symmetry import mirror_y
-from granflow.io import check_writable, cf_global_attrs, default_encoding, json_attr, write_netcdf
+from granflow.io import cf_global_attrs, check_writable, default_encoding, json_attr, write_netcdf
 
 #: Scenes coarse-grained on planes; a scene whose name otherwise contains "chute" gets lines.
 PLANAR_SCENES = ("simple_shear", "shear_gravity", "vertical_chute", "tilted_chute", "concave")
@@ -188,10 +193,10 @@ def coarse_grain(traj: xr.Dataset, grid: Grid | None = None, fields=GROUPS, kind
         dask="parallelized", output_dtypes=[np.float64],
         dask_gufunc_kwargs={"output_sizes": {**dict(zip(grid.dims, grid.shape)),
                                              "field": len(plan.outputs)}},
-        kwargs=dict(names=inputs, particles=traj.particle.values, radius=radius, plan=plan,
-                    grid=grid, norm=grid.normalisation(box),
-                    period=box.lengths[1] if box.periodic[1] else 0.0,
-                    rho_s=_rho_s(traj.attrs)),
+        kwargs={"names": inputs, "particles": traj.particle.values, "radius": radius,
+                "plan": plan, "grid": grid, "norm": grid.normalisation(box),
+                "period": box.lengths[1] if box.periodic[1] else 0.0,
+                "rho_s": _rho_s(traj.attrs)},
     )
     ds = xr.Dataset({name: out.isel(field=k, drop=True) for k, name in enumerate(plan.outputs)})
     ds = ds.assign(_wall_surfaces(traj, kinds)).assign_coords(grid.coords())

@@ -40,7 +40,7 @@ class FieldPlan:
     stress: bool
 
     @classmethod
-    def from_request(cls, fields) -> "FieldPlan":
+    def from_request(cls, fields) -> FieldPlan:
         """Resolve a request such as ``("phi", "v")`` or ``"phi,v,T,sigma"`` with its implications.
 
         Raises

@@ -53,7 +53,7 @@ class Box:
         return tuple(h - l for l, h in zip(self.lo, self.hi))
 
     @classmethod
-    def from_attrs(cls, attrs: dict) -> "Box":
+    def from_attrs(cls, attrs: dict) -> Box:
         """Parse the trajectory's ``box`` JSON attribute (``xlo ... zhi`` and a periodicity).
 
         Periodicity may be given as ``periodic`` or ``periodicity``: a list of three booleans or
@@ -110,12 +110,12 @@ class PlaneGrid:
         _check_spacing("z", self.dz, self.nz)
 
     @classmethod
-    def spanning(cls, zmin: float, zmax: float, dz: float = 0.25) -> "PlaneGrid":
+    def spanning(cls, zmin: float, zmax: float, dz: float = 0.25) -> PlaneGrid:
         """Planes every ``dz`` from ``zmin`` up to at most ``zmax``."""
-        return cls(float(zmin), float(dz), int(math.floor((zmax - zmin) / dz + 1e-9)) + 1)
+        return cls(float(zmin), float(dz), math.floor((zmax - zmin) / dz + 1e-9) + 1)
 
     @classmethod
-    def for_box(cls, box: Box, dz: float = 0.25) -> "PlaneGrid":
+    def for_box(cls, box: Box, dz: float = 0.25) -> PlaneGrid:
         """Planes every ``dz`` through the whole height of ``box``."""
         return cls.spanning(box.lo[2], box.hi[2], dz)
 

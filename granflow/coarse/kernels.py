@@ -65,8 +65,8 @@ def _planes(z, radius, columns, pairs, z0, dz, nz, out):
             if r <= 0.0:
                 continue
             zi = z[f, i]
-            k0 = max(int(math.ceil((zi - r - z0) / dz)), 0)
-            k1 = min(int(math.floor((zi + r - z0) / dz)), nz - 1)
+            k0 = max(math.ceil((zi - r - z0) / dz), 0)
+            k1 = min(math.floor((zi + r - z0) / dz), nz - 1)
             if k1 < k0:
                 continue
             _load(vals, columns, pairs, f, i)
@@ -94,21 +94,21 @@ def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, out):
             if r <= 0.0:
                 continue
             zi = z[f, i]
-            k0 = max(int(math.ceil((zi - r - z0) / dz)), 0)
-            k1 = min(int(math.floor((zi + r - z0) / dz)), nz - 1)
+            k0 = max(math.ceil((zi - r - z0) / dz), 0)
+            k1 = min(math.floor((zi + r - z0) / dz), nz - 1)
             if k1 < k0:
                 continue
             yi = y[f, i]
             if period > 0.0:
-                m0 = int(math.ceil((y0 - r - yi) / period))
-                m1 = int(math.floor((y_last + r - yi) / period))
+                m0 = math.ceil((y0 - r - yi) / period)
+                m1 = math.floor((y_last + r - yi) / period)
             else:
                 m0, m1 = 0, 0
             _load(vals, columns, pairs, f, i)
             for m in range(m0, m1 + 1):
                 yc = yi + m * period
-                j0 = max(int(math.ceil((yc - r - y0) / dy)), 0)
-                j1 = min(int(math.floor((yc + r - y0) / dy)), ny - 1)
+                j0 = max(math.ceil((yc - r - y0) / dy), 0)
+                j1 = min(math.floor((yc + r - y0) / dy), ny - 1)
                 for j in range(j0, j1 + 1):
                     sy = yc - (y0 + j * dy)
                     for k in range(k0, k1 + 1):
