@@ -41,10 +41,10 @@ def git_commit(default: str = "unknown") -> str:
 
 
 def cf_global_attrs(title: str, source: str, history: str) -> dict:
-    """CF-1.10 global attributes shared by every granflow file."""
+    """CF-1.8 global attributes shared by every granflow file."""
     stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     return {
-        "Conventions": "CF-1.10",
+        "Conventions": "CF-1.8",
         "title": title,
         "institution": "granflow",
         "source": source,
