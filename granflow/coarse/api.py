@@ -3,8 +3,9 @@
 :func:`coarse_grain` turns a particle trajectory (``docs/DATA_MODEL.md`` section 1) into
 instantaneous fields per frame, lazily and chunked along frames when the trajectory is dask-backed,
 so memory stays bounded however many frames it holds; :func:`time_average` reduces them to the
-steady-state fields with standard errors, derived fields and the cut masks; :func:`coarse_grain_file`
-does both from file to file, reading only the variables the requested fields need.
+steady-state fields with standard errors, derived fields and the cut masks;
+:func:`coarse_grain_file` does both from file to file, reading only the variables the requested
+fields need.
 
 Which particles enter the fields is the ``kinds`` parameter.  By default all of them do (mobile,
 frozen base and wall particles alike): phi and the contact stress count the material that is
@@ -127,13 +128,14 @@ def _label(ds: xr.Dataset) -> xr.Dataset:
     return ds
 
 
-def _wall_surfaces(traj: xr.Dataset, kinds) -> dict:
-    """Per-frame wall surfaces: highest ``z + r`` of the bottom wall, lowest ``z - r`` of the top."""
+def _wall_surfaces(traj: xr.Dataset) -> dict:
+    """Per-frame wall surfaces: highest ``z + r`` of the bottom wall, lowest ``z - r`` of the top
+    (whether or not the wall particles enter the fields: the walls are there either way)."""
     out = {}
     kind = traj.kind.values
     for side, k in WALL_KINDS.items():
         sel = np.nonzero(kind == k)[0]
-        if sel.size == 0 or (kinds is not None and k not in kinds):
+        if sel.size == 0:
             continue
         z = traj.z.isel(particle=sel).astype(np.float64)
         r = traj.radius.isel(particle=sel).astype(np.float64)
@@ -142,7 +144,8 @@ def _wall_surfaces(traj: xr.Dataset, kinds) -> dict:
     return out
 
 
-def coarse_grain(traj: xr.Dataset, grid: Grid | None = None, fields=GROUPS, kinds=None) -> xr.Dataset:
+def coarse_grain(traj: xr.Dataset, grid: Grid | None = None, fields=GROUPS,
+                 kinds=None) -> xr.Dataset:
     """Instantaneous coarse-grained fields of every frame (Eqs. 6-9).
 
     Parameters
@@ -199,7 +202,7 @@ def coarse_grain(traj: xr.Dataset, grid: Grid | None = None, fields=GROUPS, kind
                 "rho_s": _rho_s(traj.attrs)},
     )
     ds = xr.Dataset({name: out.isel(field=k, drop=True) for k, name in enumerate(plan.outputs)})
-    ds = ds.assign(_wall_surfaces(traj, kinds)).assign_coords(grid.coords())
+    ds = ds.assign(_wall_surfaces(traj)).assign_coords(grid.coords())
     ds = ds.assign_coords(sim_time=traj.sim_time.variable)
     ds.attrs = {"coarse_graining": json_attr({
         "grid": grid.to_dict(), "fields": list(plan.groups), "kinds": "all" if kinds is None

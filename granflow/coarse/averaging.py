@@ -23,7 +23,7 @@ from scipy.stats import chi2
 
 
 def block_length(n_frames: int, n_blocks: int) -> int:
-    """Frames per first-level block so that at least ``n_blocks`` blocks fit (1 if too few frames)."""
+    """Frames per first-level block so that at least ``n_blocks`` blocks fit (1 if too few)."""
     if n_frames < 1 or n_blocks < 1:
         raise ValueError(f"need frames and blocks, got n_frames={n_frames}, n_blocks={n_blocks}")
     return max(n_frames // n_blocks, 1)

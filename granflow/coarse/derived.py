@@ -31,7 +31,7 @@ def scalar_temperature(ds: xr.Dataset) -> xr.DataArray:
 
 
 def gradient_axes(ds: xr.Dataset) -> tuple[str, ...]:
-    """The grid directions along which fields vary: ``("z",)`` on planes, ``("y", "z")`` on lines."""
+    """Grid directions along which fields vary: ``("z",)`` on planes, ``("y", "z")`` on lines."""
     return tuple(a for a in ("y", "z") if a in ds.dims)
 
 

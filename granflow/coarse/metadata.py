@@ -16,7 +16,8 @@ _VEL = f"reduced: velocity in d per {_TIME}"
 #: long_name template and comment of each base name ({c} is the component).
 _BASE = {
     "v": ("velocity, {c} component (Eq. 7)", _VEL),
-    "T": ("granular temperature tensor, {c} component (Eq. 8)", f"reduced: velocity squared ({_VEL})"),
+    "T": ("granular temperature tensor, {c} component (Eq. 8)",
+          f"reduced: velocity squared ({_VEL})"),
     "sigma_c": ("contact stress, {c} component (Eq. 9)", _STRESS),
     "sigma_k": ("kinetic stress -rho_s phi T, {c} component (Eq. 9)", _STRESS),
     "sigma": ("total stress, {c} component (Eq. 9)", _STRESS),
@@ -35,7 +36,8 @@ _SCALAR = {
                             "reduced: length in units of d"),
     "wall_surface_top": ("lowest point z_i - r_i of the top wall particles",
                          "reduced: length in units of d"),
-    "mask_shear": ("cut: total local shear gdot * averaging_time below 1 (Section 2.2.1)", "true = cut"),
+    "mask_shear": ("cut: total local shear gdot * averaging_time below 1 (Section 2.2.1)",
+                   "true = cut"),
     "mask_wall": ("cut: within 3 d of a wall surface (Section 2.2.1)", "true = cut"),
     "valid": ("kept by the cuts of Section 2.2.1 and reached by particles", "true = keep"),
     "y": ("transverse coordinate of the coarse-graining lines", "reduced: length in units of d"),

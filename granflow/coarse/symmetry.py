@@ -16,7 +16,7 @@ from granflow.coarse.fields import AXES
 
 
 def parity_y(name: str) -> int:
-    """``-1`` for a component odd under ``y -> -y``, ``+1`` otherwise (``v_y`` -> -1, ``T_xx`` -> 1)."""
+    """``-1`` for a component odd under ``y -> -y`` (``v_y``, ``T_xy``), ``+1`` otherwise."""
     suffix = name.rsplit("_", 1)[-1]
     if name == suffix or not set(suffix) <= set(AXES):
         return 1
