@@ -99,7 +99,7 @@ def catalog_verify():
 
 @catalog_group.command(name="add")
 @click.argument("path", type=click.Path(exists=True, dir_okay=False))
-@click.option("--kind", type=click.Choice(["dem_fields", "calibration", "solver"]),
+@click.option("--kind", type=click.Choice(["dem_fields", "dem_snapshot", "calibration", "solver"]),
               default="dem_fields", show_default=True)
 @click.option("--name", default=None, help="entry name [default: from geometry and parameters]")
 @click.option("--replace", is_flag=True, help="replace an entry of the same name")

@@ -108,3 +108,20 @@ def test_open_is_lazy_and_views_label_what_they_pool(tmp_path, root):
     with pytest.raises(CatalogError, match="0.55"):
         catalog.chute_fields(root, angles=[0.55])
     assert list(catalog.planar_fields(root)) == ["simple_shear_V1"]
+
+
+def test_a_snapshot_is_its_own_entry(tmp_path, root):
+    from granflow.dem.snapshot import snapshot
+
+    traj = synthetic_trajectory()
+    traj.attrs.update(scene="simple_shear", scene_params=json.dumps({"V_wall": 1.0}))
+    src = tmp_path / "t.nc"
+    traj.to_netcdf(src)
+    snap = snapshot(src, tmp_path / "snap.nc")
+    catalog.add(synthetic_fields(tmp_path, "a", V_wall=1.0), root=root)
+    entry = catalog.add(snap, kind="dem_snapshot", root=root)
+    assert entry.name == "simple_shear_V1_snapshot"
+    ds = xr.open_dataset(root / entry.file)
+    assert ds["z"].dims == ("particle",)
+    assert float(abs(ds["z"] - traj["z"].isel(frame=-1)).max()) == 0.0
+    assert catalog.verify(root) == []

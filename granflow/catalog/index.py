@@ -12,7 +12,7 @@ from pathlib import Path
 
 CATALOG_DIR = Path(__file__).resolve().parent.parent.parent / "catalog"
 INDEX_NAME = "index.json"
-KINDS = ("dem_fields", "calibration", "solver")
+KINDS = ("dem_fields", "dem_snapshot", "calibration", "solver")
 
 
 class CatalogError(ValueError):

@@ -9,6 +9,7 @@ GLOBAL_ATTRS = ("Conventions", "title", "history", "source", "references")
 REQUIRED = {
     "dem_fields": ("phi", "v_x", "v_y", "v_z", "sigma_xx", "sigma_yy", "sigma_zz", "sigma_xz",
                    "P", "Theta", "I", "valid", "phi_se", "v_x_se", "P_se"),
+    "dem_snapshot": ("x", "y", "z", "radius", "kind"),
     "calibration": ("p1", "p2"),
     "solver": ("v_x", "v_y", "v_z", "P"),
 }

@@ -54,8 +54,14 @@ def describe_run(ds: xr.Dataset) -> dict:
     }
 
 
-def default_name(info: dict) -> str:
-    """``<geometry>_<param><value>...`` from the run parameters that differ between runs."""
+def default_name(info: dict, kind: str = "dem_fields") -> str:
+    """``<geometry>_<param><value>...`` from the run parameters that differ between runs
+    (``_snapshot`` appended for a snapshot of the run)."""
+    suffix = "_snapshot" if kind == "dem_snapshot" else ""
+    return run_name(info) + suffix
+
+
+def run_name(info: dict) -> str:
     p = info["params"]
     if info["geometry"] == "inclined_chute":
         return f"inclined_chute_t{p.get('tan_theta', 0):.2f}"
@@ -97,7 +103,7 @@ def add(path, kind: str = "dem_fields", name: str | None = None, replace: bool =
         raise CatalogError(f"cannot read {path}: {exc}") from None
     if problems:
         raise CatalogError(f"{path} does not fit the {kind} schema: " + "; ".join(problems))
-    name = name or default_name(info)
+    name = name or default_name(info, kind)
     entries = load_index(root)
     if name in entries and not replace:
         raise CatalogError(f"catalog entry {name!r} exists; pass replace=True (--replace)")
