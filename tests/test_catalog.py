@@ -115,6 +115,9 @@ def test_a_snapshot_is_its_own_entry(tmp_path, root):
 
     traj = synthetic_trajectory()
     traj.attrs.update(scene="simple_shear", scene_params=json.dumps({"V_wall": 1.0}))
+    for var in traj.variables.values():  # the synthetic fixture has no per-variable labels
+        var.attrs.setdefault("long_name", "synthetic")
+        var.attrs.setdefault("units", "1")
     src = tmp_path / "t.nc"
     traj.to_netcdf(src)
     snap = snapshot(src, tmp_path / "snap.nc")
