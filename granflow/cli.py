@@ -70,6 +70,44 @@ def run(scene, scale, sets, out, resume, n_ranks, omp_threads, checkpoint_every,
     click.echo(str(path))
 
 
+@main.command()
+@click.option("--out", type=click.Path(dir_okay=False), default="runs/calibration.nc",
+              show_default=True, help="calibration netCDF to write")
+@click.option("--table", type=click.Path(dir_okay=False), default=None,
+              help="also write the generated comparison with the paper (Markdown)")
+@click.option("--scale", default="quick", show_default=True, help="use catalog runs of this scale")
+@click.option("--n-boot", type=int, default=200, show_default=True, help="bootstrap replicates over runs")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--register/--no-register", default=True, show_default=True,
+              help="add the result to the catalog as calibration_<scale>")
+def calibrate(out, table, scale, n_boot, seed, register):
+    """Calibrate mu1, mu2, mu3 (Section 2.3) from every planar run in the catalog."""
+    import dataclasses
+    from pathlib import Path
+
+    from granflow.calibrate import CalibrationSettings, calibrate as run_calibration, comparison_table
+    from granflow.catalog import CatalogError, add, pooled_planar
+    from granflow.io import check_writable, write_netcdf
+
+    try:
+        for path in (out, table):
+            if path:
+                check_writable(path)
+        settings = dataclasses.replace(CalibrationSettings(), n_boot=n_boot, seed=seed)
+        cal = run_calibration(pooled_planar(scale=scale), settings)
+        write_netcdf(cal, out)
+        if table:
+            Path(table).parent.mkdir(parents=True, exist_ok=True)
+            Path(table).write_text(comparison_table(cal))
+        if register:
+            entry = add(out, kind="calibration", name=f"calibration_{scale}", replace=True)
+            click.echo(f"registered {entry.name}: {entry.file}")
+    except (CatalogError, ValueError, PermissionError) as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(2)
+    click.echo(out)
+
+
 @main.group(name="catalog")
 def catalog_group():
     """Inspect, verify and add to the catalog (catalog/index.json)."""
