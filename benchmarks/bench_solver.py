@@ -135,28 +135,28 @@ def run() -> str:
     return "\n".join([
         "## Chute cross-section solver (issue 5)",
         "",
-        f"SYNTHETIC chute inputs (`granflow.solver.problems.synthetic_chute`), tan(theta) = {ANGLE}, "
+        (f"SYNTHETIC chute inputs (`granflow.solver.problems.synthetic_chute`), tan(theta) = {ANGLE}, "
         "second-order variant with the paper's parameter functions.  Errors against the 80x160 "
         f"steady solution at gdot_reg = {min(REGS):g}: `e_v` relative L2 of (v_x, v_y, v_z), `e_t` of "
         "(v_y, v_z), pressure error over the mean bottom pressure.  Steady times are cumulative "
         "along one continuation (0.1 -> 0.01 -> 0.001), i.e. the cost of solving at that "
         "gdot_reg.  The projection march is run only on the two coarse grids and the two largest "
         "regularisations, within a wall-time budget: its explicit viscous step scales like "
-        "h^2 gdot_reg / P, so finer grids or smaller regularisations take hours.",
+        "h^2 gdot_reg / P, so finer grids or smaller regularisations take hours."),
         "",
         *table,
         "",
-        "Speed-up of steady over projection at equal error (same grid and regularisation: both "
+        ("Speed-up of steady over projection at equal error (same grid and regularisation: both "
         "converge to the same discrete solution; the projection is stopped when its e_v and e_t "
-        "are within 2 % of the steady ones):",
+        "are within 2 % of the steady ones):"),
         "",
         "| grid | gdot_reg | steady (s) | projection (s) | speed-up | e_v steady / projection |",
         "|---|---|---|---|---|---|",
         *speed,
         "",
-        "Cost growth, time ~ N^p with N = ny nz: steady p = " +
-        ", ".join(f"{exp_steady[r]:.2f} (gdot_reg {r:g})" for r in REGS) +
-        f"; projection p = {exp_proj:.2f} (two grids, gdot_reg 0.1; theory 2: dt ~ h^2 and cost "
+        "Cost growth, time ~ N^p with N = ny nz: steady p = "
+        + ", ".join(f"{exp_steady[r]:.2f} (gdot_reg {r:g})" for r in REGS)
+        + f"; projection p = {exp_proj:.2f} (two grids, gdot_reg 0.1; theory 2: dt ~ h^2 and cost "
         "per step ~ N).",
         "",
         "Plot: `benchmarks/out/solver_time_vs_error.png`.",
@@ -176,7 +176,7 @@ def run() -> str:
 
 
 def _regularisation_study():
-    prob, lev = _steady_levels((20, 40), STUDY_REGS)
+    _, lev = _steady_levels((20, 40), STUDY_REGS)
     out, prev = [], None
     for reg in STUDY_REGS:
         u, _ = lev[reg]

@@ -49,9 +49,9 @@ def test_user_dt_above_limit_is_refused_or_reduced(chute):
     lim = stable_dt(u0, chute)
     with pytest.raises(ValueError, match="exceeds the stable limit"):
         solve_projection(chute, u0, dt=100 * lim, dt_policy="refuse", max_steps=10)
-    with pytest.warns(GranflowWarning, match="reduced"):
-        with pytest.raises(SolverDivergence, match="not steady"):
-            solve_projection(chute, u0, dt=100 * lim, max_steps=100, check_every=50)
+    with pytest.warns(GranflowWarning, match="reduced"), \
+            pytest.raises(SolverDivergence, match="not steady"):
+        solve_projection(chute, u0, dt=100 * lim, max_steps=100, check_every=50)
 
 
 def test_unstable_step_is_diagnosed_not_returned(chute, monkeypatch):

@@ -87,7 +87,7 @@ def _first_order_problem(variant, n=(12, 24)):
 def test_first_order_model_has_no_transverse_flow():
     """Shear-free top under a uniform normal load, uniform rho, Theta(y, z): v_y = v_z = 0."""
     prob = _first_order_problem("first_order")
-    u, info = solve_steady(prob, np.zeros((4,) + prob.grid.shape), tol=1e-10)
+    u, _ = solve_steady(prob, np.zeros((4,) + prob.grid.shape), tol=1e-10)
     assert np.max(u[0]) > 0.1
     assert np.max(np.abs(u[1:3])) < 1e-10 * np.max(u[0])
     second, _ = solve_steady(_first_order_problem("second_order"), u)

@@ -15,7 +15,6 @@ import numpy as np
 import scipy.sparse as sp
 
 
-
 class ColouredJacobian:
     """Finite-difference Jacobian of ``fun: (nf, ny, nz) -> (mf, ny, nz)``.
 

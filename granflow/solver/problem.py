@@ -18,7 +18,7 @@ class Staggered:
     fz: np.ndarray
 
     @classmethod
-    def sample(cls, grid: Grid, fn) -> "Staggered":
+    def sample(cls, grid: Grid, fn) -> Staggered:
         """Evaluate ``fn(Y, Z)`` at the three positions of ``grid``."""
         return cls(*(np.asarray(fn(*grid.points(w)), dtype=float) * np.ones(grid.points(w)[0].shape)
                      for w in ("c", "fy", "fz")))
@@ -63,7 +63,7 @@ class Problem:
     source: np.ndarray | None = field(default=None)
     side: str = "mirror"
 
-    def with_reg(self, gdot_reg: float) -> "Problem":
+    def with_reg(self, gdot_reg: float) -> Problem:
         return replace(self, gdot_reg=float(gdot_reg))
 
     def describe(self) -> dict:

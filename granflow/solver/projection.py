@@ -34,8 +34,14 @@ import scipy.sparse.linalg as spla
 
 from granflow import GranflowWarning
 from granflow.solver.diagnostics import History, SolverDivergence, worst
-from granflow.solver.equations import (continuity, momentum_parts, pressure_gradient,
-                                       residual, residual_scales, state_at)
+from granflow.solver.equations import (
+    continuity,
+    momentum_parts,
+    pressure_gradient,
+    residual,
+    residual_scales,
+    state_at,
+)
 from granflow.solver.grid import RULES, pad
 from granflow.solver.jacobian import ColouredJacobian
 from granflow.solver.problem import Problem

@@ -46,7 +46,7 @@ def newton(prob: Problem, u0: np.ndarray, tol: float = 1e-9, max_iter: int = 40,
     scale = residual_scales(prob)[:, None, None]
     jac = jac or ColouredJacobian(4, 4, g.ny, g.nz)
     history = history if history is not None else History()
-    fun = lambda x: residual(x, prob)  # noqa: E731
+    fun = lambda x: residual(x, prob)
     u = u0.copy()
     r = fun(u)
     norm = _norm(r, scale)

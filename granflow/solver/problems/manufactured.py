@@ -70,17 +70,17 @@ def problem(ny: int, nz: int, variant: str = "second_order", gdot_reg: float = 0
     law = make_law(variant)
     G = gravity(angle_tan)
     Y, Z = grid.points("c")
-    v, P, L, rho, theta = fields(grid, Y, Z)
-    sig = lambda y, z: stress(grid, law, gdot_reg, y, z)  # noqa: E731
+    v, _, L, rho, _ = fields(grid, Y, Z)
+    sig = lambda y, z: stress(grid, law, gdot_reg, y, z)
     div = _d4(sig, Y, Z, 0)[..., :, 1] + _d4(sig, Y, Z, 1)[..., :, 2]
     adv = v[1][..., None] * L[..., :, 1] + v[2][..., None] * L[..., :, 2]
     src = np.empty((4,) + grid.shape)
     src[:3] = -np.moveaxis(div + rho[..., None] * (G - adv), -1, 0)
-    mass = lambda y, z: fields(grid, y, z)[3] * fields(grid, y, z)[0]  # noqa: E731
+    mass = lambda y, z: fields(grid, y, z)[3] * fields(grid, y, z)[0]
     src[3] = _d4(mass, Y, Z, 0)[1] + _d4(mass, Y, Z, 1)[2]
     yt = grid.y
     top = sig(yt, np.full_like(yt, grid.z_max))[:, :, 2].T
-    sample = lambda k: Staggered.sample(grid, lambda y, z: fields(grid, y, z)[k])  # noqa: E731
+    sample = lambda k: Staggered.sample(grid, lambda y, z: fields(grid, y, z)[k])
     return Problem(grid=grid, rho=sample(3), theta=sample(4), traction=top, gravity=G, law=law,
                    gdot_reg=gdot_reg, source=src)
 
