@@ -199,3 +199,13 @@ def test_grid_specs_and_bounds():
         PlaneGrid(0.0, 0.6, 10)
     with pytest.raises(ValueError, match="kind must be"):
         parse_grid("cubes")
+
+
+def test_file_path_equals_in_memory_average(trajectory_file, tmp_path):
+    out = coarse_grain_file(trajectory_file, tmp_path / "f.nc", grid=PLANES, n_blocks=3,
+                            frames_per_chunk=5)
+    with xr.open_dataset(trajectory_file) as traj:
+        expected = time_average(coarse_grain(traj.load(), PLANES), n_blocks=3)
+    with xr.open_dataset(out) as got:
+        for name in ("phi", "v_x", "T_xz", "sigma_xz", "P", "gdot", "phi_se", "I_se", "valid"):
+            xr.testing.assert_allclose(got[name], expected[name], rtol=1e-12, atol=1e-15)

@@ -144,6 +144,57 @@ def _wall_surfaces(traj: xr.Dataset) -> dict:
     return out
 
 
+def _compute_chunks(stored, step: int, edges=()) -> tuple[int, ...]:
+    """Frame chunks: the stored ones, split every ``step`` frames and at ``edges``, never merged."""
+    cuts = set(np.cumsum((0,) + tuple(stored)).tolist()) | {int(e) for e in edges}
+    for lo, size in zip(np.cumsum((0,) + tuple(stored))[:-1], stored):
+        cuts |= set(range(int(lo), int(lo + size), step))
+    cuts = sorted(c for c in cuts if 0 <= c <= sum(stored))
+    return tuple(int(c) for c in np.diff(cuts))
+
+
+def _instantaneous(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds,
+                   block_edges=()) -> tuple[xr.DataArray, dict, dict]:
+    """The per-frame fields as one array (frame, field, *grid), the wall surfaces and the
+    coarse-graining attributes; dask chunks split at ``block_edges`` (frame positions)."""
+    grid = default_grid(traj) if grid is None else grid
+    box = Box.from_attrs(traj.attrs)
+    names = required_variables(plan, grid)
+    _validate(traj, names, box, grid)
+    radius = np.asarray(traj.radius.values, dtype=float)
+    if kinds is not None:
+        radius = np.where(np.isin(traj.kind.values, list(kinds)), radius, 0.0)
+    inputs = names[:len(grid.dims)] + plan.columns
+    if any(traj[n].chunks for n in inputs):
+        # compute chunks hold at most OUTPUT_CHUNK_BYTES of fields (reused by malloc instead of
+        # fresh pages); a stored chunk is still read once and split
+        per_frame = 8 * len(plan.outputs) * int(np.prod(grid.shape))
+        stored = next(traj[n].chunks[0] for n in inputs if traj[n].chunks)
+        chunks = _compute_chunks(stored, max(1, OUTPUT_CHUNK_BYTES // per_frame), block_edges)
+        traj = traj.chunk({"frame": chunks, "particle": -1})
+    period = box.lengths[1] if box.periodic[1] else 0.0
+    out = xr.apply_ufunc(
+        _frame_block, traj.frame, *(traj[n] for n in inputs),
+        input_core_dims=[[]] + [["particle"]] * len(inputs),
+        output_core_dims=[["field"] + list(grid.dims)],
+        dask="parallelized", output_dtypes=[np.float64],
+        dask_gufunc_kwargs={"output_sizes": {**dict(zip(grid.dims, grid.shape)),
+                                             "field": len(plan.outputs)}},
+        kwargs={"names": inputs, "particles": traj.particle.values, "radius": radius,
+                "plan": plan, "grid": grid, "norm": grid.normalisation(box), "period": period,
+                "rho_s": _rho_s(traj.attrs)},
+    )
+    out = out.assign_coords(field=list(plan.outputs), sim_time=traj.sim_time.variable,
+                            **grid.coords())
+    attrs = {"coarse_graining": json_attr({
+        "grid": grid.to_dict(), "fields": list(plan.groups), "kinds": "all" if kinds is None
+        else sorted(int(k) for k in kinds), "normalisation": grid.normalisation(box),
+        "rho_s": _rho_s(traj.attrs), "period_y": period,
+        "weights": "cross-sectional area (planes)" if isinstance(grid, PlaneGrid)
+        else "overlap length, minimum image in y (lines)"})}
+    return out, _wall_surfaces(traj), attrs
+
+
 def coarse_grain(traj: xr.Dataset, grid: Grid | None = None, fields=GROUPS,
                  kinds=None) -> xr.Dataset:
     """Instantaneous coarse-grained fields of every frame (Eqs. 6-9).
@@ -171,45 +222,9 @@ def coarse_grain(traj: xr.Dataset, grid: Grid | None = None, fields=GROUPS,
         For a missing variable, wrong dims, a grid with no point inside the box, or (when the
         values are computed) a non-finite position or column, each naming the culprit.
     """
-    plan = FieldPlan.from_request(fields)
-    grid = default_grid(traj) if grid is None else grid
-    box = Box.from_attrs(traj.attrs)
-    names = required_variables(plan, grid)
-    _validate(traj, names, box, grid)
-    radius = np.asarray(traj.radius.values, dtype=float)
-    if kinds is not None:
-        radius = np.where(np.isin(traj.kind.values, list(kinds)), radius, 0.0)
-    inputs = names[:len(grid.dims)] + plan.columns
-    if any(traj[n].chunks for n in inputs):
-        # compute chunks hold at most OUTPUT_CHUNK_BYTES of fields (reused by malloc instead of
-        # fresh pages); a stored chunk is still read once and split
-        per_frame = 8 * len(plan.outputs) * int(np.prod(grid.shape))
-        step = max(1, OUTPUT_CHUNK_BYTES // per_frame)
-        stored_chunks = next(traj[n].chunks[0] for n in inputs if traj[n].chunks)
-        chunks = tuple(c for stored in stored_chunks
-                       for c in [step] * (stored // step) + [stored % step] if c)
-        traj = traj.chunk({"frame": chunks, "particle": -1})
-    out = xr.apply_ufunc(
-        _frame_block, traj.frame, *(traj[n] for n in inputs),
-        input_core_dims=[[]] + [["particle"]] * len(inputs),
-        output_core_dims=[["field"] + list(grid.dims)],
-        dask="parallelized", output_dtypes=[np.float64],
-        dask_gufunc_kwargs={"output_sizes": {**dict(zip(grid.dims, grid.shape)),
-                                             "field": len(plan.outputs)}},
-        kwargs={"names": inputs, "particles": traj.particle.values, "radius": radius,
-                "plan": plan, "grid": grid, "norm": grid.normalisation(box),
-                "period": box.lengths[1] if box.periodic[1] else 0.0,
-                "rho_s": _rho_s(traj.attrs)},
-    )
-    ds = xr.Dataset({name: out.isel(field=k, drop=True) for k, name in enumerate(plan.outputs)})
-    ds = ds.assign(_wall_surfaces(traj)).assign_coords(grid.coords())
-    ds = ds.assign_coords(sim_time=traj.sim_time.variable)
-    ds.attrs = {"coarse_graining": json_attr({
-        "grid": grid.to_dict(), "fields": list(plan.groups), "kinds": "all" if kinds is None
-        else sorted(int(k) for k in kinds), "normalisation": grid.normalisation(box),
-        "rho_s": _rho_s(traj.attrs), "period_y": box.lengths[1] if box.periodic[1] else 0.0,
-        "weights": "cross-sectional area (planes)" if isinstance(grid, PlaneGrid)
-        else "overlap length, minimum image in y (lines)"})}
+    out, walls, attrs = _instantaneous(traj, grid, FieldPlan.from_request(fields), kinds)
+    ds = out.to_dataset("field").assign(walls)
+    ds.attrs = attrs
     return _label(ds.transpose("frame", ...))
 
 
@@ -243,24 +258,31 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
         Fields on the grid, ``<name>_se``, ``mask_shear``, ``mask_wall``, ``valid``; attributes
         record the window, the averaging time and the options.
     """
-    nf = per_frame.sizes["frame"]
+    on_grid = [v for v in per_frame.data_vars if per_frame[v].dims == per_frame.phi.dims]
+    stacked = per_frame[on_grid].to_dataarray("field").transpose("frame", "field", ...)
+    return _average(stacked, per_frame.drop_vars(on_grid), per_frame.attrs, n_blocks, mirror,
+                    wall_distance, min_shear)
+
+
+def _average(stacked: xr.DataArray, others: xr.Dataset, attrs: dict, n_blocks: int, mirror: bool,
+             wall_distance: float, min_shear: float) -> xr.Dataset:
+    """:func:`time_average` of the per-frame fields stacked as (frame, field, *grid)."""
+    nf = stacked.sizes["frame"]
     b = block_length(nf, n_blocks)
     nb = nf // b
-    # one stacked array: a few dask tasks per chunk instead of a few per field and chunk
-    on_grid = [v for v in per_frame.data_vars if per_frame[v].dims == per_frame.phi.dims]
-    stacked = per_frame[on_grid].drop_vars("sim_time").to_dataarray("field").transpose("frame", ...)
-    others = per_frame.drop_vars(on_grid + ["sim_time"])
+    frame_ids, t = stacked.frame.values, stacked.sim_time.values
+    others = others.drop_vars("sim_time", errors="ignore")
     sums, others = dask.compute(block_sums(stacked.data, b, nb), others.mean("frame"))
     with np.errstate(invalid="ignore", divide="ignore"):
         mean_data = sums[:, 0].sum(axis=0) / sums[:, 1].sum(axis=0)
         block_data = sums[:nb, 0] / sums[:nb, 1]
-    template = stacked.isel(frame=0, drop=True)
+    template = stacked.isel(frame=0, drop=True).drop_vars("sim_time", errors="ignore")
     mean = xr.merge([template.copy(data=mean_data).to_dataset("field"), others])
     blocks = xr.DataArray(block_data, dims=("frame",) + template.dims,
                           coords=template.coords).to_dataset("field")
     if mirror:
         mean, blocks = mirror_y(mean), mirror_y(blocks)
-    params = json.loads(per_frame.attrs["coarse_graining"])
+    params = json.loads(attrs["coarse_graining"])
     rho_s = params["rho_s"]
     fields = mean.drop_vars(list(others.data_vars))
     mean = xr.merge([fields, derived_fields(fields, rho_s), others])
@@ -269,7 +291,6 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
                         kwargs={"axis": -1})
     out = mean.drop_vars(["sim_time"], errors="ignore")
     out = out.assign({f"{n}_se": se[n] for n in se.data_vars})
-    t = per_frame.sim_time.values
     averaging_time = float(t[-1] - t[0]) if nf > 1 else 0.0
     masks = {}
     if "gdot" in out:
@@ -282,9 +303,9 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
     if "mask_shear" in masks:
         keep = keep & ~masks["mask_shear"]
     out = out.assign(masks).assign(valid=keep)
-    out.attrs = dict(per_frame.attrs)
+    out.attrs = dict(attrs)
     out.attrs["time_averaging"] = json_attr({
-        "frames": [int(per_frame.frame.values[0]), int(per_frame.frame.values[-1])],
+        "frames": [int(frame_ids[0]), int(frame_ids[-1])],
         "n_frames": nf, "sim_time_window": [float(t[0]), float(t[-1])],
         "averaging_time": averaging_time, "block_frames": b, "n_blocks": nb,
         "standard_error": "automated blocking (Jonsson 2018) of block means",
@@ -345,9 +366,15 @@ def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, field
     with open_trajectory(trajectory_path, fields, grid, frames_per_chunk) as traj:
         if frames is not None:
             traj = traj.isel(frame=frames)
-        fields_ds = coarse_grain(traj, grid, fields, kinds)
-        if not per_frame:
-            fields_ds = time_average(fields_ds, n_blocks=n_blocks, mirror=mirror)
+        if per_frame:
+            fields_ds = coarse_grain(traj, grid, fields, kinds)
+        else:
+            b = block_length(traj.sizes["frame"], n_blocks)
+            edges = range(0, traj.sizes["frame"] + 1, b)
+            stacked, walls, cg_attrs = _instantaneous(traj, grid, FieldPlan.from_request(fields),
+                                                      kinds, edges)
+            fields_ds = _average(stacked, xr.Dataset(walls), cg_attrs, n_blocks, mirror,
+                                 wall_distance=3.0, min_shear=1.0)
         attrs = {k: v for k, v in traj.attrs.items()}
         old_history = attrs.pop("history", "")
         attrs.update(fields_ds.attrs)

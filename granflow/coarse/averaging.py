@@ -17,6 +17,8 @@ at a coarser level as long as that first block length is not longer than needed.
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import dask.array as da
 import numpy as np
 from scipy.stats import chi2
@@ -30,9 +32,9 @@ def block_length(n_frames: int, n_blocks: int) -> int:
 
 
 def _nansum_count(chunk):
-    """Sum over frames of the finite values of one chunk, and their count: shape (2, ...)."""
+    """Sum over frames of the finite values of one chunk, and their count: shape (1, 2, ...)."""
     ok = np.isfinite(chunk)
-    return np.stack([np.where(ok, chunk, 0.0).sum(axis=0), ok.sum(axis=0, dtype=np.float64)])
+    return np.stack([np.where(ok, chunk, 0.0).sum(axis=0), ok.sum(axis=0, dtype=np.float64)])[None]
 
 
 def block_sums(data, b: int, nb: int):
@@ -50,20 +52,21 @@ def block_sums(data, b: int, nb: int):
     -------
     dask array, shape (n_groups, 2, ...)
         For each block (the full ones, then the partial one if any), the sum of the finite values
-        and their count.  Frame chunks are split at block edges, never merged, so no chunk holds
-        more frames than it did, and each block is reduced by a tree of additions.
+        and their count.  Frame chunks are split at block edges (a no-op when the caller chunked
+        along them), never merged, and each block is reduced by a tree of additions.
     """
     data = da.asarray(data)
     nf = data.shape[0]
-    edges = np.unique(np.concatenate([np.cumsum((0,) + data.chunks[0]),
-                                      np.arange(0, nb * b + 1, b), [nf]]))
-    data = data.rechunk({0: tuple(np.diff(edges))})
+    starts = np.cumsum((0,) + data.chunks[0])
+    edges = np.unique(np.concatenate([starts, np.arange(0, nb * b + 1, b), [nf]]))
+    if len(edges) != len(starts):
+        data = data.rechunk({0: tuple(np.diff(edges))})
     n_chunks = len(edges) - 1
-    partial = data.map_blocks(_nansum_count, dtype=np.float64,
-                              chunks=((2,) * n_chunks,) + data.chunks[1:])
-    partial = partial.reshape((n_chunks, 2) + data.shape[1:])
+    partial = data.map_blocks(_nansum_count, dtype=np.float64, new_axis=1,
+                              chunks=((1,) * n_chunks, (2,)) + data.chunks[1:])
     group = np.minimum(edges[:-1] // b, nb)
-    return da.stack([partial[group == g].sum(axis=0) for g in np.unique(group)])
+    bounds = np.searchsorted(group, np.arange(group[-1] + 2))
+    return da.stack([partial[lo:hi].sum(axis=0) for lo, hi in pairwise(bounds)])
 
 
 def blocking_standard_error(series, axis: int = 0, alpha: float = 0.01) -> np.ndarray:
