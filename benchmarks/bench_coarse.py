@@ -13,6 +13,7 @@ Run: ``python -m benchmarks coarse`` (about 2 cpu-minutes).
 from __future__ import annotations
 
 import json
+import os
 import tempfile
 import time
 import tracemalloc
@@ -31,13 +32,19 @@ PERIOD = 40.0
 STRESS = ("xx", "yy", "zz", "xy", "xz", "yz")
 
 
-def _median_time(fn, repeat=5):
-    times = []
+def _median_times(*fns, repeat=5):
+    """Median wall time of each function, run alternately so that all see the same load."""
+    times = [[] for _ in fns]
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+        for fn, ts in zip(fns, times):
+            t0 = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t0)
+    return [float(np.median(ts)) for ts in times]
+
+
+def _median_time(fn, repeat=5):
+    return _median_times(fn, repeat=repeat)[0]
 
 
 def _particles(rng, n, n_frames=1):
@@ -59,7 +66,6 @@ def bench_kernel(rng) -> str:
     pairs = FieldPlan.from_request("sigma").pairs
     r, y, z, cols = _particles(rng, n)
     _kernel(y, z, r, cols, pairs)  # compile / load cache
-    t_fused = _median_time(lambda: _kernel(y, z, r, cols, pairs))
     fused = _kernel(y, z, r, cols, pairs)[:, 0].reshape(-1, GRID.ny * GRID.nz).T
 
     def triples():
@@ -67,9 +73,10 @@ def bench_kernel(rng) -> str:
                                       GRID.dz, GRID.nz, PERIOD)
 
     p, i, w = triples()
-    t_triples = _median_time(triples, 3)
-    t_bin = _median_time(lambda: reference.bincount_sums(p, i, w, GRID.ny * GRID.nz, r,
-                                                         cols[:, 0], pairs), 3)
+    t_fused, t_bin, t_triples = _median_times(
+        lambda: _kernel(y, z, r, cols, pairs),
+        lambda: reference.bincount_sums(p, i, w, GRID.ny * GRID.nz, r, cols[:, 0], pairs),
+        triples, repeat=5)
     ref = reference.bincount_sums(p, i, w, GRID.ny * GRID.nz, r, cols[:, 0], pairs)
     err = float(np.max(np.abs(fused - ref)) / np.max(np.abs(ref)))
     return (
@@ -121,30 +128,32 @@ def _read(path):
 def bench_end_to_end(rng, tmp: Path) -> str:
     n = 20_000
     rows, t_read, t_cg = [], {}, {}
-    frame_counts = (16, 64)
-    for n_frames in frame_counts:
-        path = _synthetic_chute_file(tmp / f"traj_{n_frames}.nc", rng, n, n_frames)
-        out = tmp / "fields.nc"
-        coarse_grain_file(path, out, n_blocks=4)  # warm the numba cache and the page cache
-        t_read[n_frames] = _median_time(lambda path=path: _read(path), 5)
-        t_cg[n_frames] = _median_time(
-            lambda path=path, out=out: coarse_grain_file(path, out, n_blocks=4), 5)
-        rows.append(f"| {n:,} | {n_frames} | {path.stat().st_size / 2**20:.0f} | "
-                    f"{t_read[n_frames]:.2f} | {t_cg[n_frames]:.2f} | "
-                    f"{t_cg[n_frames] / t_read[n_frames]:.1f} |")
-    lo, hi = frame_counts
-    marginal = (t_cg[hi] - t_cg[lo]) / (t_read[hi] - t_read[lo])
-    fixed = t_cg[lo] - lo * (t_cg[hi] - t_cg[lo]) / (hi - lo)
+    cases = ((16, 4), (64, 4), (64, 32))
+    paths = {}
+    for n_frames, n_blocks in cases:
+        if n_frames not in paths:
+            paths[n_frames] = _synthetic_chute_file(tmp / f"traj_{n_frames}.nc", rng, n, n_frames)
+        path, out = paths[n_frames], tmp / "fields.nc"
+        coarse_grain_file(path, out, n_blocks=n_blocks)  # warm the numba and page caches
+        t_read[n_frames, n_blocks], t_cg[n_frames, n_blocks] = _median_times(
+            lambda path=path: _read(path),
+            lambda path=path, out=out, nb=n_blocks: coarse_grain_file(path, out, n_blocks=nb))
+        ratio = t_cg[n_frames, n_blocks] / t_read[n_frames, n_blocks]
+        rows.append(f"| {n:,} | {n_frames} | {n_blocks} | {path.stat().st_size / 2**20:.0f} | "
+                    f"{t_read[n_frames, n_blocks]:.2f} | {t_cg[n_frames, n_blocks]:.2f} | "
+                    f"{ratio:.1f} |")
+    marginal = (t_cg[64, 4] - t_cg[16, 4]) / (t_read[64, 4] - t_read[16, 4])
     return (
         "### End-to-end coarse-graining vs reading the frames\n\n"
         "Synthetic chute trajectory in the DEM writer's format (float32, zlib, chunked by frame, "
         "page cache warm), all fields on the 97 x 97 grid, time average with standard errors and "
         "masks, written to netCDF; against loading the same 16 variables.\n\n"
-        "| particles | frames | file (MiB) | read (s) | coarse-grain (s) | ratio |\n"
-        "|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n"
-        f"Marginal cost per frame, coarse-grain over read: **{marginal:.1f}x**; fixed cost per "
-        f"file (derived fields, standard errors, writing ~100 output variables): {fixed:.2f} s.  "
-        "Goal: ratio <= 2.\n"
+        "| particles | frames | averaging blocks | file (MiB) | read (s) | coarse-grain (s) | "
+        "ratio |\n|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n"
+        f"Marginal cost per frame (16 -> 64 frames, 4 blocks), coarse-grain over read: "
+        f"**{marginal:.1f}x**.  The rest is a fixed cost per file that grows with the number of "
+        "averaging blocks (derived fields and standard errors of every block, ~100 output "
+        "variables).  Goal: ratio <= 2.\n"
     )
 
 
@@ -159,7 +168,7 @@ def bench_scaling(rng, tmp: Path) -> str:
     for n in ns:
         r, y, z, cols = _particles(rng, n, 4)
         t_n.append(_median_time(lambda a=(y, z, r, cols, pairs): _kernel(*a), 3))
-    frames = (4, 8, 16, 32)
+    frames = (8, 16, 32, 64)
     r, y, z, cols = _particles(rng, 25_000, max(frames))
     t_f = [_median_time(lambda f=f: _kernel(y[:f], z[:f], r, cols[:, :f], pairs), 3)
            for f in frames]
@@ -196,6 +205,10 @@ def bench_scaling(rng, tmp: Path) -> str:
 
 def run() -> str:
     rng = np.random.default_rng(3)
+    load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         parts = [bench_kernel(rng), bench_end_to_end(rng, Path(tmp)), bench_scaling(rng, Path(tmp))]
-    return "## coarse: coarse-graining (issue 3)\n\n" + "\n".join(parts)
+    note = (f"Load average at the start: {load:.1f} on {os.cpu_count()} cores (shared with other "
+            "jobs); under load, absolute times vary by up to 2x between runs.  Compared methods run "
+            "alternately, so their ratios see the same load.\n\n")
+    return "## coarse: coarse-graining (issue 3)\n\n" + note + "\n".join(parts)
