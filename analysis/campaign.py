@@ -1,0 +1,92 @@
+"""The quick-scale DEM campaign of issue 6: which runs, with which parameters, in which order.
+
+Usage::
+
+    python analysis/campaign.py --list                 # the runs and whether their trajectory exists
+    python analysis/campaign.py [--only LABEL ...]     # run what is missing, one after another
+
+Each run writes ``runs/<label>.traj.nc`` through ``granflow run`` (checkpoints every 5 minutes;
+a killed campaign resumes the unfinished run).  Cost on one core at about 5e6 atom-steps/s:
+simple shear and concave 6-20 minutes each, gravity-driven planar flows about 20 minutes, each
+chute angle 50-70 minutes.
+
+Choice of conditions (reduced units, see granflow/scenes): simple shear spans I of about 0.01
+to 0.5 through V_wall/H; low I and the Theta spread of the non-local creeping zone come from
+shear under gravity and the two gravity chutes, where the pressure grows with depth; the
+concave flows add a shear rate that is smallest near the walls.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+RUNS_DIR = ROOT / "runs"
+
+#: (label, scene, overrides); times in the scene's reduced units.
+RUNS = [
+    ("inclined_chute_t0.60", "inclined_chute", {"tan_theta": 0.60}),
+    ("simple_shear_V1.0", "simple_shear", {"V_wall": 1.0, "t_steady_max": 600, "frame_dt": 1.5}),
+    ("simple_shear_V0.2", "simple_shear", {"V_wall": 0.2, "t_steady_max": 1500, "frame_dt": 5.0}),
+    ("simple_shear_V2.5", "simple_shear", {"V_wall": 2.5, "t_steady_max": 400, "frame_dt": 1.5}),
+    ("simple_shear_V6.0", "simple_shear", {"V_wall": 6.0, "t_steady_max": 400, "frame_dt": 1.5}),
+    ("simple_shear_V0.5", "simple_shear", {"V_wall": 0.5, "t_steady_max": 800, "frame_dt": 2.5}),
+    ("concave_G0.010", "concave", {"G_concave": 0.010, "t_steady_max": 600, "frame_dt": 1.5}),
+    ("concave_G0.005", "concave", {"G_concave": 0.005, "t_steady_max": 600, "frame_dt": 1.5}),
+    ("concave_G0.020", "concave", {"G_concave": 0.020, "t_steady_max": 600, "frame_dt": 1.5}),
+    ("shear_gravity_V2.0", "shear_gravity", {"V_wall": 2.0}),
+    ("vertical_chute_P8", "vertical_chute", {"P_wall": 8.0}),
+    ("tilted_chute_P5", "tilted_chute", {"P_wall": 5.0}),
+    ("inclined_chute_t0.47", "inclined_chute", {"tan_theta": 0.47}),
+    ("shear_gravity_V1.0", "shear_gravity", {"V_wall": 1.0}),
+    ("shear_gravity_V4.0", "shear_gravity", {"V_wall": 4.0}),
+    ("vertical_chute_P15", "vertical_chute", {"P_wall": 15.0}),
+    ("tilted_chute_P10", "tilted_chute", {"P_wall": 10.0}),
+    ("simple_shear_V12", "simple_shear", {"V_wall": 12.0, "t_steady_max": 400, "frame_dt": 1.5}),
+    ("inclined_chute_t0.50", "inclined_chute", {"tan_theta": 0.50}),
+    ("inclined_chute_t0.55", "inclined_chute", {"tan_theta": 0.55}),
+]
+
+
+def trajectory(label: str) -> Path:
+    return RUNS_DIR / f"{label}.traj.nc"
+
+
+def command(label: str, scene: str, overrides: dict) -> list[str]:
+    out = trajectory(label)
+    cmd = [sys.executable, "-m", "granflow", "run", scene, "--scale", "quick", "--out", str(out)]
+    for key, value in overrides.items():
+        cmd += ["--set", f"{key}={value}"]
+    if (out.parent / (out.name + ".work") / "state.json").exists():
+        cmd.append("--resume")
+    return cmd
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--list", action="store_true")
+    ap.add_argument("--only", nargs="*", default=None)
+    args = ap.parse_args(argv)
+    todo = [r for r in RUNS if args.only is None or r[0] in args.only]
+    if args.list:
+        for label, scene, overrides in todo:
+            print(f"{'done' if trajectory(label).exists() else '----'}  {label:<24} {scene} {overrides}")
+        return 0
+    RUNS_DIR.mkdir(exist_ok=True)
+    failed = []
+    for label, scene, overrides in todo:
+        if trajectory(label).exists():
+            continue
+        print(f"[campaign] {label}: {' '.join(command(label, scene, overrides))}", flush=True)
+        if subprocess.run(command(label, scene, overrides)).returncode != 0:
+            failed.append(label)
+    if failed:
+        print(f"[campaign] failed: {', '.join(failed)}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

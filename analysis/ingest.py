@@ -1,0 +1,55 @@
+"""Coarse-grain finished campaign runs and register them in the catalog.
+
+Usage::
+
+    python analysis/ingest.py [--only LABEL ...] [--replace]
+
+For every run of ``analysis/campaign.py`` whose trajectory exists in ``runs/`` and has no
+catalog entry yet: coarse-grain it on the paper's grid (planes every 0.25 d; the chute's
+97 x 97 lines, averaged with its y -> -y mirror image), add the fields as ``<label>`` and the
+last frame as ``<label>_snapshot``.  Cost: about 10 s per planar run, 1-2 minutes per chute run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from campaign import RUNS, RUNS_DIR, trajectory  # noqa: E402
+
+from granflow import catalog  # noqa: E402
+from granflow.coarse import coarse_grain_file  # noqa: E402
+from granflow.dem.snapshot import snapshot  # noqa: E402
+
+
+def ingest(label: str, scene: str, replace: bool = False) -> None:
+    traj = trajectory(label)
+    fields = RUNS_DIR / f"{label}.fields.nc"
+    coarse_grain_file(traj, fields, mirror=(scene == "inclined_chute"))
+    entry = catalog.add(fields, name=label, replace=replace)
+    print(f"[ingest] {entry.name}: {entry.file}", flush=True)
+    snap = snapshot(traj, RUNS_DIR / f"{label}.snapshot.nc")
+    entry = catalog.add(snap, kind="dem_snapshot", name=f"{label}_snapshot", replace=replace)
+    print(f"[ingest] {entry.name}: {entry.file}", flush=True)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", nargs="*", default=None)
+    ap.add_argument("--replace", action="store_true")
+    args = ap.parse_args(argv)
+    present = catalog.load_index()
+    for label, scene, _ in RUNS:
+        if args.only is not None and label not in args.only:
+            continue
+        if not trajectory(label).exists() or (label in present and not args.replace):
+            continue
+        ingest(label, scene, args.replace)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
