@@ -70,6 +70,41 @@ def run(scene, scale, sets, out, resume, n_ranks, omp_threads, checkpoint_every,
     click.echo(str(path))
 
 
+@main.command(name="coarse-grain")
+@click.argument("trajectory", type=click.Path(exists=True, dir_okay=False))
+@click.option("--grid", default=None, metavar="SPEC",
+              help="planes:z0=..,dz=..,nz=.. | planes:dz=..,zmax=.. | lines[:...] "
+                   "[default: the paper's grid for the scene]")
+@click.option("--fields", default="phi,v,T,sigma", show_default=True,
+              help="comma-separated subset of phi,v,T,sigma")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="fields file [default: TRAJECTORY with suffix .fields.nc]")
+@click.option("--kinds", default=None, help="particle kinds that contribute, e.g. 0 or 0,1,2 [default: all]")
+@click.option("--frames", default=None, metavar="START:STOP", help="frame positions of the steady window")
+@click.option("--mirror", is_flag=True, help="average the chute with its y -> -y mirror image")
+@click.option("--n-blocks", type=int, default=32, show_default=True, help="blocks for the standard errors")
+@click.option("--per-frame", is_flag=True, help="write every frame's fields, not the time average")
+def coarse_grain(trajectory, grid, fields, out, kinds, frames, mirror, n_blocks, per_frame):
+    """Coarse-grain a particle TRAJECTORY into continuum fields (Eqs. 6-10)."""
+    from pathlib import Path
+
+    from granflow.coarse import coarse_grain_file
+    from granflow.coarse.grids import parse_grid
+
+    out = out or str(Path(trajectory).with_suffix("")).removesuffix(".traj") + ".fields.nc"
+    try:
+        window = slice(*(int(x) if x else None for x in frames.split(":"))) if frames else None
+        path = coarse_grain_file(
+            trajectory, out, grid=parse_grid(grid) if grid else None,
+            fields=tuple(f for f in fields.split(",") if f),
+            kinds=[int(k) for k in kinds.split(",")] if kinds else None,
+            frames=window, mirror=mirror, n_blocks=n_blocks, per_frame=per_frame)
+    except (ValueError, KeyError, PermissionError) as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(2)
+    click.echo(str(path))
+
+
 @main.command()
 @click.option("--out", type=click.Path(dir_okay=False), default="runs/calibration.nc",
               show_default=True, help="calibration netCDF to write")
