@@ -20,7 +20,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from campaign import RUNS, RUNS_DIR, trajectory  # noqa: E402
 
+import xarray as xr  # noqa: E402
+
 from granflow import catalog  # noqa: E402
+from granflow.dem.measure import wall_pressure_summary  # noqa: E402
+from granflow.io import default_encoding, write_netcdf  # noqa: E402
 from granflow.coarse import coarse_grain_file  # noqa: E402
 from granflow.dem.snapshot import snapshot  # noqa: E402
 
@@ -29,6 +33,12 @@ def ingest(label: str, scene: str, replace: bool = False) -> None:
     traj = trajectory(label)
     fields = RUNS_DIR / f"{label}.fields.nc"
     coarse_grain_file(traj, fields, mirror=(scene == "inclined_chute"))
+    with xr.open_dataset(traj) as t:
+        extra = wall_pressure_summary(t)
+    if extra:  # the top wall's measured pressure travels with the fields into the catalog
+        ds = xr.load_dataset(fields)
+        ds.attrs.update(extra)
+        write_netcdf(ds, fields, default_encoding(ds, zlib=False))
     entry = catalog.add(fields, name=label, replace=replace)
     print(f"[ingest] {entry.name}: {entry.file}", flush=True)
     snap = snapshot(traj, RUNS_DIR / f"{label}.snapshot.nc")

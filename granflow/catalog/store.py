@@ -50,6 +50,7 @@ def describe_run(ds: xr.Dataset) -> dict:
             "averaging_window": float(a.get("averaging_window", float("nan"))),
             "atom_steps_per_s": float(a.get("atom_steps_per_s", float("nan"))),
             "atoms": int(a.get("atoms", 0)),
+            **{k: float(a[k]) for k in ("wall_pressure_mean", "wall_pressure_se") if k in a},
         },
     }
 

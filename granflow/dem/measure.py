@@ -33,3 +33,15 @@ def stiffness_number_reached(ds, scene) -> float:
         candidates.append(float(ds["wall_pressure"].mean()))
     p_max = max(candidates) if candidates else scene.p_max_estimate()
     return float(scene.resolved_material.k_n / (p_max * scene.material.d_mean))
+
+
+def wall_pressure_summary(ds) -> dict:
+    """Mean top-wall pressure of a planar trajectory and its standard error (automated
+    blocking over frames); empty for scenes without a top wall."""
+    if "wall_pressure" not in ds:
+        return {}
+    from granflow.coarse.averaging import blocking_standard_error
+
+    p = np.asarray(ds["wall_pressure"].values, dtype=float)
+    return {"wall_pressure_mean": float(p.mean()),
+            "wall_pressure_se": float(blocking_standard_error(p))}
