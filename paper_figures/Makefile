@@ -1,19 +1,55 @@
-# Per-figure rules: each figure depends on its script and the catalog data it reads.
-# Called by the top-level `make figures` with PYTHON set to the project's venv.
-PYTHON ?= ../.venv/bin/python
-OUT    := out
-SCRIPTS := $(sort $(wildcard fig[0-9][0-9]_*.py))
-FIGS    := $(patsubst %.py,$(OUT)/%.png,$(SCRIPTS))
+# Paper figures from the catalog: one rule per figure, whose prerequisites are its script, the
+# shared paths.py and style file, and the catalog files that figure reads, so a second `make`
+# with nothing changed does nothing and `make -j2` is safe (each recipe writes its own files).
+# Called by the top-level `make figures` with PYTHON set to the project's venv (absolute path).
+PYTHON  ?= ../.venv/bin/python
+CATALOG ?= ../catalog
+OUT     := out
+RUN      = SOURCE_DATE_EPOCH=0 $(PYTHON) $< --out $(OUT) --catalog $(CATALOG)
 
-.PHONY: all
-all: $(FIGS)
-	@if [ -z "$(SCRIPTS)" ]; then echo "paper_figures: no figure scripts yet (nothing to render)"; fi
+COMMON   := paths.py granflow.mplstyle
+INDEX    := $(wildcard $(CATALOG)/index.json)
+FIELDS   := $(wildcard $(CATALOG)/dem_fields/*.nc)
+SNAPS    := $(wildcard $(CATALOG)/dem_snapshot/*.nc)
+CALS     := $(wildcard $(CATALOG)/calibration/*.nc)
+SOLVERS  := $(wildcard $(CATALOG)/solver/*.nc)
 
-$(OUT)/%.png: %.py $(wildcard ../catalog/*.nc) ../catalog/index.yaml | $(OUT)
-	SOURCE_DATE_EPOCH=0 $(PYTHON) $< --out $(OUT)
+CHUTE_FIGS  := fig01_chute_velocity
+SNAP_FIGS   := fig02_planar_geometries fig10_chute_snapshots
+PLANAR_FIGS := fig03_stress_ratios fig08_normal_stress_differences
+CAL_FIGS    := fig04_mu1 fig05_mu2 fig06_mu3 fig07_theta_anisotropy fig09_n1_n2_combinations
+# The solver figures skip themselves (no file) while the catalog has no solver entry; they join
+# `all` only once it has one, so that `make` stays a no-op until then.
+SOLVER_FIGS := fig11_transverse_velocity fig12_vx_and_I fig13_pressure_normal_stress \
+               fig14_shear_stress_ratios figS1_transverse_variants
+FIGS := $(CHUTE_FIGS) $(SNAP_FIGS) $(PLANAR_FIGS) $(CAL_FIGS) $(if $(SOLVERS),$(SOLVER_FIGS))
+OUTPUTS := $(foreach f,$(FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf)
+
+.PHONY: all figures report help
+all: $(OUTPUTS) $(OUT)/REPORT.md  ## every figure (PNG and PDF) and REPORT.md
+	@$(if $(SOLVERS),true,echo "paper_figures: no solver entry in $(CATALOG): figures 11-14 and S1 not drawn")
+
+figures: $(OUTPUTS)  ## the figures only
+
+report: $(OUT)/REPORT.md  ## REPORT.md only
+
+help:  ## list the targets
+	@grep -E '^[a-zA-Z]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-8s %s\n", $$1, $$2}'
+
+# One recipe writes both files of a figure (a pattern rule with two targets is grouped).
+$(OUT)/%.png $(OUT)/%.pdf: %.py $(COMMON) | $(OUT)
+	$(RUN)
+
+# What each figure reads from the catalog.
+$(foreach f,$(CHUTE_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS)
+$(foreach f,$(SNAP_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(SNAPS)
+$(foreach f,$(PLANAR_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS)
+$(foreach f,$(CAL_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(CALS)
+$(foreach f,$(SOLVER_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(SOLVERS)
+$(OUT)/figS1_transverse_variants.png $(OUT)/figS1_transverse_variants.pdf: fig11_transverse_velocity.py
+
+$(OUT)/REPORT.md: report.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) | $(OUT)
+	$(RUN)
 
 $(OUT):
 	mkdir -p $@
-
-../catalog/index.yaml:
-	@true

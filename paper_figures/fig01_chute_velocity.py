@@ -1,0 +1,73 @@
+"""Figure 1: the inclined chute in DEM: contours of log10 v_x/sqrt(G d) over the cross-section,
+with the transverse flow (v_y, v_z) as streamlines (A), and the centre-plane profile v_x(z) at
+y = 0 on a log scale, which shows the creeping zone's exponential decay (B).
+
+Reads the catalog's chute ``dem_fields`` (tan theta = 0.60 when present, else the steepest angle
+the catalog holds).  Points where phi < 0.2 (outside the material) are blank.  Command:
+``python fig01_chute_velocity.py --out out [--catalog DIR]``.  Cost: a few seconds.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import matplotlib.pyplot as plt
+import numpy as np
+import paths
+
+NAME = "fig01_chute_velocity"
+PHI_MIN = 0.2
+
+
+def main(argv=None) -> int:
+    args = paths.parse_args(__doc__, argv)
+    paths.setup()
+    ds, missing = paths.chute(args.catalog)
+    fig, axes = plt.subplots(1, 2, figsize=(6.8, 2.9), width_ratios=(1.6, 1))
+    axes[0].set(xlabel=paths.LABEL_Y, ylabel=paths.LABEL_Z)
+    axes[1].set(yscale="log", xlabel=paths.LABEL_Z, ylabel=r"$v_x/\sqrt{Gd}$ at $y = 0$")
+    axes[0].set_title("(A)", loc="left")
+    axes[1].set_title("(B)", loc="left")
+    if ds is None:
+        for ax in axes:
+            paths.note(ax, "no chute DEM fields in the catalog")
+        paths.save(fig, args.out, NAME)
+        return 0
+    angles = [round(float(a), 2) for a in ds["angle"].values]
+    angle = 0.60 if 0.60 in angles else max(angles)
+    d = ds.sel(angle=angle, method="nearest").load().transpose("y", "z")
+    inside = d["phi"] > PHI_MIN
+    y, z = d["y"].values, d["z"].values
+    vx = d["v_x"].where(inside & (d["v_x"] > 0))
+    logv = np.log10(vx.values).T
+    lo, hi = np.nanpercentile(logv, 1), np.nanmax(logv)
+    levels = np.arange(np.floor(lo * 2) / 2, hi + 0.5, 0.5) if np.isfinite(lo) else 10
+    cs = axes[0].contourf(y, z, logv, levels=levels, cmap="viridis")
+    fig.colorbar(cs, ax=axes[0], label=r"$\log_{10}(v_x/\sqrt{Gd})$")
+    vy = d["v_y"].where(inside).fillna(0.0).values.T
+    vz = d["v_z"].where(inside).fillna(0.0).values.T
+    speed = np.hypot(vy, vz)
+    if np.any(speed > 0):
+        axes[0].streamplot(y, z, vy, vz, density=1.0, color="w", linewidth=0.5, arrowsize=0.6,
+                           broken_streamlines=False)
+    axes[0].set_aspect("equal")
+    axes[0].set_xlim(y.min(), y.max())
+    axes[0].set_ylim(z.min(), z.max())
+    axes[0].text(0.02, 0.97, paths.angle_text(angle) + r", DEM; lines: $(v_y, v_z)$",
+                 transform=axes[0].transAxes, va="top", fontsize=6, color="w")
+    centre = d.sel(y=0.0, method="nearest")
+    ok = (centre["phi"] > PHI_MIN) & (centre["v_x"] > 0)
+    zc, vc = centre["z"].values[ok.values], centre["v_x"].values[ok.values]
+    if "v_x_se" in centre:
+        axes[1].errorbar(zc, vc, yerr=centre["v_x_se"].values[ok.values], fmt="s", ms=2.5,
+                         color="k", mfc="none", elinewidth=0.5, capsize=0)
+    else:
+        axes[1].plot(zc, vc, "s", ms=2.5, color="k", mfc="none")
+    label = "" if not missing else "angles not in the catalog: " + ", ".join(f"{a:.2f}" for a in missing)
+    paths.missing_note(fig, label)
+    paths.save(fig, args.out, NAME)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,99 @@
+"""Figure 5: mu2 against I (A); mu2 Theta^(p2) against I with the paper's f2 and ours (B); the
+five-panel regression of log mu2 on log Theta with one shared slope -p2 (C).
+
+Reads the catalog's planar DEM fields and its calibration entry (or calibrates the planar fields
+when there is none): panel slope ``p2_panel`` with its standard errors and the per-panel
+intercepts ``p2_panel_intercept`` (log f2(I*)).  Command:
+``python fig05_mu2.py --out out [--catalog DIR]``.  Cost: a few seconds.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import matplotlib.pyplot as plt
+import numpy as np
+import paths
+
+from granflow.calibrate.compare import PAPER_P2_PANEL
+from granflow.calibrate.exponents import panel_index
+from granflow.rheology.parameters import PAPER
+
+NAME = "fig05_mu2"
+
+
+def panel_plot(ax, pts, cal) -> None:
+    """Points of each I* panel (marker per panel, colour per geometry) and the fitted lines."""
+    if cal is None or "p2_panel" not in cal:
+        paths.note(ax, "no panel regression in the calibration")
+        return
+    I_star = cal["I_star"].values
+    width = 0.1
+    settings = cal.attrs.get("settings")
+    if settings:
+        import json
+        width = float(json.loads(settings).get("panel_half_width", width))
+    panel = panel_index(pts["I"], I_star, width).values
+    mu2 = pts["mu2"].values
+    theta = pts["Theta"].values
+    colours = paths.geometry_colours()
+    geo = pts["geometry"].values.astype(str)
+    markers = "osD^v"
+    slope, se = float(cal["p2_panel"]), float(cal["p2_panel_se"])
+    boot = float(cal["p2_panel_boot_se"]) if "p2_panel_boot_se" in cal else np.nan
+    for k, Is in enumerate(I_star):
+        sel = (panel == k) & (mu2 > 0) & np.isfinite(theta)
+        for g in paths.GEOMETRIES:
+            s = sel & (geo == g)
+            if s.any():
+                ax.scatter(theta[s], mu2[s], s=8, marker=markers[k % 5], color=colours[g],
+                           linewidths=0, alpha=0.8)
+        intercept = float(cal["p2_panel_intercept"].values[k])
+        if sel.any() and np.isfinite(intercept):
+            t = np.array([theta[sel].min(), theta[sel].max()])
+            ax.plot(t, np.exp(intercept) * t ** (-slope), "k--", lw=0.8)
+            ax.scatter([], [], marker=markers[k % 5], color="0.4", s=8,
+                       label=rf"$I^* = {Is:.2g}$")
+    ax.set(xscale="log", yscale="log", xlabel=r"dimensionless temperature $\Theta$ (1)",
+           ylabel=r"$\mu_2$ (1)")
+    err = f"± {se:.2g}" + (f" (runs: ± {boot:.2g})" if np.isfinite(boot) else "")
+    ax.plot([], [], "k--", lw=0.8, label=rf"slope $-p_2$, $p_2 = {slope:.3f}$ {err}")
+    ax.plot([], [], " ", label=rf"paper: $p_2 = {PAPER_P2_PANEL[0]}$ ± {PAPER_P2_PANEL[1]}")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=6)
+
+
+def main(argv=None) -> int:
+    args = paths.parse_args(__doc__, argv)
+    paths.setup()
+    cal, origin = paths.calibration(args.catalog, NAME)
+    pts = paths.planar_points(args.catalog, cal)
+    p2 = float(cal["p2"]) if cal is not None else PAPER.p2
+    fig, axes = plt.subplots(1, 3, figsize=(8.4, 2.5))
+    labels = (r"$\mu_2$ (1)", rf"$\mu_2 \Theta^{{{paths.exponent_text(p2)}}}$ (1)")
+    for ax, var, label, tag in zip(axes[:2], ("mu2", "mu2_scaled"), labels, "AB"):
+        ax.set(xscale="log", xlabel=paths.LABEL_I, ylabel=label)
+        ax.set_title(f"({tag})", loc="left")
+        if pts is None:
+            paths.note(ax, "no planar DEM fields in the catalog")
+            continue
+        paths.scatter_by_geometry(ax, pts, "I", var)
+    axes[2].set_title("(C)", loc="left")
+    if pts is not None:
+        I = paths.i_grid(pts)
+        axes[1].plot(I, PAPER.f2(I), "k--", label=r"$f_2$, Kim & Kamrin 2023")
+        ours = paths.curve(cal, "f2")
+        if ours is not None:
+            axes[1].plot(I, ours(I), color="k", lw=1.0, label=r"$f_2$, granflow fit")
+        axes[0].legend(loc="upper left", markerscale=2)
+        paths.legend_lines(axes[1], loc="upper left")
+        panel_plot(axes[2], pts, cal)
+    else:
+        paths.note(axes[2], "no planar DEM fields in the catalog")
+    note = paths.planar_figure_missing(pts)
+    paths.missing_note(fig, "; ".join(t for t in (note, f"calibration: {origin}") if t))
+    paths.save(fig, args.out, NAME)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

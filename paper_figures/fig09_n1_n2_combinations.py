@@ -1,0 +1,57 @@
+"""Figure 9: (N1 + N2)/P and (N1 - N2)/P against I (A, C) and |sigma_xz/sigma_zz| (B, D);
+(N1 - N2)/P - 1.6 (Theta_xx - Theta_yy)^(1/6) against I (E).
+
+Reads the catalog's planar DEM fields (and the calibration's settings for the 1.6 and 1/6 of E,
+the paper's values by default).  Command:
+``python fig09_n1_n2_combinations.py --out out [--catalog DIR]``.  Cost: a few seconds.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import matplotlib.pyplot as plt
+import numpy as np
+import paths
+
+NAME = "fig09_n1_n2_combinations"
+
+
+def main(argv=None) -> int:
+    args = paths.parse_args(__doc__, argv)
+    paths.setup()
+    cal, _origin = paths.calibration(args.catalog, NAME)
+    pts = paths.planar_points(args.catalog, cal)
+    settings = json.loads(cal.attrs.get("settings", "{}")) if cal is not None else {}
+    w, q = settings.get("fig9e_weight", 1.6), settings.get("theta_power", 1.0 / 6.0)
+    fig = plt.figure(figsize=(6.0, 6.6))
+    grid = fig.add_gridspec(3, 2)
+    axes = [fig.add_subplot(grid[i // 2, i % 2]) for i in range(4)] + [fig.add_subplot(grid[2, 0])]
+    rows = (("N1_plus_N2_over_P", r"$(N_1 + N_2)/P$ (1)"), ("N1_minus_N2_over_P", r"$(N_1 - N_2)/P$ (1)"))
+    panels = [(var, label, x) for var, label in rows for x in ("I", "stress_ratio")]
+    panels.append(("N1_minus_N2_corrected",
+                   rf"$(N_1 - N_2)/P - {w:g}\,(\Theta_{{xx}} - \Theta_{{yy}})^{{{paths.exponent_text(q)}}}$ (1)",
+                   "I"))
+    for k, (ax, (var, label, x)) in enumerate(zip(axes, panels)):
+        ax.set(xscale="log" if x == "I" else "linear", ylabel=label,
+               xlabel=paths.LABEL_I if x == "I" else paths.LABEL_RATIO)
+        ax.set_title(f"({'ABCDE'[k]})", loc="left")
+        if pts is None:
+            paths.note(ax, "no planar DEM fields in the catalog")
+            continue
+        paths.scatter_by_geometry(ax, pts, x, var)
+    if pts is not None:
+        axes[0].legend(loc="lower left", markerscale=2)
+        dropped = int((~np.isfinite(pts["N1_minus_N2_corrected"].values)).sum())
+        if dropped:
+            axes[4].text(0.98, 0.02, rf"{dropped} points with $\Theta_{{xx}} \leq \Theta_{{yy}}$ left out",
+                         transform=axes[4].transAxes, ha="right", va="bottom", fontsize=6)
+    note = paths.planar_figure_missing(pts)
+    paths.missing_note(fig, note)
+    paths.save(fig, args.out, NAME)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,93 @@
+"""Figure 11: transverse velocity (v_y, v_z) over the chute cross-section, DEM (top row) against
+the second-order solver (bottom row), for the four angles.
+
+Reads the catalog's chute ``dem_fields`` and its ``solver`` entries of variant ``second_order``
+(attributes ``variant`` and ``angle_tan``); the DEM field is cut to the solver's domain
+(0 <= y <= 10 d, z_min <= z <= z_max).  Arrows of one column share a scale (the arrow key, in
+sqrt(G d)); the title gives the solver's relative L2 error of (v_y, v_z) from its ``dem_metrics``.
+Skipped (no file, exit 0) when the catalog has no solver entry.  Command:
+``python fig11_transverse_velocity.py --out out [--catalog DIR]``.  Cost: a few seconds.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import matplotlib.pyplot as plt
+import numpy as np
+import paths
+
+NAME = "fig11_transverse_velocity"
+
+
+def transverse_panels(fig, axes, sols: dict, dem, keys, tags="ABCDEFGHIJ") -> list[str]:
+    """DEM on ``axes[0]``, the solutions of ``keys`` (variant, angle) on ``axes[1:]`` per column."""
+    missing = []
+    for col, key_list in enumerate(keys):
+        angle = key_list[0][1]
+        d_full = paths.dem_angle(dem, angle)
+        present = [sols.get(k) for k in key_list]
+        ref = next((s for s in present if s is not None), None)
+        speeds = []
+        d = None
+        if d_full is not None:
+            d = paths.dem_on_solver_domain(d_full, ref) if ref is not None else d_full.sel(y=slice(0, None))
+            speeds.append(float(np.nanmax(np.hypot(d["v_y"], d["v_z"]))))
+        speeds += [float(np.nanmax(np.hypot(s["v_y"], s["v_z"]))) for s in present if s is not None]
+        vmax = max([v for v in speeds if np.isfinite(v) and v > 0] or [1.0])
+        scale = vmax / 1.2  # the largest arrow is 1.2 d long
+        ax = axes[0][col]
+        ax.set_title(f"({tags[col]}) DEM, " + paths.angle_text(angle), loc="left", fontsize=7)
+        if d is None:
+            missing.append(f"DEM at {angle:.2f}")
+            paths.note(ax, "no DEM fields at this angle")
+            ax.set_axis_off()
+        else:
+            step = max(1, round(1.0 / float(np.diff(d["y"].values[:2])[0]))) if d.sizes["y"] > 1 else 1
+            q = paths.quiver(ax, d["y"].values, d["z"].values, d["v_y"].values, d["v_z"].values,
+                             scale, "k", step)
+            ax.quiverkey(q, 0.8, 1.03, vmax / 2, rf"${vmax / 2:.2g}\sqrt{{Gd}}$", labelpos="E",
+                         fontproperties={"size": 6})
+        for row, (k, s) in enumerate(zip(key_list, present), start=1):
+            ax = axes[row][col]
+            label = paths.VARIANT_LABELS.get(k[0], k[0])
+            if s is None:
+                missing.append(f"{k[0]} at {angle:.2f}")
+                paths.note(ax, "no solver entry")
+                ax.set_axis_off()
+                ax.set_title(label, loc="left", fontsize=7)
+                continue
+            err = paths.metrics(s).get("transverse_rel_l2")
+            tail = f", L2 err {err:.2f}" if err is not None else ""
+            ax.set_title(f"{label}{tail}", loc="left", fontsize=7)
+            paths.quiver(ax, s["y"].values, s["z"].values, s["v_y"].transpose("y", "z").values,
+                         s["v_z"].transpose("y", "z").values, scale, "tab:red", 1)
+        for row in range(len(axes)):
+            ax = axes[row][col]
+            ax.set(xlabel=paths.LABEL_Y, ylabel=paths.LABEL_Z)
+            lim = ref if ref is not None else d
+            if lim is not None:
+                ax.set_xlim(float(lim["y"].min()) - 0.5, float(lim["y"].max()) + 0.5)
+                ax.set_ylim(float(lim["z"].min()) - 0.5, float(lim["z"].max()) + 0.5)
+            ax.set_aspect("equal")
+    return missing
+
+
+def main(argv=None) -> int:
+    args = paths.parse_args(__doc__, argv)
+    got = paths.solver_inputs(args.catalog, NAME)
+    if got is None:
+        return paths.skip(NAME, "the catalog has no solver entry yet")
+    sols, dem = got
+    paths.setup()
+    angles = paths.PAPER_ANGLES
+    fig, axes = plt.subplots(2, len(angles), figsize=(7.4, 4.6), squeeze=False)
+    missing = transverse_panels(fig, axes, sols, dem, [[("second_order", a)] for a in angles])
+    paths.missing_note(fig, ("not in the catalog: " + ", ".join(missing)) if missing else
+                       "black: DEM; red: second-order solver")
+    paths.save(fig, args.out, NAME)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

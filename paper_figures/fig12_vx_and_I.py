@@ -1,0 +1,110 @@
+"""Figure 12: contours of v_x/sqrt(G d) (A-D) and log10 I (E-H) over the chute cross-section,
+DEM (black dashed) against the second-order solver (red), for the four angles; centre-plane
+(y = 0) profiles of v_x (I) and I (J), DEM squares and solver lines.
+
+Reads the catalog's chute ``dem_fields`` and ``solver`` entries of variant ``second_order``;
+the DEM field is cut to the solver's domain.  Contour levels are every half decade over the DEM
+range.  Skipped (no file, exit 0) when the catalog has no solver entry.  Command:
+``python fig12_vx_and_I.py --out out [--catalog DIR]``.  Cost: a few seconds.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import matplotlib.pyplot as plt
+import numpy as np
+import paths
+
+NAME = "fig12_vx_and_I"
+
+
+def log_levels(values) -> np.ndarray:
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size == 0:
+        return np.array([])
+    lo, hi = np.floor(2 * np.log10(v.min())) / 2, np.ceil(2 * np.log10(v.max())) / 2
+    return np.arange(lo, hi + 0.25, 0.5)
+
+
+def contour_pair(ax, d, s, var: str) -> None:
+    levels = log_levels(d[var].values if d is not None else s[var].values)
+    if levels.size < 1:
+        return
+    for ds, style in ((d, {"colors": "k", "linestyles": "--", "linewidths": 0.7}),
+                      (s, {"colors": "tab:red", "linestyles": "-", "linewidths": 0.8})):
+        if ds is None:
+            continue
+        f = ds[var].transpose("y", "z")
+        if "phi" in ds:  # DEM: blank outside the material
+            f = f.where(ds["phi"].transpose("y", "z") > 0.2)
+        val = np.log10(np.where(f.values > 0, f.values, np.nan))
+        if np.isfinite(val).sum() > 3:
+            cs = ax.contour(f["y"].values, f["z"].values, val.T, levels=levels, **style)
+            if ds is s:
+                ax.clabel(cs, fontsize=5, fmt="%.1f")
+
+
+def main(argv=None) -> int:
+    args = paths.parse_args(__doc__, argv)
+    got = paths.solver_inputs(args.catalog, NAME)
+    if got is None:
+        return paths.skip(NAME, "the catalog has no solver entry yet")
+    sols, dem = got
+    paths.setup()
+    angles = paths.PAPER_ANGLES
+    colours = paths.angle_colours(angles)
+    fig = plt.figure(figsize=(7.4, 7.4))
+    grid = fig.add_gridspec(3, 4)
+    missing = []
+    prof_v = fig.add_subplot(grid[2, 0:2])
+    prof_i = fig.add_subplot(grid[2, 2:4])
+    for col, a in enumerate(angles):
+        s = sols.get(("second_order", a))
+        d_full = paths.dem_angle(dem, a)
+        d = None
+        if d_full is not None:
+            d = paths.dem_on_solver_domain(d_full, s) if s is not None else d_full.sel(y=slice(0, None))
+        if s is None:
+            missing.append(f"solver at {a:.2f}")
+        if d is None:
+            missing.append(f"DEM at {a:.2f}")
+        for row, (var, text) in enumerate((("v_x", r"$\log_{10}(v_x/\sqrt{Gd})$"),
+                                           ("I", r"$\log_{10} I$"))):
+            ax = fig.add_subplot(grid[row, col])
+            ax.set_title(f"({'ABCDEFGH'[4 * row + col]}) {text}, " + paths.angle_text(a),
+                         loc="left", fontsize=6)
+            ax.set(xlabel=paths.LABEL_Y, ylabel=paths.LABEL_Z)
+            if s is None and d is None:
+                paths.note(ax, "no data at this angle")
+                ax.set_axis_off()
+                continue
+            contour_pair(ax, d, s, var)
+            lim = s if s is not None else d
+            ax.set_xlim(float(lim["y"].min()), float(lim["y"].max()))
+            ax.set_ylim(float(lim["z"].min()), float(lim["z"].max()))
+            ax.set_aspect("equal")
+        for ax, var in ((prof_v, "v_x"), (prof_i, "I")):
+            if d is not None:
+                c = d.sel(y=0.0, method="nearest")
+                ok = c[var].values > 0
+                ax.plot(c["z"].values[ok], c[var].values[ok], "s", ms=2.5, mfc="none",
+                        color=colours[a])
+            if s is not None:
+                c = s.isel(y=int(np.argmin(np.abs(s["y"].values))))
+                ax.plot(c["z"].values, c[var].values, "-", color=colours[a],
+                        label=paths.angle_text(a))
+    prof_v.set(yscale="log", xlabel=paths.LABEL_Z, ylabel=r"$v_x/\sqrt{Gd}$ at $y = 0$ (1)")
+    prof_i.set(yscale="log", xlabel=paths.LABEL_Z, ylabel=r"inertial number $I$ at $y = 0$ (1)")
+    prof_v.set_title("(I) squares: DEM; lines: solver", loc="left", fontsize=6)
+    prof_i.set_title("(J)", loc="left", fontsize=6)
+    prof_v.legend(loc="lower right")
+    paths.missing_note(fig, ("not in the catalog: " + ", ".join(missing)) if missing else
+                       "black dashed: DEM; red: second-order solver")
+    paths.save(fig, args.out, NAME)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

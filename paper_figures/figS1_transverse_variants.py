@@ -1,0 +1,42 @@
+"""Supplementary figure S1 (not one of the paper's 14): transverse velocity (v_y, v_z) at
+tan theta = 0.60 in DEM and in the solver's variants: the second-order model, mu2 = 0, mu3 = 0
+and the first-order model (mu2 = mu3 = 0), the comparison the paper defers to its Supplementary
+Material.
+
+Reads the catalog's chute ``dem_fields`` at 0.60 and its ``solver`` entries (attributes
+``variant``, ``angle_tan``); each title gives the variant's relative L2 error of (v_y, v_z) from
+its ``dem_metrics``.  Skipped (no file, exit 0) when the catalog has no solver entry.  Command:
+``python figS1_transverse_variants.py --out out [--catalog DIR]``.  Cost: a few seconds.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import matplotlib.pyplot as plt
+import paths
+from fig11_transverse_velocity import transverse_panels
+
+NAME = "figS1_transverse_variants"
+ANGLE = 0.60
+
+
+def main(argv=None) -> int:
+    args = paths.parse_args(__doc__, argv)
+    got = paths.solver_inputs(args.catalog, NAME)
+    if got is None:
+        return paths.skip(NAME, "the catalog has no solver entry yet")
+    sols, dem = got
+    paths.setup()
+    n = len(paths.VARIANTS)
+    fig, axes = plt.subplots(1, n + 1, figsize=(8.4, 2.6), squeeze=False)
+    rows = [[axes[0][0]]] + [[axes[0][k + 1]] for k in range(n)]
+    missing = transverse_panels(fig, rows, sols, dem, [[(v, ANGLE) for v in paths.VARIANTS]])
+    paths.missing_note(fig, ("not in the catalog: " + ", ".join(missing)) if missing else
+                       "black: DEM; red: solver variants")
+    paths.save(fig, args.out, NAME)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

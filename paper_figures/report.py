@@ -1,0 +1,191 @@
+"""Generate ``REPORT.md``: our results beside the paper's, from the catalog alone (issue 7).
+
+Sections: what the catalog holds (and lacks); p1, p2 with errors against the paper's 1/6 and
+0.154 +- 0.014; f1, f2, f3 against the paper's over the I range of our data (largest relative
+difference); the sigma_yy/sigma_zz range for I < 0.1; the sign of N2; per angle the solver's
+DEM-vs-solver errors (v_x, transverse velocity, pressure relative to the bottom pressure, vortex
+centre distance) and wall time; each variant's transverse-velocity error.  Every number is read
+or computed from the catalog (the solver's metrics are its entries' ``dem_metrics``); the paper's
+numbers are its published fits and its p2 estimate.  No timestamps, so the file is reproducible.
+
+Command: ``python report.py --out out [--catalog DIR]``.  Cost: a few seconds with a calibration
+entry in the catalog (about a minute more to calibrate without one).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import paths
+
+from granflow.calibrate import CHUTES, GEOMETRIES, comparison_table
+from granflow.calibrate.compare import PAPER_P2_PANEL
+from granflow.rheology.parameters import PAPER
+
+NAME = "REPORT"
+
+
+def fmt(x, spec=".4g") -> str:
+    return "n/a" if x is None or not np.isfinite(x) else format(float(x), spec)
+
+
+def catalog_section(root) -> list[str]:
+    from granflow import catalog
+
+    idx = catalog.load_index(root)
+    kinds = {}
+    for e in idx.values():
+        kinds.setdefault(e.kind, []).append(e)
+    lines = ["## Catalog", ""]
+    if not idx:
+        return lines + [f"The catalog at `{root}` is empty.", ""]
+    lines += ["| kind | entries |", "|---|---|"]
+    for k in ("dem_fields", "dem_snapshot", "calibration", "solver"):
+        names = sorted(e.name for e in kinds.get(k, []))
+        lines.append(f"| {k} | {len(names)}: {', '.join(names) if names else '-'} |")
+    planar = {e.geometry for e in kinds.get("dem_fields", []) if e.geometry in GEOMETRIES}
+    angles = sorted({round(float(e.params.get("tan_theta")), 2) for e in kinds.get("dem_fields", [])
+                     if e.geometry == "inclined_chute" and "tan_theta" in e.params})
+    lines += ["", "Planar geometries without fields: "
+              + (", ".join(g for g in GEOMETRIES if g not in planar) or "none") + ".",
+              "Chute angles with fields: " + (", ".join(f"{a:.2f}" for a in angles) or "none")
+              + "; missing: " + (", ".join(f"{a:.2f}" for a in paths.PAPER_ANGLES if a not in angles)
+                                 or "none") + ".", ""]
+    steady = [e.name for e in kinds.get("dem_fields", []) if not e.summary.get("steady_state_reached", True)]
+    if steady:
+        lines += ["Runs whose log says steady state was not reached: " + ", ".join(sorted(steady)) + ".", ""]
+    return lines
+
+
+def exponent_lines(cal) -> list[str]:
+    lines = ["| exponent | granflow (OLS se; bootstrap over runs) | Kim & Kamrin 2023 |", "|---|---|---|"]
+    for k, ref in ((1, f"{PAPER.p1:.4g} (1/6, used)"),
+                   (2, f"{PAPER_P2_PANEL[0]} ± {PAPER_P2_PANEL[1]} (panel); 1/6 used")):
+        for method in ("panel", "global"):
+            n = f"p{k}_{method}"
+            if n not in cal:
+                continue
+            v, se = float(cal[n]), float(cal[f"{n}_se"])
+            b = float(cal[f"{n}_boot_se"]) if f"{n}_boot_se" in cal else np.nan
+            lines.append(f"| p{k}, {method} | {fmt(v)} ± {fmt(se, '.2g')}; ± {fmt(b, '.2g')} | {ref} |")
+    if "p2_panel" in cal:
+        v, se = float(cal["p2_panel"]), float(cal["p2_panel_se"])
+        b = float(cal["p2_panel_boot_se"]) if "p2_panel_boot_se" in cal else np.nan
+        err = np.hypot(np.nanmax([se, b]), PAPER_P2_PANEL[1])
+        lines += ["", (f"p2 (panel) differs from the paper's {PAPER_P2_PANEL[0]} by "
+                  f"{fmt(v - PAPER_P2_PANEL[0], '+.3g')}, {fmt(abs(v - PAPER_P2_PANEL[0]) / err, '.2g')} "
+                  "combined standard errors (ours: the larger of OLS and bootstrap).")]
+    return lines
+
+
+def curve_lines(cal, pts) -> list[str]:
+    lines = ["| master curve | I range of our points | largest relative difference, ours vs paper | at I |",
+             "|---|---|---|---|"]
+    for k, f_paper in (("f1", PAPER.f1), ("f2", PAPER.f2), ("f3", PAPER.f3)):
+        ours = paths.curve(cal, k)
+        if ours is None:
+            lines.append(f"| {k} | - | not in the calibration | |")
+            continue
+        sub = pts
+        if k == "f3":
+            sub = pts.isel(point=np.flatnonzero(~pts["geometry"].isin(list(CHUTES)).values))
+        if sub.sizes["point"] == 0:
+            lines.append(f"| {k} | no points | | |")
+            continue
+        I = paths.i_grid(sub, 400)
+        rel = np.abs(ours(I) / f_paper(I) - 1.0)
+        j = int(np.nanargmax(rel))
+        lines.append(f"| {k} | {I.min():.3g} – {I.max():.3g} | {100 * rel[j]:.3g} % | {I[j]:.3g} |")
+    return lines
+
+
+def stress_lines(pts) -> list[str]:
+    low = pts.isel(point=np.flatnonzero((pts["I"] < 0.1).values))
+    lines = []
+    r = low["sigma_yy_over_sigma_zz"].values
+    r = r[np.isfinite(r)]
+    if r.size:
+        q5, q95 = np.percentile(r, [5, 95])
+        lines.append(f"- sigma_yy/sigma_zz for I < 0.1 ({r.size} points): {r.min():.3f} to {r.max():.3f} "
+                     f"(5–95 %: {q5:.3f} to {q95:.3f}); the paper reports 0.85 to 0.95.")
+    else:
+        lines.append("- sigma_yy/sigma_zz for I < 0.1: no points.")
+    n2 = pts["N2_over_P"].values
+    n2 = n2[np.isfinite(n2)]
+    if n2.size:
+        neg = float(np.mean(n2 < 0))
+        lines.append(f"- sign of N2 = sigma_zz - sigma_yy: negative at {100 * neg:.1f} % of {n2.size} points "
+                     f"(median N2/P = {np.median(n2):.3g}); the paper finds N2 < 0 for every I > 0.")
+    return lines
+
+
+def solver_section(root) -> list[str]:
+    sols = paths.solver_entries(root)
+    lines = ["## Solver against DEM", ""]
+    if not sols:
+        return lines + ["The catalog has no solver entry yet: no DEM-vs-solver comparison.", ""]
+    lines += [("Second-order model, per angle (metrics from each entry's `dem_metrics`; pressure "
+              "errors relative to the mean DEM bottom pressure; the paper: pressure within 4 %)."), "",
+              ("| tan theta | v_x rel. L2 (flowing zone) | (v_y, v_z) rel. L2 | max abs P error / P_bottom "
+              "| rms P error / P_bottom | vortex-centre distance (d) | wall time (s) | converged |"),
+              "|---|---|---|---|---|---|---|---|"]
+    for a in sorted({k[1] for k in sols}):
+        s = sols.get(("second_order", a))
+        if s is None:
+            lines.append(f"| {a:.2f} | no second-order entry | | | | | | |")
+            continue
+        m = paths.metrics(s)
+        lines.append(f"| {a:.2f} | {fmt(m.get('vx_rel_l2_flowing'), '.3g')} | "
+                     f"{fmt(m.get('transverse_rel_l2'), '.3g')} | "
+                     f"{fmt(m.get('pressure_max_rel_bottom'), '.3g')} | "
+                     f"{fmt(m.get('pressure_rms_rel_bottom'), '.3g')} | "
+                     f"{fmt(m.get('vortex_centre_distance'), '.3g')} | "
+                     f"{fmt(s.attrs.get('wall_time_s', np.nan), '.3g')} | {s.attrs.get('converged', '?')} |")
+    missing = [f"{a:.2f}" for a in paths.PAPER_ANGLES if ("second_order", a) not in sols]
+    if missing:
+        lines += ["", "No second-order solver entry for tan theta = " + ", ".join(missing) + "."]
+    lines += ["", "Variants: relative L2 error of the transverse velocity (v_y, v_z) against DEM.", "",
+              "| variant | " + " | ".join(f"tan theta = {a:.2f}" for a in paths.PAPER_ANGLES) + " |",
+              "|---|" + "---|" * len(paths.PAPER_ANGLES)]
+    for v in paths.VARIANTS:
+        cells = []
+        for a in paths.PAPER_ANGLES:
+            s = sols.get((v, a))
+            cells.append("-" if s is None else fmt(paths.metrics(s).get("transverse_rel_l2"), ".3g"))
+        lines.append(f"| {v} | " + " | ".join(cells) + " |")
+    return lines + [""]
+
+
+def report(root) -> str:
+    lines = ["# granflow against Kim & Kamrin 2023", "",
+             "Generated by `paper_figures/report.py` from the catalog alone; do not edit.", ""]
+    lines += catalog_section(root)
+    cal, origin = paths.calibration(root, NAME)
+    pts = paths.planar_points(root, cal)
+    lines += ["## Calibration", "", f"Calibration: {origin}.", ""]
+    if cal is None:
+        lines += ["No calibration: nothing to compare with the paper's p1, p2, f1, f2, f3.", ""]
+    else:
+        lines += exponent_lines(cal) + [""]
+        lines += ["Full comparison table (`granflow.calibrate.comparison_table`):", "",
+                  comparison_table(cal)]
+        if pts is not None:
+            lines += [("Master curves over the I range of our data (f3: without the chute flows, "
+                      "as fitted):"), ""] + curve_lines(cal, pts) + [""]
+    lines += ["## Normal stresses", ""]
+    lines += (stress_lines(pts) if pts is not None else ["No planar points passed the cuts."]) + [""]
+    lines += solver_section(root)
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    args = paths.parse_args(__doc__, argv)
+    text = report(args.catalog)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "REPORT.md").write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,125 @@
+"""The figure scripts of paper_figures/ against a small SYNTHETIC catalog (tests/figure_fixtures).
+
+Every script runs and writes its PNG and PDF; the solver figures skip cleanly (exit 0, no file)
+on a catalog without solver entries and the others draw placeholders on an empty catalog; one
+figure is byte-identical across two processes; three are compared with stored baselines
+(RMS pixel difference).  Regenerate the baselines, after checking the new images by eye, with
+``GRANFLOW_UPDATE_BASELINES=1 python -m pytest tests/test_figures.py -k baseline``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from figure_fixtures import build_catalog
+
+ROOT = Path(__file__).resolve().parent.parent
+FIGDIR = ROOT / "paper_figures"
+BASELINES = Path(__file__).resolve().parent / "baseline_images"
+SCRIPTS = sorted(p.stem for p in FIGDIR.glob("fig*_*.py"))
+SOLVER_FIGS = ("fig11_transverse_velocity", "fig12_vx_and_I", "fig13_pressure_normal_stress",
+               "fig14_shear_stress_ratios", "figS1_transverse_variants")
+BASELINE_FIGS = ("fig03_stress_ratios", "fig05_mu2", "fig13_pressure_normal_stress")
+#: RMS difference (0-255 grey levels) allowed against a baseline.
+RMS_TOLERANCE = 2.0
+
+
+def script(name: str):
+    if str(FIGDIR) not in sys.path:
+        sys.path.insert(0, str(FIGDIR))
+    return importlib.import_module(name)
+
+
+@pytest.fixture(scope="module")
+def synthetic_catalog(tmp_path_factory):
+    base = tmp_path_factory.mktemp("figures")
+    return build_catalog(base / "catalog", base / "scratch")
+
+
+@pytest.fixture(scope="module")
+def rendered(synthetic_catalog, tmp_path_factory):
+    """Every figure and the report rendered once from the synthetic catalog."""
+    out = tmp_path_factory.mktemp("out")
+    codes = {name: script(name).main(["--out", str(out), "--catalog", str(synthetic_catalog)])
+             for name in SCRIPTS}
+    codes["report"] = script("report").main(["--out", str(out), "--catalog", str(synthetic_catalog)])
+    return out, codes
+
+
+def test_there_is_a_script_per_paper_figure():
+    numbers = sorted({int(n[3:5]) for n in SCRIPTS if n[3:5].isdigit()})
+    assert numbers == list(range(1, 15))
+
+
+@pytest.mark.parametrize("name", SCRIPTS)
+def test_every_figure_writes_png_and_pdf(rendered, name):
+    out, codes = rendered
+    assert codes[name] == 0
+    for ext, magic in (("png", b"\x89PNG"), ("pdf", b"%PDF")):
+        path = out / f"{name}.{ext}"
+        assert path.exists(), f"{name} wrote no {ext}"
+        assert path.read_bytes()[:4] == magic
+
+
+def test_report_states_the_comparisons(rendered):
+    out, codes = rendered
+    assert codes["report"] == 0
+    text = (out / "REPORT.md").read_text()
+    for needle in ("p2, panel", "0.154 ± 0.014", "| f1 |", "| f3 |", "sigma_yy/sigma_zz for I < 0.1",
+                   "sign of N2", "| 0.60 |", "mu2_zero", "missing: 0.50, 0.55"):
+        assert needle in text, needle
+    # the synthetic runs are planted with p2 = 0.15: the report carries the fitted value
+    p2_row = next(line for line in text.splitlines() if line.startswith("| p2, panel |"))
+    assert abs(float(p2_row.split("|")[2].split("±")[0]) - 0.15) < 0.01
+
+
+def test_empty_catalog_skips_solver_figures_and_marks_the_rest(tmp_path, capsys):
+    empty = tmp_path / "catalog"
+    empty.mkdir()
+    out = tmp_path / "out"
+    for name in SOLVER_FIGS:
+        assert script(name).main(["--out", str(out), "--catalog", str(empty)]) == 0
+        assert not (out / f"{name}.png").exists() and not (out / f"{name}.pdf").exists()
+    assert "no solver entry" in capsys.readouterr().err
+    for name in ("fig01_chute_velocity", "fig02_planar_geometries", "fig04_mu1"):
+        assert script(name).main(["--out", str(out), "--catalog", str(empty)]) == 0
+        assert (out / f"{name}.png").exists()
+    assert script("report").main(["--out", str(out), "--catalog", str(empty)]) == 0
+    assert "no solver entry" in (out / "REPORT.md").read_text()
+
+
+def test_same_bytes_from_another_process(rendered, synthetic_catalog, tmp_path):
+    out, _ = rendered
+    name = "fig04_mu1"
+    env = {**os.environ, "SOURCE_DATE_EPOCH": "0"}
+    subprocess.run([sys.executable, str(FIGDIR / f"{name}.py"), "--out", str(tmp_path),
+                    "--catalog", str(synthetic_catalog)], check=True, env=env, cwd=FIGDIR)
+    for ext in ("png", "pdf"):
+        assert (tmp_path / f"{name}.{ext}").read_bytes() == (out / f"{name}.{ext}").read_bytes(), ext
+
+
+def _rms(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.sqrt(np.mean((255.0 * (a.astype(float) - b.astype(float))) ** 2)))
+
+
+@pytest.mark.parametrize("name", BASELINE_FIGS)
+def test_baseline_image(rendered, name):
+    import matplotlib.image as mpimg
+
+    out, _ = rendered
+    new = out / f"{name}.png"
+    ref = BASELINES / f"{name}.png"
+    if os.environ.get("GRANFLOW_UPDATE_BASELINES"):
+        BASELINES.mkdir(exist_ok=True)
+        shutil.copyfile(new, ref)
+    assert ref.exists(), f"no baseline {ref}; see the module docstring"
+    a, b = mpimg.imread(new), mpimg.imread(ref)
+    assert a.shape == b.shape, f"{name}: size {a.shape} differs from the baseline's {b.shape}"
+    assert _rms(a, b) <= RMS_TOLERANCE, f"{name}: RMS difference {_rms(a, b):.2f} > {RMS_TOLERANCE}"
