@@ -1,0 +1,63 @@
+"""Checks on the real DEM data committed to the catalog (issue 6): they read catalog/ as it is
+and skip what it does not hold yet."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from granflow import catalog
+
+INDEX = catalog.load_index()
+FIELDS = {n: e for n, e in INDEX.items() if e.kind == "dem_fields"}
+PLANAR = {n: e for n, e in FIELDS.items() if e.geometry != "inclined_chute"}
+CHUTE = {n: e for n, e in FIELDS.items() if e.geometry == "inclined_chute"}
+
+
+def load(entry):
+    return xr.load_dataset(catalog.CATALOG_DIR / entry.file)
+
+
+def test_committed_catalog_verifies():
+    assert catalog.verify() == []
+
+
+@pytest.mark.parametrize("name", sorted(PLANAR))
+def test_top_wall_holds_its_pressure(name):
+    e = PLANAR[name]
+    p_wall = json.loads(load(e).attrs["scene_params"])["P_wall"]
+    mean, se = e.summary["wall_pressure_mean"], e.summary["wall_pressure_se"]
+    assert abs(mean - p_wall) < 3 * se + 0.005 * p_wall, (mean, se, p_wall)
+
+
+@pytest.mark.parametrize("name", sorted(FIELDS))
+def test_dense_packing_fraction(name):
+    ds = load(FIELDS[name])
+    phi = ds["phi"].where(ds["valid"])
+    dense = phi.where(phi > 0.5)  # the dense flow, not the dilute free surface
+    assert float(dense.min()) >= 0.55 and float(dense.max()) <= 0.64, (float(dense.min()), float(dense.max()))
+
+
+@pytest.mark.parametrize("name", sorted(CHUTE))
+def test_chute_middle_zone_forward_outer_zones_back(name):
+    ds = load(CHUTE[name])
+    flowing = ds["phi"] > 0.3
+    vx = ds["v_x"].where(flowing)
+    assert float(vx.sel(y=slice(-8, 8)).mean()) > 0
+    outer = vx.where(np.abs(ds["y"]) > 10.5)  # the grid reaches 2 d into the outer zones
+    assert float(outer.mean()) < 0
+
+
+@pytest.mark.parametrize("name", sorted(CHUTE))
+def test_chute_creeping_zone_decays_exponentially(name):
+    """log v_x in the centre plane is close to linear in z where 1e-3 < v_x < 0.3 sqrt(G d)."""
+    ds = load(CHUTE[name])
+    centre = ds["v_x"].sel(y=0.0, method="nearest")
+    z, v = ds["z"].values, centre.values
+    sel = (v > 1e-3) & (v < 0.3) & np.isfinite(v)
+    assert sel.sum() >= 8, "creeping zone not resolved"
+    slope, intercept = np.polyfit(z[sel], np.log(v[sel]), 1)
+    resid = np.log(v[sel]) - (slope * z[sel] + intercept)
+    r2 = 1 - resid.var() / np.log(v[sel]).var()
+    assert slope > 0 and r2 > 0.9, (1 / slope, r2)
