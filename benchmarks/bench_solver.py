@@ -66,8 +66,12 @@ def _steady_levels(grid, regs):
     """One continuation per grid; the cumulative time to each level is that level's cost."""
     prob = _problem(grid, min(regs))
     levels = {}
-    solve_steady(prob, initial_state(prob), reg_start=max(regs),
-                 level_callback=lambda reg, u, t: levels.__setitem__(reg, (u.copy(), t)))
+
+    def keep(reg, u, t):  # key by the nominal regularisation (continuation levels are geomspace)
+        nominal = min(regs, key=lambda r: abs(np.log(r / reg)))
+        levels[nominal] = (u.copy(), t)
+
+    solve_steady(prob, initial_state(prob), reg_start=max(regs), level_callback=keep)
     return prob, levels
 
 

@@ -35,7 +35,7 @@ def steady_case(angle_tan: float, grid: tuple[int, int], gdot_reg: float, noise:
     return {**row, "outcome": "converged" if ok else "GARBAGE", "time_s": info["wall_time"],
             "iterations": info["iterations"], "residual": float(np.max(np.abs(r))),
             "detail": f"levels {len(info['levels'])}, max v_x {np.max(u[0]):.3g}, "
-                      f"max |v_t| {np.max(np.hypot(u[1], u[2])):.3g}"}
+                      f"max transverse speed {np.max(np.hypot(u[1], u[2])):.3g}"}
 
 
 def projection_dt_cases(angle_tan: float = 0.6, grid=(10, 20), gdot_reg: float = 0.1,
