@@ -9,6 +9,7 @@ intercepts ``p2_panel_intercept`` (log f2(I*)).  Command:
 
 from __future__ import annotations
 
+import json
 import sys
 
 import matplotlib.pyplot as plt
@@ -16,31 +17,28 @@ import numpy as np
 import paths
 
 from granflow.calibrate.compare import PAPER_P2_PANEL
-from granflow.calibrate.exponents import panel_index
+from granflow.calibrate.exponents import PANEL_I_STAR, panel_index
 from granflow.rheology.parameters import PAPER
 
 NAME = "fig05_mu2"
 
 
 def panel_plot(ax, pts, cal) -> None:
-    """Points of each I* panel (marker per panel, colour per geometry) and the fitted lines."""
-    if cal is None or "p2_panel" not in cal:
-        paths.note(ax, "no panel regression in the calibration")
-        return
-    I_star = cal["I_star"].values
+    """Points of each I* panel (marker per panel, colour per geometry) and, when the calibration
+    has the panel regression, its lines of shared slope -p2."""
+    ax.set(xscale="log", yscale="log", xlabel=r"dimensionless temperature $\Theta$ (1)",
+           ylabel=r"$\mu_2$ (1)")
+    fitted = cal is not None and "p2_panel" in cal
+    I_star = cal["I_star"].values if fitted else np.asarray(PANEL_I_STAR)
     width = 0.1
-    settings = cal.attrs.get("settings")
-    if settings:
-        import json
-        width = float(json.loads(settings).get("panel_half_width", width))
+    if cal is not None and cal.attrs.get("settings"):
+        width = float(json.loads(cal.attrs["settings"]).get("panel_half_width", width))
     panel = panel_index(pts["I"], I_star, width).values
-    mu2 = pts["mu2"].values
-    theta = pts["Theta"].values
+    mu2, theta = pts["mu2"].values, pts["Theta"].values
     colours = paths.geometry_colours()
     geo = pts["geometry"].values.astype(str)
     markers = "osD^v"
-    slope, se = float(cal["p2_panel"]), float(cal["p2_panel_se"])
-    boot = float(cal["p2_panel_boot_se"]) if "p2_panel_boot_se" in cal else np.nan
+    slope = float(cal["p2_panel"]) if fitted else np.nan
     for k, Is in enumerate(I_star):
         sel = (panel == k) & (mu2 > 0) & np.isfinite(theta)
         for g in paths.GEOMETRIES:
@@ -48,16 +46,19 @@ def panel_plot(ax, pts, cal) -> None:
             if s.any():
                 ax.scatter(theta[s], mu2[s], s=8, marker=markers[k % 5], color=colours[g],
                            linewidths=0, alpha=0.8)
-        intercept = float(cal["p2_panel_intercept"].values[k])
+        ax.scatter([], [], marker=markers[k % 5], color="0.4", s=8,
+                   label=rf"$I^* = {Is:.2g}$ ({int(sel.sum())} points)")
+        intercept = float(cal["p2_panel_intercept"].values[k]) if fitted else np.nan
         if sel.any() and np.isfinite(intercept):
             t = np.array([theta[sel].min(), theta[sel].max()])
             ax.plot(t, np.exp(intercept) * t ** (-slope), "k--", lw=0.8)
-            ax.scatter([], [], marker=markers[k % 5], color="0.4", s=8,
-                       label=rf"$I^* = {Is:.2g}$")
-    ax.set(xscale="log", yscale="log", xlabel=r"dimensionless temperature $\Theta$ (1)",
-           ylabel=r"$\mu_2$ (1)")
-    err = f"± {se:.2g}" + (f" (runs: ± {boot:.2g})" if np.isfinite(boot) else "")
-    ax.plot([], [], "k--", lw=0.8, label=rf"slope $-p_2$, $p_2 = {slope:.3f}$ {err}")
+    if fitted:
+        se = float(cal["p2_panel_se"])
+        boot = float(cal["p2_panel_boot_se"]) if "p2_panel_boot_se" in cal else np.nan
+        err = f"± {se:.2g}" + (f" (runs: ± {boot:.2g})" if np.isfinite(boot) else "")
+        ax.plot([], [], "k--", lw=0.8, label=rf"slope $-p_2$, $p_2 = {slope:.3f}$ {err}")
+    else:
+        paths.note(ax, "no panel regression: no calibration")
     ax.plot([], [], " ", label=rf"paper: $p_2 = {PAPER_P2_PANEL[0]}$ ± {PAPER_P2_PANEL[1]}")
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=6)
 

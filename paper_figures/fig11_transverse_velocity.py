@@ -3,8 +3,8 @@ the second-order solver (bottom row), for the four angles.
 
 Reads the catalog's chute ``dem_fields`` and its ``solver`` entries of variant ``second_order``
 (attributes ``variant`` and ``angle_tan``); the DEM field is cut to the solver's domain
-(0 <= y <= 10 d, z_min <= z <= z_max).  Arrows of one column share a scale (the arrow key, in
-sqrt(G d)); the title gives the solver's relative L2 error of (v_y, v_z) from its ``dem_metrics``.
+(0 <= y <= 10 d, z_min <= z <= z_max).  Arrows of one column share a scale, set by the DEM: its
+95th-percentile speed is 1 d long (the arrow key, in sqrt(G d)); the title gives the solver's relative L2 error of (v_y, v_z) from its ``dem_metrics``.
 Skipped (no file, exit 0) when the catalog has no solver entry.  Command:
 ``python fig11_transverse_velocity.py --out out [--catalog DIR]``.  Cost: a few seconds.
 """
@@ -28,14 +28,17 @@ def transverse_panels(fig, axes, sols: dict, dem, keys, tags="ABCDEFGHIJ") -> li
         d_full = paths.dem_angle(dem, angle)
         present = [sols.get(k) for k in key_list]
         ref = next((s for s in present if s is not None), None)
-        speeds = []
         d = None
         if d_full is not None:
             d = paths.dem_on_solver_domain(d_full, ref) if ref is not None else d_full.sel(y=slice(0, None))
-            speeds.append(float(np.nanmax(np.hypot(d["v_y"], d["v_z"]))))
-        speeds += [float(np.nanmax(np.hypot(s["v_y"], s["v_z"]))) for s in present if s is not None]
-        vmax = max([v for v in speeds if np.isfinite(v) and v > 0] or [1.0])
-        scale = vmax / 1.2  # the largest arrow is 1.2 d long
+        # one arrow scale per column, set by the DEM (the reference) where present: its 95th
+        # percentile speed is drawn 1 d long, so an outlier does not shrink every other arrow
+        base = d if d is not None else ref
+        speed = np.hypot(base["v_y"].values, base["v_z"].values) if base is not None else np.array([])
+        speed = speed[np.isfinite(speed)]
+        vref = float(np.percentile(speed, 95)) if speed.size else 0.0
+        vref = vref if vref > 0 else 1.0
+        scale = vref  # speed per d of arrow length
         ax = axes[0][col]
         ax.set_title(f"({tags[col]}) DEM, " + paths.angle_text(angle), loc="left", fontsize=7)
         if d is None:
@@ -46,7 +49,7 @@ def transverse_panels(fig, axes, sols: dict, dem, keys, tags="ABCDEFGHIJ") -> li
             step = max(1, round(1.0 / float(np.diff(d["y"].values[:2])[0]))) if d.sizes["y"] > 1 else 1
             q = paths.quiver(ax, d["y"].values, d["z"].values, d["v_y"].values, d["v_z"].values,
                              scale, "k", step)
-            ax.quiverkey(q, 0.8, 1.03, vmax / 2, rf"${vmax / 2:.2g}\sqrt{{Gd}}$", labelpos="E",
+            ax.quiverkey(q, 0.8, 1.03, vref, rf"${vref:.2g}\sqrt{{Gd}}$", labelpos="E",
                          fontproperties={"size": 6})
         for row, (k, s) in enumerate(zip(key_list, present), start=1):
             ax = axes[row][col]

@@ -29,7 +29,7 @@ def log_levels(values) -> np.ndarray:
 
 
 def contour_pair(ax, d, s, var: str) -> None:
-    levels = log_levels(d[var].values if d is not None else s[var].values)
+    levels = log_levels(np.concatenate([ds[var].values.ravel() for ds in (d, s) if ds is not None]))
     if levels.size < 1:
         return
     for ds, style in ((d, {"colors": "k", "linestyles": "--", "linewidths": 0.7}),

@@ -139,3 +139,28 @@ def build_catalog(root: Path, tmp: Path, solver: bool = True, n_boot: int = 20) 
             path = write_netcdf(solver_dataset(variant, a), tmp / f"solver_{variant}_{a}.nc")
             catalog.add(path, kind="solver", name=f"synthetic_solver_{variant}_t{a:.2f}", root=root)
     return root
+
+
+def solver_contract_catalog(root: Path, tmp: Path, angle: float = 0.60) -> Path:
+    """A catalog whose solver entry is real :func:`granflow.solver.api.solve` output, on the
+    solver package's own SYNTHETIC chute fields (``granflow.solver.problems.synthetic_chute``),
+    which also serve as the DEM entry: the contract between the solver's output and the figures."""
+    from granflow.solver.api import solve
+    from granflow.solver.problems.synthetic_chute import synthetic_chute as solver_synthetic_chute
+
+    root, tmp = Path(root), Path(tmp)
+    root.mkdir(parents=True, exist_ok=True)
+    tmp.mkdir(parents=True, exist_ok=True)
+    dem = solver_synthetic_chute(angle)
+    sol = solve(dem, angle, ny=10, nz=20, gdot_reg=1e-2)
+    catalog.add(write_netcdf(sol, tmp / "solver.nc"), kind="solver", name="synthetic_solver_run",
+                root=root)
+    shape = (dem.sizes["y"], dem.sizes["z"])
+    extra = {"valid": np.ones(shape, bool), "phi_se": np.zeros(shape), "v_x_se": np.zeros(shape),
+             "P_se": np.zeros(shape), "I": np.full(shape, np.nan)}
+    dem = dem.assign({k: (("y", "z"), v) for k, v in extra.items() if k not in dem})
+    dem.attrs.update(cf_global_attrs("SYNTHETIC chute fields (granflow.solver.problems)",
+                                     "tests/figure_fixtures", "synthetic"), scene="inclined_chute",
+                     scene_params=json.dumps({"tan_theta": angle}), **RUN_ATTRS)
+    catalog.add(write_netcdf(_label(dem), tmp / "dem.nc"), name="synthetic_solver_chute", root=root)
+    return root

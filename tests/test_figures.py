@@ -26,7 +26,7 @@ BASELINES = Path(__file__).resolve().parent / "baseline_images"
 SCRIPTS = sorted(p.stem for p in FIGDIR.glob("fig*_*.py"))
 SOLVER_FIGS = ("fig11_transverse_velocity", "fig12_vx_and_I", "fig13_pressure_normal_stress",
                "fig14_shear_stress_ratios", "figS1_transverse_variants")
-BASELINE_FIGS = ("fig03_stress_ratios", "fig05_mu2", "fig13_pressure_normal_stress")
+BASELINE_FIGS = ("fig02_planar_geometries", "fig03_stress_ratios", "fig05_mu2")
 #: RMS difference (0-255 grey levels) allowed against a baseline.
 RMS_TOLERANCE = 2.0
 
@@ -123,3 +123,20 @@ def test_baseline_image(rendered, name):
     a, b = mpimg.imread(new), mpimg.imread(ref)
     assert a.shape == b.shape, f"{name}: size {a.shape} differs from the baseline's {b.shape}"
     assert _rms(a, b) <= RMS_TOLERANCE, f"{name}: RMS difference {_rms(a, b):.2f} > {RMS_TOLERANCE}"
+
+
+def test_solver_figures_read_real_solver_output(tmp_path):
+    """The solver figures and the report on an entry written by granflow.solver.api.solve."""
+    pytest.importorskip("granflow.solver.problems.synthetic_chute")
+    from figure_fixtures import solver_contract_catalog
+
+    root = solver_contract_catalog(tmp_path / "catalog", tmp_path / "scratch")
+    out = tmp_path / "out"
+    for name in SOLVER_FIGS:
+        assert script(name).main(["--out", str(out), "--catalog", str(root)]) == 0
+        assert (out / f"{name}.png").exists(), name
+    assert script("report").main(["--out", str(out), "--catalog", str(root)]) == 0
+    row = next(line for line in (out / "REPORT.md").read_text().splitlines()
+               if line.startswith("| 0.60 |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert all(c != "n/a" for c in cells[1:6]), row  # every metric read from dem_metrics
