@@ -33,9 +33,14 @@ def test_top_wall_holds_its_pressure(name):
 
 @pytest.mark.parametrize("name", sorted(FIELDS))
 def test_dense_packing_fraction(name):
+    """phi averaged over 2 d windows (in z, and in y for the chute) lies between 0.55 and 0.64
+    wherever the flow is dense, taken as I < 0.1 (faster, the flowing layer under the chute's
+    free surface dilates below 0.55, as phi(I) says).  The windows average out the layering a
+    single plane resolves and the noise of a single line (standard error about 0.01)."""
     ds = load(FIELDS[name])
-    phi = ds["phi"].where(ds["valid"])
-    dense = phi.where(phi > 0.5)  # the dense flow, not the dilute free surface
+    window = {d: 8 for d in ("y", "z") if d in ds["phi"].dims}
+    smooth = ds[["phi", "I"]].where(ds["valid"]).rolling(window, center=True).mean()
+    dense = smooth["phi"].where(smooth["I"] < 0.1)
     assert float(dense.min()) >= 0.55 and float(dense.max()) <= 0.64, (float(dense.min()), float(dense.max()))
 
 
