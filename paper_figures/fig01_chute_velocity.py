@@ -3,7 +3,8 @@ with the transverse flow (v_y, v_z) as streamlines (A), and the centre-plane pro
 y = 0 on a log scale, which shows the creeping zone's exponential decay (B).
 
 Reads the catalog's chute ``dem_fields`` (tan theta = 0.60 when present, else the steepest angle
-the catalog holds).  Points where phi < 0.2 (outside the material) are blank.  Command:
+the catalog holds).  Points where phi < 0.2 (outside the material) are blank; the colours span five decades below
+the largest v_x.  Command:
 ``python fig01_chute_velocity.py --out out [--catalog DIR]``.  Cost: a few seconds.
 """
 
@@ -17,6 +18,8 @@ import paths
 
 NAME = "fig01_chute_velocity"
 PHI_MIN = 0.2
+#: Decades of v_x the colour scale spans below its maximum (lower values share the last colour).
+DECADES = 5.0
 
 
 def main(argv=None) -> int:
@@ -25,9 +28,9 @@ def main(argv=None) -> int:
     ds, missing = paths.chute(args.catalog)
     fig, axes = plt.subplots(1, 2, figsize=(6.8, 2.9), width_ratios=(1.6, 1))
     axes[0].set(xlabel=paths.LABEL_Y, ylabel=paths.LABEL_Z)
-    axes[1].set(yscale="log", xlabel=paths.LABEL_Z, ylabel=r"$v_x/\sqrt{Gd}$ at $y = 0$")
+    axes[1].set(yscale="log", xlabel=paths.LABEL_Z, ylabel=r"$v_x/\sqrt{Gd}$ at $y = 0$ (1)")
     axes[0].set_title("(A)", loc="left")
-    axes[1].set_title("(B)", loc="left")
+    axes[1].set_title("(B) centre plane; bars: standard errors", loc="left")
     if ds is None:
         for ax in axes:
             paths.note(ax, "no chute DEM fields in the catalog")
@@ -40,21 +43,21 @@ def main(argv=None) -> int:
     y, z = d["y"].values, d["z"].values
     vx = d["v_x"].where(inside & (d["v_x"] > 0))
     logv = np.log10(vx.values).T
-    lo, hi = np.nanpercentile(logv, 1), np.nanmax(logv)
-    levels = np.arange(np.floor(lo * 2) / 2, hi + 0.5, 0.5) if np.isfinite(lo) else 10
-    cs = axes[0].contourf(y, z, logv, levels=levels, cmap="viridis")
+    hi = np.nanmax(logv) if np.isfinite(logv).any() else 0.0
+    lo = max(np.nanpercentile(logv, 1), hi - DECADES) if np.isfinite(logv).any() else hi - 1
+    levels = np.arange(np.floor(lo * 2) / 2, hi + 0.5, 0.5)
+    cs = axes[0].contourf(y, z, logv, levels=levels, cmap="viridis", extend="min")
     fig.colorbar(cs, ax=axes[0], label=r"$\log_{10}(v_x/\sqrt{Gd})$")
     vy = d["v_y"].where(inside).fillna(0.0).values.T
     vz = d["v_z"].where(inside).fillna(0.0).values.T
     speed = np.hypot(vy, vz)
     if np.any(speed > 0):
-        axes[0].streamplot(y, z, vy, vz, density=1.0, color="w", linewidth=0.5, arrowsize=0.6,
+        axes[0].streamplot(y, z, vy, vz, density=1.0, color="k", linewidth=0.4, arrowsize=0.5,
                            broken_streamlines=False)
     axes[0].set_aspect("equal")
     axes[0].set_xlim(y.min(), y.max())
     axes[0].set_ylim(z.min(), z.max())
-    axes[0].text(0.02, 0.97, paths.angle_text(angle) + r", DEM; lines: $(v_y, v_z)$",
-                 transform=axes[0].transAxes, va="top", fontsize=6, color="w")
+    axes[0].set_title("(A) DEM, " + paths.angle_text(angle) + r"; lines: $(v_y, v_z)$", loc="left")
     centre = d.sel(y=0.0, method="nearest")
     ok = (centre["phi"] > PHI_MIN) & (centre["v_x"] > 0)
     zc, vc = centre["z"].values[ok.values], centre["v_x"].values[ok.values]

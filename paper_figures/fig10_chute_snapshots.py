@@ -2,9 +2,10 @@
 
 Each panel is the slice x = L_x/2 of the run's last frame (``dem_snapshot`` entries of the
 ``inclined_chute``): the discs are the particles' cross-sections with that plane, mobile ones
-coloured by v_x/sqrt(G d), the frozen base grey; the line is the free surface (the highest
-particle top in 1 d bins of y over the whole snapshot), which shows its convex shape.  Dotted
-lines: the edges y = +-10 d of the +x gravity zone.  Angles without a snapshot are marked missing.
+coloured by |v_x|/sqrt(G d) (the outer zones flow towards -x), the frozen base grey; the line
+is the free surface (the highest particle top in 1 d bins of y over the whole snapshot), which
+shows its convex shape.  Dotted lines: the edges y = +-10 d of the +x gravity zone.  Angles
+without a snapshot are marked missing.
 Command: ``python fig10_chute_snapshots.py --out out [--catalog DIR]``.  Cost: about 10 s with
 four snapshots of 10^5 particles.
 """
@@ -47,7 +48,7 @@ def main(argv=None) -> int:
     fig, axes = plt.subplots(nrow, ncol, figsize=(7.0, 2.6 * nrow), squeeze=False)
     for ax in axes.flat[len(angles):]:
         ax.set_axis_off()
-    vmax = max([float(np.nanmax(ds["vx"].values)) for ds in snaps.values()] or [1.0])
+    vmax = max([float(np.nanmax(np.abs(ds["vx"].values))) for ds in snaps.values()] or [1.0])
     norm = plt.Normalize(0.0, vmax)
     cmap = plt.get_cmap("viridis")
     missing = []
@@ -61,7 +62,7 @@ def main(argv=None) -> int:
             continue
         ds = snaps[a]
         s = paths.particle_slice(ds, "x")
-        colours = ["0.55" if k != 0 else cmap(norm(v)) for k, v in zip(s["kind"], s["vx"])]
+        colours = ["0.55" if k != 0 else cmap(norm(abs(v))) for k, v in zip(s["kind"], s["vx"])]
         paths.draw_circles(ax, s["y"], s["z"], s["r"], colours)
         ys, h = surface(ds)
         ax.plot(ys, h, color="k", lw=0.8)
@@ -72,7 +73,7 @@ def main(argv=None) -> int:
         lo, hi = float(ds["y"].min()), float(ds["y"].max())
         ax.set_xlim(lo, hi)
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes, shrink=0.6,
-                 label=r"particle $v_x/\sqrt{Gd}$")
+                 label=r"particle $|v_x|/\sqrt{Gd}$")
     paths.missing_note(fig, ("no snapshot for tan theta = " + ", ".join(missing)) if missing else "")
     paths.save(fig, args.out, NAME)
     return 0

@@ -3,10 +3,11 @@ rho_bar G_z (H - z), DEM (left) against the second-order solver (right), tan the
 
 The reference is fitted, as in the paper, to the DEM |sigma_yy| on the solver's domain (least
 squares of a line in z; G_z = G cos theta with G = 1), so rho_bar and H are ours, printed in the
-figure.  Stresses in rho_s G d.  Reads the catalog's chute ``dem_fields`` at 0.60 and the
-``solver`` entry (second_order, 0.60); skipped (no file, exit 0) when the catalog has no solver
-entry.  Command: ``python fig13_pressure_normal_stress.py --out out [--catalog DIR]``.
-Cost: a few seconds.
+figure; one colour scale per row, symmetric, up to the 98th percentile of |value|.  Stresses
+in rho_s G d.  Reads the catalog's chute ``dem_fields`` at 0.60 and the ``solver`` entry
+(second_order, 0.60); skipped (no file, exit 0) when the catalog has no solver entry.
+Command: ``python fig13_pressure_normal_stress.py --out out [--catalog DIR]``.  Cost: a few
+seconds.
 """
 
 from __future__ import annotations
@@ -70,7 +71,7 @@ def main(argv=None) -> int:
                 continue
             ref = rho_bar * gz * (H - ds["z"])
             parts.append((magnitude(ds, name) - ref).transpose("y", "z"))
-        finite = [np.nanmax(np.abs(p.values)) for p in parts if p is not None]
+        finite = [paths.robust_limit(p.values) for p in parts if p is not None]
         vmax = max([v for v in finite if np.isfinite(v)] or [1.0]) or 1.0
         norm = TwoSlopeNorm(0.0, -vmax, vmax)
         m = None
@@ -85,7 +86,7 @@ def main(argv=None) -> int:
             m = paths.mesh(ax, p, norm=norm)
             ax.set_aspect("equal")
         if m is not None:
-            fig.colorbar(m, ax=axes[row, :], shrink=0.8, label=r"stress ($\rho_s G d$)")
+            fig.colorbar(m, ax=axes[row, :], shrink=0.8, extend="both", label=r"stress ($\rho_s G d$)")
     paths.missing_note(fig, paths.angle_text(ANGLE) + rf"; reference fitted to DEM $|\sigma_{{yy}}|$: "
                        rf"$\bar\rho = {rho_bar:.3f}\rho_s$, $H = {H:.2f}d$")
     paths.save(fig, args.out, NAME)

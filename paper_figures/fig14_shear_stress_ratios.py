@@ -2,7 +2,8 @@
 against the second-order solver (right), tan theta = 0.60.
 
 Reads the catalog's chute ``dem_fields`` at 0.60 and the ``solver`` entry (second_order, 0.60);
-the DEM field is cut to the solver's domain; one colour scale per row.  Skipped (no file,
+the DEM field is cut to the solver's domain; one colour scale per row, symmetric, up to the 98th percentile of |value| (DEM noise in the
+creeping zone would otherwise set it).  Skipped (no file,
 exit 0) when the catalog has no solver entry.  Command:
 ``python fig14_shear_stress_ratios.py --out out [--catalog DIR]``.  Cost: a few seconds.
 """
@@ -42,7 +43,7 @@ def main(argv=None) -> int:
     d = paths.dem_on_solver_domain(d_full, s)
     for row, (name, text) in enumerate(FIELDS):
         parts = [(ds[name] / ds["P"]).transpose("y", "z") if name in ds else None for ds in (d, s)]
-        finite = [np.nanmax(np.abs(p.values)) for p in parts if p is not None]
+        finite = [paths.robust_limit(p.values) for p in parts if p is not None]
         vmax = max([v for v in finite if np.isfinite(v)] or [1.0]) or 1.0
         norm = TwoSlopeNorm(0.0, -vmax, vmax)
         m = None
@@ -56,7 +57,7 @@ def main(argv=None) -> int:
             m = paths.mesh(ax, p, norm=norm)
             ax.set_aspect("equal")
         if m is not None:
-            fig.colorbar(m, ax=axes[row, :], shrink=0.8, label=text + " (1)")
+            fig.colorbar(m, ax=axes[row, :], shrink=0.8, extend="both", label=text + " (1)")
     paths.missing_note(fig, paths.angle_text(ANGLE))
     paths.save(fig, args.out, NAME)
     return 0

@@ -152,7 +152,19 @@ def calibration(root: Path, name: str = ""):
     cals = entries(root, "calibration")
     if cals:
         entry_name = min(cals)
-        return xr.load_dataset(Path(root) / cals[entry_name].file), f"catalog entry {entry_name}"
+        cal = xr.load_dataset(Path(root) / cals[entry_name].file)
+        origin = f"catalog entry {entry_name}"
+        try:
+            used = set(json.loads(cal.attrs.get("runs_used", "[]")))
+        except ValueError:
+            used = set()
+        planar = set(catalog.planar_fields(root))
+        if used and used != planar:
+            origin += (f" (fitted on {len(used)} runs, {len(used & planar)} of the catalog's "
+                       f"{len(planar)} planar runs: stale?)")
+            if name:
+                log(name, f"calibration {entry_name} was not fitted on the catalog's planar runs")
+        return cal, origin
     if not catalog.planar_fields(root):
         return None, "no calibration entry and no planar fields in the catalog"
     from granflow.calibrate import calibrate
@@ -328,6 +340,13 @@ def quiver(ax, y, z, vy, vz, scale: float, colour: str = "k", step: int = 1):
     Y, Z = np.meshgrid(y[::step], z[::step], indexing="ij")
     return ax.quiver(Y, Z, vy[::step, ::step], vz[::step, ::step], color=colour, angles="xy",
                      scale_units="xy", scale=scale, width=0.006, headwidth=3.5)
+
+
+def robust_limit(values, q: float = 98.0) -> float:
+    """The ``q``-th percentile of ``|values|`` (a colour limit that outliers do not set)."""
+    v = np.abs(np.asarray(values, dtype=float))
+    v = v[np.isfinite(v)]
+    return float(np.percentile(v, q)) if v.size else np.nan
 
 
 def metrics(sol) -> dict:

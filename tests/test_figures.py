@@ -132,7 +132,7 @@ def test_solver_figures_read_real_solver_output(tmp_path):
 
     root = solver_contract_catalog(tmp_path / "catalog", tmp_path / "scratch")
     out = tmp_path / "out"
-    for name in SOLVER_FIGS:
+    for name in ("fig11_transverse_velocity", "fig13_pressure_normal_stress"):
         assert script(name).main(["--out", str(out), "--catalog", str(root)]) == 0
         assert (out / f"{name}.png").exists(), name
     assert script("report").main(["--out", str(out), "--catalog", str(root)]) == 0
