@@ -84,7 +84,7 @@ def main(argv=None) -> int:
         axes[1].plot(I, PAPER.f2(I), "k--", label=r"$f_2$, Kim & Kamrin 2023")
         ours = paths.curve(cal, "f2")
         if ours is not None:
-            axes[1].plot(I, ours(I), color="k", lw=1.0, label=r"$f_2$, granflow fit")
+            axes[1].plot(I, ours(I), color="k", lw=1.0, label=paths.fit_label(cal, r"$f_2$"))
         axes[0].legend(loc="upper left", markerscale=2)
         paths.legend_lines(axes[1], loc="upper left")
         panel_plot(axes[2], pts, cal)

@@ -40,7 +40,7 @@ def main(argv=None) -> int:
         axes[1].plot(I, PAPER.f3(I), "k--", label=r"$f_3$, Kim & Kamrin 2023")
         ours = paths.curve(cal, "f3")
         if ours is not None:
-            axes[1].plot(I, ours(I), color="k", lw=1.0, label=r"$f_3$, granflow fit")
+            axes[1].plot(I, ours(I), color="k", lw=1.0, label=paths.fit_label(cal, r"$f_3$"))
         axes[0].legend(loc="lower left", markerscale=2)
         paths.legend_lines(axes[1], loc="lower left")
     note = paths.planar_figure_missing(pts)

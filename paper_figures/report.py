@@ -167,9 +167,13 @@ def report(root) -> str:
     if cal is None:
         lines += ["No calibration: nothing to compare with the paper's p1, p2, f1, f2, f3.", ""]
     else:
-        lines += exponent_lines(cal) + [""]
-        lines += ["Full comparison table (`granflow.calibrate.comparison_table`):", "",
-                  comparison_table(cal)]
+        if "p2_panel" in cal:
+            lines += exponent_lines(cal) + [""]
+            lines += ["Full comparison table (`granflow.calibrate.comparison_table`):", "",
+                      comparison_table(cal)]
+        else:
+            lines += [("No exponent estimates (p1, p2): too few planar runs for the panel "
+                      "regression."), ""]
         if pts is not None:
             lines += [("Master curves over the I range of our data (f3: without the chute flows, "
                       "as fitted):"), ""] + curve_lines(cal, pts) + [""]

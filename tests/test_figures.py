@@ -140,3 +140,24 @@ def test_solver_figures_read_real_solver_output(tmp_path):
                if line.startswith("| 0.60 |"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert all(c != "n/a" for c in cells[1:6]), row  # every metric read from dem_metrics
+
+
+def test_too_few_runs_for_a_calibration_give_master_curves_alone(tmp_path):
+    """One planar run far from every I* panel: no panel regression, the master curves alone."""
+    from figure_fixtures import planar_run
+    from rheology_fixtures import synthetic_run
+
+    from granflow import catalog
+    from granflow.io import write_netcdf
+
+    root = tmp_path / "catalog"
+    root.mkdir()
+    ds = planar_run("synthetic_simple_shear", synthetic_run("simple_shear", (-1.3, -1.0), 1.0), 0)
+    catalog.add(write_netcdf(ds, tmp_path / "run.nc"), name="synthetic_simple_shear", root=root)
+    out = tmp_path / "out"
+    assert script("fig04_mu1").main(["--out", str(out), "--catalog", str(root)]) == 0
+    assert script("report").main(["--out", str(out), "--catalog", str(root)]) == 0
+    text = (out / "REPORT.md").read_text()
+    assert "master curves alone (the full calibration failed" in text
+    row = next(line for line in text.splitlines() if line.startswith("| f1 |"))
+    assert row.endswith("|") and "%" in row, row  # largest relative difference from the paper
