@@ -2,8 +2,9 @@
 
 Each panel is the slice y = L_y/2 of one run's last frame (``dem_snapshot`` entries): the discs
 are the particles' cross-sections with that plane, mobile particles coloured by v_x, the frozen
-bottom wall and the moving top wall grey.  Arrows: the top wall's velocity (mean v_x of its
-particles in the snapshot) and the body force of the scene (gravity G (sin theta, 0, -cos theta)
+bottom wall and the moving top wall grey; colours are v_x over the run's largest |v_x| (runs
+with and without gravity have different velocity units).  Arrows: the top wall's velocity (mean
+v_x of its particles in the snapshot) and the body force of the scene (gravity G (sin theta, 0, -cos theta)
 or the concave flow's F_z proportional to (z - z0)), both from the run's ``scene_params``.
 (A) simple shear, (B) shear under gravity, (C) vertical chute, (D) tilted chute, (E) concave.
 Geometries without a snapshot in the catalog are marked as missing.  Command:
@@ -33,7 +34,10 @@ def pick(snaps: dict, geometry: str):
 
 def draw(ax, ds, norm, cmap) -> None:
     s = paths.particle_slice(ds, "y")
-    colours = [WALL_COLOURS[k] if k in WALL_COLOURS else cmap(norm(v))
+    mobile = ds["kind"].values == 0
+    vmax = float(np.nanmax(np.abs(ds["vx"].values[mobile]))) if mobile.any() else 1.0
+    vmax = vmax if vmax > 0 else 1.0
+    colours = [WALL_COLOURS[k] if k in WALL_COLOURS else cmap(norm(v / vmax))
                for k, v in zip(s["kind"], s["vx"])]
     paths.draw_circles(ax, s["x"], s["z"], s["r"], colours)
     box = json.loads(ds.attrs["box"])
@@ -51,7 +55,8 @@ def draw(ax, ds, norm, cmap) -> None:
             xa = x0 + 0.3 * (x1 - x0)
             ax.annotate("", (xa + np.sign(v_top) * L, z1 + 1.0), (xa, z1 + 1.0),
                         arrowprops={"arrowstyle": "-|>", "color": "k", "lw": 1.0}, annotation_clip=False)
-            ax.text(x0 + 0.5 * (x1 - x0), z1 + 1.6, rf"$V_{{\rm wall}} = {v_top:.3g}$",
+            unit = r"\sqrt{Gd}" if float(p.get("G", 0.0) or 0.0) > 0 else r"d\sqrt{P_{\rm wall}/\rho_s}"
+            ax.text(x0 + 0.5 * (x1 - x0), z1 + 1.6, rf"$V_{{\rm wall}} = {v_top:.3g}\,{unit}$",
                     ha="center", va="bottom", fontsize=6)
     G = float(p.get("G", 0.0) or 0.0)
     if G > 0:
@@ -78,9 +83,7 @@ def main(argv=None) -> int:
     snaps = paths.snapshots(args.catalog)
     fig, axes = plt.subplots(1, 5, figsize=(7.4, 3.0))
     chosen = {g: pick(snaps, g) for g in paths.GEOMETRIES}
-    vmax = max([float(np.nanmax(np.abs(ds["vx"].values))) for _, ds in chosen.values()
-                if ds is not None] or [1.0])
-    norm = plt.Normalize(-vmax, vmax)
+    norm = plt.Normalize(-1.0, 1.0)
     cmap = plt.get_cmap("coolwarm")
     missing = []
     for ax, g, tag in zip(axes, paths.GEOMETRIES, "ABCDE"):
@@ -94,7 +97,7 @@ def main(argv=None) -> int:
             continue
         draw(ax, ds, norm, cmap)
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
-    fig.colorbar(sm, ax=axes, shrink=0.7, label=r"particle $v_x$ (reduced: $\sqrt{Gd}$ or $d\sqrt{P_{\rm wall}/\rho_s}$)")
+    fig.colorbar(sm, ax=axes, shrink=0.7, label=r"particle $v_x / \max|v_x|$ of the run (1)")
     paths.missing_note(fig, ("no snapshot for: " + ", ".join(missing)) if missing else
                        "slice y = L_y/2; grey: walls")
     paths.save(fig, args.out, NAME)
