@@ -23,7 +23,7 @@ from campaign import RUNS, RUNS_DIR, trajectory  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from granflow import catalog  # noqa: E402
-from granflow.dem.measure import wall_pressure_summary  # noqa: E402
+from granflow.dem.measure import lowest_mobile_height, wall_pressure_summary  # noqa: E402
 from granflow.io import default_encoding, write_netcdf  # noqa: E402
 from granflow.coarse import coarse_grain_file  # noqa: E402
 from granflow.dem.snapshot import snapshot  # noqa: E402
@@ -34,8 +34,8 @@ def ingest(label: str, scene: str, replace: bool = False) -> None:
     fields = RUNS_DIR / f"{label}.fields.nc"
     coarse_grain_file(traj, fields, mirror=(scene == "inclined_chute"))
     with xr.open_dataset(traj) as t:
-        extra = wall_pressure_summary(t)
-    if extra:  # the top wall's measured pressure travels with the fields into the catalog
+        extra = wall_pressure_summary(t) | lowest_mobile_height(t)
+    if extra:  # measured wall pressure / lowest mobile layer travel with the fields
         ds = xr.load_dataset(fields)
         ds.attrs.update(extra)
         write_netcdf(ds, fields, default_encoding(ds, zlib=False))

@@ -45,3 +45,17 @@ def wall_pressure_summary(ds) -> dict:
     p = np.asarray(ds["wall_pressure"].values, dtype=float)
     return {"wall_pressure_mean": float(p.mean()),
             "wall_pressure_se": float(blocking_standard_error(p))}
+
+
+def lowest_mobile_height(ds, layer: float = 1.0) -> dict:
+    """Mean height of the lowest mobile particles of a chute trajectory: those whose centre lies
+    less than ``layer`` d above the highest frozen base particle, over all frames.  The solver
+    puts its no-slip bottom 2 d above it (Section 3.2); empty for scenes without a frozen base."""
+    kind = ds["kind"].values
+    if not (kind == 1).any() or (kind == 2).any():
+        return {}
+    z = np.asarray(ds["z"].values, dtype=float)
+    z_base = z[:, kind == 1].max()
+    mobile = z[:, kind == 0]
+    lowest = mobile[mobile < z_base + layer]
+    return {"z_lowest_mobile": float(lowest.mean()), "z_base_top": float(z_base)}
