@@ -274,7 +274,7 @@ class Runner:
         """Settle for the scene's shortest time, then on until the pile is at rest."""
         sc = self.scene
         self.advance(sc.settle_steps())
-        extra, limit = 0, 4 * sc.settle_steps()
+        extra, limit = 0, 2 * sc.settle_steps()
         while self.lmp.extract_variable("settle_ke") > sc.settle_threshold():
             if extra >= limit:
                 raise RunError(

@@ -80,7 +80,7 @@ class Scene:
     t_steady_max: float = 200.0
     steady_window: float = 20.0
     require_steady: bool = True
-    settle_ke: float = 1e-5
+    settle_ke: float = 1e-4
     n_frames: int = 100
     frame_dt: float = 1.0
     monitor_dt: float = 0.5
