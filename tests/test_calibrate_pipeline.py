@@ -13,8 +13,10 @@ from granflow.calibrate import (
     apply_cuts,
     calibrate,
     comparison_table,
+    panel_exponent,
     pool_planar,
 )
+from granflow.calibrate.pipeline import derived_fields
 from granflow.io import write_netcdf
 from granflow.rheology.parameters import PowerSum, from_calibration
 
@@ -87,10 +89,22 @@ def test_no_point_passing_the_cuts_fails_clearly():
         calibrate(pool_planar({"r0": ds, "r1": ds}))
 
 
-def test_missing_panel_fails_naming_it():
+def test_unfilled_panels_are_left_out_and_counted():
+    """Data that miss a panel (log10 I up to -2.5 never reaches I* = 4.8e-3) still give the
+    exponent from the filled panels; no filled panel at all leaves it undetermined (NaN)."""
     runs = {f"r{k}": synthetic_run("simple_shear", (-3.9, -2.5), 1.0 + k) for k in range(3)}
-    with pytest.raises(ValueError, match=r"mu1 panel I\* = 0\.0048 has 0 points"):
-        calibrate(pool_planar(runs), EXACT)
+    cal = calibrate(pool_planar(runs), EXACT)
+    for k in (1, 2):
+        count = cal[f"p{k}_panel_count"].values
+        assert count[-1] == 0 and np.all(count[:-1] >= 3)
+        assert np.isnan(cal[f"p{k}_panel_intercept"].values[-1])
+        # four panels: the variation of log f inside a +-10 % panel biases a little more
+        assert abs(float(cal[f"p{k}_panel"]) - getattr(PLANTED, f"p{k}")) < 5e-3
+    fast = {f"r{k}": synthetic_run("simple_shear", (-1.5, -0.5), 1.0 + k) for k in range(3)}
+    cal = calibrate(pool_planar(fast), EXACT)
+    assert np.isnan(float(cal["p2_panel"])) and np.all(cal["p2_panel_count"].values == 0)
+    with pytest.raises(ValueError, match=r"mu2 panel I\* = 0\.0003 has 0 points"):
+        panel_exponent(derived_fields(apply_cuts(pool_planar(fast)), EXACT), "mu2")
 
 
 def test_only_chute_runs_leave_nothing_for_f3():

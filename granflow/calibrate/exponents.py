@@ -41,8 +41,9 @@ def _bootstrap(pts: xr.Dataset, n_boot: int, rng) -> np.ndarray:
 
 def _boot_vars(name: str, mu: str, estimates) -> dict:
     one = {"units": "1"}
+    finite = np.asarray(estimates)[np.isfinite(estimates)]
     return {
-        f"{name}_boot_se": ((), np.nanstd(estimates, ddof=1),
+        f"{name}_boot_se": ((), finite.std(ddof=1) if finite.size > 1 else np.nan,
                             {"long_name": f"bootstrap-over-runs standard error of the {mu} "
                              "exponent", **one}),
         f"{name}_boot_n": ((), int(np.isfinite(estimates).sum()),
@@ -52,8 +53,13 @@ def _boot_vars(name: str, mu: str, estimates) -> dict:
 
 
 def panel_exponent(pts: xr.Dataset, mu: str, I_star=PANEL_I_STAR, width: float = 0.1,
-                   name: str = "p", n_boot: int = 0, rng=None) -> xr.Dataset:
+                   name: str = "p", n_boot: int = 0, rng=None, require_all: bool = True
+                   ) -> xr.Dataset:
     """Panel estimate of the exponent p of ``mu = f(I) Theta^(-p)``.
+
+    With ``require_all`` every panel must hold three usable points.  Without, only the panels
+    that do enter the regression (a campaign fills the panels "as far as the run lengths
+    allow"), ``<name>_count`` says which, and with none the exponent is NaN.
 
     Parameters
     ----------
@@ -67,37 +73,62 @@ def panel_exponent(pts: xr.Dataset, mu: str, I_star=PANEL_I_STAR, width: float =
         Name of the estimate and prefix of the other variables.
     n_boot, rng : int, numpy.random.Generator
         Bootstrap replicates over runs (``pts`` then needs ``run``); replicates that leave a
-        panel with fewer than three points are dropped.
+        filled panel with fewer than three points are dropped.
+    require_all : bool
+        Refuse data that leave any panel with fewer than three points.
 
     Returns
     -------
     xarray.Dataset
         ``<name>``, ``<name>_se``, ``<name>_dof`` and, along ``I_star``, ``<name>_intercept``
-        (``log f(I*)``), ``<name>_intercept_se`` and ``<name>_count``.
+        (``log f(I*)``, NaN for an unfilled panel), ``<name>_intercept_se`` and
+        ``<name>_count``.
 
     Raises
     ------
     ValueError
-        If a panel holds fewer than three usable points (naming its I*).
+        With ``require_all``, if a panel holds fewer than three usable points (naming its I*).
     """
-    panel = panel_index(pts["I"], I_star, width)
+    n_star = len(I_star)
+    panel = panel_index(pts["I"], I_star, width).values
     x, y = np.log(pts["Theta"]).values, _log_positive(pts[mu]).values
-    res = panel_regression(x, y, panel.values, len(I_star),
-                           names=[f"{mu} panel I* = {s:g}" for s in I_star])
+    usable = np.isfinite(x) & np.isfinite(y) & (panel >= 0)
+    count = np.bincount(panel[usable], minlength=n_star)
+    filled = np.flatnonzero(count >= 3)
+    if require_all and filled.size < n_star:
+        k = int(np.flatnonzero(count < 3)[0])
+        raise ValueError(f"{mu} panel I* = {I_star[k]:g} has {count[k]} points, fewer than the "
+                         "3 a panel regression needs")
+    nan = np.full(n_star, np.nan)
+    slope = slope_se = dof = np.nan
+    intercept, intercept_se = nan.copy(), nan.copy()
+    boot = {}
+    if filled.size:
+        remap = np.full(n_star, -1)
+        remap[filled] = np.arange(filled.size)
+        sub = np.where(panel >= 0, remap[np.maximum(panel, 0)], -1)
+        res = panel_regression(x, y, sub, filled.size,
+                               names=[f"{mu} panel I* = {I_star[k]:g}" for k in filled])
+        slope, slope_se, dof = res["slope"], res["slope_se"], res["dof"]
+        intercept[filled], intercept_se[filled] = res["intercept"], res["intercept_se"]
+        if n_boot:
+            boot = _boot_vars(name, mu, -panel_regression(
+                x, y, sub, filled.size, weights=_bootstrap(pts, n_boot, rng), strict=False)["slope"])
+    elif n_boot:
+        boot = _boot_vars(name, mu, np.full(n_boot, np.nan))  # no filled panel: no estimate
     one = {"units": "1"}
-    boot = {} if not n_boot else _boot_vars(name, mu, -panel_regression(
-        x, y, panel.values, len(I_star), weights=_bootstrap(pts, n_boot, rng), strict=False)["slope"])
     return xr.Dataset(
-        {name: ((), -res["slope"], {"long_name": f"Theta exponent of {mu}, panel method", **one}),
-         f"{name}_se": ((), res["slope_se"],
+        {name: ((), -slope, {"long_name": f"Theta exponent of {mu}, panel method", **one}),
+         f"{name}_se": ((), slope_se,
                         {"long_name": f"standard error of the {mu} exponent (panels)", **one}),
-         f"{name}_dof": ((), res["dof"], {"long_name": "residual degrees of freedom", **one}),
-         f"{name}_intercept": ("I_star", res["intercept"],
+         f"{name}_dof": ((), dof, {"long_name": "residual degrees of freedom", **one}),
+         f"{name}_intercept": ("I_star", intercept,
                                {"long_name": f"panel intercept log(f(I*)) of log {mu}", **one}),
-         f"{name}_intercept_se": ("I_star", res["intercept_se"],
+         f"{name}_intercept_se": ("I_star", intercept_se,
                                   {"long_name": "standard error of the panel intercept", **one}),
-         f"{name}_count": ("I_star", res["count"].astype(int),
-                           {"long_name": f"points in the panel ({mu})", **one}), **boot},
+         f"{name}_count": ("I_star", count.astype(int),
+                           {"long_name": f"usable points in the panel ({mu}); a panel enters "
+                            "the regression with 3 or more", **one}), **boot},
         coords={"I_star": ("I_star", np.asarray(I_star, dtype=float),
                            {"long_name": "panel centre inertial number", **one})},
     )

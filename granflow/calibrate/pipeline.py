@@ -143,7 +143,7 @@ def calibrate(pooled: xr.Dataset, settings: CalibrationSettings = CalibrationSet
     for k, p in ((1, s.p1), (2, s.p2)):
         mu = f"mu{k}"
         parts += [panel_exponent(pts, mu, s.I_star, s.panel_half_width, name=f"p{k}_panel",
-                                 n_boot=s.n_boot, rng=rng),
+                                 n_boot=s.n_boot, rng=rng, require_all=False),
                   global_exponent(pts, mu, s.global_degree, name=f"p{k}_global",
                                   n_boot=s.n_boot, rng=rng),
                   xr.Dataset({f"p{k}": ((), p, {"long_name": f"Theta exponent used with f{k}",
