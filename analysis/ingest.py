@@ -18,15 +18,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import xarray as xr  # noqa: E402
 from campaign import RUNS, RUNS_DIR, trajectory  # noqa: E402
 
-import xarray as xr  # noqa: E402
-
 from granflow import catalog  # noqa: E402
-from granflow.dem.measure import lowest_mobile_height, wall_pressure_summary  # noqa: E402
-from granflow.io import default_encoding, write_netcdf  # noqa: E402
 from granflow.coarse import coarse_grain_file  # noqa: E402
+from granflow.dem.measure import lowest_mobile_height, wall_pressure_summary  # noqa: E402
 from granflow.dem.snapshot import snapshot  # noqa: E402
+from granflow.io import default_encoding, write_netcdf  # noqa: E402
 
 
 def ingest(label: str, scene: str, replace: bool = False) -> None:

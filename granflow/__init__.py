@@ -18,12 +18,18 @@ class GranflowWarning(UserWarning):
 
 
 from granflow.calibrate import CalibrationSettings, calibrate, comparison_table, pool_planar  # noqa: E402
-from granflow.coarse import (LineGrid, PlaneGrid, coarse_grain, coarse_grain_file,  # noqa: E402
-                             time_average)
+from granflow.coarse import LineGrid, PlaneGrid, coarse_grain, coarse_grain_file, time_average  # noqa: E402
 from granflow.dem import run_scene  # noqa: E402
 from granflow.material import Material  # noqa: E402
-from granflow.rheology import (PAPER, ParameterFunctions, from_calibration,  # noqa: E402
-                               invert_planar, model_stress, project, second_order_stress)
+from granflow.rheology import (  # noqa: E402
+    PAPER,
+    ParameterFunctions,
+    from_calibration,
+    invert_planar,
+    model_stress,
+    project,
+    second_order_stress,
+)
 from granflow.scenes import SCENE_NAMES, make_scene  # noqa: E402
 
 __all__ = [

@@ -120,7 +120,8 @@ def calibrate(out, table, scale, n_boot, seed, register):
     import dataclasses
     from pathlib import Path
 
-    from granflow.calibrate import CalibrationSettings, calibrate as run_calibration, comparison_table
+    from granflow.calibrate import CalibrationSettings, comparison_table
+    from granflow.calibrate import calibrate as run_calibration
     from granflow.catalog import CatalogError, add, pooled_planar
     from granflow.io import check_writable, write_netcdf
 

@@ -5,8 +5,8 @@ import json
 import dask.array as da
 import pytest
 import xarray as xr
-
 from coarse_fixtures import synthetic_chute, synthetic_trajectory
+
 from granflow import catalog
 from granflow.catalog import CatalogError
 from granflow.catalog.index import INDEX_NAME

@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from coarse_fixtures import synthetic_trajectory
+
 from granflow.coarse import coarse_grain_file
 from granflow.io import cf_global_attrs
 

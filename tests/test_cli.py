@@ -5,8 +5,8 @@ import sys
 
 import numpy as np
 import xarray as xr
-
 from coarse_fixtures import synthetic_trajectory
+
 from granflow.coarse import coarse_grain_file
 
 

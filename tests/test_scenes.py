@@ -5,8 +5,7 @@ import sys
 
 import pytest
 
-from granflow.scenes import (SCALES, SCENE_NAMES, SceneError, make_scene, scene_from_spec,
-                             scene_spec)
+from granflow.scenes import SCALES, SCENE_NAMES, SceneError, make_scene, scene_from_spec, scene_spec
 
 
 @pytest.mark.parametrize("name", SCENE_NAMES)

@@ -131,4 +131,5 @@ def binned(pts: xr.Dataset, variables, by: str, edges, dim: str, prefix: str = "
     out[dim].attrs = {"long_name": f"geometric bin centre of {by}", "units": "1"}
     out["geometry"].attrs = {"long_name": "planar geometry (Figure 2), 'all' for every one"}
     out = out.rename({v: prefix + v for v in out.data_vars})
-    return out.assign_coords({f"{dim}_edges": (f"{dim}_edge", edges, {"units": "1"})})
+    edge_attrs = {"long_name": f"edges of the {dim} bins", "units": "1"}
+    return out.assign_coords({f"{dim}_edges": (f"{dim}_edge", edges, edge_attrs)})

@@ -25,7 +25,9 @@ def check_dataset(ds: xr.Dataset, kind: str) -> list[str]:
     for name, var in ds.variables.items():
         if name in ds.dims and name not in ds.coords:
             continue
-        for att in ("long_name", "units"):
+        # every variable is named; numbers also need units (labels and flags are strings)
+        needed = ("long_name", "units") if var.dtype.kind in "fiuc" else ("long_name",)
+        for att in needed:
             if att not in var.attrs:
                 problems.append(f"variable {name!r} has no {att}")
         if var.attrs.get("units") == "d":

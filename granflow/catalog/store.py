@@ -15,8 +15,15 @@ from pathlib import Path
 
 import xarray as xr
 
-from granflow.catalog.index import (CATALOG_DIR, KINDS, CatalogError, Entry, load_index,
-                                    save_index, sha256)
+from granflow.catalog.index import (
+    CATALOG_DIR,
+    KINDS,
+    CatalogError,
+    Entry,
+    load_index,
+    save_index,
+    sha256,
+)
 from granflow.catalog.schema import check_dataset
 
 #: Scene parameters that tell runs of one geometry apart.

@@ -25,8 +25,14 @@ from pathlib import Path
 
 from granflow._lammps import lammps_module, load_libmpi
 from granflow.dem.steady import SteadyStateDetector
-from granflow.dem.trajectory import (assemble, gather_frame, provenance_attrs, save_block,
-                                     static_particle_data, write_trajectory)
+from granflow.dem.trajectory import (
+    assemble,
+    gather_frame,
+    provenance_attrs,
+    save_block,
+    static_particle_data,
+    write_trajectory,
+)
 from granflow.io import check_writable, git_commit
 from granflow.scenes import Scene, scene_spec
 
