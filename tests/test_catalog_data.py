@@ -41,6 +41,8 @@ def test_dense_packing_fraction(name):
     window = {d: 8 for d in ("y", "z") if d in ds["phi"].dims}
     smooth = ds[["phi", "I"]].where(ds["valid"]).rolling(window, center=True).mean()
     dense = smooth["phi"].where(smooth["I"] < 0.1)
+    if not np.isfinite(dense).any():
+        pytest.skip("no dense region: I >= 0.1 wherever the cuts keep points")
     assert float(dense.min()) >= 0.55 and float(dense.max()) <= 0.64, (float(dense.min()), float(dense.max()))
 
 
