@@ -141,8 +141,9 @@ def run() -> str:
         "",
         (f"SYNTHETIC chute inputs (`granflow.solver.problems.synthetic_chute`), tan(theta) = {ANGLE}, "
         "second-order variant with the paper's parameter functions.  Errors against the 80x160 "
-        f"steady solution at gdot_reg = {min(REGS):g}: `e_v` relative L2 of (v_x, v_y, v_z), `e_t` of "
-        "(v_y, v_z), pressure error over the mean bottom pressure.  Steady times are cumulative "
+        "steady solution at the same gdot_reg: `e_v` relative L2 of (v_x, v_y, v_z), `e_t` of "
+        "(v_y, v_z), pressure error over the mean bottom pressure; `e_v,total` against the 80x160 "
+        f"solution at gdot_reg = {min(REGS):g} (adds the regularisation error).  Steady times are cumulative "
         "along one continuation (0.1 -> 0.01 -> 0.001), i.e. the cost of solving at that "
         "gdot_reg.  The projection march is run only on the two coarse grids and the two largest "
         "regularisations, within a wall-time budget: its explicit viscous step scales like "

@@ -1,7 +1,9 @@
 """Verification of the chute solver against analytic and manufactured solutions (issue 5).
 
-Measured orders (steady solver, max-norm errors): open channel v_x 1.85/1.93 on 8-16-32;
-manufactured solution 2.0 in every field; second-order fluid 1.9-2.0 in v, >= 1.4 in P.
+Measured orders (steady solver, grids 8-16-32): open channel v_x 1.85, 1.93 (max norm);
+manufactured solution v_x 1.93, 1.99; v_y 2.00, 2.00; v_z 1.92, 1.97; P 2.02, 2.01 (max norm);
+second-order fluid v_x 1.85, 1.93, transverse velocity 1.99, 2.05, P (rms) 1.75, 1.83 with N2 = 0
+and 1.95, 1.98 with the matched top traction.
 """
 
 import numpy as np
