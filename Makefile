@@ -27,7 +27,8 @@ test-slow: $(STAMP)  ## run the slow tests too
 bench: $(STAMP)  ## run benchmarks/ and rewrite benchmarks/RESULTS.md
 	$(BIN)/python -m benchmarks
 
-figures: $(STAMP)  ## regenerate every paper figure into paper_figures/out/
+figures: $(STAMP)  ## solve what the catalog lacks, then regenerate every figure into paper_figures/out/
+	$(BIN)/granflow solve --missing
 	$(MAKE) -C paper_figures PYTHON=$(abspath $(BIN)/python) all
 
 lint: $(STAMP)  ## ruff

@@ -6,7 +6,7 @@ The pipeline, stage by stage (every stage hands the next a labelled xarray Datas
 1. :func:`make_scene` and :func:`run_scene`: LAMMPS runs of the paper's flows;
 2. :func:`coarse_grain_file` (:func:`coarse_grain`, :func:`time_average`): continuum fields;
 3. :func:`calibrate` on :func:`granflow.catalog.pooled_planar`: mu1, mu2, mu3 against I and Theta;
-4. :mod:`granflow.solver`: the chute cross-section;
+4. :func:`solve_chute` (:mod:`granflow.solver`): the chute cross-section, steady or projection;
 5. :mod:`granflow.catalog`: the shared netCDF data the figures read.
 """
 
@@ -31,11 +31,13 @@ from granflow.rheology import (  # noqa: E402
     second_order_stress,
 )
 from granflow.scenes import SCENE_NAMES, make_scene  # noqa: E402
+from granflow.solver import SolverDivergence, solve_angles  # noqa: E402
+from granflow.solver import solve as solve_chute  # noqa: E402
 
 __all__ = [
     "CalibrationSettings", "GranflowWarning", "LineGrid", "Material", "PAPER",
     "ParameterFunctions", "PlaneGrid", "SCENE_NAMES", "__version__", "calibrate",
     "coarse_grain", "coarse_grain_file", "comparison_table", "from_calibration",
     "invert_planar", "make_scene", "model_stress", "pool_planar", "project", "run_scene",
-    "second_order_stress", "time_average",
+    "SolverDivergence", "second_order_stress", "solve_angles", "solve_chute", "time_average",
 ]

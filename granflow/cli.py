@@ -144,6 +144,51 @@ def calibrate(out, table, scale, n_boot, seed, register):
     click.echo(out)
 
 
+@main.command()
+@click.option("--angle", type=float, default=None, help="tan(theta) of a catalog chute run")
+@click.option("--solver", type=click.Choice(["steady", "projection"]), default="steady", show_default=True)
+@click.option("--variant", type=click.Choice(["second_order", "mu2_zero", "mu3_zero", "first_order"]),
+              default="second_order", show_default=True)
+@click.option("--ny", type=int, default=20, show_default=True)
+@click.option("--nz", type=int, default=40, show_default=True)
+@click.option("--gdot-reg", type=float, default=1e-3, show_default=True,
+              help="shear-rate regularisation gdot = sqrt(2 D':D' + reg^2)")
+@click.option("--params", type=click.Choice(["paper", "calibration"]), default="paper",
+              show_default=True, help="f1, f2, f3 of the paper or of the catalog's calibration")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="solver netCDF [default: runs/solver_<variant>_t<angle>.nc]")
+@click.option("--register", is_flag=True, help="also add the result to the catalog")
+@click.option("--missing", is_flag=True,
+              help="solve every catalog angle and figure variant the catalog lacks, and register them")
+def solve(angle, solver, variant, ny, nz, gdot_reg, params, out, register, missing):
+    """Solve the chute cross-section (Section 3.2) with DEM inputs from the catalog."""
+    from granflow.catalog import CatalogError
+    from granflow.io import check_writable, write_netcdf
+    from granflow.solver import SolverDivergence
+    from granflow.solver.campaign import entry_name, solve_case, solve_catalog
+    from granflow.solver.campaign import register as register_entry
+
+    try:
+        if missing:
+            solve_catalog(log=click.echo)
+            return
+        if angle is None:
+            raise click.UsageError("give --angle (or --missing)")
+        name = entry_name(variant, angle)
+        out = check_writable(out or f"runs/{name}.nc")
+        ds = solve_case(angle, variant, solver, params, ny=ny, nz=nz, gdot_reg=gdot_reg)
+        write_netcdf(ds, out)
+        if register:
+            click.echo(f"registered {register_entry(ds, name).name}")
+    except SolverDivergence as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(3)
+    except (CatalogError, ValueError, KeyError, PermissionError) as exc:
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(2)
+    click.echo(str(out))
+
+
 @main.group(name="catalog")
 def catalog_group():
     """Inspect, verify and add to the catalog (catalog/index.json)."""

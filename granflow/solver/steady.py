@@ -63,7 +63,8 @@ def newton(prob: Problem, u0: np.ndarray, tol: float = 1e-9, max_iter: int = 40,
         except RuntimeError as exc:  # singular factor
             raise SolverDivergence(f"singular Newton matrix at gdot_reg={prob.gdot_reg:g}, "
                                    f"iteration {it}: {exc}",
-                                   {"iteration": it, "gdot_reg": prob.gdot_reg, **worst(r / scale, g)})
+                                   {"iteration": it, "gdot_reg": prob.gdot_reg,
+                                    **worst(r / scale, g)}) from exc
         step = _line_search(fun, u, du, norm, scale)
         if step is None:
             break
