@@ -70,6 +70,8 @@ class Scene:
 
     name: ClassVar[str] = "scene"
     family: ClassVar[str] = "scene"
+    #: LAMMPS atom types: 1 mobile, 2 bottom wall or frozen base, 3 top wall (planar only).
+    n_types: ClassVar[int] = 2
 
     scale: str = "quick"
     seed: int = 12345
@@ -88,10 +90,6 @@ class Scene:
     material: Material = field(default_factory=Material)
 
     # ---- derived quantities -------------------------------------------------------------
-    def settle_steps(self) -> int:
-        """Shortest settling phase in steps (scene-specific)."""
-        raise NotImplementedError
-
     def p_max_estimate(self) -> float:
         """Largest pressure expected in the box (reduced units); sets ``k_n``."""
         raise NotImplementedError
@@ -227,7 +225,40 @@ class Scene:
         return self.settle_ke * self.material.mass * self.settle_gravity() * self.material.d_mean
 
     def settle_gravity(self) -> float:
+        """Gravity of the settling phase (scene-specific)."""
         raise NotImplementedError
+
+    def pile_height(self) -> float:
+        """Expected height of the settled pile, walls or base included (scene-specific)."""
+        raise NotImplementedError
+
+    @property
+    def ylo(self) -> float:
+        """Lower y bound of the box."""
+        return 0.0
+
+    def build_geometry(self) -> dict:
+        """Particle count, insertion height and shortest settling time (twice the free fall
+        from the insertion height plus five fall times over the pile's height)."""
+        n = self.n_particles()
+        z_ins = self.insertion_height(n, 0.6)
+        g = self.settle_gravity()
+        t_auto = 2.0 * math.sqrt(2.0 * z_ins / g) + 5.0 * math.sqrt(self.pile_height() / g)
+        return dict(n=n, z_ins=z_ins, t_settle=self.t_settle or t_auto)
+
+    def settle_steps(self) -> int:
+        """Shortest settling phase in steps."""
+        return self.steps(self.build_geometry()["t_settle"])
+
+    def commands_build(self) -> list[str]:
+        """Create the box, insert the spheres and let them settle onto a floor."""
+        b = self.build_geometry()
+        return [
+            *self.commands_box(0.0, b["z_ins"] + 2.0, ylo=self.ylo, n_types=self.n_types),
+            *self.commands_insert(b["n"], 0.6, b["z_ins"], ylo=self.ylo),
+            *self.commands_settings(),
+            *self.commands_settle(),
+        ]
 
     def commands_settle(self) -> list[str]:
         """Floor, settling gravity, integrator and the at-rest monitor of the build phase."""

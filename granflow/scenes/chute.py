@@ -97,25 +97,8 @@ class InclinedChute(Scene):
     def settle_gravity(self) -> float:
         return self.G
 
-    def build_geometry(self) -> dict:
-        """Particle count, insertion height and shortest settling time."""
-        n = self.n_particles()
-        z_ins = self.insertion_height(n, 0.6)
-        t_auto = 2.0 * math.sqrt(2.0 * z_ins / self.G) + 5.0 * math.sqrt(self.depth_estimate / self.G)
-        return dict(n=n, z_ins=z_ins, t_settle=self.t_settle or t_auto)
-
-    def commands_build(self) -> list[str]:
-        """Create the box, insert the spheres and settle them under normal gravity."""
-        b = self.build_geometry()
-        return [
-            *self.commands_box(0.0, b["z_ins"] + 2.0, ylo=self.ylo, n_types=2),
-            *self.commands_insert(b["n"], 0.6, b["z_ins"], ylo=self.ylo),
-            *self.commands_settings(),
-            *self.commands_settle(),
-        ]
-
-    def settle_steps(self) -> int:
-        return self.steps(self.build_geometry()["t_settle"])
+    def pile_height(self) -> float:
+        return self.depth_estimate
 
     def commands_after_settle(self, z, radius) -> list[str]:
         """Freeze every particle with centre below ``base_height``."""

@@ -61,6 +61,7 @@ class PlanarShear(Scene):
     """
 
     family = "planar"
+    n_types = 3
     #: Steady-state tolerances ``(rtol, atol)`` of the ``mon_*`` monitors.
     monitor_tolerances = {"ke": (0.10, 0.0), "wall_z": (0.0, 0.1)}
 
@@ -128,28 +129,10 @@ class PlanarShear(Scene):
     # ---- phases (see granflow.dem.runner for the order) ---------------------------------
     def settle_gravity(self) -> float:
         """Settling gravity that gives the pile's bottom a pressure of ``p_max_estimate``."""
-        return self.p_max_estimate() / (self.phi_guess * (self.H + 2.0 * self.wall_thickness))
+        return self.p_max_estimate() / (self.phi_guess * self.pile_height())
 
-    def build_geometry(self) -> dict:
-        """Particle count, insertion height and shortest settling time."""
-        n = self.n_particles()
-        z_ins = self.insertion_height(n, 0.6)
-        g, height = self.settle_gravity(), self.H + 2.0 * self.wall_thickness
-        t_auto = 2.0 * math.sqrt(2.0 * z_ins / g) + 5.0 * math.sqrt(height / g)
-        return dict(n=n, z_ins=z_ins, t_settle=self.t_settle or t_auto)
-
-    def commands_build(self) -> list[str]:
-        """Create the box, insert the spheres and let them settle onto a floor."""
-        b = self.build_geometry()
-        return [
-            *self.commands_box(0.0, b["z_ins"] + 2.0, n_types=3),
-            *self.commands_insert(b["n"], 0.6, b["z_ins"]),
-            *self.commands_settings(),
-            *self.commands_settle(),
-        ]
-
-    def settle_steps(self) -> int:
-        return self.steps(self.build_geometry()["t_settle"])
+    def pile_height(self) -> float:
+        return self.H + 2.0 * self.wall_thickness
 
     def commands_after_settle(self, z, radius) -> list[str]:
         """Freeze the settled pile's bottom and top layers into the two walls.
