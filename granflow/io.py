@@ -66,6 +66,8 @@ def default_encoding(ds: xr.Dataset, float32: bool = False, zlib: bool = True,
     enc = {}
     for name, var in ds.variables.items():
         e = {}
+        if var.dtype.kind in "OU":
+            e["dtype"] = "S1"  # char arrays: CF checkers reject netCDF-4 variable-length strings
         if name in ds.coords or name in ds.dims:
             e["_FillValue"] = None
         elif np.issubdtype(var.dtype, np.floating):

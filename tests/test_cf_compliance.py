@@ -47,7 +47,9 @@ def test_trajectory_and_fields_files_pass_the_cf_checker(tmp_path):
 
 
 def test_a_sample_of_the_committed_catalog_passes_the_cf_checker():
-    files = sorted(CATALOG.glob("*/*.nc"))[:3]
+    """One file of every kind (fields, snapshot, calibration, solver)."""
+    files = [sorted(kind.glob("*.nc"))[0] for kind in sorted(CATALOG.iterdir())
+             if kind.is_dir() and any(kind.glob("*.nc"))]
     if not files:
         pytest.skip("the catalog holds no netCDF files yet")
     for path in files:
