@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import sys
 
+import common
 import matplotlib.pyplot as plt
 import numpy as np
 import paths
@@ -22,10 +23,9 @@ PHI_MIN = 0.2
 DECADES = 5.0
 
 
-def main(argv=None) -> int:
-    args = paths.parse_args(__doc__, argv)
-    paths.setup()
-    ds, missing = paths.chute(args.catalog)
+def draw(root):
+    """The figure from the catalog at ``root``."""
+    ds, missing = paths.chute(root)
     fig, axes = plt.subplots(1, 2, figsize=(6.8, 2.9), width_ratios=(1.6, 1))
     axes[0].set(xlabel=paths.LABEL_Y, ylabel=paths.LABEL_Z)
     axes[1].set(yscale="log", xlabel=paths.LABEL_Z, ylabel=r"$v_x/\sqrt{Gd}$ at $y = 0$ (1)")
@@ -34,8 +34,7 @@ def main(argv=None) -> int:
     if ds is None:
         for ax in axes:
             paths.note(ax, "no chute DEM fields in the catalog")
-        paths.save(fig, args.out, NAME)
-        return 0
+        return fig
     angles = [round(float(a), 2) for a in ds["angle"].values]
     angle = 0.60 if 0.60 in angles else max(angles)
     d = ds.sel(angle=angle, method="nearest").load().transpose("y", "z")
@@ -66,10 +65,12 @@ def main(argv=None) -> int:
                          color="k", mfc="none", elinewidth=0.5, capsize=0)
     else:
         axes[1].plot(zc, vc, "s", ms=2.5, color="k", mfc="none")
-    label = "" if not missing else "angles not in the catalog: " + ", ".join(f"{a:.2f}" for a in missing)
-    paths.missing_note(fig, label)
-    paths.save(fig, args.out, NAME)
-    return 0
+    common.list_note(fig, "angles not in the catalog: ", [f"{a:.2f}" for a in missing])
+    return fig
+
+
+def main(argv=None) -> int:
+    return common.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ import json
 import math
 import sys
 
+import common
 import matplotlib.pyplot as plt
 import numpy as np
 import paths
@@ -32,7 +33,7 @@ def pick(snaps: dict, geometry: str):
     return None, None
 
 
-def draw(ax, ds, norm, cmap) -> None:
+def draw_snapshot(ax, ds, norm, cmap) -> None:
     s = paths.particle_slice(ds, "y")
     mobile = ds["kind"].values == 0
     vmax = float(np.nanmax(np.abs(ds["vx"].values[mobile]))) if mobile.any() else 1.0
@@ -77,10 +78,9 @@ def draw(ax, ds, norm, cmap) -> None:
                 fontsize=6)
 
 
-def main(argv=None) -> int:
-    args = paths.parse_args(__doc__, argv)
-    paths.setup()
-    snaps = paths.snapshots(args.catalog)
+def draw(root):
+    """The figure from the catalog at ``root``."""
+    snaps = paths.snapshots(root)
     fig, axes = plt.subplots(1, 5, figsize=(7.4, 3.0))
     chosen = {g: pick(snaps, g) for g in paths.GEOMETRIES}
     norm = plt.Normalize(-1.0, 1.0)
@@ -95,13 +95,15 @@ def main(argv=None) -> int:
             paths.note(ax, "no snapshot\nin the catalog")
             ax.set_axis_off()
             continue
-        draw(ax, ds, norm, cmap)
+        draw_snapshot(ax, ds, norm, cmap)
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, ax=axes, shrink=0.7, label=r"particle $v_x / \max|v_x|$ of the run (1)")
-    paths.missing_note(fig, ("no snapshot for: " + ", ".join(missing)) if missing else
-                       "slice y = L_y/2; grey: walls")
-    paths.save(fig, args.out, NAME)
-    return 0
+    common.list_note(fig, "no snapshot for: ", missing, "slice y = L_y/2; grey: walls")
+    return fig
+
+
+def main(argv=None) -> int:
+    return common.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import sys
 
+import common
 import matplotlib.pyplot as plt
 import paths
 
@@ -18,33 +19,23 @@ from granflow.rheology.parameters import PAPER
 NAME = "fig04_mu1"
 
 
-def main(argv=None) -> int:
-    args = paths.parse_args(__doc__, argv)
-    paths.setup()
-    cal, origin = paths.calibration(args.catalog, NAME)
-    pts = paths.planar_points(args.catalog, cal)
+def draw(root):
+    """The figure from the catalog at ``root``."""
+    pts, cal, origin = common.calibrated_points(root, NAME)
     fig, axes = plt.subplots(1, 2, figsize=(6.4, 2.6))
     p1 = float(cal["p1"]) if cal is not None else PAPER.p1
     labels = (r"$\mu_1 = |\sigma_{xz}|/P$ (1)", rf"$\mu_1 \Theta^{{{paths.exponent_text(p1)}}}$ (1)")
     for ax, var, label, tag in zip(axes, ("mu1", "mu1_scaled"), labels, "AB"):
-        ax.set(xscale="log", xlabel=paths.LABEL_I, ylabel=label)
-        ax.set_title(f"({tag})", loc="left")
-        if pts is None:
-            paths.note(ax, "no planar DEM fields in the catalog")
-            continue
-        paths.scatter_by_geometry(ax, pts, "I", var)
+        common.scatter_panel(ax, pts, var, f"({tag})", label)
     if pts is not None:
-        I = paths.i_grid(pts)
-        axes[1].plot(I, PAPER.f1(I), "k--", label=r"$f_1$, Kim & Kamrin 2023")
-        ours = paths.curve(cal, "f1")
-        if ours is not None:
-            axes[1].plot(I, ours(I), color="k", lw=1.0, label=paths.fit_label(cal, r"$f_1$"))
-        axes[0].legend(loc="upper left", markerscale=2)
-        paths.legend_lines(axes[1], loc="upper left")
-    note = paths.planar_figure_missing(pts)
-    paths.missing_note(fig, "; ".join(t for t in (note, f"calibration: {origin}") if t))
-    paths.save(fig, args.out, NAME)
-    return 0
+        common.plot_master_curve(axes[1], pts, cal, "f1")
+        common.legends(axes[0], axes[1], "upper left", "upper left")
+    common.calibration_note(fig, pts, origin)
+    return fig
+
+
+def main(argv=None) -> int:
+    return common.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

@@ -9,9 +9,9 @@ intercepts ``p2_panel_intercept`` (log f2(I*)).  Command:
 
 from __future__ import annotations
 
-import json
 import sys
 
+import common
 import matplotlib.pyplot as plt
 import numpy as np
 import paths
@@ -30,9 +30,7 @@ def panel_plot(ax, pts, cal) -> None:
            ylabel=r"$\mu_2$ (1)")
     fitted = cal is not None and "p2_panel" in cal
     I_star = cal["I_star"].values if fitted else np.asarray(PANEL_I_STAR)
-    width = 0.1
-    if cal is not None and cal.attrs.get("settings"):
-        width = float(json.loads(cal.attrs["settings"]).get("panel_half_width", width))
+    width = float(common.calibration_settings(cal).get("panel_half_width", 0.1))
     panel = panel_index(pts["I"], I_star, width).values
     mu2, theta = pts["mu2"].values, pts["Theta"].values
     colours = paths.geometry_colours()
@@ -63,37 +61,27 @@ def panel_plot(ax, pts, cal) -> None:
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=6)
 
 
-def main(argv=None) -> int:
-    args = paths.parse_args(__doc__, argv)
-    paths.setup()
-    cal, origin = paths.calibration(args.catalog, NAME)
-    pts = paths.planar_points(args.catalog, cal)
+def draw(root):
+    """The figure from the catalog at ``root``."""
+    pts, cal, origin = common.calibrated_points(root, NAME)
     p2 = float(cal["p2"]) if cal is not None else PAPER.p2
     fig, axes = plt.subplots(1, 3, figsize=(8.4, 2.5))
     labels = (r"$\mu_2$ (1)", rf"$\mu_2 \Theta^{{{paths.exponent_text(p2)}}}$ (1)")
     for ax, var, label, tag in zip(axes[:2], ("mu2", "mu2_scaled"), labels, "AB"):
-        ax.set(xscale="log", xlabel=paths.LABEL_I, ylabel=label)
-        ax.set_title(f"({tag})", loc="left")
-        if pts is None:
-            paths.note(ax, "no planar DEM fields in the catalog")
-            continue
-        paths.scatter_by_geometry(ax, pts, "I", var)
+        common.scatter_panel(ax, pts, var, f"({tag})", label)
     axes[2].set_title("(C)", loc="left")
     if pts is not None:
-        I = paths.i_grid(pts)
-        axes[1].plot(I, PAPER.f2(I), "k--", label=r"$f_2$, Kim & Kamrin 2023")
-        ours = paths.curve(cal, "f2")
-        if ours is not None:
-            axes[1].plot(I, ours(I), color="k", lw=1.0, label=paths.fit_label(cal, r"$f_2$"))
-        axes[0].legend(loc="upper left", markerscale=2)
-        paths.legend_lines(axes[1], loc="upper left")
+        common.plot_master_curve(axes[1], pts, cal, "f2")
+        common.legends(axes[0], axes[1], "upper left", "upper left")
         panel_plot(axes[2], pts, cal)
     else:
         paths.note(axes[2], "no planar DEM fields in the catalog")
-    note = paths.planar_figure_missing(pts)
-    paths.missing_note(fig, "; ".join(t for t in (note, f"calibration: {origin}") if t))
-    paths.save(fig, args.out, NAME)
-    return 0
+    common.calibration_note(fig, pts, origin)
+    return fig
+
+
+def main(argv=None) -> int:
+    return common.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

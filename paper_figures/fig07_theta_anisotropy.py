@@ -8,9 +8,9 @@ Theta_xx <= Theta_yy have no real power and are left out of (B).  Command:
 
 from __future__ import annotations
 
-import json
 import sys
 
+import common
 import matplotlib.pyplot as plt
 import numpy as np
 import paths
@@ -18,23 +18,16 @@ import paths
 NAME = "fig07_theta_anisotropy"
 
 
-def main(argv=None) -> int:
-    args = paths.parse_args(__doc__, argv)
-    paths.setup()
-    cal, origin = paths.calibration(args.catalog, NAME)
-    pts = paths.planar_points(args.catalog, cal)
-    settings = json.loads(cal.attrs.get("settings", "{}")) if cal is not None else {}
+def draw(root):
+    """The figure from the catalog at ``root``."""
+    pts, cal, origin = common.calibrated_points(root, NAME)
+    settings = common.calibration_settings(cal)
     w, q = settings.get("eq20_weight", 0.4), settings.get("theta_power", 1.0 / 6.0)
     fig, axes = plt.subplots(1, 2, figsize=(6.4, 2.6))
     labels = (r"$\Theta_{xx} - \Theta_{yy}$ (1)",
               rf"$-\mu_3 + {w:g}\,(\Theta_{{xx}} - \Theta_{{yy}})^{{{paths.exponent_text(q)}}}$ (1)")
     for ax, var, label, tag in zip(axes, ("Theta_xx_minus_yy", "f3A_data"), labels, "AB"):
-        ax.set(xscale="log", xlabel=paths.LABEL_I, ylabel=label)
-        ax.set_title(f"({tag})", loc="left")
-        if pts is None:
-            paths.note(ax, "no planar DEM fields in the catalog")
-            continue
-        paths.scatter_by_geometry(ax, pts, "I", var)
+        common.scatter_panel(ax, pts, var, f"({tag})", label)
     axes[0].set_yscale("log")
     if pts is not None:
         ours = paths.curve(cal, "f3A")
@@ -43,16 +36,14 @@ def main(argv=None) -> int:
             c = np.asarray(cal["f3A_coefficient"])
             axes[1].plot(I, ours(I), color="k", lw=1.0,
                          label=rf"granflow fit ${c[0]:.3g} {c[1]:+.3g}\,I$")
-        axes[0].legend(loc="lower right", markerscale=2)
-        paths.legend_lines(axes[1], loc="upper left")
-        dropped = int((~np.isfinite(pts["f3A_data"].values)).sum())
-        if dropped:
-            axes[1].text(0.98, 0.02, rf"{dropped} points with $\Theta_{{xx}} \leq \Theta_{{yy}}$ left out",
-                         transform=axes[1].transAxes, ha="right", va="bottom", fontsize=6)
-    note = paths.planar_figure_missing(pts)
-    paths.missing_note(fig, "; ".join(t for t in (note, f"calibration: {origin}") if t))
-    paths.save(fig, args.out, NAME)
-    return 0
+        common.legends(axes[0], axes[1], "lower right", "upper left")
+        common.note_dropped(axes[1], pts, "f3A_data")
+    common.calibration_note(fig, pts, origin)
+    return fig
+
+
+def main(argv=None) -> int:
+    return common.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

@@ -8,22 +8,19 @@ the paper's values by default).  Command:
 
 from __future__ import annotations
 
-import json
 import sys
 
+import common
 import matplotlib.pyplot as plt
-import numpy as np
 import paths
 
 NAME = "fig09_n1_n2_combinations"
 
 
-def main(argv=None) -> int:
-    args = paths.parse_args(__doc__, argv)
-    paths.setup()
-    cal, _origin = paths.calibration(args.catalog, NAME)
-    pts = paths.planar_points(args.catalog, cal)
-    settings = json.loads(cal.attrs.get("settings", "{}")) if cal is not None else {}
+def draw(root):
+    """The figure from the catalog at ``root``."""
+    pts, cal, _origin = common.calibrated_points(root, NAME)
+    settings = common.calibration_settings(cal)
     w, q = settings.get("fig9e_weight", 1.6), settings.get("theta_power", 1.0 / 6.0)
     fig = plt.figure(figsize=(6.0, 6.6))
     grid = fig.add_gridspec(3, 2)
@@ -34,23 +31,16 @@ def main(argv=None) -> int:
                    rf"$(N_1 - N_2)/P - {w:g}\,(\Theta_{{xx}} - \Theta_{{yy}})^{{{paths.exponent_text(q)}}}$ (1)",
                    "I"))
     for k, (ax, (var, label, x)) in enumerate(zip(axes, panels)):
-        ax.set(xscale="log" if x == "I" else "linear", ylabel=label,
-               xlabel=paths.LABEL_I if x == "I" else paths.LABEL_RATIO)
-        ax.set_title(f"({'ABCDE'[k]})", loc="left")
-        if pts is None:
-            paths.note(ax, "no planar DEM fields in the catalog")
-            continue
-        paths.scatter_by_geometry(ax, pts, x, var)
+        common.scatter_panel(ax, pts, var, f"({'ABCDE'[k]})", label, x=x)
     if pts is not None:
         axes[0].legend(loc="lower left", markerscale=2)
-        dropped = int((~np.isfinite(pts["N1_minus_N2_corrected"].values)).sum())
-        if dropped:
-            axes[4].text(0.98, 0.02, rf"{dropped} points with $\Theta_{{xx}} \leq \Theta_{{yy}}$ left out",
-                         transform=axes[4].transAxes, ha="right", va="bottom", fontsize=6)
-    note = paths.planar_figure_missing(pts)
-    paths.missing_note(fig, note)
-    paths.save(fig, args.out, NAME)
-    return 0
+        common.note_dropped(axes[4], pts, "N1_minus_N2_corrected")
+    paths.missing_note(fig, paths.planar_figure_missing(pts))
+    return fig
+
+
+def main(argv=None) -> int:
+    return common.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import sys
 
+import common
 import matplotlib.pyplot as plt
 import numpy as np
 import paths
@@ -34,11 +35,10 @@ def surface(ds, width: float = 1.0):
     return 0.5 * (edges[1:] + edges[:-1]), h
 
 
-def main(argv=None) -> int:
-    args = paths.parse_args(__doc__, argv)
-    paths.setup()
+def draw(root):
+    """The figure from the catalog at ``root``."""
     snaps = {}
-    for (entry, ds) in paths.snapshots(args.catalog).values():
+    for (entry, ds) in paths.snapshots(root).values():
         if (entry.geometry or ds.attrs.get("scene")) == "inclined_chute":
             a = round(float(paths.scene_params(ds).get("tan_theta", entry.params.get("tan_theta", np.nan))), 2)
             snaps.setdefault(a, ds)
@@ -74,9 +74,12 @@ def main(argv=None) -> int:
         ax.set_xlim(lo, hi)
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes, shrink=0.6,
                  label=r"particle $|v_x|/\sqrt{Gd}$")
-    paths.missing_note(fig, ("no snapshot for tan theta = " + ", ".join(missing)) if missing else "")
-    paths.save(fig, args.out, NAME)
-    return 0
+    common.list_note(fig, "no snapshot for tan theta = ", missing)
+    return fig
+
+
+def main(argv=None) -> int:
+    return common.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import sys
 
+import common
 import matplotlib.pyplot as plt
 import numpy as np
 import paths
@@ -25,12 +26,9 @@ def transverse_panels(fig, axes, sols: dict, dem, keys, tags="ABCDEFGHIJ") -> li
     missing = []
     for col, key_list in enumerate(keys):
         angle = key_list[0][1]
-        d_full = paths.dem_angle(dem, angle)
         present = [sols.get(k) for k in key_list]
         ref = next((s for s in present if s is not None), None)
-        d = None
-        if d_full is not None:
-            d = paths.dem_on_solver_domain(d_full, ref) if ref is not None else d_full.sel(y=slice(0, None))
+        d = common.dem_for_solver(dem, angle, ref)
         # one arrow scale per column, set by the DEM (the reference) where present: its 95th
         # percentile speed is drawn 1 d long, so an outlier does not shrink every other arrow
         base = d if d is not None else ref
@@ -76,20 +74,17 @@ def transverse_panels(fig, axes, sols: dict, dem, keys, tags="ABCDEFGHIJ") -> li
     return missing
 
 
-def main(argv=None) -> int:
-    args = paths.parse_args(__doc__, argv)
-    got = paths.solver_inputs(args.catalog, NAME)
-    if got is None:
-        return paths.skip(NAME, "the catalog has no solver entry yet")
-    sols, dem = got
-    paths.setup()
+def draw(sols: dict, dem):
+    """The figure from the solver entries ``sols`` and the DEM chute fields ``dem``."""
     angles = paths.PAPER_ANGLES
     fig, axes = plt.subplots(2, len(angles), figsize=(7.4, 4.6), squeeze=False)
     missing = transverse_panels(fig, axes, sols, dem, [[("second_order", a)] for a in angles])
-    paths.missing_note(fig, ("not in the catalog: " + ", ".join(missing)) if missing else
-                       "black: DEM; red: second-order solver")
-    paths.save(fig, args.out, NAME)
-    return 0
+    common.list_note(fig, "not in the catalog: ", missing, "black: DEM; red: second-order solver")
+    return fig
+
+
+def main(argv=None) -> int:
+    return common.run_solver_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import sys
 
+import common
 import matplotlib.pyplot as plt
 import numpy as np
 import paths
@@ -46,13 +47,8 @@ def contour_pair(ax, d, s, var: str) -> None:
                 ax.clabel(cs, fontsize=5, fmt="%.1f")
 
 
-def main(argv=None) -> int:
-    args = paths.parse_args(__doc__, argv)
-    got = paths.solver_inputs(args.catalog, NAME)
-    if got is None:
-        return paths.skip(NAME, "the catalog has no solver entry yet")
-    sols, dem = got
-    paths.setup()
+def draw(sols: dict, dem):
+    """The figure from the solver entries ``sols`` and the DEM chute fields ``dem``."""
     angles = paths.PAPER_ANGLES
     colours = paths.angle_colours(angles)
     fig = plt.figure(figsize=(7.4, 7.4))
@@ -62,10 +58,7 @@ def main(argv=None) -> int:
     prof_i = fig.add_subplot(grid[2, 2:4])
     for col, a in enumerate(angles):
         s = sols.get(("second_order", a))
-        d_full = paths.dem_angle(dem, a)
-        d = None
-        if d_full is not None:
-            d = paths.dem_on_solver_domain(d_full, s) if s is not None else d_full.sel(y=slice(0, None))
+        d = common.dem_for_solver(dem, a, s)
         if s is None:
             missing.append(f"solver at {a:.2f}")
         if d is None:
@@ -100,10 +93,13 @@ def main(argv=None) -> int:
     prof_v.set_title("(I) squares: DEM; lines: solver", loc="left", fontsize=6)
     prof_i.set_title("(J)", loc="left", fontsize=6)
     prof_v.legend(loc="lower right")
-    paths.missing_note(fig, ("not in the catalog: " + ", ".join(missing)) if missing else
-                       "black dashed: DEM; red: second-order solver")
-    paths.save(fig, args.out, NAME)
-    return 0
+    common.list_note(fig, "not in the catalog: ", missing,
+                     "black dashed: DEM; red: second-order solver")
+    return fig
+
+
+def main(argv=None) -> int:
+    return common.run_solver_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

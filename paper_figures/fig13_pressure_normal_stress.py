@@ -14,10 +14,9 @@ from __future__ import annotations
 
 import sys
 
-import matplotlib.pyplot as plt
+import common
 import numpy as np
 import paths
-from matplotlib.colors import TwoSlopeNorm
 
 NAME = "fig13_pressure_normal_stress"
 ANGLE = 0.60
@@ -43,24 +42,12 @@ def magnitude(ds, name):
     return ds[name] if name == "P" else np.abs(ds[name])
 
 
-def main(argv=None) -> int:
-    args = paths.parse_args(__doc__, argv)
-    got = paths.solver_inputs(args.catalog, NAME)
-    if got is None:
-        return paths.skip(NAME, "the catalog has no solver entry yet")
-    sols, dem = got
-    paths.setup()
-    s = sols.get(("second_order", ANGLE))
-    d_full = paths.dem_angle(dem, ANGLE)
-    fig, axes = plt.subplots(len(FIELDS), 2, figsize=(4.6, 8.0), squeeze=False)
-    if s is None or d_full is None:
-        what = [w for w, x in (("DEM fields", d_full), ("solver entry", s)) if x is None]
-        for ax in axes.flat:
-            ax.set_axis_off()
-        paths.note(axes[0, 0], f"no {' or '.join(what)} at " + paths.angle_text(ANGLE))
-        paths.save(fig, args.out, NAME)
-        return 0
-    d = paths.dem_on_solver_domain(d_full, s)
+def draw(sols: dict, dem):
+    """The figure from the solver entries ``sols`` and the DEM chute fields ``dem``."""
+    fig, axes, pair = common.pair_figure(sols, dem, ANGLE, len(FIELDS), (4.6, 8.0))
+    if pair is None:
+        return fig
+    d, s = pair
     rho_bar, H = lithostatic(d, ANGLE)
     gz = np.cos(np.arctan(ANGLE))
     for row, (name, text) in enumerate(FIELDS):
@@ -71,26 +58,16 @@ def main(argv=None) -> int:
                 continue
             ref = rho_bar * gz * (H - ds["z"])
             parts.append((magnitude(ds, name) - ref).transpose("y", "z"))
-        finite = [paths.robust_limit(p.values) for p in parts if p is not None]
-        vmax = max([v for v in finite if np.isfinite(v)] or [1.0]) or 1.0
-        norm = TwoSlopeNorm(0.0, -vmax, vmax)
-        m = None
-        for col, (p, who) in enumerate(zip(parts, ("DEM", "second-order solver"))):
-            ax = axes[row, col]
-            ax.set_title(f"({'ABCD'[row]}) {text}" + r"$ - \bar\rho G_z (H - z)$" + f", {who}",
-                         loc="left", fontsize=6)
-            ax.set(xlabel=paths.LABEL_Y, ylabel=paths.LABEL_Z)
-            if p is None:
-                paths.note(ax, f"{name} not in the {who} data")
-                continue
-            m = paths.mesh(ax, p, norm=norm)
-            ax.set_aspect("equal")
-        if m is not None:
-            fig.colorbar(m, ax=axes[row, :], shrink=0.8, extend="both", label=r"stress ($\rho_s G d$)")
+        common.dem_solver_row(fig, axes[row, :], name, parts,
+                              f"({'ABCD'[row]}) {text}" + r"$ - \bar\rho G_z (H - z)$",
+                              r"stress ($\rho_s G d$)")
     paths.missing_note(fig, paths.angle_text(ANGLE) + rf"; reference fitted to DEM $|\sigma_{{yy}}|$: "
                        rf"$\bar\rho = {rho_bar:.3f}\rho_s$, $H = {H:.2f}d$")
-    paths.save(fig, args.out, NAME)
-    return 0
+    return fig
+
+
+def main(argv=None) -> int:
+    return common.run_solver_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

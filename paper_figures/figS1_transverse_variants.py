@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import sys
 
+import common
 import matplotlib.pyplot as plt
 import paths
 from fig11_transverse_velocity import transverse_panels
@@ -21,21 +22,18 @@ NAME = "figS1_transverse_variants"
 ANGLE = 0.60
 
 
-def main(argv=None) -> int:
-    args = paths.parse_args(__doc__, argv)
-    got = paths.solver_inputs(args.catalog, NAME)
-    if got is None:
-        return paths.skip(NAME, "the catalog has no solver entry yet")
-    sols, dem = got
-    paths.setup()
+def draw(sols: dict, dem):
+    """The figure from the solver entries ``sols`` and the DEM chute fields ``dem``."""
     n = len(paths.VARIANTS)
     fig, axes = plt.subplots(1, n + 1, figsize=(8.4, 2.6), squeeze=False)
     rows = [[axes[0][0]]] + [[axes[0][k + 1]] for k in range(n)]
     missing = transverse_panels(fig, rows, sols, dem, [[(v, ANGLE) for v in paths.VARIANTS]])
-    paths.missing_note(fig, ("not in the catalog: " + ", ".join(missing)) if missing else
-                       "black: DEM; red: solver variants")
-    paths.save(fig, args.out, NAME)
-    return 0
+    common.list_note(fig, "not in the catalog: ", missing, "black: DEM; red: solver variants")
+    return fig
+
+
+def main(argv=None) -> int:
+    return common.run_solver_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 """Shared pieces of the figure scripts: where the catalog and the outputs are, the style, the
-geometry colours, deterministic saving, and the catalog readers every figure uses.
+geometry colours, deterministic saving, and the catalog readers every figure uses (the
+figure-building blocks the scripts share are in :mod:`common`).
 
 Every figure reads the catalog only (``granflow.catalog``); nothing here invents data.  When a
 geometry, an angle or a whole kind of entry is missing, the readers return what exists and the
