@@ -180,51 +180,7 @@ def calibration(root: Path, name: str = ""):
     try:
         return calibrate(pooled), "computed from the catalog's planar fields"
     except (ValueError, np.linalg.LinAlgError) as exc:
-        reason = str(exc)
-    partial = master_curves_only(pooled)
-    if partial is None:
-        return None, f"calibration of the catalog's planar fields failed: {reason}"
-    if name:
-        log(name, f"full calibration failed ({reason}); master curves fitted alone")
-    return partial, (f"master curves alone (the full calibration failed: {reason}; "
-                     "exponents fixed at 1/6, coefficients of a narrow I range are not meaningful "
-                     "outside it)")
-
-
-def master_curves_only(pooled):
-    """f1, f2, f3 (without the chutes) and f3A fitted alone with the calibration's defaults (the
-    paper's exponents, p1 = p2 = 1/6), for a catalog whose planar runs are too few for the panel
-    regression; ``None`` if not even that is possible."""
-    from granflow.calibrate import CalibrationSettings, apply_cuts, fit_master_curve
-    from granflow.calibrate.master import log_bins
-    from granflow.calibrate.pipeline import derived_fields
-
-    s = CalibrationSettings()
-    try:
-        pts = derived_fields(apply_cuts(pooled), s)
-    except ValueError:
-        return None
-    rng = np.random.default_rng(s.seed)
-    edges = log_bins(pts["I"].values, s.bins_per_decade)
-    kept = pts.isel(point=np.flatnonzero(~pts["geometry"].isin(list(s.f3_excluded)).values))
-    fits = {"f1": (pts, "mu1_scaled", s.f1_exponents), "f2": (pts, "mu2_scaled", s.f2_exponents),
-            "f3": (kept, "mu3", s.f3_exponents), "f3A": (pts, "f3A_data", s.f3A_exponents)}
-    parts = [xr.Dataset({"p1": s.p1, "p2": s.p2})]
-    for k, (sub, var, exps) in fits.items():
-        if sub.sizes["point"] == 0:
-            continue
-        try:
-            parts.append(fit_master_curve(sub, sub[var], exps, edges, 0, rng, k))
-        except (ValueError, np.linalg.LinAlgError):
-            continue
-    if len(parts) == 1:
-        return None
-    cal = xr.merge(parts, compat="no_conflicts", join="outer")
-    cal.attrs["settings"] = json.dumps({"p1": s.p1, "p2": s.p2, "eq20_weight": s.eq20_weight,
-                                        "fig9e_weight": s.fig9e_weight,
-                                        "theta_power": s.theta_power})
-    cal.attrs["partial"] = "master curves only"
-    return cal
+        return None, f"calibration of the catalog's planar fields failed: {exc}"
 
 
 def curve(cal, k: str):

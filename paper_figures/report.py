@@ -69,13 +69,20 @@ def exponent_lines(cal) -> list[str]:
             v, se = float(cal[n]), float(cal[f"{n}_se"])
             b = float(cal[f"{n}_boot_se"]) if f"{n}_boot_se" in cal else np.nan
             lines.append(f"| p{k}, {method} | {fmt(v)} ± {fmt(se, '.2g')}; ± {fmt(b, '.2g')} | {ref} |")
-    if "p2_panel" in cal:
+    for k in (1, 2):
+        if f"p{k}_panel_count" in cal:
+            counts = ", ".join(f"I* = {s:g}: {int(c)}" for s, c in
+                               zip(cal["I_star"].values, cal[f"p{k}_panel_count"].values))
+            lines += ["", f"Points in the p{k} panels (a panel enters with 3 or more): {counts}."]
+    if "p2_panel" in cal and np.isfinite(float(cal["p2_panel"])):
         v, se = float(cal["p2_panel"]), float(cal["p2_panel_se"])
         b = float(cal["p2_panel_boot_se"]) if "p2_panel_boot_se" in cal else np.nan
-        err = np.hypot(np.nanmax([se, b]), PAPER_P2_PANEL[1])
+        err = np.hypot(max(se, b) if np.isfinite(b) else se, PAPER_P2_PANEL[1])
         lines += ["", (f"p2 (panel) differs from the paper's {PAPER_P2_PANEL[0]} by "
                   f"{fmt(v - PAPER_P2_PANEL[0], '+.3g')}, {fmt(abs(v - PAPER_P2_PANEL[0]) / err, '.2g')} "
                   "combined standard errors (ours: the larger of OLS and bootstrap).")]
+    elif "p2_panel" in cal:
+        lines += ["", "p2 (panel) is not determined: no I* panel holds 3 points yet."]
     return lines
 
 

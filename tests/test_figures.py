@@ -142,8 +142,9 @@ def test_solver_figures_read_real_solver_output(tmp_path):
     assert all(c != "n/a" for c in cells[1:6]), row  # every metric read from dem_metrics
 
 
-def test_too_few_runs_for_a_calibration_give_master_curves_alone(tmp_path):
-    """One planar run far from every I* panel: no panel regression, the master curves alone."""
+def test_one_run_far_from_the_panels_leaves_the_panel_exponent_undetermined(tmp_path):
+    """One planar run far from every I* panel: the calibration fits the master curves and
+    reports the panel exponent as undetermined, with the (empty) panel counts."""
     from figure_fixtures import planar_run
     from rheology_fixtures import synthetic_run
 
@@ -158,6 +159,7 @@ def test_too_few_runs_for_a_calibration_give_master_curves_alone(tmp_path):
     assert script("fig04_mu1").main(["--out", str(out), "--catalog", str(root)]) == 0
     assert script("report").main(["--out", str(out), "--catalog", str(root)]) == 0
     text = (out / "REPORT.md").read_text()
-    assert "master curves alone (the full calibration failed" in text
+    assert "p2 (panel) is not determined: no I* panel holds 3 points yet." in text
+    assert "Points in the p2 panels (a panel enters with 3 or more): I* = 0.0003: 0," in text
     row = next(line for line in text.splitlines() if line.startswith("| f1 |"))
     assert row.endswith("|") and "%" in row, row  # largest relative difference from the paper
