@@ -23,6 +23,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from granflow._lammps import lammps_module, load_libmpi
 from granflow.dem.steady import SteadyStateDetector
 from granflow.dem.trajectory import (
@@ -260,8 +262,6 @@ class Runner:
                 "the insertion region is too crowded")
         self._settle()
         static = static_particle_data(self.lmp)
-        import numpy as np
-
         z = np.ctypeslib.as_array(self.lmp.gather("x", 1, 3)).reshape(-1, 3)[:, 2]
         for line in self.scene.commands_after_settle(z, static["radius"]):
             self.cmd(line)
@@ -311,7 +311,7 @@ class Runner:
             det = SteadyStateDetector.from_dict(self.state.detector)
         else:
             det = SteadyStateDetector(sc.steady_window, dict(sc.monitor_tolerances))
-        steady = False
+        steady, diag = False, {}
         while self.sim_time < sc.t_steady_max:
             self.advance(sc.monitor_steps)
             det.add(self.sim_time, {n: self.lmp.extract_variable(f"mon_{n}") for n in det.tolerances})
@@ -322,7 +322,7 @@ class Runner:
             self.checkpoint()
         self.state.steady = {"reached": bool(steady), "time": self.sim_time,
                              "criterion": det.to_dict() | {"times": None, "values": None},
-                             "diagnostics": diag if self.state.detector else {}}
+                             "diagnostics": diag}
         if not steady and sc.require_steady:
             report = self.work / "not_steady.json"
             if self.rank == 0:
