@@ -119,6 +119,7 @@ def add(path, kind: str = "dem_fields", name: str | None = None, replace: bool =
     rel = Path(kind) / f"{name}-{digest[:10]}.nc"
     dest = root / rel
     dest.parent.mkdir(parents=True, exist_ok=True)
+    existed = dest.exists()  # the same file already registered under this name
     fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", dir=dest.parent)
     os.close(fd)
     try:
@@ -130,10 +131,10 @@ def add(path, kind: str = "dem_fields", name: str | None = None, replace: bool =
         old = entries.get(name)
         entries[name] = entry
         save_index(entries, root)
-    except BaseException:
+    except BaseException:  # nothing was indexed: take back what was copied
         if os.path.exists(tmp):
             os.unlink(tmp)
-        if dest.exists() and (name not in load_index(root) or load_index(root)[name].file != str(rel)):
+        if dest.exists() and not existed:
             dest.unlink()
         raise
     if old is not None and old.file != entry.file and (root / old.file).exists():

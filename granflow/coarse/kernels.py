@@ -52,6 +52,12 @@ def _accumulate(row, w, d, vals):
         row[2 + c] += w * vals[c]
 
 
+@numba.njit(cache=True, inline="always")
+def _plane_span(zi, r, z0, dz, nz):
+    """First and last grid index k with ``|z0 + k dz - zi| <= r`` (``k1 < k0``: none)."""
+    return max(math.ceil((zi - r - z0) / dz), 0), min(math.floor((zi + r - z0) / dz), nz - 1)
+
+
 @numba.njit(cache=True, nogil=True)
 def _planes(z, radius, columns, pairs, z0, dz, nz, out):
     nf, n = z.shape
@@ -65,8 +71,7 @@ def _planes(z, radius, columns, pairs, z0, dz, nz, out):
             if r <= 0.0:
                 continue
             zi = z[f, i]
-            k0 = max(math.ceil((zi - r - z0) / dz), 0)
-            k1 = min(math.floor((zi + r - z0) / dz), nz - 1)
+            k0, k1 = _plane_span(zi, r, z0, dz, nz)
             if k1 < k0:
                 continue
             _load(vals, columns, pairs, f, i)
@@ -94,8 +99,7 @@ def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, out):
             if r <= 0.0:
                 continue
             zi = z[f, i]
-            k0 = max(math.ceil((zi - r - z0) / dz), 0)
-            k1 = min(math.floor((zi + r - z0) / dz), nz - 1)
+            k0, k1 = _plane_span(zi, r, z0, dz, nz)
             if k1 < k0:
                 continue
             yi = y[f, i]
@@ -107,8 +111,7 @@ def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, out):
             _load(vals, columns, pairs, f, i)
             for m in range(m0, m1 + 1):
                 yc = yi + m * period
-                j0 = max(math.ceil((yc - r - y0) / dy), 0)
-                j1 = min(math.floor((yc + r - y0) / dy), ny - 1)
+                j0, j1 = _plane_span(yc, r, y0, dy, ny)
                 for j in range(j0, j1 + 1):
                     sy = yc - (y0 + j * dy)
                     for k in range(k0, k1 + 1):

@@ -28,7 +28,8 @@ def bottom_pressure(ds, slab: float = 2.0) -> float | None:
 def stiffness_number_reached(ds, scene) -> float:
     """``k_n / (P_max d)`` with ``P_max`` the largest of the bottom-slab pressure and the
     measured top-wall pressure (the scene's estimate when neither was extracted)."""
-    candidates = [p for p in (bottom_pressure(ds),) if p is not None]
+    bottom = bottom_pressure(ds)
+    candidates = [] if bottom is None else [bottom]
     if "wall_pressure" in ds:
         candidates.append(float(ds["wall_pressure"].mean()))
     p_max = max(candidates) if candidates else scene.p_max_estimate()

@@ -121,9 +121,9 @@ class Runner:
             if not self.state_path.exists():
                 raise RunError(f"--resume: no checkpoint at {self.state_path}")
             self.state = RunState.load(self.state_path)
-            if self.state.scene != scene_spec(self.scene):
-                diff = sorted(k for k in self.state.scene
-                              if self.state.scene.get(k) != scene_spec(self.scene).get(k))
+            spec = scene_spec(self.scene)
+            if self.state.scene != spec:
+                diff = sorted(k for k in self.state.scene if self.state.scene.get(k) != spec.get(k))
                 raise RunError(f"--resume: scene parameters differ from the checkpoint's: {diff}")
         else:
             if self.state_path.exists():
