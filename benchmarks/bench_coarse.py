@@ -3,8 +3,9 @@
 1. The fused numba deposit kernel against a per-field ``np.bincount`` loop
    (:mod:`granflow.coarse.reference`) on 1e5 particles, the paper's 97 x 97 chute grid, all fields.
 2. End-to-end :func:`granflow.coarse.coarse_grain_file` of a stored synthetic trajectory (written
-   by the DEM stage's own writer: float32, zlib, chunked by frame) against merely reading the same
-   variables of the same frames.
+   by the DEM stage's own writer: float32, zlib, chunked by frame), and of the campaign's real
+   trajectories where ``runs/`` holds them, against merely reading the same variables of the
+   same frames.
 3. Cost versus particles and frames (fitted exponents) and peak traced memory versus frames.
 
 Run: ``python -m benchmarks coarse`` (about 2 cpu-minutes).
@@ -23,7 +24,8 @@ import numpy as np
 import xarray as xr
 
 from granflow.coarse import LineGrid, coarse_grain_file, kernels, reference
-from granflow.coarse.fields import FieldPlan
+from granflow.coarse.api import default_grid, required_variables
+from granflow.coarse.fields import GROUPS, FieldPlan
 from granflow.dem.trajectory import write_trajectory
 from granflow.io import default_encoding, write_netcdf
 
@@ -118,11 +120,21 @@ def _synthetic_chute_file(path: Path, rng, n, n_frames, frame_chunk=None) -> Pat
     return write_netcdf(ds, path, default_encoding(ds, zlib=True, chunks=chunks))
 
 
-def _read(path):
-    names = ["y", "z", "radius", "kind", "sim_time", "vx", "vy", "vz"] + \
+def _read(path, names=None):
+    """Load the variables the line grid's fields need (or ``names``)."""
+    names = names or ["y", "z", "radius", "kind", "sim_time", "vx", "vy", "vz"] + \
         [f"stress_{c}" for c in STRESS]
     with xr.open_dataset(path) as ds:
         ds[names].load()
+
+
+#: Real quick-scale DEM trajectories (gitignored; present on a machine that ran the campaign).
+REAL_TRAJECTORIES = (("inclined_chute_t0.60", True), ("simple_shear_V1.0", False))
+
+
+def _row(name, n, n_frames, n_blocks, path, t_read, t_cg):
+    return (f"| {name} | {n:,} | {n_frames} | {n_blocks} | {path.stat().st_size / 2**20:.0f} | "
+            f"{t_read:.2f} | {t_cg:.2f} | {t_cg / t_read:.1f} |")
 
 
 def bench_end_to_end(rng, tmp: Path) -> str:
@@ -138,19 +150,35 @@ def bench_end_to_end(rng, tmp: Path) -> str:
         t_read[n_frames, n_blocks], t_cg[n_frames, n_blocks] = _median_times(
             lambda path=path: _read(path),
             lambda path=path, out=out, nb=n_blocks: coarse_grain_file(path, out, n_blocks=nb))
-        ratio = t_cg[n_frames, n_blocks] / t_read[n_frames, n_blocks]
-        rows.append(f"| {n:,} | {n_frames} | {n_blocks} | {path.stat().st_size / 2**20:.0f} | "
-                    f"{t_read[n_frames, n_blocks]:.2f} | {t_cg[n_frames, n_blocks]:.2f} | "
-                    f"{ratio:.1f} |")
+        rows.append(_row("synthetic chute", n, n_frames, n_blocks, path,
+                         t_read[n_frames, n_blocks], t_cg[n_frames, n_blocks]))
     marginal = (t_cg[64, 4] - t_cg[16, 4]) / (t_read[64, 4] - t_read[16, 4])
+    runs = Path(__file__).resolve().parent.parent / "runs"
+    for label, mirror in REAL_TRAJECTORIES:
+        path, out = runs / f"{label}.traj.nc", tmp / "fields.nc"
+        if not path.exists():
+            rows.append(f"| {label} (DEM) | not on this machine | | | | | | |")
+            continue
+        with xr.open_dataset(path) as ds:
+            shape = ds.sizes["particle"], ds.sizes["frame"]
+            names = list(required_variables(FieldPlan.from_request(GROUPS), default_grid(ds)))
+        coarse_grain_file(path, out, mirror=mirror)
+        times = _median_times(lambda path=path, names=names: _read(path, names),
+                              lambda path=path, out=out, m=mirror: coarse_grain_file(path, out,
+                                                                                   mirror=m))
+        rows.append(_row(f"{label} (DEM{', mirrored' if mirror else ''})", *shape, 32, path,
+                         *times))
     return (
         "### End-to-end coarse-graining vs reading the frames\n\n"
-        "Synthetic chute trajectory in the DEM writer's format (float32, zlib, chunked by frame, "
-        "page cache warm), all fields on the 97 x 97 grid, time average with standard errors and "
-        "masks, written to netCDF; against loading the same 16 variables.\n\n"
-        "| particles | frames | averaging blocks | file (MiB) | read (s) | coarse-grain (s) | "
-        "ratio |\n|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n"
-        f"Marginal cost per frame (16 -> 64 frames, 4 blocks), coarse-grain over read: "
+        "All fields (on the 97 x 97 line grid for chutes, planes every 0.25 d for planar runs), "
+        "time average with standard errors of every field and derived field, masks, written to "
+        "netCDF; against loading the same variables (16 for lines, 15 for planes) of the same "
+        "frames.  Files in the DEM writer's format (float32, zlib, chunked by frame), page cache "
+        "warm; the synthetic chute is not DEM output, the DEM rows are the campaign's own "
+        "trajectories.\n\n"
+        "| trajectory | particles | frames | averaging blocks | file (MiB) | read (s) | "
+        "coarse-grain (s) | ratio |\n|---|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n"
+        f"Marginal cost per frame (synthetic, 16 -> 64 frames, 4 blocks), coarse-grain over read: "
         f"**{marginal:.1f}x**.  The rest is a fixed cost per file that grows with the number of "
         "averaging blocks (derived fields and standard errors of every block, ~100 output "
         "variables).  Goal: ratio <= 2.\n"

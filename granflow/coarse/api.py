@@ -26,15 +26,16 @@ from granflow.coarse.averaging import (
     block_length,
     block_sums,
     blocking_standard_error,
+    group_sums,
     shear_mask,
     wall_mask,
 )
 from granflow.coarse.derived import derived_fields
 from granflow.coarse.fields import GROUPS, FieldPlan
 from granflow.coarse.grids import Box, Grid, LineGrid, PlaneGrid
-from granflow.coarse.kernels import deposit_lines, deposit_planes
+from granflow.coarse.kernels import accumulate_finite, deposit_lines, deposit_planes
 from granflow.coarse.metadata import describe
-from granflow.coarse.symmetry import mirror_y
+from granflow.coarse.symmetry import check_symmetric, mirror_array, parity_y
 from granflow.io import cf_global_attrs, check_writable, default_encoding, json_attr, write_netcdf
 
 #: Scenes coarse-grained on planes; a scene whose name otherwise contains "chute" gets lines.
@@ -97,9 +98,12 @@ def _validate(traj: xr.Dataset, names, box: Box, grid: Grid) -> None:
         raise ValueError("trajectory: a particle diameter exceeds the periodic box length L_y")
 
 
-def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, period, rho_s):
+def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, period, rho_s,
+                 reduce: bool = False):
     """Instantaneous fields of one chunk of frames: arrays (n_frames, n_particles) in ``names``
-    order (positions then columns); returns (n_frames, n_fields, *grid.shape)."""
+    order (positions then columns); returns (n_frames, n_fields, *grid.shape), or with
+    ``reduce`` the sums over the chunk's frames of the finite fields and their counts, shape
+    (2, n_fields, *grid.shape), without keeping the per-frame fields."""
     for name, a in zip(names, arrays):
         bad = ~np.isfinite(a)
         if bad.any():
@@ -115,8 +119,15 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
                              grid.ny, grid.z0, grid.dz, grid.nz, period)
     else:
         sums = deposit_planes(arrays[0], radius, columns, plan.pairs, grid.z0, grid.dz, grid.nz)
-    out = np.empty((nf, len(plan.outputs)) + grid.shape)
-    for f in range(nf):  # frame by frame: each frame's sums stay in cache
+    shape = (len(plan.outputs),) + grid.shape
+    if reduce:
+        out, fields = np.zeros((2,) + shape), np.empty(shape)
+        for f in range(nf):  # frame by frame: each frame's sums and fields stay in cache
+            plan.finalize(sums[:, f], norm, rho_s, out=fields)
+            accumulate_finite(fields, out[0], out[1])
+        return out
+    out = np.empty((nf,) + shape)
+    for f in range(nf):
         plan.finalize(sums[:, f], norm, rho_s, out=out[f])
     return out
 
@@ -153,10 +164,16 @@ def _compute_chunks(stored, step: int, edges=()) -> tuple[int, ...]:
     return tuple(int(c) for c in np.diff(cuts))
 
 
-def _instantaneous(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds,
-                   block_edges=()) -> tuple[xr.DataArray, dict, dict]:
-    """The per-frame fields as one array (frame, field, *grid), the wall surfaces and the
-    coarse-graining attributes; dask chunks split at ``block_edges`` (frame positions)."""
+def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, block_edges=(),
+             chunk_always: bool = False):
+    """Validate the trajectory and chunk it for the kernel.
+
+    Returns the trajectory (dask chunks along frames split at ``block_edges``, frame positions,
+    each holding at most ``OUTPUT_CHUNK_BYTES`` of per-frame fields, so that malloc reuses the
+    buffers; a stored chunk is still read once and split), the kernel's input variable names,
+    its keyword arguments, the wall surfaces and the coarse-graining attributes.  An in-memory
+    trajectory stays as it is unless ``chunk_always``.
+    """
     grid = default_grid(traj) if grid is None else grid
     box = Box.from_attrs(traj.attrs)
     names = required_variables(plan, grid)
@@ -165,14 +182,31 @@ def _instantaneous(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds,
     if kinds is not None:
         radius = np.where(np.isin(traj.kind.values, list(kinds)), radius, 0.0)
     inputs = names[:len(grid.dims)] + plan.columns
-    if any(traj[n].chunks for n in inputs):
-        # compute chunks hold at most OUTPUT_CHUNK_BYTES of fields (reused by malloc instead of
-        # fresh pages); a stored chunk is still read once and split
+    stored = next((traj[n].chunks[0] for n in inputs if traj[n].chunks),
+                  (traj.sizes["frame"],) if chunk_always else None)
+    if stored is not None:
         per_frame = 8 * len(plan.outputs) * int(np.prod(grid.shape))
-        stored = next(traj[n].chunks[0] for n in inputs if traj[n].chunks)
         chunks = _compute_chunks(stored, max(1, OUTPUT_CHUNK_BYTES // per_frame), block_edges)
         traj = traj.chunk({"frame": chunks, "particle": -1})
     period = box.lengths[1] if box.periodic[1] else 0.0
+    kwargs = {"names": inputs, "particles": traj.particle.values, "radius": radius,
+              "plan": plan, "grid": grid, "norm": grid.normalisation(box), "period": period,
+              "rho_s": _rho_s(traj.attrs)}
+    attrs = {"coarse_graining": json_attr({
+        "grid": grid.to_dict(), "fields": list(plan.groups), "kinds": "all" if kinds is None
+        else sorted(int(k) for k in kinds), "normalisation": grid.normalisation(box),
+        "rho_s": _rho_s(traj.attrs), "period_y": period,
+        "weights": "cross-sectional area (planes)" if isinstance(grid, PlaneGrid)
+        else "overlap length, minimum image in y (lines)"})}
+    return traj, inputs, kwargs, _wall_surfaces(traj), attrs
+
+
+def _instantaneous(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan,
+                   kinds) -> tuple[xr.DataArray, dict, dict]:
+    """The per-frame fields as one array (frame, field, *grid), the wall surfaces and the
+    coarse-graining attributes."""
+    traj, inputs, kwargs, walls, attrs = _prepare(traj, grid, plan, kinds)
+    grid = kwargs["grid"]
     out = xr.apply_ufunc(
         _frame_block, traj.frame, *(traj[n] for n in inputs),
         input_core_dims=[[]] + [["particle"]] * len(inputs),
@@ -180,19 +214,34 @@ def _instantaneous(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds,
         dask="parallelized", output_dtypes=[np.float64],
         dask_gufunc_kwargs={"output_sizes": {**dict(zip(grid.dims, grid.shape)),
                                              "field": len(plan.outputs)}},
-        kwargs={"names": inputs, "particles": traj.particle.values, "radius": radius,
-                "plan": plan, "grid": grid, "norm": grid.normalisation(box), "period": period,
-                "rho_s": _rho_s(traj.attrs)},
+        kwargs=kwargs,
     )
     out = out.assign_coords(field=list(plan.outputs), sim_time=traj.sim_time.variable,
                             **grid.coords())
-    attrs = {"coarse_graining": json_attr({
-        "grid": grid.to_dict(), "fields": list(plan.groups), "kinds": "all" if kinds is None
-        else sorted(int(k) for k in kinds), "normalisation": grid.normalisation(box),
-        "rho_s": _rho_s(traj.attrs), "period_y": period,
-        "weights": "cross-sectional area (planes)" if isinstance(grid, PlaneGrid)
-        else "overlap length, minimum image in y (lines)"})}
-    return out, _wall_surfaces(traj), attrs
+    return out, walls, attrs
+
+
+def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds,
+                              b: int, nb: int):
+    """Per-block sums and counts of the instantaneous fields (as
+    :func:`granflow.coarse.averaging.block_sums` of :func:`coarse_grain`'s output), reduced
+    inside each chunk's task so the per-frame fields never leave it; with the field template
+    (field, *grid), the wall surfaces and the coarse-graining attributes."""
+    nf = traj.sizes["frame"]
+    traj, inputs, kwargs, walls, attrs = _prepare(traj, grid, plan, kinds,
+                                                   range(0, nf + 1, b), chunk_always=True)
+    grid = kwargs["grid"]
+    chunks = traj.chunks["frame"]
+    starts = np.cumsum((0,) + chunks)[:-1]
+    frames = traj.frame.values
+    delayed = [traj[n].data.to_delayed(optimize_graph=False)[:, 0] for n in inputs]
+    task = dask.delayed(_frame_block, pure=True)
+    partials = [task(frames[s:s + c], *(d[k] for d in delayed), reduce=True, **kwargs)
+                for k, (s, c) in enumerate(zip(starts, chunks))]
+    template = xr.DataArray(np.zeros((len(plan.outputs),) + grid.shape),
+                            dims=("field",) + tuple(grid.dims),
+                            coords={"field": list(plan.outputs), **grid.coords()})
+    return group_sums(partials, starts, b, nb), template, walls, attrs
 
 
 def coarse_grain(traj: xr.Dataset, grid: Grid | None = None, fields=GROUPS,
@@ -260,37 +309,45 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
     """
     on_grid = [v for v in per_frame.data_vars if per_frame[v].dims == per_frame.phi.dims]
     stacked = per_frame[on_grid].to_dataarray("field").transpose("frame", "field", ...)
-    return _average(stacked, per_frame.drop_vars(on_grid), per_frame.attrs, n_blocks, mirror,
-                    wall_distance, min_shear)
-
-
-def _average(stacked: xr.DataArray, others: xr.Dataset, attrs: dict, n_blocks: int, mirror: bool,
-             wall_distance: float, min_shear: float) -> xr.Dataset:
-    """:func:`time_average` of the per-frame fields stacked as (frame, field, *grid)."""
-    nf = stacked.sizes["frame"]
-    b = block_length(nf, n_blocks)
-    nb = nf // b
-    frame_ids, t = stacked.frame.values, stacked.sim_time.values
-    others = others.drop_vars("sim_time", errors="ignore")
-    sums, others = dask.compute(block_sums(stacked.data, b, nb), others.mean("frame"))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean_data = sums[:, 0].sum(axis=0) / sums[:, 1].sum(axis=0)
-        block_data = sums[:nb, 0] / sums[:nb, 1]
+    b = block_length(stacked.sizes["frame"], n_blocks)
+    nb = stacked.sizes["frame"] // b
     template = stacked.isel(frame=0, drop=True).drop_vars("sim_time", errors="ignore")
-    mean = xr.merge([template.copy(data=mean_data).to_dataset("field"), others])
-    blocks = xr.DataArray(block_data, dims=("frame",) + template.dims,
-                          coords=template.coords).to_dataset("field")
+    return _average(block_sums(stacked.data, b, nb), template, stacked.frame.values,
+                    stacked.sim_time.values, per_frame.drop_vars(on_grid), per_frame.attrs, b,
+                    mirror, wall_distance, min_shear)
+
+
+def _average(sums, template: xr.DataArray, frame_ids, t, others: xr.Dataset, attrs: dict, b: int,
+             mirror: bool, wall_distance: float, min_shear: float) -> xr.Dataset:
+    """:func:`time_average` from the (lazy) per-block sums and counts of the fields ``template``
+    (dims field, *grid) labels, over the frames ``frame_ids`` at times ``t``, ``b`` frames per
+    block."""
+    nf = len(frame_ids)
+    nb = nf // b
+    others = others.drop_vars("sim_time", errors="ignore")
+    groups, others = dask.compute(sums, others.mean("frame"))
+    # one array of samples, the mean first and then the blocks, so that the mirror and the
+    # derived fields run once on plain arrays rather than once per block or per variable
+    total = groups[0].copy()
+    for g in groups[1:]:
+        total += g
+    samples = np.empty((1 + nb,) + total.shape[1:])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for k, g in enumerate([total] + list(groups[:nb])):
+            np.divide(g[0], g[1], out=samples[k])
+    names = [str(n) for n in template.field.values]
     if mirror:
-        mean, blocks = mirror_y(mean), mirror_y(blocks)
-    params = json.loads(attrs["coarse_graining"])
-    rho_s = params["rho_s"]
-    fields = mean.drop_vars(list(others.data_vars))
-    mean = xr.merge([fields, derived_fields(fields, rho_s), others])
-    blocks = xr.merge([blocks, derived_fields(blocks, rho_s)])
-    se = xr.apply_ufunc(blocking_standard_error, blocks, input_core_dims=[["frame"]],
-                        kwargs={"axis": -1})
-    out = mean.drop_vars(["sim_time"], errors="ignore")
-    out = out.assign({f"{n}_se": se[n] for n in se.data_vars})
+        check_symmetric(template.y.values)
+        parity = np.array([parity_y(n) for n in names]).reshape((-1,) + (1,) * (template.ndim - 1))
+        samples = mirror_array(samples, parity, axis=1 + template.get_axis_num("y"))
+    fields = xr.DataArray(samples, dims=("sample",) + template.dims,
+                          coords=template.coords).to_dataset("field")
+    fields = fields.assign(derived_fields(fields, json.loads(attrs["coarse_graining"])["rho_s"]))
+    blocks = fields.isel(sample=slice(1, None))
+    se = {f"{n}_se": ([d for d in v.dims if d != "sample"],
+                      blocking_standard_error(v.values, axis=v.get_axis_num("sample")))
+          for n, v in blocks.data_vars.items()}
+    out = fields.isel(sample=0, drop=True).assign(others.data_vars).assign(se)
     averaging_time = float(t[-1] - t[0]) if nf > 1 else 0.0
     masks = {}
     if "gdot" in out:
@@ -370,11 +427,11 @@ def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, field
             fields_ds = coarse_grain(traj, grid, fields, kinds)
         else:
             b = block_length(traj.sizes["frame"], n_blocks)
-            edges = range(0, traj.sizes["frame"] + 1, b)
-            stacked, walls, cg_attrs = _instantaneous(traj, grid, FieldPlan.from_request(fields),
-                                                      kinds, edges)
-            fields_ds = _average(stacked, xr.Dataset(walls), cg_attrs, n_blocks, mirror,
-                                 wall_distance=3.0, min_shear=1.0)
+            sums, template, walls, cg_attrs = _block_sums_of_trajectory(
+                traj, grid, FieldPlan.from_request(fields), kinds, b, traj.sizes["frame"] // b)
+            fields_ds = _average(sums, template, traj.frame.values, traj.sim_time.values,
+                                 xr.Dataset(walls), cg_attrs, b, mirror, wall_distance=3.0,
+                                 min_shear=1.0)
         attrs = {k: v for k, v in traj.attrs.items()}
         old_history = attrs.pop("history", "")
         attrs.update(fields_ds.attrs)

@@ -19,9 +19,12 @@ from __future__ import annotations
 
 from itertools import pairwise
 
+import dask
 import dask.array as da
 import numpy as np
 from scipy.stats import chi2
+
+from granflow.coarse.kernels import accumulate_finite
 
 
 def block_length(n_frames: int, n_blocks: int) -> int:
@@ -31,13 +34,45 @@ def block_length(n_frames: int, n_blocks: int) -> int:
     return max(n_frames // n_blocks, 1)
 
 
-def _nansum_count(chunk):
-    """Sum over frames of the finite values of one chunk, and their count: shape (1, 2, ...)."""
-    ok = np.isfinite(chunk)
-    return np.stack([np.where(ok, chunk, 0.0).sum(axis=0), ok.sum(axis=0, dtype=np.float64)])[None]
+def nansum_count(frames) -> np.ndarray:
+    """Sum over the leading (frame) axis of the finite values, and their count: shape (2, ...)."""
+    frames = np.asarray(frames)
+    out = np.zeros((2,) + frames.shape[1:])
+    for frame in frames:
+        accumulate_finite(frame, out[0], out[1])
+    return out
 
 
-def block_sums(data, b: int, nb: int):
+def _add(*arrays) -> np.ndarray:
+    total = arrays[0].copy()
+    for a in arrays[1:]:
+        total += a
+    return total
+
+
+def group_sums(partials, starts, b: int, nb: int) -> list:
+    """Per-block sums from per-chunk sums, each chunk lying inside one block.
+
+    Parameters
+    ----------
+    partials : sequence of dask.delayed
+        :func:`nansum_count` of each frame chunk, in frame order.
+    starts : sequence of int
+        First frame position of each chunk.
+    b, nb : int
+        As :func:`block_sums`.
+
+    Returns
+    -------
+    list of dask.delayed
+        For each block (the full ones, then the partial one if any), an array (2, ...).
+    """
+    group = np.minimum(np.asarray(starts) // b, nb)
+    bounds = np.searchsorted(group, np.arange(group[-1] + 2))
+    return [dask.delayed(_add, pure=True)(*partials[lo:hi]) for lo, hi in pairwise(bounds)]
+
+
+def block_sums(data, b: int, nb: int) -> list:
     """Per-block sums and counts of the finite samples of a series, lazily, in bounded memory.
 
     Parameters
@@ -50,23 +85,18 @@ def block_sums(data, b: int, nb: int):
 
     Returns
     -------
-    dask array, shape (n_groups, 2, ...)
+    list of dask.delayed
         For each block (the full ones, then the partial one if any), the sum of the finite values
-        and their count.  Frame chunks are split at block edges (a no-op when the caller chunked
-        along them), never merged, and each block is reduced by a tree of additions.
+        and their count, shape (2, ...).  Frame chunks are split at block edges (a no-op when the
+        caller chunked along them), never merged (:func:`group_sums`).
     """
     data = da.asarray(data)
     nf = data.shape[0]
     starts = np.cumsum((0,) + data.chunks[0])
     edges = np.unique(np.concatenate([starts, np.arange(0, nb * b + 1, b), [nf]]))
-    if len(edges) != len(starts):
-        data = data.rechunk({0: tuple(np.diff(edges))})
-    n_chunks = len(edges) - 1
-    partial = data.map_blocks(_nansum_count, dtype=np.float64, new_axis=1,
-                              chunks=((1,) * n_chunks, (2,)) + data.chunks[1:])
-    group = np.minimum(edges[:-1] // b, nb)
-    bounds = np.searchsorted(group, np.arange(group[-1] + 2))
-    return da.stack([partial[lo:hi].sum(axis=0) for lo, hi in pairwise(bounds)])
+    data = data.rechunk((tuple(np.diff(edges)),) + data.shape[1:])
+    task = dask.delayed(nansum_count, pure=True)
+    return group_sums([task(chunk) for chunk in data.to_delayed().ravel()], edges[:-1], b, nb)
 
 
 def blocking_standard_error(series, axis: int = 0, alpha: float = 0.01) -> np.ndarray:

@@ -191,3 +191,21 @@ def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z
     _lines(y, z, radius, columns, pairs, float(y0), float(dy), int(ny), float(z0), float(dz),
            int(nz), float(period_y), out)
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _add_finite(values, total, count):
+    for i in range(values.size):
+        x = values[i]
+        if math.isfinite(x):
+            total[i] += x
+            count[i] += 1.0
+
+
+def accumulate_finite(values: np.ndarray, total: np.ndarray, count: np.ndarray) -> None:
+    """``total += values`` and ``count += 1`` where ``values`` is finite, in place (one pass).
+
+    All three arrays have the same shape; ``total`` and ``count`` are C-contiguous float64.
+    """
+    _add_finite(np.ascontiguousarray(values, dtype=np.float64).reshape(-1), total.reshape(-1),
+                count.reshape(-1))

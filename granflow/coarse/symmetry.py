@@ -23,6 +23,22 @@ def parity_y(name: str) -> int:
     return -1 if suffix.count("y") % 2 else 1
 
 
+def check_symmetric(y) -> None:
+    """Raise ``ValueError`` unless the ``y`` grid is symmetric about 0."""
+    y = np.asarray(y)
+    if not np.allclose(y, -y[::-1], atol=1e-9):
+        raise ValueError("mirror: the y grid is not symmetric about y = 0")
+
+
+def mirror_array(data, parity, axis: int) -> np.ndarray:
+    """``(f(y) + s f(-y)) / 2`` of a plain array whose ``axis`` is a symmetric y grid.
+
+    ``parity`` (``s``) broadcasts against ``data``: a scalar, or one sign per field.
+    """
+    data = np.asarray(data)
+    return 0.5 * (data + parity * np.flip(data, axis=axis))
+
+
 def mirror_y(ds: xr.Dataset) -> xr.Dataset:
     """Symmetrise every variable with a ``y`` dim by ``(f(y) + s f(-y)) / 2``.
 
@@ -31,12 +47,10 @@ def mirror_y(ds: xr.Dataset) -> xr.Dataset:
     ValueError
         If the ``y`` coordinate is not symmetric about 0.
     """
-    y = ds["y"].values
-    if not np.allclose(y, -y[::-1], atol=1e-9):
-        raise ValueError("mirror: the y grid is not symmetric about y = 0")
+    check_symmetric(ds["y"].values)
     out = ds.copy()
     for name, var in ds.data_vars.items():
         if "y" in var.dims:
-            flipped = var.isel(y=slice(None, None, -1)).assign_coords(y=var.y)
-            out[name] = (0.5 * (var + parity_y(name) * flipped)).assign_attrs(var.attrs)
+            out[name] = var.copy(data=mirror_array(var.values, parity_y(name),
+                                                   var.get_axis_num("y")))
     return out
