@@ -2,7 +2,9 @@
 
 Sections: what the catalog holds (and lacks); p1, p2 with errors against the paper's 1/6 and
 0.154 +- 0.014; f1, f2, f3 against the paper's over the I range of our data (largest relative
-difference); the sigma_yy/sigma_zz range for I < 0.1; the sign of N2; per angle the solver's
+difference); how much Eq. 16's Theta scaling collapses mu1; the sigma_yy/sigma_zz range for
+I < 0.1; the sign of N2; per chute angle the creeping zone's decay length and the flowing layer's
+thickness; per angle the solver's
 DEM-vs-solver errors (v_x, transverse velocity, pressure relative to the bottom pressure, vortex
 centre distance) and wall time; each variant's transverse-velocity error.  Every number is read
 or computed from the catalog (the solver's metrics are its entries' ``dem_metrics``); the paper's
@@ -84,6 +86,52 @@ def exponent_lines(cal) -> list[str]:
     elif "p2_panel" in cal:
         lines += ["", "p2 (panel) is not determined: no I* panel holds 3 points yet."]
     return lines
+
+
+def collapse_lines(cal) -> list[str]:
+    """Eq. 16's Theta scaling: scatter of log mu1 and log mu1 Theta^p1 about their I-bin means."""
+    if "mu1_collapse_ratio" not in cal:
+        return []
+    v = {k: (float(cal[f"mu1_collapse_{k}"]), float(cal[f"mu1_collapse_{k}_se"]))
+         for k in ("scatter_raw", "scatter_scaled", "ratio")}
+    p1 = float(cal["p1"]) if "p1" in cal else np.nan
+    return [(f"Collapse of mu1 (Fig. 4): the rms of log mu1 about its means in bins of I is "
+             f"{fmt(v['scatter_raw'][0], '.3g')} ± {fmt(v['scatter_raw'][1], '.2g')}; of log "
+             f"mu1 Theta^{fmt(p1, '.3g')} {fmt(v['scatter_scaled'][0], '.3g')} ± "
+             f"{fmt(v['scatter_scaled'][1], '.2g')}: the scaling leaves "
+             f"{fmt(100 * v['ratio'][0], '.3g')} ± {fmt(100 * v['ratio'][1], '.2g')} % of the "
+             f"scatter ({int(cal['mu1_collapse_points'])} points; errors: bootstrap over runs)."), ""]
+
+
+def chute_section(root) -> list[str]:
+    """Per angle, the creeping zone's decay length and the flowing layer's thickness at y = 0."""
+    from granflow import profiles
+
+    ds, _ = paths.chute(root)
+    lines = ["## Chute profiles (centre plane, DEM)", ""]
+    if ds is None:
+        return lines + ["No chute fields in the catalog.", ""]
+    lines += [("Creeping zone: fit of log v_x = a + z / l over the resolved points (v_x > 3 "
+               "standard errors) below the flowing layer and beyond 3 d of the base; flowing "
+               "layer: depth below the free surface (phi > 0.3) where v_x falls to 10 % of its "
+               "largest value."), "",
+              ("| tan theta | decay length l (d) | fit R^2 | fit z range (d) | flowing layer (d) | "
+               "free surface z (d) | largest v_x (sqrt(G d)) |"), "|---|---|---|---|---|---|---|"]
+    thickness = []
+    for a in ds["angle"].values:
+        d = ds.sel(angle=a).load()
+        fit, layer = profiles.creep_decay_length(d), profiles.flowing_layer_thickness(d)
+        thickness.append(layer["thickness"])
+        lines.append(f"| {float(a):.2f} | {fmt(fit['length'], '.3g')} ± "
+                     f"{fmt(fit['length_se'], '.2g')} | {fmt(fit['r2'], '.3f')} | "
+                     f"{fmt(fit['z_range'][0], '.3g')}-{fmt(fit['z_range'][1], '.3g')} | "
+                     f"{fmt(layer['thickness'], '.3g')} | {fmt(layer['surface_z'], '.3g')} | "
+                     f"{fmt(layer['v_max'], '.3g')} |")
+    if len(thickness) > 1:
+        grows = bool(np.all(np.diff(thickness) > 0))
+        lines += ["", "The flowing layer " + ("thickens" if grows else "does not thicken")
+                  + " monotonically with the angle."]
+    return lines + [""]
 
 
 def curve_lines(cal, pts) -> list[str]:
@@ -181,11 +229,13 @@ def report(root) -> str:
         else:
             lines += [("No exponent estimates (p1, p2): too few planar runs for the panel "
                       "regression."), ""]
+        lines += collapse_lines(cal)
         if pts is not None:
             lines += [("Master curves over the I range of our data (f3: without the chute flows, "
                       "as fitted):"), ""] + curve_lines(cal, pts) + [""]
     lines += ["## Normal stresses", ""]
     lines += (stress_lines(pts) if pts is not None else ["No planar points passed the cuts."]) + [""]
+    lines += chute_section(root)
     lines += solver_section(root)
     return "\n".join(lines)
 

@@ -58,13 +58,32 @@ def test_chute_middle_zone_forward_outer_zones_back(name):
 
 @pytest.mark.parametrize("name", sorted(CHUTE))
 def test_chute_creeping_zone_decays_exponentially(name):
-    """log v_x in the centre plane is close to linear in z where 1e-3 < v_x < 0.3 sqrt(G d)."""
-    ds = load(CHUTE[name])
-    centre = ds["v_x"].sel(y=0.0, method="nearest")
-    z, v = ds["z"].values, centre.values
-    sel = (v > 1e-3) & (v < 0.3) & np.isfinite(v)
-    assert sel.sum() >= 8, "creeping zone not resolved"
-    slope, intercept = np.polyfit(z[sel], np.log(v[sel]), 1)
-    resid = np.log(v[sel]) - (slope * z[sel] + intercept)
-    r2 = 1 - resid.var() / np.log(v[sel]).var()
-    assert slope > 0 and r2 > 0.9, (1 / slope, r2)
+    """log v_x in the centre plane is close to linear in z over the resolved creeping zone
+    (granflow.profiles.creep_decay_length), with a decay length of a few diameters."""
+    from granflow import profiles
+
+    fit = profiles.creep_decay_length(load(CHUTE[name]))
+    assert fit["n_points"] >= 8, "creeping zone not resolved"
+    assert fit["r2"] > 0.95 and 0.5 < fit["length"] < 10.0, fit
+
+
+def test_flowing_layer_thickens_with_angle():
+    from granflow import profiles
+
+    if len(CHUTE) < 2:
+        pytest.skip("fewer than two chute angles in the catalog")
+    ds = catalog.chute_fields().load()
+    thickness = [profiles.flowing_layer_thickness(ds.sel(angle=a))["thickness"]
+                 for a in ds["angle"].values]
+    assert np.all(np.diff(thickness) > 0), dict(zip(ds["angle"].values, thickness))
+
+
+def test_theta_scaling_collapses_mu1():
+    """Eq. 16: mu1 Theta^p1 scatters less about its I-bin means than mu1 does."""
+    cal = [e for e in INDEX.values() if e.kind == "calibration"]
+    if not cal:
+        pytest.skip("no calibration in the catalog")
+    ds = load(cal[0])
+    if "mu1_collapse_ratio" not in ds:
+        pytest.skip("calibration made before the collapse measure")
+    assert float(ds["mu1_collapse_ratio"]) < 1.0, float(ds["mu1_collapse_ratio"])

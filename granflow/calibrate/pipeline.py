@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import xarray as xr
 
+from granflow.calibrate.collapse import collapse_scatter
 from granflow.calibrate.cuts import apply_cuts
 from granflow.calibrate.exponents import PANEL_I_STAR, global_exponent, panel_exponent
 from granflow.calibrate.master import binned, fit_master_curve, log_bins
@@ -132,7 +133,9 @@ def calibrate(pooled: xr.Dataset, settings: CalibrationSettings = CalibrationSet
         coefficients, standard errors and bootstrap replicates of f1, f2, f3 (Eqs. 16-18) and f3A
         (Eq. 20); binned data against I (``binned_<name>`` along ``geometry``, ``I_bin``) and
         against ``|sigma_xz/sigma_zz|`` (``ratio_binned_<name>`` along ``geometry``,
-        ``ratio_bin``); and the runs that entered (``run_*`` along ``run``).
+        ``ratio_bin``); how much the Theta scaling of Eq. 16 collapses mu1
+        (``mu1_collapse_*``, :func:`granflow.calibrate.collapse.collapse_scatter`); and the runs
+        that entered (``run_*`` along ``run``).
         :func:`granflow.rheology.parameters.from_calibration` turns it into ``ParameterFunctions``.
     """
     s = settings
@@ -162,6 +165,7 @@ def calibrate(pooled: xr.Dataset, settings: CalibrationSettings = CalibrationSet
     ratio_edges = log_bins(pts["stress_ratio"].values, s.bins_per_decade)
     parts.append(binned(pts, BINNED_VS_RATIO, "stress_ratio", ratio_edges, "ratio_bin",
                         "ratio_binned_"))
+    parts.append(collapse_scatter(pts, "mu1", "mu1_scaled", edges, s.n_boot, rng, "mu1_collapse"))
     cal = xr.merge(parts, compat="no_conflicts", join="outer")
     settings_json = json_attr(asdict(s))
     return cal.assign_attrs(

@@ -1,0 +1,96 @@
+"""Centre-plane profiles of the chute fields: the creeping zone's decay length and the flowing
+layer's thickness (Section 3.1, Fig. 1B).
+
+Free functions on one angle's time-averaged chute fields (``docs/DATA_MODEL.md`` section 2, dims
+``(y, z)``), reduced units (lengths in d, speeds in sqrt(G d)).
+
+* The flowing layer: :func:`flowing_layer_thickness` is the depth below the free surface (the
+  highest centre-plane point with ``phi > phi_surface``) at which ``v_x`` has fallen to
+  ``fraction`` (default 0.1) of its largest value, linearly interpolated between grid points.
+* The creeping zone below it: ``v_x`` at ``y = 0`` decays exponentially with depth,
+  ``v_x = A exp(z / l)``; :func:`creep_decay_length` fits ``log v_x`` linearly in ``z`` over the
+  points below the flowing layer (``v_x < fraction max v_x``) that are resolved (``v_x`` at least
+  ``min_snr`` times its standard error) and not within the wall cut's 3 d of the base
+  (``mask_wall``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+#: Grid points per independent sample along z in the fits: the fields are resolved at the
+#: particle scale (1 d), four times coarser than the paper's 0.25 d grid.
+POINTS_PER_DIAMETER = 4
+
+
+def centre_profile(ds: xr.Dataset, name: str) -> xr.DataArray:
+    """``name`` on the centre plane ``y = 0`` (the grid point nearest to it), along z."""
+    return ds[name].sel(y=0.0, method="nearest")
+
+
+def creep_decay_length(ds: xr.Dataset, fraction: float = 0.1, min_snr: float = 3.0,
+                       phi_surface: float = 0.3) -> dict:
+    """Least-squares fit of ``log v_x(y = 0, z) = a + z / l`` in the creeping zone.
+
+    Returns
+    -------
+    dict
+        ``length`` (l, d), ``length_se`` (the fit's standard error, inflated by
+        sqrt(:data:`POINTS_PER_DIAMETER`) for the correlation of neighbouring points), ``r2``,
+        ``n_points``, ``z_range``; NaN entries when fewer than 4 points qualify.
+    """
+    v = centre_profile(ds, "v_x").values
+    z = ds["z"].values
+    se = centre_profile(ds, "v_x_se").values if "v_x_se" in ds else np.zeros_like(v)
+    v_max = flowing_layer_thickness(ds, fraction, phi_surface)["v_max"]
+    near_wall = (centre_profile(ds, "mask_wall").values.astype(bool) if "mask_wall" in ds
+                 else np.zeros(v.shape, bool))
+    sel = np.isfinite(v) & (v < fraction * v_max) & (v > min_snr * se) & (v > 0) & ~near_wall
+    out = {"n_points": int(sel.sum()), "fraction": fraction, "min_snr": min_snr}
+    if sel.sum() < 4:
+        return out | {"length": np.nan, "length_se": np.nan, "r2": np.nan, "z_range": [np.nan] * 2}
+    (slope, intercept), cov = np.polyfit(z[sel], np.log(v[sel]), 1, cov=True)
+    resid = np.log(v[sel]) - (slope * z[sel] + intercept)
+    return out | {
+        "length": float(1.0 / slope),
+        "length_se": float(np.sqrt(cov[0, 0] * POINTS_PER_DIAMETER) / slope**2),
+        "r2": float(1.0 - resid.var() / np.log(v[sel]).var()),
+        "z_range": [float(z[sel].min()), float(z[sel].max())],
+    }
+
+
+def free_surface_height(ds: xr.Dataset, phi_surface: float = 0.3) -> float:
+    """Highest ``z`` of the centre plane where ``phi > phi_surface`` (NaN if none)."""
+    phi = centre_profile(ds, "phi").values
+    inside = np.flatnonzero(np.isfinite(phi) & (phi > phi_surface))
+    return float(ds["z"].values[inside[-1]]) if inside.size else np.nan
+
+
+def flowing_layer_thickness(ds: xr.Dataset, fraction: float = 0.1,
+                            phi_surface: float = 0.3) -> dict:
+    """Depth below the free surface at which the centre-plane ``v_x`` falls to ``fraction`` of
+    its largest value.
+
+    Returns
+    -------
+    dict
+        ``thickness`` (d), ``surface_z``, ``z_fraction`` (the height where ``v_x`` crosses the
+        threshold), ``v_max``; NaN thickness when the profile never falls that low.
+    """
+    v = centre_profile(ds, "v_x").values
+    z = ds["z"].values
+    surface = free_surface_height(ds, phi_surface)
+    below = np.isfinite(v) & (z <= surface)
+    out = {"surface_z": surface, "fraction": fraction, "thickness": np.nan, "z_fraction": np.nan}
+    if not below.any():
+        return out | {"v_max": np.nan}
+    v_max = float(np.max(v[below]))
+    k_max = int(np.flatnonzero(below)[np.argmax(v[below])])
+    threshold = fraction * v_max
+    for k in range(k_max, 0, -1):  # walk down from the fastest point to the first crossing
+        if below[k - 1] and v[k - 1] <= threshold < v[k]:
+            z_f = z[k - 1] + (threshold - v[k - 1]) / (v[k] - v[k - 1]) * (z[k] - z[k - 1])
+            return out | {"v_max": v_max, "z_fraction": float(z_f),
+                          "thickness": float(surface - z_f)}
+    return out | {"v_max": v_max}

@@ -1,0 +1,59 @@
+"""Centre-plane profile measures (granflow.profiles) on synthetic chute fields with known answers."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from granflow import profiles
+
+
+def synthetic_chute(length=2.0, z_flow=15.0, surface=25.0, v_surface=2.0, se_rel=0.01):
+    """Synthetic fields (not DEM): v_x linear in the flowing layer z_flow < z < surface, and
+    exponential with decay length ``length`` below it, continuous at z_flow; phi = 0.6 inside."""
+    y = np.arange(-2.0, 2.01, 0.25)
+    z = np.arange(3.0, 27.01, 0.25)
+    v_flow = 0.05 * v_surface
+    vz = np.where(z > z_flow, v_flow + (v_surface - v_flow) * (z - z_flow) / (surface - z_flow),
+                  v_flow * np.exp((z - z_flow) / length))
+    vz = np.where(z <= surface, vz, np.nan)
+    phi = np.where(z <= surface, 0.6, 0.0)
+    shape = (y.size, z.size)
+    ds = xr.Dataset({"v_x": (("y", "z"), np.broadcast_to(vz, shape)),
+                     "v_x_se": (("y", "z"), np.broadcast_to(se_rel * np.nan_to_num(vz), shape)),
+                     "phi": (("y", "z"), np.broadcast_to(phi, shape)),
+                     "mask_wall": (("y", "z"), np.broadcast_to(z < 6.0, shape))},
+                    coords={"y": y, "z": z})
+    return ds, z_flow, v_flow
+
+
+def test_decay_length_of_an_exponential_creeping_zone():
+    ds, z_flow, _ = synthetic_chute(length=2.0)
+    fit = profiles.creep_decay_length(ds, fraction=0.04)  # 0.04 v_max lies below the layer
+    assert fit["length"] == pytest.approx(2.0, rel=1e-9)
+    assert fit["r2"] == pytest.approx(1.0, abs=1e-12)
+    # the fit leaves out the wall cut (z < 6) and stops below the flowing layer
+    assert fit["z_range"][0] == 6.0 and fit["z_range"][1] < z_flow
+
+
+def test_unresolved_points_leave_the_fit():
+    ds, _, _ = synthetic_chute(length=2.0, se_rel=0.0)
+    n_all = profiles.creep_decay_length(ds, fraction=0.04)["n_points"]
+    noisy = ds.assign(v_x_se=ds["v_x_se"].where(ds["z"] > 10.0, 1.0))  # SE of 1 below z = 10
+    n_noisy = profiles.creep_decay_length(noisy, fraction=0.04)["n_points"]
+    assert n_noisy == n_all - int(((ds.z >= 6) & (ds.z <= 10)).sum())
+
+
+def test_flowing_layer_thickness_of_a_linear_layer():
+    """v_x falls linearly from v_surface at the surface to 0.05 v_surface at z_flow, so it crosses
+    0.1 v_surface at z = z_flow + (0.05/0.95) (surface - z_flow)."""
+    ds, z_flow, _ = synthetic_chute(surface=25.0, z_flow=15.0)
+    out = profiles.flowing_layer_thickness(ds, fraction=0.1)
+    z_cross = z_flow + 0.05 / 0.95 * 10.0
+    assert out["surface_z"] == 25.0
+    assert out["thickness"] == pytest.approx(25.0 - z_cross, abs=1e-9)
+
+
+def test_a_thicker_layer_measures_thicker():
+    thin = profiles.flowing_layer_thickness(synthetic_chute(z_flow=19.0)[0])["thickness"]
+    thick = profiles.flowing_layer_thickness(synthetic_chute(z_flow=13.0)[0])["thickness"]
+    assert thick > thin + 5.0
