@@ -183,18 +183,21 @@ def solver_section(root) -> list[str]:
     lines += [("Second-order model, per angle (metrics from each entry's `dem_metrics`; pressure "
               "errors relative to the mean DEM bottom pressure; the paper: pressure within 4 %)."), "",
               ("| tan theta | v_x rel. L2 (flowing zone) | (v_y, v_z) rel. L2 | max abs P error / P_bottom "
-              "| rms P error / P_bottom | vortex-centre distance (d) | wall time (s) | converged |"),
-              "|---|---|---|---|---|---|---|---|"]
+              "| rms P error / P_bottom | the same beyond 3 d of the base: max, rms "
+              "| vortex-centre distance (d) | wall time (s) | converged |"),
+              "|---|---|---|---|---|---|---|---|---|"]
     for a in sorted({k[1] for k in sols}):
         s = sols.get(("second_order", a))
         if s is None:
-            lines.append(f"| {a:.2f} | no second-order entry | | | | | | |")
+            lines.append(f"| {a:.2f} | no second-order entry | | | | | | | |")
             continue
         m = paths.metrics(s)
         lines.append(f"| {a:.2f} | {fmt(m.get('vx_rel_l2_flowing'), '.3g')} | "
                      f"{fmt(m.get('transverse_rel_l2'), '.3g')} | "
                      f"{fmt(m.get('pressure_max_rel_bottom'), '.3g')} | "
                      f"{fmt(m.get('pressure_rms_rel_bottom'), '.3g')} | "
+                     f"{fmt(m.get('pressure_max_rel_bottom_interior'), '.3g')}, "
+                     f"{fmt(m.get('pressure_rms_rel_bottom_interior'), '.3g')} | "
                      f"{fmt(m.get('vortex_centre_distance'), '.3g')} | "
                      f"{fmt(s.attrs.get('wall_time_s', np.nan), '.3g')} | {s.attrs.get('converged', '?')} |")
     missing = [f"{a:.2f}" for a in paths.PAPER_ANGLES if ("second_order", a) not in sols]

@@ -88,3 +88,22 @@ def test_variants_and_angles(inputs):
     assert both.sizes["angle"] == 2 and both.v_x.dims == ("angle", "y", "z")
     assert both.height.dims == ("angle", "z") or both.height.dims == ("z",)
     assert float(both.v_x.sel(angle=0.6).max()) > float(both.v_x.sel(angle=0.55).max())
+
+
+def test_interior_pressure_error_leaves_out_the_wall_cut():
+    """Against plain numpy: the interior pressure errors use only the cells outside the cut."""
+    from granflow.solver.metrics import error_metrics
+
+    rng = np.random.default_rng(4)
+    ny, nz = 6, 10
+    dem = {k: rng.uniform(0.1, 1.0, (ny, nz)) for k in ("v_x", "v_y", "v_z", "rho")}
+    dem["P"] = np.linspace(10.0, 1.0, nz)[None, :] * np.ones((ny, 1))
+    sol = {k: v.copy() for k, v in dem.items()}
+    sol["P"] = dem["P"] + np.where(np.arange(nz) < 3, 5.0, 0.1)[None, :]   # big error near base
+    interior = np.arange(nz)[None, :] * np.ones((ny, 1), bool) >= 3
+    m = error_metrics(sol, dem, np.arange(ny) + 0.5, np.arange(nz) + 0.5, 1.0, interior=interior)
+    assert m["pressure_max_rel_bottom"] == pytest.approx(5.0 / 10.0)
+    assert m["pressure_max_rel_bottom_interior"] == pytest.approx(0.1 / 10.0)
+    assert m["pressure_rms_rel_bottom_interior"] == pytest.approx(0.1 / 10.0)
+    assert "pressure_max_rel_bottom_interior" not in error_metrics(
+        sol, dem, np.arange(ny) + 0.5, np.arange(nz) + 0.5, 1.0)

@@ -18,7 +18,8 @@ def vortex_centre(psi, y, z) -> tuple[float, float]:
     return float(y[j]), float(z[k])
 
 
-def error_metrics(sol: dict, dem: dict, y, z, hy: float, flow_fraction: float = 1e-2) -> dict:
+def error_metrics(sol: dict, dem: dict, y, z, hy: float, flow_fraction: float = 1e-2,
+                  interior=None) -> dict:
     """Errors of a solution against DEM fields sampled on the same cells.
 
     Parameters
@@ -29,13 +30,17 @@ def error_metrics(sol: dict, dem: dict, y, z, hy: float, flow_fraction: float = 
         Cell-centre coordinates.
     flow_fraction : float
         The flowing zone is where DEM ``v_x > flow_fraction max(v_x)``.
+    interior : ndarray of bool, shape (ny, nz), optional
+        Cells beyond the wall cut (3 d from the base, Section 2.2.1), where the DEM stress is free
+        of the imprint of the frozen base's particles; adds the pressure errors over these cells.
 
     Returns
     -------
     dict
         ``vx_rel_l2_flowing`` (relative L2 error of v_x in the flowing zone),
         ``transverse_rel_l2`` (relative L2 error of (v_y, v_z)), ``pressure_max_rel_bottom`` and
-        ``pressure_rms_rel_bottom`` (pressure error over the mean DEM bottom pressure),
+        ``pressure_rms_rel_bottom`` (pressure error over the mean DEM bottom pressure; with
+        ``interior`` also ``pressure_max_rel_bottom_interior`` and ``_rms_``),
         ``vortex_centre_distance`` (d) with both centres.
     """
     zone = dem["v_x"] > flow_fraction * np.max(dem["v_x"])
@@ -46,7 +51,11 @@ def error_metrics(sol: dict, dem: dict, y, z, hy: float, flow_fraction: float = 
     dp = sol["P"] - dem["P"]
     cs = vortex_centre(streamfunction(dem["rho"], sol["v_z"], hy), y, z)
     cd = vortex_centre(streamfunction(dem["rho"], dem["v_z"], hy), y, z)
-    return {
+    interior_errors = {} if interior is None or not np.any(interior) else {
+        "pressure_max_rel_bottom_interior": float(np.max(np.abs(dp[interior])) / p_bottom),
+        "pressure_rms_rel_bottom_interior": float(np.sqrt(np.mean(dp[interior] ** 2)) / p_bottom),
+    }
+    return interior_errors | {
         "vx_rel_l2_flowing": float(np.sqrt(np.sum(dvx**2) / np.sum(dem["v_x"][zone] ** 2))),
         "flowing_fraction": float(np.mean(zone)),
         "transverse_rel_l2": float(np.sqrt(np.sum(dt2) / np.sum(t2))),
