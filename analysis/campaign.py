@@ -26,6 +26,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 RUNS_DIR = ROOT / "runs"
 
+#: Per-particle fields of the runs that also feed the stress-symmetry check (torques).
+TORQUE = "velocity,stress,torque"
 #: (label, scene, overrides); times in the scene's reduced units.
 RUNS = [
     ("inclined_chute_t0.60", "inclined_chute", {"tan_theta": 0.60}),
@@ -43,10 +45,12 @@ RUNS = [
     ("inclined_chute_t0.47", "inclined_chute", {"tan_theta": 0.47}),
     # the creeping zone needs a long plateau and window: total shear >= 1 down to I ~ 1e-3
     ("shear_gravity_V1.0", "shear_gravity", {"V_wall": 1.0, "steady_window": 150.0, "frame_dt": 4.0}),
-    ("shear_gravity_V4.0", "shear_gravity", {"V_wall": 4.0, "steady_window": 100.0, "frame_dt": 2.5}),
-    ("vertical_chute_P15", "vertical_chute", {"P_wall": 15.0}),
-    ("tilted_chute_P10", "tilted_chute", {"P_wall": 10.0}),
-    ("simple_shear_V12", "simple_shear", {"V_wall": 12.0, "t_steady_max": 400, "frame_dt": 1.5}),
+    ("shear_gravity_V4.0", "shear_gravity", {"V_wall": 4.0, "steady_window": 100.0, "frame_dt": 2.5,
+                                             "fields": TORQUE}),
+    ("vertical_chute_P15", "vertical_chute", {"P_wall": 15.0, "fields": TORQUE}),
+    ("tilted_chute_P10", "tilted_chute", {"P_wall": 10.0, "fields": TORQUE}),
+    ("simple_shear_V12", "simple_shear", {"V_wall": 12.0, "t_steady_max": 400, "frame_dt": 1.5,
+                                          "fields": TORQUE}),
     ("inclined_chute_t0.50", "inclined_chute", {"tan_theta": 0.50}),
     ("inclined_chute_t0.55", "inclined_chute", {"tan_theta": 0.55}),
 ]

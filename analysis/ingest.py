@@ -22,7 +22,7 @@ import xarray as xr  # noqa: E402
 from campaign import RUNS, RUNS_DIR, trajectory  # noqa: E402
 
 from granflow import catalog  # noqa: E402
-from granflow.coarse import coarse_grain_file  # noqa: E402
+from granflow.coarse import GROUPS, coarse_grain_file  # noqa: E402
 from granflow.dem.measure import lowest_mobile_height, wall_pressure_summary  # noqa: E402
 from granflow.dem.snapshot import snapshot  # noqa: E402
 from granflow.io import default_encoding, write_netcdf  # noqa: E402
@@ -31,9 +31,11 @@ from granflow.io import default_encoding, write_netcdf  # noqa: E402
 def ingest(label: str, scene: str, replace: bool = False) -> None:
     traj = trajectory(label)
     fields = RUNS_DIR / f"{label}.fields.nc"
-    coarse_grain_file(traj, fields, mirror=(scene == "inclined_chute"))
     with xr.open_dataset(traj) as t:
         extra = wall_pressure_summary(t) | lowest_mobile_height(t)
+        # the antisymmetric stress where the run extracted torques (the symmetry check)
+        groups = GROUPS + (("sigma_a",) if "stress_antisym_xy" in t else ())
+    coarse_grain_file(traj, fields, fields=groups, mirror=(scene == "inclined_chute"))
     # measured wall pressure / lowest mobile layer travel with the fields; compressed for the
     # catalog (a chute's 97 x 97 fields: 7.1 MB plain, 3.6 MB with zlib)
     ds = xr.load_dataset(fields)

@@ -76,7 +76,8 @@ def run(scene, scale, sets, out, resume, n_ranks, omp_threads, checkpoint_every,
               help="planes:z0=..,dz=..,nz=.. | planes:dz=..,zmax=.. | lines[:...] "
                    "[default: the paper's grid for the scene]")
 @click.option("--fields", default="phi,v,T,sigma", show_default=True,
-              help="comma-separated subset of phi,v,T,sigma")
+              help="comma-separated subset of phi,v,T,sigma,sigma_a (sigma_a: antisymmetric "
+                   "contact stress, from a trajectory with torques)")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="fields file [default: TRAJECTORY with suffix .fields.nc]")
 @click.option("--kinds", default=None, help="particle kinds that contribute, e.g. 0 or 0,1,2 [default: all]")

@@ -3,7 +3,7 @@
 Sections: what the catalog holds (and lacks); p1, p2 with errors against the paper's 1/6 and
 0.154 +- 0.014; f1, f2, f3 against the paper's over the I range of our data (largest relative
 difference); how much Eq. 16's Theta scaling collapses mu1; the sigma_yy/sigma_zz range for
-I < 0.1; the sign of N2; per chute angle the creeping zone's decay length and the flowing layer's
+I < 0.1; the sign of N2; whether the contact stress is symmetric within its errors; per chute angle the creeping zone's decay length and the flowing layer's
 thickness; per angle the solver's
 DEM-vs-solver errors (v_x, transverse velocity, pressure relative to the bottom pressure, vortex
 centre distance) and wall time; each variant's transverse-velocity error.  Every number is read
@@ -101,6 +101,28 @@ def collapse_lines(cal) -> list[str]:
              f"{fmt(v['scatter_scaled'][1], '.2g')}: the scaling leaves "
              f"{fmt(100 * v['ratio'][0], '.3g')} ± {fmt(100 * v['ratio'][1], '.2g')} % of the "
              f"scatter ({int(cal['mu1_collapse_points'])} points; errors: bootstrap over runs)."), ""]
+
+
+def symmetry_section(root) -> list[str]:
+    """The antisymmetric part of the contact stress against its standard error, per run."""
+    from granflow import catalog
+    from granflow.coarse.derived import antisymmetry_summary
+
+    rows = []
+    for name, ds in sorted(catalog.planar_fields(root).items()):
+        summary = antisymmetry_summary(ds.load()) if "sigma_a_xz" in ds else {}
+        for comp, s in summary.items():
+            rows.append(f"| {name} | {comp} | {s['points']} | {fmt(s['rms_z'], '.3g')} | "
+                        f"{fmt(100 * s['fraction_beyond_3se'], '.2g')} | "
+                        f"{fmt(s['max_over_P'], '.2g')} |")
+    lines = ["## Stress symmetry (DEM)", ""]
+    if not rows:
+        return lines + ["No run in the catalog extracted particle torques.", ""]
+    return lines + [
+        ("Antisymmetric part (sigma_ab - sigma_ba)/2 of the contact stress, from the particle "
+         "torques, over the points the cuts keep: z = value / standard error."), "",
+        "| run | component | points | rms z | % beyond 3 SE | max abs value / P |",
+        "|---|---|---|---|---|---|"] + rows + [""]
 
 
 def chute_section(root) -> list[str]:
@@ -238,6 +260,7 @@ def report(root) -> str:
                       "as fitted):"), ""] + curve_lines(cal, pts) + [""]
     lines += ["## Normal stresses", ""]
     lines += (stress_lines(pts) if pts is not None else ["No planar points passed the cuts."]) + [""]
+    lines += symmetry_section(root)
     lines += chute_section(root)
     lines += solver_section(root)
     return "\n".join(lines)

@@ -87,3 +87,17 @@ def test_theta_scaling_collapses_mu1():
     if "mu1_collapse_ratio" not in ds:
         pytest.skip("calibration made before the collapse measure")
     assert float(ds["mu1_collapse_ratio"]) < 1.0, float(ds["mu1_collapse_ratio"])
+
+
+@pytest.mark.parametrize("name", sorted(PLANAR))
+def test_contact_stress_is_symmetric_within_its_error(name):
+    """The antisymmetric part of the contact stress (from the particle torques, runs that
+    extracted them) is zero within its standard error: z-scores of rms below 1.5 and at most 5 %
+    of the kept points beyond 3 standard errors, for every component."""
+    from granflow.coarse.derived import antisymmetry_summary
+
+    summary = antisymmetry_summary(load(PLANAR[name]))
+    if not summary:
+        pytest.skip("run made without torques")
+    for comp, s in summary.items():
+        assert s["rms_z"] < 1.5 and s["fraction_beyond_3se"] <= 0.05, (comp, s)

@@ -105,3 +105,21 @@ def test_masks():
     z = np.arange(0.0, 12.0)
     np.testing.assert_array_equal(wall_mask(z, 1.0, 10.0), (z < 4.0) | (z > 7.0))
     np.testing.assert_array_equal(wall_mask(z, np.nan, np.nan), np.zeros(12, bool))
+
+
+def test_antisymmetry_summary_against_known_distributions():
+    """sigma_a drawn as N(0, se^2) gives rms z near 1 and few points beyond 3 se; a sigma_a of 10
+    standard errors gives all of them (synthetic fields, not DEM)."""
+    from granflow.coarse.derived import antisymmetry_summary
+
+    rng = np.random.default_rng(7)
+    n = 20_000
+    se = rng.uniform(0.01, 0.1, n)
+    ds = xr.Dataset({"sigma_a_xz": ("z", rng.normal(0.0, se)), "sigma_a_xz_se": ("z", se),
+                     "P": ("z", np.full(n, 2.0)), "valid": ("z", np.ones(n, bool))})
+    s = antisymmetry_summary(ds)["xz"]
+    assert abs(s["rms_z"] - 1.0) < 0.03 and s["fraction_beyond_3se"] < 0.01
+    assert s["points"] == n and s["max_over_P"] < 0.3
+    biased = antisymmetry_summary(ds.assign(sigma_a_xz=10 * ds.sigma_a_xz_se))["xz"]
+    assert biased["fraction_beyond_3se"] == 1.0 and biased["rms_z"] == pytest.approx(10.0)
+    assert antisymmetry_summary(ds.drop_vars(["sigma_a_xz", "sigma_a_xz_se"])) == {}

@@ -62,3 +62,21 @@ def test_kinds_parameter_leaves_out_wall_particles():
     phi = coarse_grain(traj, grid, fields="phi", kinds=[0]).phi.isel(frame=0)
     exact = (4.0 / 3.0 * np.pi * r[mobile] ** 3).sum()
     assert phi.sum().item() * 0.05 * 30.0 == pytest.approx(exact, rel=1e-3)
+
+
+def test_plane_integral_of_the_antisymmetric_stress():
+    """sigma_a (a request of its own, columns stress_antisym_*) integrates to sum_i V_i A_i and
+    reads no symmetric stress column."""
+    traj = synthetic_trajectory(n_particles=400, n_frames=1, seed=5, stress=False)
+    rng = np.random.default_rng(5)
+    for c in ("xy", "xz", "yz"):
+        traj[f"stress_antisym_{c}"] = (("frame", "particle"),
+                                       rng.normal(0.0, 0.3, (1, 400)).astype(np.float32))
+    dz = 0.05
+    f = coarse_grain(traj, PlaneGrid.spanning(-1.0, 11.0, dz), fields="sigma_a").isel(frame=0)
+    assert set(f.data_vars) >= {"phi", "sigma_a_xy", "sigma_a_xz", "sigma_a_yz"}
+    assert "sigma_c_xy" not in f and "v_x" not in f
+    vol = 4.0 / 3.0 * np.pi * traj.radius.values.astype(float) ** 3
+    for c in ("xy", "xz", "yz"):
+        exact = vol @ traj[f"stress_antisym_{c}"].values[0].astype(float)
+        assert f[f"sigma_a_{c}"].sum().item() * dz * 30.0 == pytest.approx(exact, rel=1e-3)

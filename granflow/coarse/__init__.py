@@ -16,11 +16,14 @@ from granflow.coarse.api import (
 )
 from granflow.coarse.averaging import blocking_standard_error
 from granflow.coarse.derived import derived_fields, strain_rate, velocity_gradient
+from granflow.coarse.fields import ALL_GROUPS, GROUPS
 from granflow.coarse.grids import Box, LineGrid, PlaneGrid, parse_grid
 from granflow.coarse.symmetry import mirror_y
 
 __all__ = [
+    "ALL_GROUPS",
     "Box",
+    "GROUPS",
     "LineGrid",
     "PlaneGrid",
     "blocking_standard_error",

@@ -8,7 +8,10 @@ Plain arrays only.  Field groups a user can request:
 * ``T``: temperature tensor (Eq. 8), computed in the same pass as
   ``T_ab = <v_a v_b> - <v_a><v_b>`` with the weights of Eq. 7; implies ``v``;
 * ``sigma``: contact stress (Eq. 9, second term), kinetic stress ``-rho_s phi T`` and their sum;
-  implies ``T``.
+  implies ``T``;
+* ``sigma_a``: the antisymmetric part ``(sigma_ab - sigma_ba)/2`` of the contact stress, weighted
+  as Eq. 9, from the particle torques (``stress_antisym_*``, a trajectory holds them only when its
+  scene extracted ``torque``); not part of the default request.
 """
 
 from __future__ import annotations
@@ -22,7 +25,11 @@ from granflow.coarse.kernels import n_sums
 AXES = ("x", "y", "z")
 #: Symmetric-tensor components, in the trajectory's order (``stress_xx ... stress_yz``).
 TENSOR = ("xx", "yy", "zz", "xy", "xz", "yz")
+#: The default request; ``sigma_a`` is asked for by name.
 GROUPS = ("phi", "v", "T", "sigma")
+ALL_GROUPS = GROUPS + ("sigma_a",)
+#: Components of the antisymmetric part, in the trajectory's order (``stress_antisym_*``).
+ANTISYMMETRIC = ("xy", "xz", "yz")
 
 
 @dataclass(frozen=True)
@@ -31,13 +38,14 @@ class FieldPlan:
 
     Parameters
     ----------
-    velocity, temperature, stress : bool
-        Whether the ``v``, ``T`` and ``sigma`` groups are computed.
+    velocity, temperature, stress, antisymmetric : bool
+        Whether the ``v``, ``T``, ``sigma`` and ``sigma_a`` groups are computed.
     """
 
     velocity: bool
     temperature: bool
     stress: bool
+    antisymmetric: bool = False
 
     @classmethod
     def from_request(cls, fields) -> FieldPlan:
@@ -50,23 +58,26 @@ class FieldPlan:
         """
         if isinstance(fields, str):
             fields = [f.strip() for f in fields.split(",") if f.strip()]
-        unknown = sorted(set(fields) - set(GROUPS))
+        unknown = sorted(set(fields) - set(ALL_GROUPS))
         if unknown:
-            raise ValueError(f"unknown field(s) {unknown}; choose from {list(GROUPS)}")
+            raise ValueError(f"unknown field(s) {unknown}; choose from {list(ALL_GROUPS)}")
         stress = "sigma" in fields
         temperature = stress or "T" in fields
-        return cls(velocity=temperature or "v" in fields, temperature=temperature, stress=stress)
+        return cls(velocity=temperature or "v" in fields, temperature=temperature, stress=stress,
+                   antisymmetric="sigma_a" in fields)
 
     @property
     def groups(self) -> tuple[str, ...]:
         return ("phi",) + (("v",) if self.velocity else ()) + (("T",) if self.temperature else ()) \
-            + (("sigma",) if self.stress else ())
+            + (("sigma",) if self.stress else ()) + (("sigma_a",) if self.antisymmetric else ())
 
     @property
     def columns(self) -> tuple[str, ...]:
         """Trajectory variables stacked as kernel columns, in order."""
         cols = tuple(f"v{a}" for a in AXES) if self.velocity else ()
-        return cols + (tuple(f"stress_{c}" for c in TENSOR) if self.stress else ())
+        cols += tuple(f"stress_{c}" for c in TENSOR) if self.stress else ()
+        return cols + (tuple(f"stress_antisym_{c}" for c in ANTISYMMETRIC)
+                       if self.antisymmetric else ())
 
     @property
     def pairs(self) -> np.ndarray:
@@ -86,6 +97,8 @@ class FieldPlan:
         if self.stress:
             for part in ("sigma_c", "sigma_k", "sigma"):
                 out += [f"{part}_{c}" for c in TENSOR]
+        if self.antisymmetric:
+            out += [f"sigma_a_{c}" for c in ANTISYMMETRIC]
         return tuple(out)
 
     @property
@@ -133,4 +146,7 @@ class FieldPlan:
             np.divide(sums[5:11], norm, out=sc)
             np.multiply(T, -rho_s * out[0], out=sk)
             np.add(sc, sk, out=total)
+        if self.antisymmetric:
+            first = 2 + ncol - len(ANTISYMMETRIC)   # the last columns
+            np.divide(sums[first:2 + ncol], norm, out=out[-len(ANTISYMMETRIC):])
         return out

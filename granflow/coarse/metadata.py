@@ -21,6 +21,8 @@ _BASE = {
     "sigma_c": ("contact stress, {c} component (Eq. 9)", _STRESS),
     "sigma_k": ("kinetic stress -rho_s phi T, {c} component (Eq. 9)", _STRESS),
     "sigma": ("total stress, {c} component (Eq. 9)", _STRESS),
+    "sigma_a": ("antisymmetric part (sigma_ab - sigma_ba)/2 of the contact stress, {c} "
+                "component, from the particle torques (weighted as Eq. 9)", _STRESS),
     "Theta": ("reduced granular temperature tensor rho_s T_{c} / P", "dimensionless"),
     "L": ("velocity gradient dv_i/dx_j, {c} component", f"reduced: 1 per {_TIME}"),
 }

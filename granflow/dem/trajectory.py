@@ -2,8 +2,14 @@
 
 The Dataset follows ``docs/DATA_MODEL.md`` section 1: dims ``(frame, particle)``, positions and
 velocities as ``x, y, z, vx, vy, vz``, per-particle contact stress ``stress_ab`` (divided by the
-particle volume), LAMMPS's own global pair virial per frame, and the run's provenance in the
-attributes.
+particle volume), optionally its antisymmetric part ``stress_antisym_ab`` from the particle
+torques, LAMMPS's own global pair virial per frame, and the run's provenance in the attributes.
+
+The antisymmetric part: with ``sigma_i = (1/V_i) sum_c r_ic (x) f_c`` (``r_ic`` from the centre of
+particle i to contact c, ``f_c`` the force on i there; Eq. 10), ``(sigma_ab - sigma_ba)/2 =
+eps_abk tau_k / (2 V_i)`` with ``tau = sum_c r_ic x f_c`` the contact torque LAMMPS accumulates
+for spheres.  LAMMPS's ``stress/atom`` holds only six components of the (not symmetrised) pair
+virial, so the torque is the way to the other three.
 """
 
 from __future__ import annotations
@@ -17,6 +23,8 @@ import xarray as xr
 from granflow.io import cf_global_attrs, default_encoding, json_attr, write_netcdf
 
 STRESS_COMPONENTS = ("xx", "yy", "zz", "xy", "xz", "yz")
+#: ``(sigma_ab - sigma_ba)/2 = sign * tau_k / (2 V)``: component -> (torque axis k, sign).
+ANTISYMMETRIC_COMPONENTS = {"xy": (2, 1.0), "xz": (1, -1.0), "yz": (0, 1.0)}
 KIND_OF_TYPE = {1: 0, 2: 1, 3: 2}  # LAMMPS type -> kind (0 mobile, 1 bottom/base, 2 top wall)
 
 _ATTRS = {
@@ -39,6 +47,11 @@ for _c in STRESS_COMPONENTS:
         f"per-particle contact stress component {_c} (Eq. 10), compressive negative",
         "1", "reduced stress; LAMMPS compute stress/atom NULL pair divided by the particle volume",
     )
+    if _c in ANTISYMMETRIC_COMPONENTS:
+        _ATTRS[f"stress_antisym_{_c}"] = (
+            f"antisymmetric part (sigma_{_c} - sigma_{_c[::-1]})/2 of the per-particle contact "
+            "stress", "1", "reduced stress; eps_abk tau_k / (2 V_i) from the LAMMPS torque",
+        )
     _ATTRS[f"virial_{_c}"] = (
         f"LAMMPS global pair virial component {_c}: -(compute pressure NULL pair) x volume",
         "1", "reduced stress x volume; equals the sum over all particles of V_i stress_i",
@@ -72,15 +85,19 @@ def gather_frame(lmp, fields: tuple, box: dict, frame_globals: list[str]) -> dic
         v = per_atom("v", 1, 3)
         for k, name in enumerate(("vx", "vy", "vz")):
             out[name] = v[:, k].astype(np.float32)
+    if "stress" in fields or "torque" in fields:
+        volume = 4.0 / 3.0 * math.pi * per_atom("radius", 1, 1) ** 3
     if "stress" in fields:
-        r = per_atom("radius", 1, 1)
-        volume = 4.0 / 3.0 * math.pi * r**3
         s = per_atom("f_frame_stress", 1, 6)
         for k, c in enumerate(STRESS_COMPONENTS):
             out[f"stress_{c}"] = (s[:, k] / volume).astype(np.float32)
         vol = lmp.extract_variable("box_volume")
         for k, c in enumerate(STRESS_COMPONENTS):
             out[f"virial_{c}"] = np.float64(-lmp.extract_fix("frame_virial", 0, 1, k) * vol)
+    if "torque" in fields:
+        tau = per_atom("torque", 1, 3)
+        for c, (k, sign) in ANTISYMMETRIC_COMPONENTS.items():
+            out[f"stress_antisym_{c}"] = (sign * tau[:, k] / (2.0 * volume)).astype(np.float32)
     for name in frame_globals:
         out[name] = np.float64(lmp.extract_variable(f"frm_{name}"))
     return out

@@ -15,7 +15,10 @@ from typing import ClassVar
 from granflow.material import Material, sphere_volume
 
 SCALES = ("tiny", "quick", "paper")
-FIELDS = ("velocity", "stress")  # positions and radii are always extracted
+#: Per-particle fields a scene can extract (positions and radii always are); the default leaves
+#: out ``torque``, which only the stress-symmetry check needs.
+FIELDS = ("velocity", "stress", "torque")
+DEFAULT_FIELDS = ("velocity", "stress")
 
 
 class SceneError(ValueError):
@@ -63,7 +66,8 @@ class Scene:
         Interval at which kinetic energy and wall height are read for the steady-state test.
     fields : tuple of str
         Per-particle fields to extract besides position and radius: any of ``velocity``,
-        ``stress``.
+        ``stress``, ``torque`` (the antisymmetric part of the contact stress; default
+        ``velocity, stress``).
     material : Material
         Contact model; its ``k_n`` is replaced by the one the stiffness number implies.
     """
@@ -86,7 +90,7 @@ class Scene:
     n_frames: int = 100
     frame_dt: float = 1.0
     monitor_dt: float = 0.5
-    fields: tuple = FIELDS
+    fields: tuple = DEFAULT_FIELDS
     material: Material = field(default_factory=Material)
 
     # ---- derived quantities -------------------------------------------------------------
