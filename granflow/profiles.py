@@ -19,9 +19,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-#: Grid points per independent sample along z in the fits: the fields are resolved at the
-#: particle scale (1 d), four times coarser than the paper's 0.25 d grid.
-POINTS_PER_DIAMETER = 4
+#: Correlation length along z of the fields' noise (d): points closer than this are not
+#: independent samples in the fits (the fields resolve the particle scale, not the grid's).
+CORRELATION_LENGTH = 1.0
 
 
 def centre_profile(ds: xr.Dataset, name: str) -> xr.DataArray:
@@ -36,25 +36,28 @@ def creep_decay_length(ds: xr.Dataset, fraction: float = 0.1, min_snr: float = 3
     Returns
     -------
     dict
-        ``length`` (l, d), ``length_se`` (the fit's standard error, inflated by
-        sqrt(:data:`POINTS_PER_DIAMETER`) for the correlation of neighbouring points), ``r2``,
-        ``n_points``, ``z_range``; NaN entries when fewer than 4 points qualify.
+        ``length`` (l, d), ``length_se`` (the fit's standard error, inflated by the square root
+        of the grid points per :data:`CORRELATION_LENGTH` for the correlation of neighbouring
+        points), ``r2``, ``n_points``, ``z_range``; NaN entries when fewer than 4 points qualify.
     """
     v = centre_profile(ds, "v_x").values
     z = ds["z"].values
     se = centre_profile(ds, "v_x_se").values if "v_x_se" in ds else np.zeros_like(v)
-    v_max = flowing_layer_thickness(ds, fraction, phi_surface)["v_max"]
+    layer = flowing_layer_thickness(ds, fraction, phi_surface)
+    below_layer = z < (layer["z_fraction"] if np.isfinite(layer["z_fraction"]) else -np.inf)
     near_wall = (centre_profile(ds, "mask_wall").values.astype(bool) if "mask_wall" in ds
                  else np.zeros(v.shape, bool))
-    sel = np.isfinite(v) & (v < fraction * v_max) & (v > min_snr * se) & (v > 0) & ~near_wall
+    sel = (np.isfinite(v) & below_layer & (v < fraction * layer["v_max"]) & (v > min_snr * se)
+           & (v > 0) & ~near_wall)
     out = {"n_points": int(sel.sum()), "fraction": fraction, "min_snr": min_snr}
     if sel.sum() < 4:
         return out | {"length": np.nan, "length_se": np.nan, "r2": np.nan, "z_range": [np.nan] * 2}
     (slope, intercept), cov = np.polyfit(z[sel], np.log(v[sel]), 1, cov=True)
+    dz = float(np.median(np.diff(z)))
     resid = np.log(v[sel]) - (slope * z[sel] + intercept)
     return out | {
         "length": float(1.0 / slope),
-        "length_se": float(np.sqrt(cov[0, 0] * POINTS_PER_DIAMETER) / slope**2),
+        "length_se": float(np.sqrt(cov[0, 0] * max(1.0, CORRELATION_LENGTH / dz)) / slope**2),
         "r2": float(1.0 - resid.var() / np.log(v[sel]).var()),
         "z_range": [float(z[sel].min()), float(z[sel].max())],
     }

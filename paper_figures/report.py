@@ -106,7 +106,7 @@ def collapse_lines(cal) -> list[str]:
 def symmetry_section(root) -> list[str]:
     """The antisymmetric part of the contact stress against its standard error, per run."""
     from granflow import catalog
-    from granflow.coarse.derived import antisymmetry_summary
+    from granflow.coarse.averaging import antisymmetry_summary
 
     rows = []
     for name, ds in sorted(catalog.planar_fields(root).items()):
@@ -149,7 +149,9 @@ def chute_section(root) -> list[str]:
                      f"{fmt(fit['z_range'][0], '.3g')}-{fmt(fit['z_range'][1], '.3g')} | "
                      f"{fmt(layer['thickness'], '.3g')} | {fmt(layer['surface_z'], '.3g')} | "
                      f"{fmt(layer['v_max'], '.3g')} |")
-    if len(thickness) > 1:
+    if len(thickness) > 1 and not np.all(np.isfinite(thickness)):
+        lines += ["", "The flowing layer is not measured at every angle."]
+    elif len(thickness) > 1:
         grows = bool(np.all(np.diff(thickness) > 0))
         lines += ["", "The flowing layer " + ("thickens" if grows else "does not thicken")
                   + " monotonically with the angle."]

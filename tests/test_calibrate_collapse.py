@@ -26,12 +26,16 @@ def test_log_scatter_equals_a_plain_loop():
 
 
 def test_weights_count_points_as_repeated():
+    """A bootstrap weight is a repetition, also where it makes a one-point bin count (the last
+    case: bin 1 holds one point drawn twice, so it counts with zero deviation)."""
     rng = np.random.default_rng(2)
-    y, bins = rng.normal(size=40), rng.integers(0, 3, 40)
-    w = rng.integers(1, 4, 40).astype(float)
-    repeated = log_scatter(np.repeat(y, w.astype(int)), np.repeat(bins, w.astype(int)), 3,
-                           np.ones((1, int(w.sum()))))
-    assert np.allclose(log_scatter(y, bins, 3, w[None]), repeated, rtol=1e-12)
+    cases = [(rng.normal(size=40), rng.integers(0, 3, 40), rng.integers(0, 4, 40)),
+             (np.array([0.0, 1.0, 5.0]), np.array([0, 0, 1]), np.array([1, 1, 2]))]
+    for y, bins, w in cases:
+        repeated = log_scatter(np.repeat(y, w), np.repeat(bins, w), 3, np.ones((1, int(w.sum()))))
+        assert np.allclose(log_scatter(y, bins, 3, w[None].astype(float)), repeated, rtol=1e-12)
+    assert np.allclose(log_scatter(*cases[1][:2], 3, cases[1][2][None].astype(float)),
+                       np.sqrt(0.5 / 4))
 
 
 def test_exact_theta_scaling_collapses_to_zero_scatter():

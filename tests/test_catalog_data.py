@@ -94,7 +94,7 @@ def test_contact_stress_is_symmetric_within_its_error(name):
     """The antisymmetric part of the contact stress (from the particle torques, runs that
     extracted them) is zero within its standard error: z-scores of rms below 1.5 and at most 5 %
     of the kept points beyond 3 standard errors, for every component."""
-    from granflow.coarse.derived import antisymmetry_summary
+    from granflow.coarse.averaging import antisymmetry_summary
 
     summary = antisymmetry_summary(load(PLANAR[name]))
     if not summary:

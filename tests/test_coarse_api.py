@@ -209,3 +209,34 @@ def test_file_path_equals_in_memory_average(trajectory_file, tmp_path):
     with xr.open_dataset(out) as got:
         for name in ("phi", "v_x", "T_xz", "sigma_xz", "P", "gdot", "phi_se", "I_se", "valid"):
             xr.testing.assert_allclose(got[name], expected[name], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("n_frames,n_blocks,frames_per_chunk", [(5, 8, None), (11, 4, 3)])
+def test_file_path_equals_in_memory_average_on_mirrored_lines(tmp_path, n_frames, n_blocks,
+                                                               frames_per_chunk):
+    """The fused file path (per-chunk sums inside the tasks) against time_average of the
+    in-memory per-frame fields, on a mirrored line grid with sigma_a: fewer frames than blocks,
+    and chunks not aligned with blocks plus a partial last block."""
+    traj = synthetic_chute(n_particles=500, n_frames=n_frames, seed=9)
+    rng = np.random.default_rng(9)
+    for c in ("xy", "xz", "yz"):
+        traj[f"stress_antisym_{c}"] = (("frame", "particle"),
+                                       rng.normal(0, 0.2, traj.x.shape).astype(np.float32))
+    path = tmp_path / "chute.nc"
+    traj.to_netcdf(path)
+    grid = LineGrid(y0=-4.0, ny=33, z0=3.0, nz=33)
+    fields = "phi,v,T,sigma,sigma_a"
+    out = coarse_grain_file(path, tmp_path / "f.nc", grid=grid, fields=fields, mirror=True,
+                            n_blocks=n_blocks, frames_per_chunk=frames_per_chunk)
+    expected = time_average(coarse_grain(traj, grid, fields=fields), n_blocks=n_blocks,
+                            mirror=True)
+    with xr.open_dataset(out) as got:
+        assert set(expected.data_vars) <= set(got.data_vars)
+        for name in expected.data_vars:
+            xr.testing.assert_allclose(got[name], expected[name], rtol=1e-10, atol=1e-13)
+
+
+def test_mirror_needs_a_y_grid(trajectory_file, tmp_path):
+    with pytest.raises(ValueError, match="needs a grid with y"):
+        coarse_grain_file(trajectory_file, tmp_path / "f.nc", grid=PLANES, mirror=True)
+    assert not (tmp_path / "f.nc").exists()

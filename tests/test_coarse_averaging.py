@@ -110,7 +110,7 @@ def test_masks():
 def test_antisymmetry_summary_against_known_distributions():
     """sigma_a drawn as N(0, se^2) gives rms z near 1 and few points beyond 3 se; a sigma_a of 10
     standard errors gives all of them (synthetic fields, not DEM)."""
-    from granflow.coarse.derived import antisymmetry_summary
+    from granflow.coarse.averaging import antisymmetry_summary
 
     rng = np.random.default_rng(7)
     n = 20_000

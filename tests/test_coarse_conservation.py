@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from coarse_fixtures import synthetic_chute, synthetic_trajectory
 
-from granflow.coarse import LineGrid, PlaneGrid, coarse_grain
+from granflow.coarse import ALL_GROUPS, LineGrid, PlaneGrid, coarse_grain
 
 SPACINGS = (0.5, 0.25, 0.1, 0.05)
 
@@ -64,18 +64,24 @@ def test_kinds_parameter_leaves_out_wall_particles():
     assert phi.sum().item() * 0.05 * 30.0 == pytest.approx(exact, rel=1e-3)
 
 
-def test_plane_integral_of_the_antisymmetric_stress():
-    """sigma_a (a request of its own, columns stress_antisym_*) integrates to sum_i V_i A_i and
-    reads no symmetric stress column."""
-    traj = synthetic_trajectory(n_particles=400, n_frames=1, seed=5, stress=False)
+@pytest.mark.parametrize("fields", ["sigma_a", ",".join(ALL_GROUPS)])
+def test_plane_integral_of_the_antisymmetric_stress(fields):
+    """sigma_a (columns stress_antisym_*, last in the kernel) integrates to sum_i V_i A_i, alone
+    or after every other column; alone it reads no symmetric stress column."""
+    traj = synthetic_trajectory(n_particles=400, n_frames=1, seed=5, stress=(fields != "sigma_a"))
     rng = np.random.default_rng(5)
     for c in ("xy", "xz", "yz"):
         traj[f"stress_antisym_{c}"] = (("frame", "particle"),
                                        rng.normal(0.0, 0.3, (1, 400)).astype(np.float32))
     dz = 0.05
-    f = coarse_grain(traj, PlaneGrid.spanning(-1.0, 11.0, dz), fields="sigma_a").isel(frame=0)
+    f = coarse_grain(traj, PlaneGrid.spanning(-1.0, 11.0, dz), fields=fields).isel(frame=0)
     assert set(f.data_vars) >= {"phi", "sigma_a_xy", "sigma_a_xz", "sigma_a_yz"}
-    assert "sigma_c_xy" not in f and "v_x" not in f
+    if fields == "sigma_a":
+        assert "sigma_c_xy" not in f and "v_x" not in f
+    else:  # the columns before sigma_a are unchanged by it
+        base = coarse_grain(traj, PlaneGrid.spanning(-1.0, 11.0, dz)).isel(frame=0)
+        for name in base.data_vars:
+            np.testing.assert_array_equal(f[name].values, base[name].values)
     vol = 4.0 / 3.0 * np.pi * traj.radius.values.astype(float) ** 3
     for c in ("xy", "xz", "yz"):
         exact = vol @ traj[f"stress_antisym_{c}"].values[0].astype(float)

@@ -1,21 +1,44 @@
 """The per-particle antisymmetric contact stress from torques (granflow.dem.trajectory), against
-the tensor built directly from contact branch vectors and forces (plain numpy)."""
+the tensor built directly from contact branch vectors and forces (plain numpy), through
+``gather_frame`` with a stand-in for the LAMMPS handle."""
+
+import ctypes
 
 import numpy as np
 
-from granflow.dem.trajectory import ANTISYMMETRIC_COMPONENTS
+from granflow.dem.trajectory import ANTISYMMETRIC_COMPONENTS, gather_frame
 
 AXIS = {"x": 0, "y": 1, "z": 2}
 
 
-def test_torque_gives_the_antisymmetric_part_of_sum_r_f():
+class FakeLammps:
+    """Answers ``gather`` like the LAMMPS Python module: a flat ctypes array in id order."""
+
+    def __init__(self, **per_atom):
+        self.per_atom = per_atom
+
+    def gather(self, name, dtype, count):
+        values = np.asarray(self.per_atom[name], dtype=float).ravel()
+        return (ctypes.c_double * values.size)(*values)
+
+
+def test_gathered_antisymmetric_stress_equals_that_of_sum_r_f():
     rng = np.random.default_rng(0)
-    r_c = rng.normal(size=(5, 3))           # centre -> contact vectors of five contacts
-    f_c = rng.normal(size=(5, 3))           # forces on the particle at the contacts
-    volume = 0.7
-    sigma = np.einsum("ca,cb->ab", r_c, f_c) / volume      # sigma_i = (1/V) sum_c r_c (x) f_c
-    tau = np.cross(r_c, f_c).sum(axis=0)                   # what LAMMPS accumulates as torque
-    for comp, (k, sign) in ANTISYMMETRIC_COMPONENTS.items():
+    n, n_contacts = 4, 5
+    radius = rng.uniform(0.4, 0.6, n)
+    sigma, torque = [], []
+    for i in range(n):               # contacts at distance R_i from the centre, random forces
+        normal = rng.normal(size=(n_contacts, 3))
+        r_c = radius[i] * normal / np.linalg.norm(normal, axis=1, keepdims=True)
+        f_c = rng.normal(size=(n_contacts, 3))
+        volume = 4.0 / 3.0 * np.pi * radius[i] ** 3
+        sigma.append(np.einsum("ca,cb->ab", r_c, f_c) / volume)
+        torque.append(np.cross(r_c, f_c).sum(axis=0))     # what LAMMPS accumulates
+    lmp = FakeLammps(x=rng.uniform(0, 1, (n, 3)), radius=radius, torque=np.array(torque))
+    box = {"xlo": 0.0, "Lx": 1.0, "ylo": 0.0, "Ly": 1.0}
+    frame = gather_frame(lmp, ("torque",), box, [])
+    assert "stress_xx" not in frame and "vx" not in frame
+    for comp in ANTISYMMETRIC_COMPONENTS:
         a, b = AXIS[comp[0]], AXIS[comp[1]]
-        expected = 0.5 * (sigma[a, b] - sigma[b, a])
-        assert np.isclose(sign * tau[k] / (2.0 * volume), expected, rtol=1e-12)
+        expected = [0.5 * (s[a, b] - s[b, a]) for s in sigma]
+        np.testing.assert_allclose(frame[f"stress_antisym_{comp}"], expected, rtol=1e-6)

@@ -107,3 +107,26 @@ def test_interior_pressure_error_leaves_out_the_wall_cut():
     assert m["pressure_rms_rel_bottom_interior"] == pytest.approx(0.1 / 10.0)
     assert "pressure_max_rel_bottom_interior" not in error_metrics(
         sol, dem, np.arange(ny) + 0.5, np.arange(nz) + 0.5, 1.0)
+
+
+def test_dem_metrics_interior_follows_the_inputs_wall_mask(inputs):
+    """With the coarse-graining's mask_wall in the inputs, the interior pressure errors cover
+    exactly the solver cells whose centres lie beyond it (here: z > 8 d); without a mask there
+    are none, and a mask that cuts nothing gives the full-domain errors."""
+    from granflow.solver.api import _sampler
+
+    def metrics(ds_in):
+        return json.loads(solve(ds_in, 0.6, ny=10, nz=20, gdot_reg=1e-2).attrs["dem_metrics"])
+
+    step = (inputs["z"] < 8.0).broadcast_like(inputs["phi"])
+    m = metrics(inputs.assign(mask_wall=step))
+    ds = solve(inputs, 0.6, ny=10, nz=20, gdot_reg=1e-2)
+    Y, Z = np.meshgrid(ds.y.values, ds.z.values, indexing="ij")
+    dp = np.abs(ds["P"].values - _sampler(inputs, "P", True)(Y, Z))
+    p_bottom = m["bottom_pressure_dem"]
+    assert m["pressure_max_rel_bottom_interior"] == pytest.approx(dp[Z > 8.0].max() / p_bottom,
+                                                                  rel=1e-9)
+    assert "pressure_max_rel_bottom_interior" not in json.loads(ds.attrs["dem_metrics"])
+    none_cut = metrics(inputs.assign(mask_wall=xr.zeros_like(step)))
+    assert none_cut["pressure_max_rel_bottom_interior"] == pytest.approx(
+        none_cut["pressure_max_rel_bottom"], rel=1e-12)

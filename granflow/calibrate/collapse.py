@@ -17,7 +17,10 @@ from granflow.calibrate.regression import run_multiplicities
 
 
 def log_scatter(log_y, bin_index, n_bins: int, weights) -> np.ndarray:
-    """Weighted rms of ``log_y`` about its bin means (bins holding at least two points).
+    """Weighted rms of ``log_y`` about its bin means, over the bins holding at least two points.
+
+    A weight counts a point as that many repeated points (a bootstrap replicate is the data set
+    with its runs repeated), so a bin of one point drawn twice counts, with zero deviation.
 
     Parameters
     ----------
@@ -34,12 +37,11 @@ def log_scatter(log_y, bin_index, n_bins: int, weights) -> np.ndarray:
     ndarray, shape (...)
     """
     ok = np.isfinite(log_y) & (bin_index >= 0)
-    counts = np.bincount(bin_index[ok], minlength=n_bins)
-    use = ok & (counts[np.clip(bin_index, 0, None)] >= 2)
-    onehot = ((bin_index[:, None] == np.arange(n_bins)[None, :]) & use[:, None]).astype(float)
-    w = np.where(use, weights, 0.0)
-    y = np.where(use, log_y, 0.0)
+    onehot = ((bin_index[:, None] == np.arange(n_bins)[None, :]) & ok[:, None]).astype(float)
+    w = np.where(ok, weights, 0.0)
+    y = np.where(ok, log_y, 0.0)
     wsum = w @ onehot                                                   # (..., K)
+    w = w * ((wsum >= 2) @ onehot.T)                                    # bins of >= 2 points
     with np.errstate(invalid="ignore", divide="ignore"):
         means = np.nan_to_num((w * y) @ onehot / wsum)
         return np.sqrt((w * (y - means @ onehot.T) ** 2).sum(axis=-1) / w.sum(axis=-1))
@@ -74,8 +76,8 @@ def collapse_scatter(pts: xr.Dataset, raw: str, scaled: str, edges, n_boot: int,
     bin_index = np.where((bin_index >= 0) & (bin_index < len(edges) - 1), bin_index, -1)
     _, run_index = np.unique(pts["run"].values.astype(str), return_inverse=True)
     weights = run_multiplicities(run_index, n_boot, rng)
-    both = np.isfinite(np.log(pts[raw].values)) & np.isfinite(np.log(pts[scaled].values))
     with np.errstate(invalid="ignore", divide="ignore"):
+        both = np.isfinite(np.log(pts[raw].values)) & np.isfinite(np.log(pts[scaled].values))
         est = {k: log_scatter(np.where(both, np.log(pts[v].values), np.nan), bin_index,
                               len(edges) - 1, weights)
                for k, v in (("raw", raw), ("scaled", scaled))}

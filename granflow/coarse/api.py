@@ -23,6 +23,7 @@ import numpy as np
 import xarray as xr
 
 from granflow.coarse.averaging import (
+    add_arrays,
     block_length,
     block_sums,
     blocking_standard_error,
@@ -235,13 +236,13 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
     starts = np.cumsum((0,) + chunks)[:-1]
     frames = traj.frame.values
     delayed = [traj[n].data.to_delayed(optimize_graph=False)[:, 0] for n in inputs]
-    task = dask.delayed(_frame_block, pure=True)
+    task = dask.delayed(_frame_block, pure=False)  # pure would hash the particle arrays per task
     partials = [task(frames[s:s + c], *(d[k] for d in delayed), reduce=True, **kwargs)
                 for k, (s, c) in enumerate(zip(starts, chunks))]
     template = xr.DataArray(np.zeros((len(plan.outputs),) + grid.shape),
                             dims=("field",) + tuple(grid.dims),
                             coords={"field": list(plan.outputs), **grid.coords()})
-    return group_sums(partials, starts, b, nb), template, walls, attrs
+    return group_sums(partials, starts, chunks, b, nb), template, walls, attrs
 
 
 def coarse_grain(traj: xr.Dataset, grid: Grid | None = None, fields=GROUPS,
@@ -256,7 +257,8 @@ def coarse_grain(traj: xr.Dataset, grid: Grid | None = None, fields=GROUPS,
     grid : PlaneGrid or LineGrid, optional
         Default :func:`default_grid`.
     fields : iterable of str or str
-        Field groups ``phi``, ``v``, ``T``, ``sigma`` (see :mod:`granflow.coarse.fields`).
+        Field groups ``phi``, ``v``, ``T``, ``sigma`` (the default, ``GROUPS``) and ``sigma_a``
+        (``ALL_GROUPS``; see :mod:`granflow.coarse.fields`).
     kinds : iterable of int, optional
         Particle kinds that enter the fields; default all.
 
@@ -328,15 +330,15 @@ def _average(sums, template: xr.DataArray, frame_ids, t, others: xr.Dataset, att
     groups, others = dask.compute(sums, others.mean("frame"))
     # one array of samples, the mean first and then the blocks, so that the mirror and the
     # derived fields run once on plain arrays rather than once per block or per variable
-    total = groups[0].copy()
-    for g in groups[1:]:
-        total += g
+    total = add_arrays(*groups)
     samples = np.empty((1 + nb,) + total.shape[1:])
     with np.errstate(invalid="ignore", divide="ignore"):
         for k, g in enumerate([total] + list(groups[:nb])):
             np.divide(g[0], g[1], out=samples[k])
     names = [str(n) for n in template.field.values]
     if mirror:
+        if "y" not in template.dims:
+            raise ValueError("mirror: the y -> -y average needs a grid with y (the chute's lines)")
         check_symmetric(template.y.values)
         parity = np.array([parity_y(n) for n in names]).reshape((-1,) + (1,) * (template.ndim - 1))
         samples = mirror_array(samples, parity, axis=1 + template.get_axis_num("y"))

@@ -22,6 +22,7 @@ from itertools import pairwise
 import dask
 import dask.array as da
 import numpy as np
+import xarray as xr
 from scipy.stats import chi2
 
 from granflow.coarse.kernels import accumulate_finite
@@ -38,38 +39,59 @@ def nansum_count(frames) -> np.ndarray:
     """Sum over the leading (frame) axis of the finite values, and their count: shape (2, ...)."""
     frames = np.asarray(frames)
     out = np.zeros((2,) + frames.shape[1:])
+    flat = out.reshape(2, -1)           # rows stay arrays (views) even for a 1-D series
     for frame in frames:
-        accumulate_finite(frame, out[0], out[1])
+        accumulate_finite(frame, flat[0], flat[1])
     return out
 
 
-def _add(*arrays) -> np.ndarray:
+def add_arrays(*arrays) -> np.ndarray:
+    """Sum of arrays of one shape, in order, into a new array."""
     total = arrays[0].copy()
     for a in arrays[1:]:
         total += a
     return total
 
 
-def group_sums(partials, starts, b: int, nb: int) -> list:
+def group_sums(partials, starts, sizes, b: int, nb: int, fan_in: int = 4) -> list:
     """Per-block sums from per-chunk sums, each chunk lying inside one block.
 
     Parameters
     ----------
     partials : sequence of dask.delayed
-        :func:`nansum_count` of each frame chunk, in frame order.
-    starts : sequence of int
-        First frame position of each chunk.
+        Per frame chunk, in frame order, an array (2, ...) of the sums of the finite values and
+        their counts (:func:`nansum_count`, or the coarse-graining's fused equivalent).
+    starts, sizes : sequence of int
+        First frame position and length of each chunk.
     b, nb : int
         As :func:`block_sums`.
+    fan_in : int
+        Chunks added per task: a tree of additions, so memory does not grow with the frames a
+        block holds.
 
     Returns
     -------
     list of dask.delayed
         For each block (the full ones, then the partial one if any), an array (2, ...).
+
+    Raises
+    ------
+    ValueError
+        If a chunk straddles a block edge.
     """
-    group = np.minimum(np.asarray(starts) // b, nb)
+    starts, sizes = np.asarray(starts), np.asarray(sizes)
+    group = np.minimum(starts // b, nb)
+    if np.any(np.minimum((starts + sizes - 1) // b, nb) != group):
+        raise ValueError("group_sums: a frame chunk straddles a block edge")
     bounds = np.searchsorted(group, np.arange(group[-1] + 2))
-    return [dask.delayed(_add, pure=True)(*partials[lo:hi]) for lo, hi in pairwise(bounds)]
+    add = dask.delayed(add_arrays, pure=False)
+    out = []
+    for lo, hi in pairwise(bounds):
+        level = list(partials[lo:hi])
+        while len(level) > 1:
+            level = [add(*level[k:k + fan_in]) for k in range(0, len(level), fan_in)]
+        out.append(level[0])
+    return out
 
 
 def block_sums(data, b: int, nb: int) -> list:
@@ -95,8 +117,9 @@ def block_sums(data, b: int, nb: int) -> list:
     starts = np.cumsum((0,) + data.chunks[0])
     edges = np.unique(np.concatenate([starts, np.arange(0, nb * b + 1, b), [nf]]))
     data = data.rechunk((tuple(np.diff(edges)),) + data.shape[1:])
-    task = dask.delayed(nansum_count, pure=True)
-    return group_sums([task(chunk) for chunk in data.to_delayed().ravel()], edges[:-1], b, nb)
+    task = dask.delayed(nansum_count, pure=False)
+    return group_sums([task(chunk) for chunk in data.to_delayed().ravel()], edges[:-1],
+                      np.diff(edges), b, nb)
 
 
 def blocking_standard_error(series, axis: int = 0, alpha: float = 0.01) -> np.ndarray:
@@ -153,3 +176,26 @@ def wall_mask(z, bottom, top, distance: float = 3.0):
     """True within ``distance`` of a wall surface at height ``bottom`` (below) or ``top`` (above):
     the second cut of Section 2.2.1.  A NaN surface means no such wall."""
     return ((z - bottom) < distance) | ((top - z) < distance)
+
+
+def antisymmetry_summary(ds: xr.Dataset) -> dict:
+    """How far the time-averaged contact stress is from symmetric, where ``valid``.
+
+    For each component of the antisymmetric part ``sigma_a`` (from the particle torques): the rms
+    of ``sigma_a / sigma_a_se`` (about 1 if it is zero within its error), the fraction of points
+    beyond 3 standard errors, and the largest ``|sigma_a| / P``.  Empty when ``ds`` has no
+    ``sigma_a``.
+    """
+    out = {}
+    for c in ("xy", "xz", "yz"):
+        name = f"sigma_a_{c}"
+        if name not in ds:
+            continue
+        keep = ds["valid"] & (ds[f"{name}_se"] > 0)
+        z = (ds[name] / ds[f"{name}_se"]).where(keep).values
+        z = z[np.isfinite(z)]
+        ratio = (abs(ds[name]) / ds["P"]).where(keep & (ds["P"] > 0))
+        out[c] = {"points": int(z.size), "rms_z": float(np.sqrt(np.mean(z**2))) if z.size else np.nan,
+                  "fraction_beyond_3se": float(np.mean(np.abs(z) > 3)) if z.size else np.nan,
+                  "max_over_P": float(ratio.max()) if z.size else np.nan}
+    return out

@@ -100,25 +100,3 @@ def derived_fields(ds: xr.Dataset, rho_s: float) -> xr.Dataset:
             out["I"] = inertial_number(out["gdot"], ds.d_bar, out["P"], rho_s)
     return xr.Dataset(out)
 
-
-def antisymmetry_summary(ds: xr.Dataset) -> dict:
-    """How far the time-averaged contact stress is from symmetric, where ``valid``.
-
-    For each component of the antisymmetric part ``sigma_a`` (from the particle torques): the rms
-    of ``sigma_a / sigma_a_se`` (about 1 if it is zero within its error), the fraction of points
-    beyond 3 standard errors, and the largest ``|sigma_a| / P``.  Empty when ``ds`` has no
-    ``sigma_a``.
-    """
-    out = {}
-    for c in ("xy", "xz", "yz"):
-        name = f"sigma_a_{c}"
-        if name not in ds:
-            continue
-        keep = ds["valid"] & (ds[f"{name}_se"] > 0)
-        z = (ds[name] / ds[f"{name}_se"]).where(keep).values
-        z = z[np.isfinite(z)]
-        ratio = (abs(ds[name]) / ds["P"]).where(keep & (ds["P"] > 0))
-        out[c] = {"points": int(z.size), "rms_z": float(np.sqrt(np.mean(z**2))) if z.size else np.nan,
-                  "fraction_beyond_3se": float(np.mean(np.abs(z) > 3)) if z.size else np.nan,
-                  "max_over_P": float(ratio.max()) if z.size else np.nan}
-    return out

@@ -205,7 +205,16 @@ def _add_finite(values, total, count):
 def accumulate_finite(values: np.ndarray, total: np.ndarray, count: np.ndarray) -> None:
     """``total += values`` and ``count += 1`` where ``values`` is finite, in place (one pass).
 
-    All three arrays have the same shape; ``total`` and ``count`` are C-contiguous float64.
+    All three arrays have the same size; ``total`` and ``count`` must be C-contiguous float64
+    arrays (a copy would take the updates).
+
+    Raises
+    ------
+    ValueError
+        If ``total`` or ``count`` is not a C-contiguous float64 array.
     """
+    for name, a in (("total", total), ("count", count)):
+        if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous):
+            raise ValueError(f"accumulate_finite: {name} must be a C-contiguous float64 array")
     _add_finite(np.ascontiguousarray(values, dtype=np.float64).reshape(-1), total.reshape(-1),
                 count.reshape(-1))

@@ -33,9 +33,9 @@ def check_symmetric(y) -> None:
 def mirror_array(data, parity, axis: int) -> np.ndarray:
     """``(f(y) + s f(-y)) / 2`` of a plain array whose ``axis`` is a symmetric y grid.
 
-    ``parity`` (``s``) broadcasts against ``data``: a scalar, or one sign per field.
+    ``parity`` (``s``) broadcasts against ``data``: a scalar, or one sign per field.  Works on
+    numpy and dask arrays alike (lazily for dask).
     """
-    data = np.asarray(data)
     return 0.5 * (data + parity * np.flip(data, axis=axis))
 
 
@@ -51,6 +51,6 @@ def mirror_y(ds: xr.Dataset) -> xr.Dataset:
     out = ds.copy()
     for name, var in ds.data_vars.items():
         if "y" in var.dims:
-            out[name] = var.copy(data=mirror_array(var.values, parity_y(name),
+            out[name] = var.copy(data=mirror_array(var.data, parity_y(name),
                                                    var.get_axis_num("y")))
     return out

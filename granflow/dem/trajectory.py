@@ -5,11 +5,19 @@ velocities as ``x, y, z, vx, vy, vz``, per-particle contact stress ``stress_ab``
 particle volume), optionally its antisymmetric part ``stress_antisym_ab`` from the particle
 torques, LAMMPS's own global pair virial per frame, and the run's provenance in the attributes.
 
-The antisymmetric part: with ``sigma_i = (1/V_i) sum_c r_ic (x) f_c`` (``r_ic`` from the centre of
-particle i to contact c, ``f_c`` the force on i there; Eq. 10), ``(sigma_ab - sigma_ba)/2 =
-eps_abk tau_k / (2 V_i)`` with ``tau = sum_c r_ic x f_c`` the contact torque LAMMPS accumulates
-for spheres.  LAMMPS's ``stress/atom`` holds only six components of the (not symmetrised) pair
-virial, so the torque is the way to the other three.
+The antisymmetric part: of the contact-point stress ``sigma_i = (1/V_i) sum_c r_ic (x) f_c``
+(``r_ic`` from the centre of particle i to contact c, of length R_i; ``f_c`` the force on i
+there), ``(sigma_ab - sigma_ba)/2 = eps_abk tau_k / (2 V_i)`` with ``tau = sum_c r_ic x f_c`` the
+contact torque LAMMPS accumulates for spheres.  LAMMPS's ``stress/atom`` holds only six
+components of the (not symmetrised) pair virial, so the torque is the way to the other three.
+Its lever arm is half the centre distance, ``|r_ij|/2``, instead of R_i: per contact the two
+differ by up to about 20 % with diameters in [0.8 d, 1.2 d], while over both particles of a
+contact (and so in any coarse-grained field) they agree.  Do not form a symmetric part as
+``stress_ab - stress_antisym_ab`` particle by particle.
+
+In a steady flow the time-averaged torque on every particle vanishes (angular momentum balance),
+so the time-averaged antisymmetric stress must vanish within its error: the check that the
+averaged contact stress is symmetric.
 """
 
 from __future__ import annotations

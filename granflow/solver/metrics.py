@@ -32,7 +32,8 @@ def error_metrics(sol: dict, dem: dict, y, z, hy: float, flow_fraction: float = 
         The flowing zone is where DEM ``v_x > flow_fraction max(v_x)``.
     interior : ndarray of bool, shape (ny, nz), optional
         Cells beyond the wall cut (3 d from the base, Section 2.2.1), where the DEM stress is free
-        of the imprint of the frozen base's particles; adds the pressure errors over these cells.
+        of the imprint of the frozen base's particles; adds the pressure errors over these cells
+        (still relative to the bottom pressure of the first cell row, the paper's reference).
 
     Returns
     -------
