@@ -17,27 +17,36 @@ class GranflowWarning(UserWarning):
     """Warnings raised by granflow itself (tests turn them into errors)."""
 
 
-from granflow.calibrate import CalibrationSettings, calibrate, comparison_table, pool_planar  # noqa: E402
-from granflow.coarse import LineGrid, PlaneGrid, coarse_grain, coarse_grain_file, time_average  # noqa: E402
-from granflow.dem import run_scene  # noqa: E402
-from granflow.material import Material  # noqa: E402
-from granflow.rheology import (  # noqa: E402
-    PAPER,
-    ParameterFunctions,
-    from_calibration,
-    invert_planar,
-    model_stress,
-    project,
-    second_order_stress,
-)
-from granflow.scenes import SCENE_NAMES, make_scene  # noqa: E402
-from granflow.solver import SolverDivergence, solve_angles  # noqa: E402
-from granflow.solver import solve as solve_chute  # noqa: E402
+#: Public names and the modules that define them; imported on first use (PEP 562), so that
+#: ``granflow --help`` or ``import granflow.scenes`` does not load scipy, dask and numba.
+_EXPORTS = {
+    "CalibrationSettings": "granflow.calibrate", "calibrate": "granflow.calibrate",
+    "comparison_table": "granflow.calibrate", "pool_planar": "granflow.calibrate",
+    "LineGrid": "granflow.coarse", "PlaneGrid": "granflow.coarse",
+    "coarse_grain": "granflow.coarse", "coarse_grain_file": "granflow.coarse",
+    "time_average": "granflow.coarse", "run_scene": "granflow.dem",
+    "Material": "granflow.material", "PAPER": "granflow.rheology",
+    "ParameterFunctions": "granflow.rheology", "from_calibration": "granflow.rheology",
+    "invert_planar": "granflow.rheology", "model_stress": "granflow.rheology",
+    "project": "granflow.rheology", "second_order_stress": "granflow.rheology",
+    "SCENE_NAMES": "granflow.scenes", "make_scene": "granflow.scenes",
+    "SolverDivergence": "granflow.solver", "solve_angles": "granflow.solver",
+    "solve_chute": "granflow.solver",
+}
+_RENAMED = {"solve_chute": "solve"}
 
-__all__ = [
-    "CalibrationSettings", "GranflowWarning", "LineGrid", "Material", "PAPER",
-    "ParameterFunctions", "PlaneGrid", "SCENE_NAMES", "__version__", "calibrate",
-    "coarse_grain", "coarse_grain_file", "comparison_table", "from_calibration",
-    "invert_planar", "make_scene", "model_stress", "pool_planar", "project", "run_scene",
-    "SolverDivergence", "second_order_stress", "solve_angles", "solve_chute", "time_average",
-]
+__all__ = ["GranflowWarning", "__version__", *_EXPORTS]
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'granflow' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(_EXPORTS[name]), _RENAMED.get(name, name))
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(__all__)
