@@ -1,5 +1,5 @@
-"""Chute solver: run time against error for the steady and projection solvers, cost growth,
-regularisation study and the numerical-stability sweep (issue 5).
+"""Chute solver: run time against error for the steady and projection solvers, cost growth and
+the regularisation study (issue 5); the numerical-stability sweep is ``bench_stability``.
 
 Run: ``python -m benchmarks solver`` (about 20 cpu-minutes on one core, mostly the projection
 march and the 80 x 160 steady solves).  Problem: the SYNTHETIC chute of
@@ -23,7 +23,6 @@ from granflow.solver.diagnostics import SolverDivergence
 from granflow.solver.problems.synthetic_chute import synthetic_chute
 from granflow.solver.projection import solve_projection
 from granflow.solver.steady import solve_steady
-from granflow.solver.sweep import projection_dt_cases, steady_case
 
 OUT = Path(__file__).resolve().parent / "out"
 ANGLE = 0.60
@@ -135,7 +134,6 @@ def run() -> str:
                      for g in pg])
     _plot(rows)
     study = _regularisation_study()
-    sweep_rows, sweep_time = _sweep()
     return "\n".join([
         "## Chute cross-section solver (issue 5)",
         "",
@@ -172,11 +170,7 @@ def run() -> str:
         "|---|---|---|---|---|",
         *study,
         "",
-        "### Numerical-stability sweep",
-        "",
-        _sweep_summary(sweep_rows),
-        "",
-        f"Sweep wall time {sweep_time:.0f} s; total benchmark {time.perf_counter() - t_start:.0f} s.",
+        f"Total benchmark {time.perf_counter() - t_start:.0f} s.",
     ])
 
 
@@ -190,37 +184,6 @@ def _regularisation_study():
                    f"{u[3][0, 0]:.4f} | {change} |")
         prev = u
     return out
-
-
-def _sweep():
-    """Benchmark-sized sweep (the full product is ``tests/test_solver_stability.py``, slow)."""
-    t0 = time.perf_counter()
-    rows = []
-    for a in (0.40, 0.50, 0.60, 0.70):
-        for g in ((10, 20), (20, 40)):
-            for reg in (1e-2, 1e-4, 1e-6):
-                for noise, init in ((0.0, "hydrostatic"), (0.05, "zero")):
-                    rows.append(steady_case(a, g, reg, noise, init))
-        rows.append(steady_case(a, (40, 80), 1e-6, 0.05, "zero"))
-    rows.append(steady_case(0.60, (80, 160), 1e-6, 0.05, "zero"))
-    rows += projection_dt_cases()
-    return rows, time.perf_counter() - t0
-
-
-def _sweep_summary(rows):
-    out = ["| solver | tan(theta) | grid | gdot_reg | noise | initial | outcome | iterations | time (s) | detail |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        out.append(f"| {r['solver']} | {r['angle_tan']:.2f} | {r['grid']} | {r['gdot_reg']:g} | "
-                   f"{r['noise']:g} | {r['initial']} | {r['outcome']} | {r.get('iterations', '')} | "
-                   f"{r.get('time_s', float('nan')):.3g} | {r['detail']} |")
-    counts = {}
-    for r in rows:
-        counts[r["outcome"]] = counts.get(r["outcome"], 0) + 1
-    head = ("Outcomes: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())) +
-            " (GARBAGE would be a returned field that is not finite or fails the re-checked "
-            "residual; none is allowed).")
-    return "\n".join([head, "", *out])
 
 
 def _plot(rows):

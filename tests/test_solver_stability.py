@@ -2,15 +2,15 @@
 
 Every case must end converged (residual re-checked independently of the solver) or stopped with a
 diagnostic naming the residual, the place and the iteration; never a returned NaN or garbage
-field.  The fast cases run by default; the full sweep (all angles 0.40-0.70, every grid of the
-benchmark, gdot_reg down to 1e-6, noisy inputs, zero initial guess) is ``slow``.
+field.  The fast cases run by default; the full sweep
+(:func:`granflow.solver.sweep.full_sweep_cases`: angles 0.40-0.70, every grid of the benchmark,
+gdot_reg down to 1e-6, noisy inputs, zero initial guess) is ``slow``; ``python -m benchmarks
+stability`` runs the same cases and tabulates them.
 """
-
-import itertools
 
 import pytest
 
-from granflow.solver.sweep import projection_dt_cases, steady_case
+from granflow.solver.sweep import full_sweep_cases, projection_dt_cases, steady_case
 
 DIAGNOSTIC_KEYS = ("residual", "at y=", "z=", "iteration")
 
@@ -34,20 +34,7 @@ def test_projection_time_step_far_above_limit():
     assert "warning: True" in rows[1]["detail"]
 
 
-ANGLES = (0.40, 0.47, 0.55, 0.60, 0.70)
-#: One continuation down to gdot_reg = 1e-6 per case: on its way it solves at 1e-2 and 1e-4
-#: exactly as a case stopping there would (the levels are 0.1, 0.01, ... whatever the target, and
-#: a level that fails stops the case with its diagnostic), so one case covers all three
-#: regularisations of the issue.  80 x 160 (about 6 minutes a case) runs the hardest combination
-#: only (noisy inputs, zero initial guess).  About 50 cpu-minutes in all.
-FULL_SWEEP = [
-    *itertools.product(ANGLES, ((10, 20), (20, 40), (40, 80)), (1e-6,), (0.0, 0.05),
-                       ("hydrostatic", "zero")),
-    *itertools.product(ANGLES, ((80, 160),), (1e-6,), (0.05,), ("zero",)),
-]
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("angle_tan,grid,gdot_reg,noise,initial", FULL_SWEEP)
+@pytest.mark.parametrize("angle_tan,grid,gdot_reg,noise,initial", full_sweep_cases())
 def test_full_sweep(angle_tan, grid, gdot_reg, noise, initial):
     check(steady_case(angle_tan, grid, gdot_reg, noise, initial))

@@ -69,8 +69,21 @@ def projection_dt_cases(angle_tan: float = 0.6, grid=(10, 20), gdot_reg: float =
     return rows
 
 
-def sweep(angles=(0.40, 0.50, 0.60, 0.70), grids=((10, 20), (20, 40)), regs=(1e-2, 1e-4, 1e-6),
-          noises=(0.0, 0.05), initials=("hydrostatic", "zero")) -> list[dict]:
-    """The full product of :func:`steady_case` arguments."""
-    return [steady_case(a, g, r, n, i)
-            for a, g, r, n, i in itertools.product(angles, grids, regs, noises, initials)]
+#: Angles of the stability sweep: the paper's range and beyond it on both sides.
+SWEEP_ANGLES = (0.40, 0.47, 0.55, 0.60, 0.70)
+
+
+def full_sweep_cases() -> list[tuple]:
+    """``(angle_tan, grid, gdot_reg, noise, initial)`` of the full stability sweep (issue 5).
+
+    One continuation down to gdot_reg = 1e-6 per case: on its way it solves at 1e-2 and 1e-4
+    exactly as a case stopping there would (the levels 0.1, 0.01, ... do not depend on the
+    target, and a failing level stops the case with its diagnostic), so one case covers the three
+    regularisations.  Every grid up to 40 x 80 runs all four combinations of clean or noisy
+    inputs and hydrostatic or zero initial guess; 80 x 160 (about 6 minutes a case) the hardest
+    one only (noisy, zero).
+    """
+    small = itertools.product(SWEEP_ANGLES, ((10, 20), (20, 40), (40, 80)), (1e-6,),
+                              (0.0, 0.05), ("hydrostatic", "zero"))
+    large = itertools.product(SWEEP_ANGLES, ((80, 160),), (1e-6,), (0.05,), ("zero",))
+    return [*small, *large]
