@@ -6,8 +6,10 @@ Usage::
 
 For every run of ``analysis/campaign.py`` whose trajectory exists in ``runs/`` and has no
 catalog entry yet: coarse-grain it on the paper's grid (planes every 0.25 d; the chute's
-97 x 97 lines, averaged with its y -> -y mirror image), add the fields as ``<label>`` and the
-last frame as ``<label>_snapshot``.  Cost: about 10 s per planar run, 1-2 minutes per chute run.
+97 x 97 lines, averaged with its y -> -y mirror image; the antisymmetric stress too where the
+run extracted torques), record whether the flow drifted over the averaging window
+(``window_drift``: the two halves compared, :mod:`granflow.coarse.stationarity`), add the
+fields as ``<label>`` and the last frame as ``<label>_snapshot``.  Cost: about 10 s per planar run, 1-2 minutes per chute run.
 """
 
 from __future__ import annotations
@@ -23,9 +25,10 @@ from campaign import RUNS, RUNS_DIR, trajectory  # noqa: E402
 
 from granflow import catalog  # noqa: E402
 from granflow.coarse import GROUPS, coarse_grain_file  # noqa: E402
+from granflow.coarse.stationarity import window_drift  # noqa: E402
 from granflow.dem.measure import lowest_mobile_height, wall_pressure_summary  # noqa: E402
 from granflow.dem.snapshot import snapshot  # noqa: E402
-from granflow.io import default_encoding, write_netcdf  # noqa: E402
+from granflow.io import default_encoding, json_attr, write_netcdf  # noqa: E402
 
 
 def ingest(label: str, scene: str, replace: bool = False) -> None:
@@ -35,7 +38,9 @@ def ingest(label: str, scene: str, replace: bool = False) -> None:
         extra = wall_pressure_summary(t) | lowest_mobile_height(t)
         # the antisymmetric stress where the run extracted torques (the symmetry check)
         groups = GROUPS + (("sigma_a",) if "stress_antisym_xy" in t else ())
-    coarse_grain_file(traj, fields, fields=groups, mirror=(scene == "inclined_chute"))
+    mirror = scene == "inclined_chute"
+    coarse_grain_file(traj, fields, fields=groups, mirror=mirror)
+    extra["window_drift"] = json_attr(window_drift(traj, mirror=mirror))
     # measured wall pressure / lowest mobile layer travel with the fields; compressed for the
     # catalog (a chute's 97 x 97 fields: 7.1 MB plain, 3.6 MB with zlib)
     ds = xr.load_dataset(fields)

@@ -103,6 +103,30 @@ def collapse_lines(cal) -> list[str]:
              f"scatter ({int(cal['mu1_collapse_points'])} points; errors: bootstrap over runs)."), ""]
 
 
+def steadiness_section(root) -> list[str]:
+    """Per run, the drift between the two halves of the averaging window (``window_drift``)."""
+    import json
+
+    rows = []
+    for name, e in paths.entries(root, "dem_fields").items():
+        with paths.open_entry(root, e) as ds:
+            drift = json.loads(ds.attrs.get("window_drift", "{}"))
+        cells = []
+        for field in ("v_x", "P"):
+            d = drift.get(field)
+            cells.append("n/a | n/a | n/a" if d is None else
+                         f"{fmt(d['rms_z'], '.3g')} | {fmt(100 * d['fraction_beyond_3se'], '.2g')} | "
+                         f"{fmt(100 * d['relative_change'], '.2g')}")
+        rows.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines = ["## Steadiness over the averaging window (DEM)", ""]
+    return lines + [
+        ("First against second half of each run's frames, where both halves pass the cuts: "
+         "z = difference / combined standard error (rms about 1 and few points beyond 3 for a "
+         "steady flow); largest change relative to the field's largest magnitude."), "",
+        "| run | v_x rms z | v_x % beyond 3 SE | v_x max change (%) | P rms z | P % beyond 3 SE "
+        "| P max change (%) |", "|---|---|---|---|---|---|---|"] + rows + [""]
+
+
 def symmetry_section(root) -> list[str]:
     """The antisymmetric part of the contact stress against its standard error, per run."""
     from granflow import catalog
@@ -262,6 +286,7 @@ def report(root) -> str:
                       "as fitted):"), ""] + curve_lines(cal, pts) + [""]
     lines += ["## Normal stresses", ""]
     lines += (stress_lines(pts) if pts is not None else ["No planar points passed the cuts."]) + [""]
+    lines += steadiness_section(root)
     lines += symmetry_section(root)
     lines += chute_section(root)
     lines += solver_section(root)
