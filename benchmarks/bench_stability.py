@@ -4,7 +4,7 @@ above its stable limit.  Every case must end converged (residual re-checked inde
 stopped with a diagnostic naming the residual, the place and the iteration.
 
 Run: ``python -m benchmarks stability`` (about 50 cpu-minutes; the cases run on a process pool
-of one worker per core).  Inputs: the SYNTHETIC chute of
+of one worker per core, or ``GRANFLOW_BENCH_WORKERS`` workers).  Inputs: the SYNTHETIC chute of
 ``granflow.solver.problems.synthetic_chute``, with multiplicative noise where ``noise`` > 0.
 """
 
@@ -40,7 +40,7 @@ def summary(rows) -> str:
 def run() -> str:
     t0 = time.perf_counter()
     cases = full_sweep_cases()
-    workers = os.cpu_count() or 1
+    workers = int(os.environ.get("GRANFLOW_BENCH_WORKERS", os.cpu_count() or 1))
     # largest first, so that the pool does not end on one long case
     order = sorted(range(len(cases)), key=lambda k: -cases[k][1][0])
     with ProcessPoolExecutor(workers) as pool:
