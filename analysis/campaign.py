@@ -47,8 +47,10 @@ RUNS = [
     ("shear_gravity_V1.0", "shear_gravity", {"V_wall": 1.0, "steady_window": 150.0, "frame_dt": 4.0}),
     ("shear_gravity_V4.0", "shear_gravity", {"V_wall": 4.0, "steady_window": 100.0, "frame_dt": 2.5,
                                              "fields": TORQUE}),
-    ("vertical_chute_P15", "vertical_chute", {"P_wall": 15.0, "fields": TORQUE}),
-    ("tilted_chute_P10", "tilted_chute", {"P_wall": 10.0, "fields": TORQUE}),
+    # P_wall = 15 (vertical) and 10 (tilted) jam: the wall friction carries the weight, kinetic
+    # energy 1e-13 m G d, particle speeds 1e-9 sqrt(G d); kept out of the catalog (runs/jammed/)
+    ("vertical_chute_P11", "vertical_chute", {"P_wall": 11.0, "fields": TORQUE}),
+    ("tilted_chute_P7", "tilted_chute", {"P_wall": 7.0, "fields": TORQUE}),
     ("simple_shear_V12", "simple_shear", {"V_wall": 12.0, "t_steady_max": 400, "frame_dt": 1.5,
                                           "fields": TORQUE}),
     ("inclined_chute_t0.50", "inclined_chute", {"tan_theta": 0.50}),
