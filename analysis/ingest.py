@@ -44,6 +44,11 @@ def ingest(label: str, scene: str, replace: bool = False) -> None:
     # measured wall pressure / lowest mobile layer travel with the fields; compressed for the
     # catalog (a chute's 97 x 97 fields: 7.1 MB plain, 3.6 MB with zlib)
     ds = xr.load_dataset(fields)
+    if not ds["valid"].any():
+        # a jammed run (walls holding the weight) or one far too short: nothing to calibrate on
+        print(f"[ingest] {label}: no point passes the cuts (jammed or never sheared?); "
+              "not added to the catalog", flush=True)
+        return
     ds.attrs.update(extra)
     write_netcdf(ds, fields, default_encoding(ds, zlib=True))
     entry = catalog.add(fields, name=label, replace=replace)
