@@ -51,8 +51,8 @@ RUNS = [
     # energy 1e-13 m G d, particle speeds 1e-9 sqrt(G d); kept out of the catalog (runs/jammed/)
     ("vertical_chute_P11", "vertical_chute", {"P_wall": 11.0, "fields": TORQUE}),
     ("tilted_chute_P7", "tilted_chute", {"P_wall": 7.0, "fields": TORQUE}),
-    ("simple_shear_V12", "simple_shear", {"V_wall": 12.0, "t_steady_max": 400, "frame_dt": 1.5,
-                                          "fields": TORQUE}),
+    # simple_shear V_wall = 12 (fields TORQUE) failed in the flow phase: LAMMPS "Too many
+    # neighbor bins" (the top wall flew off a gas-like layer); V = 6 already reaches I ~ 0.5
     ("inclined_chute_t0.50", "inclined_chute", {"tan_theta": 0.50}),
     ("inclined_chute_t0.55", "inclined_chute", {"tan_theta": 0.55}),
 ]
