@@ -47,10 +47,13 @@ RUNS = [
     ("shear_gravity_V1.0", "shear_gravity", {"V_wall": 1.0, "steady_window": 150.0, "frame_dt": 4.0}),
     ("shear_gravity_V4.0", "shear_gravity", {"V_wall": 4.0, "steady_window": 100.0, "frame_dt": 2.5,
                                              "fields": TORQUE}),
-    # P_wall = 15 (vertical) and 10 (tilted) jam: the wall friction carries the weight, kinetic
-    # energy 1e-13 m G d, particle speeds 1e-9 sqrt(G d); kept out of the catalog (runs/jammed/)
-    ("vertical_chute_P11", "vertical_chute", {"P_wall": 11.0, "fields": TORQUE}),
-    ("tilted_chute_P7", "tilted_chute", {"P_wall": 7.0, "fields": TORQUE}),
+    # Started from rest, the wall-driven chutes jam (the walls' friction carries the weight;
+    # kinetic energy 1e-16 to 1e-10 m G d) at P_wall = 11 and 15 (vertical) and 7 and 10
+    # (tilted), while 8 and 5 flow fast (plug v_x ~ 13 sqrt(G d)): flowing and static states
+    # coexist between.  Jammed runs stay out of the catalog (runs/jammed/); the second pressures
+    # are below the flowing ones.
+    ("vertical_chute_P5", "vertical_chute", {"P_wall": 5.0, "fields": TORQUE}),
+    ("tilted_chute_P3", "tilted_chute", {"P_wall": 3.0, "fields": TORQUE}),
     # simple_shear V_wall = 12 (fields TORQUE) failed in the flow phase: LAMMPS "Too many
     # neighbor bins" (the top wall flew off a gas-like layer); V = 6 already reaches I ~ 0.5
     ("inclined_chute_t0.50", "inclined_chute", {"tan_theta": 0.50}),
