@@ -49,11 +49,13 @@ RUNS = [
                                              "fields": TORQUE}),
     # Started from rest, the wall-driven chutes jam (the walls' friction carries the weight;
     # kinetic energy 1e-16 to 1e-10 m G d) at P_wall = 11 and 15 (vertical) and 7 and 10
-    # (tilted), while 8 and 5 flow fast (plug v_x ~ 13 sqrt(G d)): flowing and static states
-    # coexist between.  Jammed runs stay out of the catalog (runs/jammed/); the second pressures
-    # are below the flowing ones.
-    ("vertical_chute_P5", "vertical_chute", {"P_wall": 5.0, "fields": TORQUE}),
-    ("tilted_chute_P3", "tilted_chute", {"P_wall": 3.0, "fields": TORQUE}),
+    # (tilted), while 8 and 5 flow (plug v_x ~ 13 sqrt(G d)).  Below those the flow runs away:
+    # at P_wall = 5 (vertical) and 3 (tilted) the kinetic energy reached 1.4e3 and 3.4e2 m G d
+    # (plug ~ 50 and 26 sqrt(G d), I >> 1) and was stopped (runs/runaway/).  The window of
+    # steady, dense flow is narrow; the second pressures sit inside it.  Jammed runs stay out of
+    # the catalog (runs/jammed/).
+    ("vertical_chute_P9", "vertical_chute", {"P_wall": 9.0, "fields": TORQUE}),
+    ("tilted_chute_P6", "tilted_chute", {"P_wall": 6.0, "fields": TORQUE}),
     # simple_shear V_wall = 12 (fields TORQUE) failed in the flow phase: LAMMPS "Too many
     # neighbor bins" (the top wall flew off a gas-like layer); V = 6 already reaches I ~ 0.5
     ("inclined_chute_t0.50", "inclined_chute", {"tan_theta": 0.50}),
