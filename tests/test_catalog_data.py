@@ -79,14 +79,16 @@ def test_flowing_layer_thickens_with_angle():
 
 
 def test_theta_scaling_collapses_mu1():
-    """Eq. 16: mu1 Theta^p1 scatters less about its I-bin means than mu1 does."""
+    """Eq. 16: mu1 Theta^p1 scatters less about its I-bin means than mu1 does, by more than two
+    bootstrap-over-runs standard errors of the ratio."""
     cal = [e for e in INDEX.values() if e.kind == "calibration"]
     if not cal:
         pytest.skip("no calibration in the catalog")
     ds = load(cal[0])
     if "mu1_collapse_ratio" not in ds:
         pytest.skip("calibration made before the collapse measure")
-    assert float(ds["mu1_collapse_ratio"]) < 1.0, float(ds["mu1_collapse_ratio"])
+    ratio, se = float(ds["mu1_collapse_ratio"]), float(ds["mu1_collapse_ratio_se"])
+    assert ratio + 2 * se < 1.0, (ratio, se)
 
 
 @pytest.mark.parametrize("name", sorted(PLANAR))
