@@ -114,8 +114,11 @@ def missing_note(fig, text: str) -> None:
         import textwrap
 
         width = int(18 * fig.get_figwidth())  # characters of 6 pt type across the figure
-        fig.text(0.01, 1.0, textwrap.fill(text, width), fontsize=6, color="0.35", ha="left",
-                 va="bottom")
+        # never break inside $...$: a line break splits the math and matplotlib shows it raw
+        parts = text.split("$")
+        keep = "$".join(p.replace(" ", "\0") if k % 2 else p for k, p in enumerate(parts))
+        lines = textwrap.fill(keep, width, break_on_hyphens=False).replace("\0", " ")
+        fig.text(0.01, 1.0, lines, fontsize=6, color="0.35", ha="left", va="bottom")
 
 
 # ---------------------------------------------------------------------------------------------
