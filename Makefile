@@ -31,7 +31,8 @@ figures: $(STAMP)  ## solve what the catalog lacks, then regenerate every figure
 	$(BIN)/granflow solve --missing
 	$(MAKE) -C paper_figures PYTHON=$(abspath $(BIN)/python) all
 
-lint: $(STAMP)  ## ruff
+lint: $(STAMP)  ## ruff (installed into .venv on first use)
+	$(BIN)/python -m ruff --version > /dev/null 2>&1 || $(BIN)/pip install --quiet ruff
 	$(BIN)/python -m ruff check granflow tests benchmarks analysis paper_figures
 
 clean:  ## remove generated outputs (not the catalog)

@@ -3,7 +3,9 @@
 Usage: ``python -m benchmarks [NAME ...]`` (``make bench`` runs all of them).  Each module
 ``benchmarks/bench_<name>.py`` defines ``run() -> str`` that measures side by side in one process
 and returns a Markdown section.  Sections of modules not run this time are kept from the previous
-RESULTS.md, so one stage can be re-measured alone.
+RESULTS.md, so one stage can be re-measured alone.  Each section is written as soon as its module
+finishes, merged into RESULTS.md as it is then (so a killed ``make bench`` keeps what it finished,
+and two modules run one after the other in separate processes do not overwrite each other).
 """
 
 from __future__ import annotations
@@ -57,18 +59,10 @@ def old_sections() -> dict[str, str]:
     return {parts[i]: parts[i + 1].rstrip() + "\n" for i in range(1, len(parts) - 1, 2)}
 
 
-def main(argv: list[str]) -> int:
-    names = argv or available()
-    unknown = set(names) - set(available())
-    if unknown:
-        print(f"unknown benchmark(s): {', '.join(sorted(unknown))}; have {available()}", file=sys.stderr)
-        return 2
+def write_section(name: str, section: str) -> None:
+    """Merge one module's section into RESULTS.md (atomically: temporary file, then rename)."""
     sections = old_sections()
-    for name in names:
-        print(f"== bench_{name}", flush=True)
-        mod = importlib.import_module(f"benchmarks.bench_{name}")
-        sections[name] = mod.run().rstrip() + "\n"
-        print(sections[name], flush=True)
+    sections[name] = section
     body = "".join(f"\n{MARK.format(n)}\n{sections[n]}" for n in available() if n in sections)
     text = (
         "# granflow benchmark results\n\n"
@@ -79,6 +73,20 @@ def main(argv: list[str]) -> int:
     tmp = RESULTS.with_suffix(".tmp")
     tmp.write_text(text)
     tmp.replace(RESULTS)
+
+
+def main(argv: list[str]) -> int:
+    names = argv or available()
+    unknown = set(names) - set(available())
+    if unknown:
+        print(f"unknown benchmark(s): {', '.join(sorted(unknown))}; have {available()}", file=sys.stderr)
+        return 2
+    for name in names:
+        print(f"== bench_{name}", flush=True)
+        mod = importlib.import_module(f"benchmarks.bench_{name}")
+        section = mod.run().rstrip() + "\n"
+        print(section, flush=True)
+        write_section(name, section)
     return 0
 
 

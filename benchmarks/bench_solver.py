@@ -1,8 +1,9 @@
 """Chute solver: run time against error for the steady and projection solvers, cost growth and
 the regularisation study (issue 5); the numerical-stability sweep is ``bench_stability``.
 
-Run: ``python -m benchmarks solver`` (about 20 cpu-minutes on one core, mostly the projection
-march and the 80 x 160 steady solves).  Problem: the SYNTHETIC chute of
+Run: ``python -m benchmarks solver`` (about 75 cpu-minutes on one core, mostly the projection
+march: on 40 x 80 and 80 x 160 it runs within a wall-time budget, whose end gives a lower bound
+on its time to equal error).  Problem: the SYNTHETIC chute of
 ``granflow.solver.problems.synthetic_chute`` at tan(theta) = 0.60 (no DEM chute data exist yet).
 Errors are relative L2 norms over the cells against the 80 x 160 steady solution at the same
 regularisation (discretisation plus iteration error), interpolated bilinearly onto each grid;
@@ -29,7 +30,8 @@ ANGLE = 0.60
 GRIDS = ((10, 20), (20, 40), (40, 80), (80, 160))
 REGS = (1e-1, 1e-2, 1e-3)
 #: (grid, gdot_reg) -> wall-time budget (s) of the projection march
-PROJECTION = {((10, 20), 1e-1): 300.0, ((20, 40), 1e-1): 600.0, ((10, 20), 1e-2): 300.0}
+PROJECTION = {((10, 20), 1e-1): 300.0, ((20, 40), 1e-1): 600.0, ((40, 80), 1e-1): 3000.0,
+              ((80, 160), 1e-1): 600.0, ((10, 20), 1e-2): 300.0}
 STUDY_REGS = (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 INPUTS = synthetic_chute(ANGLE)
 
@@ -128,10 +130,8 @@ def run() -> str:
                      f"{ts[4]:.2e} / {tp[4]:.2e} |")
     ns = [g[0] * g[1] for g in GRIDS]
     exp_steady = {reg: _fit(ns, [steady[g][1][reg][1] for g in GRIDS]) for reg in REGS}
-    pg = [g for g, reg in PROJECTION if reg == REGS[0]]
-    exp_proj = _fit([g[0] * g[1] for g in pg],
-                    [next(x[3] for x in rows if x[0] == "projection" and x[1] == g and x[2] == REGS[0])
-                     for g in pg])
+    reached = [x for x in rows if x[0] == "projection" and x[2] == REGS[0] and "lower" not in x[8]]
+    exp_proj = _fit([x[1][0] * x[1][1] for x in reached], [x[3] for x in reached])
     _plot(rows)
     study = _regularisation_study()
     return "\n".join([
@@ -143,9 +143,10 @@ def run() -> str:
         "(v_y, v_z), pressure error over the mean bottom pressure; `e_v,total` against the 80x160 "
         f"solution at gdot_reg = {min(REGS):g} (adds the regularisation error).  Steady times are cumulative "
         "along one continuation (0.1 -> 0.01 -> 0.001), i.e. the cost of solving at that "
-        "gdot_reg.  The projection march is run only on the two coarse grids and the two largest "
-        "regularisations, within a wall-time budget: its explicit viscous step scales like "
-        "h^2 gdot_reg / P, so finer grids or smaller regularisations take hours."),
+        "gdot_reg.  The projection march runs at the largest regularisation on every grid and at "
+        "0.01 on the coarsest, each within a wall-time budget: its explicit viscous step scales "
+        "like h^2 gdot_reg / P, so finer grids or smaller regularisations take hours; where the "
+        "budget ends the march, its time is a lower bound and its error is the one it had then."),
         "",
         *table,
         "",
@@ -159,8 +160,8 @@ def run() -> str:
         "",
         "Cost growth, time ~ N^p with N = ny nz: steady p = "
         + ", ".join(f"{exp_steady[r]:.2f} (gdot_reg {r:g})" for r in REGS)
-        + f"; projection p = {exp_proj:.2f} (two grids, gdot_reg 0.1; theory 2: dt ~ h^2 and cost "
-        "per step ~ N).",
+        + f"; projection p = {exp_proj:.2f} ({len(reached)} grids that reached equal error, "
+        "gdot_reg 0.1; theory 2: dt ~ h^2 and cost per step ~ N).",
         "",
         "Plot: `benchmarks/out/solver_time_vs_error.png`.",
         "",
