@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 import xarray as xr
+from scipy.stats import chi2
 
 from granflow.coarse import blocking_standard_error, derived_fields, time_average
 from granflow.coarse.averaging import shear_mask, wall_mask
@@ -43,6 +44,42 @@ def test_naive_error_would_fail_the_same_check(rng):
 def test_blocking_nan_and_short_series():
     assert np.isnan(blocking_standard_error(np.array([1.0, np.nan, 2.0, 3.0])))
     assert np.isnan(blocking_standard_error(np.array([1.0])))
+
+
+def blocking_reference(x, alpha=0.01):
+    """Jonsson's automated blocking in plain numpy, level by level over axis 0 (the reference
+    for the compiled kernel)."""
+    levels = []
+    while x.shape[0] >= 4 or not levels:
+        n = x.shape[0]
+        dev = x - x.mean(axis=0)
+        s2 = (dev**2).mean(axis=0)
+        gamma = (dev[:-1] * dev[1:]).sum(axis=0) / n
+        with np.errstate(invalid="ignore", divide="ignore"):
+            stat = np.where(s2 > 0, n * (gamma / s2) ** 2, 0.0)
+        levels.append((n, s2, stat))
+        if n < 2:
+            break
+        x = 0.5 * (x[0:2 * (n // 2):2] + x[1:2 * (n // 2):2])
+    stats = np.stack([lv[2] for lv in levels])
+    tail = np.cumsum(stats[::-1], axis=0)[::-1]
+    q = chi2.ppf(1 - alpha, np.arange(len(levels), 0, -1))
+    passed = tail < q[:, None]
+    first = np.where(passed.any(axis=0), passed.argmax(axis=0), len(levels) - 1)
+    var = np.stack([lv[1] / max(lv[0] - 1, 1) for lv in levels])
+    se = np.sqrt(np.take_along_axis(var, first[None], axis=0)[0])
+    return se if levels[0][0] >= 2 else np.full(se.shape, np.nan)
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 7, 8, 9, 31, 32, 33, 100, 1024])
+def test_blocking_kernel_matches_numpy_reference(rng, n):
+    x = rng.normal(size=(n, 60)).cumsum(axis=0) * 0.2 + rng.normal(size=(n, 60))
+    x[:, 0] = 1.5                       # constant: zero variance at every level
+    x[n // 2, 1] = np.nan               # one missing sample
+    ref = blocking_reference(x)
+    se = blocking_standard_error(x[:, :, None].repeat(2, axis=2), axis=0)[:, 0]
+    np.testing.assert_array_equal(np.isnan(se), np.isnan(ref))
+    np.testing.assert_allclose(se, ref, rtol=1e-12, equal_nan=True)
 
 
 def _per_frame(rng, n_frames=2048, nz=40, rho=0.8):

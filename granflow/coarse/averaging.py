@@ -17,10 +17,12 @@ at a coarser level as long as that first block length is not longer than needed.
 
 from __future__ import annotations
 
+import math
 from itertools import pairwise
 
 import dask
 import dask.array as da
+import numba
 import numpy as np
 import xarray as xr
 from scipy.stats import chi2
@@ -122,6 +124,55 @@ def block_sums(data, b: int, nb: int) -> list:
                       np.diff(edges), b, nb)
 
 
+def _level_sizes(n: int) -> list[int]:
+    """Series lengths of the blocking levels: ``n``, then halved while at least four remain."""
+    sizes = [n]
+    while sizes[-1] // 2 >= 4:
+        sizes.append(sizes[-1] // 2)
+    return sizes
+
+
+@numba.njit(cache=True, nogil=True)
+def _blocking_se(x, q, out):
+    """Per row of ``x`` (series, samples): the automated-blocking standard error into ``out``;
+    ``q[j]`` is the test threshold of level ``j``."""
+    n_lev = q.size
+    s2 = np.empty(n_lev)
+    stat = np.empty(n_lev)
+    sizes = np.empty(n_lev, dtype=np.int64)
+    buf = np.empty(x.shape[1])
+    for r in range(x.shape[0]):
+        n = x.shape[1]
+        for k in range(n):
+            buf[k] = x[r, k]
+        for j in range(n_lev):
+            mean = 0.0
+            for k in range(n):
+                mean += buf[k]
+            mean /= n
+            var = 0.0
+            gamma = 0.0
+            for k in range(n):
+                dev = buf[k] - mean
+                var += dev * dev
+                if k > 0:
+                    gamma += dev * (buf[k - 1] - mean)
+            var /= n
+            gamma /= n
+            sizes[j], s2[j] = n, var
+            stat[j] = n * (gamma / var) ** 2 if var > 0 else 0.0
+            m = n // 2
+            for k in range(m):
+                buf[k] = 0.5 * (buf[2 * k] + buf[2 * k + 1])
+            n = m
+        first, tail = n_lev - 1, 0.0
+        for j in range(n_lev - 1, -1, -1):   # M_j = sum_{k >= j} stat_k
+            tail += stat[j]
+            if tail < q[j]:
+                first = j
+        out[r] = math.sqrt(s2[first] / max(sizes[first] - 1, 1))
+
+
 def blocking_standard_error(series, axis: int = 0, alpha: float = 0.01) -> np.ndarray:
     """Standard error of the mean of a correlated series (automated blocking, Jonsson 2018).
 
@@ -141,29 +192,16 @@ def blocking_standard_error(series, axis: int = 0, alpha: float = 0.01) -> np.nd
         The standard error for each independent series; NaN where a sample is NaN or fewer than
         two samples exist.
     """
-    x = np.moveaxis(np.asarray(series, dtype=float), axis, 0)
-    levels = []
-    while x.shape[0] >= 4 or not levels:
-        n = x.shape[0]
-        dev = x - x.mean(axis=0)
-        s2 = (dev**2).mean(axis=0)
-        gamma = (dev[:-1] * dev[1:]).sum(axis=0) / n
-        with np.errstate(invalid="ignore", divide="ignore"):
-            stat = n * (gamma / s2) ** 2
-        levels.append((n, s2, np.where(s2 > 0, stat, 0.0)))
-        if n < 2:
-            break
-        m = n // 2
-        x = 0.5 * (x[0:2 * m:2] + x[1:2 * m:2])
-    n_lev = len(levels)
-    stats = np.stack([lv[2] for lv in levels])
-    tail = np.cumsum(stats[::-1], axis=0)[::-1]                   # M_j, j = 0 .. n_lev-1
-    q = chi2.ppf(1.0 - alpha, np.arange(n_lev, 0, -1))             # n_lev - j degrees of freedom
-    passed = tail < q.reshape((-1,) + (1,) * (tail.ndim - 1))
-    first = np.where(passed.any(axis=0), passed.argmax(axis=0), n_lev - 1)
-    var = np.stack([lv[1] / max(lv[0] - 1, 1) for lv in levels])  # s_j^2 / (n_j - 1)
-    se = np.sqrt(np.take_along_axis(var, first[None], axis=0)[0])
-    return np.where(levels[0][0] >= 2, se, np.nan)
+    x = np.moveaxis(np.asarray(series, dtype=float), axis, -1)
+    n = x.shape[-1]
+    sizes = _level_sizes(n)
+    if n < 2:
+        return np.full(x.shape[:-1], np.nan)
+    q = chi2.ppf(1.0 - alpha, np.arange(len(sizes), 0, -1))  # n_lev - j degrees of freedom
+    rows = np.ascontiguousarray(x.reshape(-1, n))
+    out = np.empty(rows.shape[0])
+    _blocking_se(rows, q, out)
+    return out.reshape(x.shape[:-1])
 
 
 def shear_mask(gdot, averaging_time: float, min_shear: float = 1.0):

@@ -40,13 +40,14 @@ def velocity_gradient(ds: xr.Dataset) -> xr.DataArray:
 
     Components along directions in which the grid does not extend are zero.
     """
-    zero = xr.zeros_like(ds.v_x)
-    rows = []
-    for comp in AXES:
-        v = ds[f"v_{comp}"]
-        rows.append([v.differentiate(a, edge_order=2) if a in ds.dims else zero for a in AXES])
-    L = xr.concat([xr.concat(r, dim="j") for r in rows], dim="i")
-    return L.assign_coords(i=list(AXES), j=list(AXES)).transpose(..., "i", "j")
+    v = ds.v_x
+    L = np.zeros(v.shape + (3, 3))
+    for i, comp in enumerate(AXES):
+        for j, axis in enumerate(AXES):
+            if axis in ds.dims:
+                L[..., i, j] = ds[f"v_{comp}"].differentiate(axis, edge_order=2).values
+    return xr.DataArray(L, dims=v.dims + ("i", "j"),
+                        coords={**v.coords, "i": list(AXES), "j": list(AXES)})
 
 
 def nonzero_gradient_components(ds: xr.Dataset) -> list[tuple[str, str]]:

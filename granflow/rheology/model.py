@@ -10,8 +10,12 @@ import numpy as np
 
 
 def _deviator(A):
-    tr = np.trace(A, axis1=-2, axis2=-1)
-    return A - tr[..., None, None] / 3.0 * np.eye(3)
+    """``A - tr(A)/3 1`` of (..., 3, 3) tensors, as a new C-contiguous array."""
+    out = np.array(A, dtype=float, order="C")
+    third = np.trace(out, axis1=-2, axis2=-1) / 3.0
+    for k in range(3):
+        out[..., k, k] -= third
+    return out
 
 
 def strain_rate_parts(L, gdot_reg: float = 0.0):
