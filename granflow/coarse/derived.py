@@ -41,12 +41,12 @@ def velocity_gradient(ds: xr.Dataset) -> xr.DataArray:
     Components along directions in which the grid does not extend are zero.
     """
     v = ds.v_x
-    L = np.zeros(v.shape + (3, 3))
+    L = np.zeros((3, 3) + v.shape)  # components outermost: whole-grid loops in strain_rate
     for i, comp in enumerate(AXES):
         for j, axis in enumerate(AXES):
             if axis in ds.dims:
-                L[..., i, j] = ds[f"v_{comp}"].differentiate(axis, edge_order=2).values
-    return xr.DataArray(L, dims=v.dims + ("i", "j"),
+                L[i, j] = ds[f"v_{comp}"].differentiate(axis, edge_order=2).values
+    return xr.DataArray(np.moveaxis(L, (0, 1), (-2, -1)), dims=v.dims + ("i", "j"),
                         coords={**v.coords, "i": list(AXES), "j": list(AXES)})
 
 

@@ -10,8 +10,8 @@ import numpy as np
 
 
 def _deviator(A):
-    """``A - tr(A)/3 1`` of (..., 3, 3) tensors, as a new C-contiguous array."""
-    out = np.array(A, dtype=float, order="C")
+    """``A - tr(A)/3 1`` of (..., 3, 3) tensors, as a new array (in ``A``'s memory layout)."""
+    out = np.array(A, dtype=float, order="K")
     third = np.trace(out, axis1=-2, axis2=-1) / 3.0
     for k in range(3):
         out[..., k, k] -= third
