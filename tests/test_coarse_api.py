@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from granflow.coarse import (
     LineGrid,
     PlaneGrid,
+    api,
     coarse_grain,
     coarse_grain_file,
     open_trajectory,
@@ -211,12 +212,18 @@ def test_file_path_equals_in_memory_average(trajectory_file, tmp_path):
             xr.testing.assert_allclose(got[name], expected[name], rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.parametrize("n_frames,n_blocks,frames_per_chunk", [(5, 8, None), (11, 4, 3)])
-def test_file_path_equals_in_memory_average_on_mirrored_lines(tmp_path, n_frames, n_blocks,
-                                                               frames_per_chunk):
+@pytest.mark.parametrize("n_frames,n_blocks,frames_per_chunk,kernel_frames",
+                         [(5, 8, None, None), (11, 4, 3, None), (23, 3, 10, 2)])
+def test_file_path_equals_in_memory_average_on_mirrored_lines(tmp_path, monkeypatch, n_frames,
+                                                               n_blocks, frames_per_chunk,
+                                                               kernel_frames):
     """The fused file path (per-chunk sums inside the tasks) against time_average of the
     in-memory per-frame fields, on a mirrored line grid with sigma_a: fewer frames than blocks,
-    and chunks not aligned with blocks plus a partial last block."""
+    chunks not aligned with blocks plus a partial last block, and a chunk's block pieces
+    deposited a few frames at a time (``kernel_frames``)."""
+    if kernel_frames is not None:
+        per_frame = 8 * 32 * 33 * 33   # the 32 fields of phi,v,T,sigma,sigma_a, 33 x 33 grid
+        monkeypatch.setattr(api, "OUTPUT_CHUNK_BYTES", kernel_frames * per_frame)
     traj = synthetic_chute(n_particles=500, n_frames=n_frames, seed=9)
     rng = np.random.default_rng(9)
     for c in ("xy", "xz", "yz"):

@@ -16,6 +16,7 @@ the points within 3 d of a wall, where wall particles matter.
 from __future__ import annotations
 
 import json
+from itertools import pairwise
 from pathlib import Path
 
 import dask
@@ -41,7 +42,8 @@ from granflow.io import cf_global_attrs, check_writable, default_encoding, json_
 
 #: Scenes coarse-grained on planes; a scene whose name otherwise contains "chute" gets lines.
 PLANAR_SCENES = ("simple_shear", "shear_gravity", "vertical_chute", "tilted_chute", "concave")
-#: Upper bound on the per-frame fields of one dask chunk (below glibc's largest mmap threshold).
+#: Upper bound on the per-frame fields of one dask chunk, and on the kernel sums of one call
+#: (below glibc's largest mmap threshold).
 OUTPUT_CHUNK_BYTES = 2**24
 #: Wall kinds of the trajectory (``kind`` variable) and which side of the flow they bound.
 WALL_KINDS = {"bottom": 1, "top": 2}
@@ -100,11 +102,15 @@ def _validate(traj: xr.Dataset, names, box: Box, grid: Grid) -> None:
 
 
 def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, period, rho_s,
-                 reduce: bool = False):
+                 step, pieces=None):
     """Instantaneous fields of one chunk of frames: arrays (n_frames, n_particles) in ``names``
-    order (positions then columns); returns (n_frames, n_fields, *grid.shape), or with
-    ``reduce`` the sums over the chunk's frames of the finite fields and their counts, shape
-    (2, n_fields, *grid.shape), without keeping the per-frame fields."""
+    order (positions then columns); returns (n_frames, n_fields, *grid.shape).
+
+    With ``pieces``, a sequence of ``(lo, hi)`` frame ranges of the chunk, returns instead for
+    each piece the sums over its frames of the finite fields and their counts, shape
+    (2, n_fields, *grid.shape), without keeping the per-frame fields: the kernel then runs on at
+    most ``step`` frames at a time, so memory does not grow with the chunk.
+    """
     for name, a in zip(names, arrays):
         bad = ~np.isfinite(a)
         if bad.any():
@@ -115,22 +121,32 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
     nf, n = arrays[0].shape
     columns = (np.stack(arrays[npos:], dtype=np.float64) if len(arrays) > npos
                else np.zeros((0, nf, n)))
-    if isinstance(grid, LineGrid):
-        sums = deposit_lines(arrays[0], arrays[1], radius, columns, plan.pairs, grid.y0, grid.dy,
-                             grid.ny, grid.z0, grid.dz, grid.nz, period)
-    else:
-        sums = deposit_planes(arrays[0], radius, columns, plan.pairs, grid.z0, grid.dz, grid.nz)
+
+    def deposit(lo, hi):
+        if isinstance(grid, LineGrid):
+            return deposit_lines(arrays[0][lo:hi], arrays[1][lo:hi], radius, columns[:, lo:hi],
+                                 plan.pairs, grid.y0, grid.dy, grid.ny, grid.z0, grid.dz,
+                                 grid.nz, period)
+        return deposit_planes(arrays[0][lo:hi], radius, columns[:, lo:hi], plan.pairs, grid.z0,
+                              grid.dz, grid.nz)
+
     shape = (len(plan.outputs),) + grid.shape
-    if reduce:
-        out, fields = np.zeros((2,) + shape), np.empty(shape)
-        for f in range(nf):  # frame by frame: each frame's sums and fields stay in cache
-            plan.finalize(sums[:, f], norm, rho_s, out=fields)
-            accumulate_finite(fields, out[0], out[1])
+    if pieces is None:
+        sums = deposit(0, nf)
+        out = np.empty((nf,) + shape)
+        for f in range(nf):
+            plan.finalize(sums[:, f], norm, rho_s, out=out[f])
         return out
-    out = np.empty((nf,) + shape)
-    for f in range(nf):
-        plan.finalize(sums[:, f], norm, rho_s, out=out[f])
-    return out
+    fields, results = np.empty(shape), []
+    for lo, hi in pieces:
+        out = np.zeros((2,) + shape)
+        for start in range(lo, hi, step):
+            sums = deposit(start, min(start + step, hi))
+            for f in range(sums.shape[1]):  # frame by frame: each frame's fields stay in cache
+                plan.finalize(sums[:, f], norm, rho_s, out=fields)
+                accumulate_finite(fields, out[0], out[1])
+        results.append(out)
+    return tuple(results)
 
 
 def _label(ds: xr.Dataset) -> xr.Dataset:
@@ -156,24 +172,21 @@ def _wall_surfaces(traj: xr.Dataset) -> dict:
     return out
 
 
-def _compute_chunks(stored, step: int, edges=()) -> tuple[int, ...]:
-    """Frame chunks: the stored ones, split every ``step`` frames and at ``edges``, never merged."""
-    cuts = set(np.cumsum((0,) + tuple(stored)).tolist()) | {int(e) for e in edges}
-    for lo, size in zip(np.cumsum((0,) + tuple(stored))[:-1], stored):
-        cuts |= set(range(int(lo), int(lo + size), step))
-    cuts = sorted(c for c in cuts if 0 <= c <= sum(stored))
-    return tuple(int(c) for c in np.diff(cuts))
+def _compute_chunks(stored, step: int) -> tuple[int, ...]:
+    """Frame chunks: the stored ones, split every ``step`` frames, never merged."""
+    return tuple(int(c) for size in stored for c in [step] * (size // step) + [size % step] if c)
 
 
-def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, block_edges=(),
-             chunk_always: bool = False):
+def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce: bool = False):
     """Validate the trajectory and chunk it for the kernel.
 
-    Returns the trajectory (dask chunks along frames split at ``block_edges``, frame positions,
-    each holding at most ``OUTPUT_CHUNK_BYTES`` of per-frame fields, so that malloc reuses the
-    buffers; a stored chunk is still read once and split), the kernel's input variable names,
-    its keyword arguments, the wall surfaces and the coarse-graining attributes.  An in-memory
-    trajectory stays as it is unless ``chunk_always``.
+    Returns the trajectory (dask chunks along frames), the kernel's input variable names, its
+    keyword arguments, the wall surfaces and the coarse-graining attributes.  Chunks: for
+    per-frame output, the stored ones split so that each holds at most ``OUTPUT_CHUNK_BYTES`` of
+    per-frame fields (malloc then reuses the buffers; a stored chunk is still read once); for a
+    reduction (``reduce``), the stored ones as they are, since the kernel bounds its own memory
+    (``step`` frames at a time).  An in-memory trajectory stays as it is for per-frame output
+    and is split into ``step``-frame chunks for a reduction, so that dask's threads share it.
     """
     grid = default_grid(traj) if grid is None else grid
     box = Box.from_attrs(traj.attrs)
@@ -183,16 +196,18 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, block_
     if kinds is not None:
         radius = np.where(np.isin(traj.kind.values, list(kinds)), radius, 0.0)
     inputs = names[:len(grid.dims)] + plan.columns
-    stored = next((traj[n].chunks[0] for n in inputs if traj[n].chunks),
-                  (traj.sizes["frame"],) if chunk_always else None)
-    if stored is not None:
-        per_frame = 8 * len(plan.outputs) * int(np.prod(grid.shape))
-        chunks = _compute_chunks(stored, max(1, OUTPUT_CHUNK_BYTES // per_frame), block_edges)
-        traj = traj.chunk({"frame": chunks, "particle": -1})
+    step = max(1, OUTPUT_CHUNK_BYTES // (8 * len(plan.outputs) * int(np.prod(grid.shape))))
+    stored = next((traj[n].chunks[0] for n in inputs if traj[n].chunks), None)
+    if stored is None and reduce:
+        traj = traj.chunk({"frame": _compute_chunks((traj.sizes["frame"],), step),
+                           "particle": -1})
+    elif stored is not None:
+        traj = traj.chunk({"frame": stored if reduce else _compute_chunks(stored, step),
+                           "particle": -1})
     period = box.lengths[1] if box.periodic[1] else 0.0
     kwargs = {"names": inputs, "particles": traj.particle.values, "radius": radius,
               "plan": plan, "grid": grid, "norm": grid.normalisation(box), "period": period,
-              "rho_s": _rho_s(traj.attrs)}
+              "rho_s": _rho_s(traj.attrs), "step": step}
     attrs = {"coarse_graining": json_attr({
         "grid": grid.to_dict(), "fields": list(plan.groups), "kinds": "all" if kinds is None
         else sorted(int(k) for k in kinds), "normalisation": grid.normalisation(box),
@@ -227,22 +242,31 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
     """Per-block sums and counts of the instantaneous fields (as
     :func:`granflow.coarse.averaging.block_sums` of :func:`coarse_grain`'s output), reduced
     inside each chunk's task so the per-frame fields never leave it; with the field template
-    (field, *grid), the wall surfaces and the coarse-graining attributes."""
-    nf = traj.sizes["frame"]
-    traj, inputs, kwargs, walls, attrs = _prepare(traj, grid, plan, kinds,
-                                                   range(0, nf + 1, b), chunk_always=True)
+    (field, *grid), the wall surfaces and the coarse-graining attributes.
+
+    One task per frame chunk returns the sums of each piece of the chunk that lies in one block
+    (chunks are not split at block edges, so each stored chunk is read and decompressed once).
+    """
+    traj, inputs, kwargs, walls, attrs = _prepare(traj, grid, plan, kinds, reduce=True)
     grid = kwargs["grid"]
     chunks = traj.chunks["frame"]
     starts = np.cumsum((0,) + chunks)[:-1]
     frames = traj.frame.values
+    edges = np.arange(0, nb * b + 1, b)
     delayed = [traj[n].data.to_delayed(optimize_graph=False)[:, 0] for n in inputs]
     task = dask.delayed(_frame_block, pure=False)  # pure would hash the particle arrays per task
-    partials = [task(frames[s:s + c], *(d[k] for d in delayed), reduce=True, **kwargs)
-                for k, (s, c) in enumerate(zip(starts, chunks))]
+    partials, piece_starts, piece_sizes = [], [], []
+    for k, (s, c) in enumerate(zip(starts, chunks)):
+        cuts = np.unique(np.concatenate([[s, s + c], edges[(edges > s) & (edges < s + c)]]))
+        pieces = [(int(lo - s), int(hi - s)) for lo, hi in pairwise(cuts)]
+        out = task(frames[s:s + c], *(d[k] for d in delayed), pieces=pieces, **kwargs)
+        partials += [out[i] for i in range(len(pieces))]
+        piece_starts += [int(s) + lo for lo, _ in pieces]
+        piece_sizes += [hi - lo for lo, hi in pieces]
     template = xr.DataArray(np.zeros((len(plan.outputs),) + grid.shape),
                             dims=("field",) + tuple(grid.dims),
                             coords={"field": list(plan.outputs), **grid.coords()})
-    return group_sums(partials, starts, chunks, b, nb), template, walls, attrs
+    return (group_sums(partials, piece_starts, piece_sizes, b, nb), template, walls, attrs)
 
 
 def coarse_grain(traj: xr.Dataset, grid: Grid | None = None, fields=GROUPS,
