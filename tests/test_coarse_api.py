@@ -219,8 +219,8 @@ def test_file_path_equals_in_memory_average_on_mirrored_lines(tmp_path, monkeypa
                                                                kernel_frames):
     """The fused file path (per-chunk sums inside the tasks) against time_average of the
     in-memory per-frame fields, on a mirrored line grid with sigma_a: fewer frames than blocks,
-    chunks not aligned with blocks plus a partial last block, and a chunk's block pieces
-    deposited a few frames at a time (``kernel_frames``)."""
+    chunks not aligned with blocks plus a partial last block, and stored chunks split into
+    ``kernel_frames``-frame tasks that each span block edges."""
     if kernel_frames is not None:
         per_frame = 8 * 32 * 33 * 33   # the 32 fields of phi,v,T,sigma,sigma_a, 33 x 33 grid
         monkeypatch.setattr(api, "OUTPUT_CHUNK_BYTES", kernel_frames * per_frame)

@@ -42,8 +42,8 @@ from granflow.io import cf_global_attrs, check_writable, default_encoding, json_
 
 #: Scenes coarse-grained on planes; a scene whose name otherwise contains "chute" gets lines.
 PLANAR_SCENES = ("simple_shear", "shear_gravity", "vertical_chute", "tilted_chute", "concave")
-#: Upper bound on the per-frame fields of one dask chunk, and on the kernel sums of one call
-#: (below glibc's largest mmap threshold).
+#: Upper bound on the per-frame fields (or kernel sums) of one dask chunk (below glibc's largest
+#: mmap threshold).
 OUTPUT_CHUNK_BYTES = 2**24
 #: Wall kinds of the trajectory (``kind`` variable) and which side of the flow they bound.
 WALL_KINDS = {"bottom": 1, "top": 2}
@@ -102,14 +102,13 @@ def _validate(traj: xr.Dataset, names, box: Box, grid: Grid) -> None:
 
 
 def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, period, rho_s,
-                 step, pieces=None):
+                 pieces=None):
     """Instantaneous fields of one chunk of frames: arrays (n_frames, n_particles) in ``names``
     order (positions then columns); returns (n_frames, n_fields, *grid.shape).
 
     With ``pieces``, a sequence of ``(lo, hi)`` frame ranges of the chunk, returns instead for
     each piece the sums over its frames of the finite fields and their counts, shape
-    (2, n_fields, *grid.shape), without keeping the per-frame fields: the kernel then runs on at
-    most ``step`` frames at a time, so memory does not grow with the chunk.
+    (2, n_fields, *grid.shape), without keeping the per-frame fields.
     """
     for name, a in zip(names, arrays):
         bad = ~np.isfinite(a)
@@ -139,12 +138,10 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
         return out
     fields, results = np.empty(shape), []
     for lo, hi in pieces:
-        out = np.zeros((2,) + shape)
-        for start in range(lo, hi, step):
-            sums = deposit(start, min(start + step, hi))
-            for f in range(sums.shape[1]):  # frame by frame: each frame's fields stay in cache
-                plan.finalize(sums[:, f], norm, rho_s, out=fields)
-                accumulate_finite(fields, out[0], out[1])
+        out, sums = np.zeros((2,) + shape), deposit(lo, hi)
+        for f in range(hi - lo):  # frame by frame: each frame's fields stay in cache
+            plan.finalize(sums[:, f], norm, rho_s, out=fields)
+            accumulate_finite(fields, out[0], out[1])
         results.append(out)
     return tuple(results)
 
@@ -183,10 +180,10 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
     Returns the trajectory (dask chunks along frames), the kernel's input variable names, its
     keyword arguments, the wall surfaces and the coarse-graining attributes.  Chunks: for
     per-frame output, the stored ones split so that each holds at most ``OUTPUT_CHUNK_BYTES`` of
-    per-frame fields (malloc then reuses the buffers; a stored chunk is still read once); for a
-    reduction (``reduce``), the stored ones as they are, since the kernel bounds its own memory
-    (``step`` frames at a time).  An in-memory trajectory stays as it is for per-frame output
-    and is split into ``step``-frame chunks for a reduction, so that dask's threads share it.
+    per-frame fields (malloc then reuses the buffers; a stored chunk is still read once), and as
+    many for a reduction (``reduce``), so that dask's threads share the frames of a stored chunk
+    while the next one is read.  An in-memory trajectory stays as it is for per-frame output and
+    is split the same way for a reduction.
     """
     grid = default_grid(traj) if grid is None else grid
     box = Box.from_attrs(traj.attrs)
@@ -197,17 +194,14 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
         radius = np.where(np.isin(traj.kind.values, list(kinds)), radius, 0.0)
     inputs = names[:len(grid.dims)] + plan.columns
     step = max(1, OUTPUT_CHUNK_BYTES // (8 * len(plan.outputs) * int(np.prod(grid.shape))))
-    stored = next((traj[n].chunks[0] for n in inputs if traj[n].chunks), None)
-    if stored is None and reduce:
-        traj = traj.chunk({"frame": _compute_chunks((traj.sizes["frame"],), step),
-                           "particle": -1})
-    elif stored is not None:
-        traj = traj.chunk({"frame": stored if reduce else _compute_chunks(stored, step),
-                           "particle": -1})
+    stored = next((traj[n].chunks[0] for n in inputs if traj[n].chunks),
+                  (traj.sizes["frame"],) if reduce else None)
+    if stored is not None:
+        traj = traj.chunk({"frame": _compute_chunks(stored, step), "particle": -1})
     period = box.lengths[1] if box.periodic[1] else 0.0
     kwargs = {"names": inputs, "particles": traj.particle.values, "radius": radius,
               "plan": plan, "grid": grid, "norm": grid.normalisation(box), "period": period,
-              "rho_s": _rho_s(traj.attrs), "step": step}
+              "rho_s": _rho_s(traj.attrs)}
     attrs = {"coarse_graining": json_attr({
         "grid": grid.to_dict(), "fields": list(plan.groups), "kinds": "all" if kinds is None
         else sorted(int(k) for k in kinds), "normalisation": grid.normalisation(box),
@@ -245,7 +239,7 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
     (field, *grid), the wall surfaces and the coarse-graining attributes.
 
     One task per frame chunk returns the sums of each piece of the chunk that lies in one block
-    (chunks are not split at block edges, so each stored chunk is read and decompressed once).
+    (chunks are not split at block edges: fewer, larger tasks).
     """
     traj, inputs, kwargs, walls, attrs = _prepare(traj, grid, plan, kinds, reduce=True)
     grid = kwargs["grid"]

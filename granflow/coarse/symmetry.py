@@ -36,7 +36,10 @@ def mirror_array(data, parity, axis: int) -> np.ndarray:
     ``parity`` (``s``) broadcasts against ``data``: a scalar, or one sign per field.  Works on
     numpy and dask arrays alike (lazily for dask).
     """
-    return 0.5 * (data + parity * np.flip(data, axis=axis))
+    out = np.multiply(np.flip(data, axis=axis), parity)   # one temporary, not three
+    out += data
+    out *= 0.5
+    return out
 
 
 def mirror_y(ds: xr.Dataset) -> xr.Dataset:
