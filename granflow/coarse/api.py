@@ -106,10 +106,15 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
     """Instantaneous fields of one chunk of frames: arrays (n_frames, n_particles) in ``names``
     order (positions then columns); returns (n_frames, n_fields, *grid.shape).
 
-    With ``pieces``, a sequence of ``(lo, hi)`` frame ranges of the chunk, returns instead for
-    each piece the sums over its frames of the finite fields and their counts, shape
-    (2, n_fields, *grid.shape), without keeping the per-frame fields.
+    With ``pieces``, a sequence of consecutive ``(lo, hi)`` frame ranges of the chunk, returns
+    instead for each piece the sums over its frames of the finite fields and their counts, shape
+    (2, n_fields, *grid.shape), without keeping the per-frame fields; frames of the chunk outside
+    the pieces are not looked at (other tasks take them).
     """
+    if pieces is not None:
+        w0, w1 = pieces[0][0], pieces[-1][1]
+        frames, arrays = frames[w0:w1], [a[w0:w1] for a in arrays]
+        pieces = [(lo - w0, hi - w0) for lo, hi in pieces]
     for name, a in zip(names, arrays):
         bad = ~np.isfinite(a)
         if bad.any():
@@ -178,12 +183,13 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
     """Validate the trajectory and chunk it for the kernel.
 
     Returns the trajectory (dask chunks along frames), the kernel's input variable names, its
-    keyword arguments, the wall surfaces and the coarse-graining attributes.  Chunks: for
-    per-frame output, the stored ones split so that each holds at most ``OUTPUT_CHUNK_BYTES`` of
-    per-frame fields (malloc then reuses the buffers; a stored chunk is still read once), and as
-    many for a reduction (``reduce``), so that dask's threads share the frames of a stored chunk
-    while the next one is read.  An in-memory trajectory stays as it is for per-frame output and
-    is split the same way for a reduction.
+    keyword arguments, the wall surfaces, the coarse-graining attributes and ``step``, the most
+    frames whose per-frame fields fit in ``OUTPUT_CHUNK_BYTES`` (malloc then reuses the
+    buffers).  Chunks: for per-frame output, the stored ones split every ``step`` frames (a
+    stored chunk is still read once); for a reduction (``reduce``), the stored ones as they are
+    (each task then takes ``step`` frames of a chunk, so no split tasks are needed).  An
+    in-memory trajectory stays as it is for per-frame output and is split every ``step`` frames
+    for a reduction, so that dask's threads share it.
     """
     grid = default_grid(traj) if grid is None else grid
     box = Box.from_attrs(traj.attrs)
@@ -194,10 +200,13 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
         radius = np.where(np.isin(traj.kind.values, list(kinds)), radius, 0.0)
     inputs = names[:len(grid.dims)] + plan.columns
     step = max(1, OUTPUT_CHUNK_BYTES // (8 * len(plan.outputs) * int(np.prod(grid.shape))))
-    stored = next((traj[n].chunks[0] for n in inputs if traj[n].chunks),
-                  (traj.sizes["frame"],) if reduce else None)
+    stored = next((traj[n].chunks[0] for n in inputs if traj[n].chunks), None)
     if stored is not None:
-        traj = traj.chunk({"frame": _compute_chunks(stored, step), "particle": -1})
+        chunks = stored if reduce else _compute_chunks(stored, step)
+    else:
+        chunks = _compute_chunks((traj.sizes["frame"],), step) if reduce else None
+    if chunks is not None:
+        traj = traj.chunk({"frame": chunks, "particle": -1})
     period = box.lengths[1] if box.periodic[1] else 0.0
     kwargs = {"names": inputs, "particles": traj.particle.values, "radius": radius,
               "plan": plan, "grid": grid, "norm": grid.normalisation(box), "period": period,
@@ -208,14 +217,14 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
         "rho_s": _rho_s(traj.attrs), "period_y": period,
         "weights": "cross-sectional area (planes)" if isinstance(grid, PlaneGrid)
         else "overlap length, minimum image in y (lines)"})}
-    return traj, inputs, kwargs, _wall_surfaces(traj), attrs
+    return traj, inputs, kwargs, _wall_surfaces(traj), attrs, step
 
 
 def _instantaneous(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan,
                    kinds) -> tuple[xr.DataArray, dict, dict]:
     """The per-frame fields as one array (frame, field, *grid), the wall surfaces and the
     coarse-graining attributes."""
-    traj, inputs, kwargs, walls, attrs = _prepare(traj, grid, plan, kinds)
+    traj, inputs, kwargs, walls, attrs, _ = _prepare(traj, grid, plan, kinds)
     grid = kwargs["grid"]
     out = xr.apply_ufunc(
         _frame_block, traj.frame, *(traj[n] for n in inputs),
@@ -238,10 +247,11 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
     inside each chunk's task so the per-frame fields never leave it; with the field template
     (field, *grid), the wall surfaces and the coarse-graining attributes.
 
-    One task per frame chunk returns the sums of each piece of the chunk that lies in one block
-    (chunks are not split at block edges: fewer, larger tasks).
+    One task per ``step`` frames of a chunk returns the sums of each piece of those frames that
+    lies in one block (tasks take their frames from the stored chunk, and are not split at block
+    edges: few tasks).
     """
-    traj, inputs, kwargs, walls, attrs = _prepare(traj, grid, plan, kinds, reduce=True)
+    traj, inputs, kwargs, walls, attrs, step = _prepare(traj, grid, plan, kinds, reduce=True)
     grid = kwargs["grid"]
     chunks = traj.chunks["frame"]
     starts = np.cumsum((0,) + chunks)[:-1]
@@ -251,12 +261,14 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
     task = dask.delayed(_frame_block, pure=False)  # pure would hash the particle arrays per task
     partials, piece_starts, piece_sizes = [], [], []
     for k, (s, c) in enumerate(zip(starts, chunks)):
-        cuts = np.unique(np.concatenate([[s, s + c], edges[(edges > s) & (edges < s + c)]]))
-        pieces = [(int(lo - s), int(hi - s)) for lo, hi in pairwise(cuts)]
-        out = task(frames[s:s + c], *(d[k] for d in delayed), pieces=pieces, **kwargs)
-        partials += [out[i] for i in range(len(pieces))]
-        piece_starts += [int(s) + lo for lo, _ in pieces]
-        piece_sizes += [hi - lo for lo, hi in pieces]
+        for w0 in range(s, s + c, step):
+            w1 = min(w0 + step, s + c)
+            cuts = np.unique(np.concatenate([[w0, w1], edges[(edges > w0) & (edges < w1)]]))
+            pieces = [(int(lo - s), int(hi - s)) for lo, hi in pairwise(cuts)]
+            out = task(frames[s:s + c], *(d[k] for d in delayed), pieces=pieces, **kwargs)
+            partials += [out[i] for i in range(len(pieces))]
+            piece_starts += [int(s) + lo for lo, _ in pieces]
+            piece_sizes += [hi - lo for lo, hi in pieces]
     template = xr.DataArray(np.zeros((len(plan.outputs),) + grid.shape),
                             dims=("field",) + tuple(grid.dims),
                             coords={"field": list(plan.outputs), **grid.coords()})
