@@ -1,5 +1,5 @@
 """Centre-plane profiles of the chute fields: the creeping zone's decay length and the flowing
-layer's thickness (Section 3.1, Fig. 1B).
+layer's thickness (Section 3.1, Fig. 1B); and how well the secondary flow is resolved.
 
 Free functions on one angle's time-averaged chute fields (``docs/DATA_MODEL.md`` section 2, dims
 ``(y, z)``), reduced units (lengths in d, speeds in sqrt(G d)).
@@ -12,6 +12,8 @@ Free functions on one angle's time-averaged chute fields (``docs/DATA_MODEL.md``
   points below the flowing layer (``v_x < fraction max v_x``) that are resolved (``v_x`` at least
   ``min_snr`` times its standard error) and not within the wall cut's 3 d of the base
   (``mask_wall``).
+* The secondary flow (Fig. 1C): :func:`secondary_flow_resolution` is the largest transverse
+  speed ``|(v_y, v_z)|`` inside the material and its standard error there.
 """
 
 from __future__ import annotations
@@ -97,3 +99,34 @@ def flowing_layer_thickness(ds: xr.Dataset, fraction: float = 0.1,
             return out | {"v_max": v_max, "z_fraction": float(z_f),
                           "thickness": float(surface - z_f)}
     return out | {"v_max": v_max}
+
+
+def secondary_flow_resolution(ds: xr.Dataset, phi_dense: float = 0.3,
+                              half_width: float = 10.0) -> dict:
+    """The largest transverse speed ``u = |(v_y, v_z)|`` over the cross-section and its standard
+    error, ``se_u = sqrt((v_y se_y)^2 + (v_z se_z)^2) / u`` (first-order propagation).
+
+    Points count where the material is (``phi > phi_dense``), beyond the wall cut
+    (``mask_wall``), inside the chute walls (``|y| <= half_width``) and with finite errors (a
+    point that some averaging block left empty has none).
+
+    Returns
+    -------
+    dict
+        ``speed``, ``speed_se``, ``snr`` (their ratio), the point ``y``, ``z``; the median
+        ``snr`` over the points and their number ``n_points``.  NaN values when no point counts.
+    """
+    u = np.hypot(ds["v_y"], ds["v_z"])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        se = np.sqrt((ds["v_y"] * ds["v_y_se"]) ** 2 + (ds["v_z"] * ds["v_z_se"]) ** 2) / u
+    keep = ((ds["phi"] > phi_dense) & ~ds["mask_wall"].astype(bool) & np.isfinite(se)
+            & (np.abs(ds["y"]) <= half_width) & (u > 0))
+    n = int(keep.sum())
+    if n == 0:
+        return {k: np.nan for k in ("speed", "speed_se", "snr", "y", "z", "median_snr")} | {
+            "n_points": 0}
+    at = u.where(keep).argmax(...)
+    speed, speed_se = float(u.isel(at)), float(se.isel(at))
+    return {"speed": speed, "speed_se": speed_se, "snr": speed / speed_se,
+            "y": float(ds["y"][at["y"]]), "z": float(ds["z"][at["z"]]),
+            "median_snr": float((u / se).where(keep).median()), "n_points": n}

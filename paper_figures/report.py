@@ -150,7 +150,8 @@ def symmetry_section(root) -> list[str]:
 
 
 def chute_section(root) -> list[str]:
-    """Per angle, the creeping zone's decay length and the flowing layer's thickness at y = 0."""
+    """Per angle, the creeping zone's decay length and the flowing layer's thickness at y = 0,
+    and how well the secondary flow is resolved."""
     from granflow import profiles
 
     ds, _ = paths.chute(root)
@@ -160,19 +161,24 @@ def chute_section(root) -> list[str]:
     lines += [("Creeping zone: fit of log v_x = a + z / l over the resolved points (v_x > 3 "
                "standard errors) below the flowing layer and beyond 3 d of the base; flowing "
                "layer: depth below the free surface (phi > 0.3) where v_x falls to 10 % of its "
-               "largest value."), "",
+               "largest value; secondary flow: the largest transverse speed |(v_y, v_z)| where "
+               "phi > 0.3 beyond 3 d of the base, over its standard error, and where it is."), "",
               ("| tan theta | decay length l (d) | fit R^2 | fit z range (d) | flowing layer (d) | "
-               "free surface z (d) | largest v_x (sqrt(G d)) |"), "|---|---|---|---|---|---|---|"]
+               "free surface z (d) | largest v_x (sqrt(G d)) | largest transverse speed / SE "
+               "(y, z) |"), "|---|---|---|---|---|---|---|---|"]
     thickness = []
     for a in ds["angle"].values:
         d = ds.sel(angle=a).load()
         fit, layer = profiles.creep_decay_length(d), profiles.flowing_layer_thickness(d)
+        vortex = profiles.secondary_flow_resolution(d)
         thickness.append(layer["thickness"])
         lines.append(f"| {float(a):.2f} | {fmt(fit['length'], '.3g')} ± "
                      f"{fmt(fit['length_se'], '.2g')} | {fmt(fit['r2'], '.3f')} | "
                      f"{fmt(fit['z_range'][0], '.3g')}-{fmt(fit['z_range'][1], '.3g')} | "
                      f"{fmt(layer['thickness'], '.3g')} | {fmt(layer['surface_z'], '.3g')} | "
-                     f"{fmt(layer['v_max'], '.3g')} |")
+                     f"{fmt(layer['v_max'], '.3g')} | {fmt(vortex['speed'], '.3g')} / "
+                     f"{fmt(vortex['speed_se'], '.2g')} = {fmt(vortex['snr'], '.3g')} "
+                     f"({fmt(vortex['y'], '.3g')}, {fmt(vortex['z'], '.3g')}) |")
     if len(thickness) > 1 and not np.all(np.isfinite(thickness)):
         lines += ["", "The flowing layer is not measured at every angle."]
     elif len(thickness) > 1:

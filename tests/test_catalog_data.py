@@ -67,6 +67,18 @@ def test_chute_creeping_zone_decays_exponentially(name):
     assert fit["r2"] > 0.95 and 0.5 < fit["length"] < 10.0, fit
 
 
+def test_secondary_flow_resolved_at_the_steepest_angle():
+    """Issue 6: at tan(theta) = 0.60 the transverse speed at the vortex is at least 3 standard
+    errors (granflow.profiles.secondary_flow_resolution)."""
+    from granflow import profiles
+
+    name = "inclined_chute_t0.60"
+    if name not in CHUTE:
+        pytest.skip("no tan 0.60 chute in the catalog")
+    res = profiles.secondary_flow_resolution(load(CHUTE[name]))
+    assert res["snr"] >= 3.0, res
+
+
 def test_flowing_layer_thickens_with_angle():
     from granflow import profiles
 

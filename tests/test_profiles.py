@@ -57,3 +57,24 @@ def test_a_thicker_layer_measures_thicker():
     thin = profiles.flowing_layer_thickness(synthetic_chute(z_flow=19.0)[0])["thickness"]
     thick = profiles.flowing_layer_thickness(synthetic_chute(z_flow=13.0)[0])["thickness"]
     assert thick > thin + 5.0
+
+
+def test_secondary_flow_resolution_of_a_synthetic_vortex():
+    """A synthetic (not DEM) transverse flow: v_y = a sin(pi y / 4) sin(pi z / 20) in the
+    material, constant standard errors s: the largest speed is a at y = +-2, z = 10 (outside the
+    wall cut), and its error is s (propagation of equal errors on both components)."""
+    ds, _, _ = synthetic_chute()
+    y, z = np.meshgrid(ds["y"], ds["z"], indexing="ij")
+    a, s = 0.3, 0.02
+    v_y = a * np.sin(np.pi * y / 4) * np.sin(np.pi * z / 20) * (z < 20)
+    v_y[:, ds["z"].values > 25.0] = 5.0          # fast but above the free surface: ignored
+    ds = ds.assign(v_y=(("y", "z"), v_y), v_z=(("y", "z"), np.zeros_like(v_y)),
+                   v_y_se=(("y", "z"), np.full_like(v_y, s)),
+                   v_z_se=(("y", "z"), np.full_like(v_y, s)))
+    res = profiles.secondary_flow_resolution(ds)
+    assert res["speed"] == pytest.approx(a)
+    assert res["speed_se"] == pytest.approx(s)
+    assert res["snr"] == pytest.approx(a / s)
+    assert abs(res["y"]) == pytest.approx(2.0) and res["z"] == pytest.approx(10.0)
+    ds["v_y_se"][:] = np.nan                     # no finite error anywhere: nothing counts
+    assert profiles.secondary_flow_resolution(ds)["n_points"] == 0
