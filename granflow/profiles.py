@@ -114,8 +114,12 @@ def secondary_flow_resolution(ds: xr.Dataset, phi_dense: float = 0.3,
     -------
     dict
         ``speed``, ``speed_se``, ``snr`` (their ratio), the point ``y``, ``z``; the median
-        ``snr`` over the points and their number ``n_points``.  NaN values when no point counts.
+        ``snr`` over the points and their number ``n_points``.  NaN values when no point counts
+        (or the fields carry no transverse velocity with standard errors).
     """
+    nothing = {k: np.nan for k in ("speed", "speed_se", "snr", "y", "z", "median_snr")}
+    if not {"v_y", "v_z", "v_y_se", "v_z_se", "phi", "mask_wall"} <= set(ds.variables):
+        return nothing | {"n_points": 0}
     u = np.hypot(ds["v_y"], ds["v_z"])
     with np.errstate(invalid="ignore", divide="ignore"):
         se = np.sqrt((ds["v_y"] * ds["v_y_se"]) ** 2 + (ds["v_z"] * ds["v_z_se"]) ** 2) / u
@@ -123,8 +127,7 @@ def secondary_flow_resolution(ds: xr.Dataset, phi_dense: float = 0.3,
             & (np.abs(ds["y"]) <= half_width) & (u > 0))
     n = int(keep.sum())
     if n == 0:
-        return {k: np.nan for k in ("speed", "speed_se", "snr", "y", "z", "median_snr")} | {
-            "n_points": 0}
+        return nothing | {"n_points": 0}
     at = u.where(keep).argmax(...)
     speed, speed_se = float(u.isel(at)), float(se.isel(at))
     return {"speed": speed, "speed_se": speed_se, "snr": speed / speed_se,

@@ -78,3 +78,4 @@ def test_secondary_flow_resolution_of_a_synthetic_vortex():
     assert abs(res["y"]) == pytest.approx(2.0) and res["z"] == pytest.approx(10.0)
     ds["v_y_se"][:] = np.nan                     # no finite error anywhere: nothing counts
     assert profiles.secondary_flow_resolution(ds)["n_points"] == 0
+    assert np.isnan(profiles.secondary_flow_resolution(ds.drop_vars("v_z_se"))["snr"])
