@@ -1,5 +1,6 @@
 """Every scene at tiny scale in LAMMPS, checked for physics (not only for shape)."""
 
+import json
 import math
 import subprocess
 import sys
@@ -116,6 +117,9 @@ def test_trajectory_provenance_and_layout(tiny_run):
                 "wall_time_s", "atom_steps_per_s", "stiffness_number", "steady_state"):
         assert key in ds.attrs, key
     assert "pair_style gran/hooke/history" in ds.attrs["lammps_input"]
+    # the commit recorded is the one the run started with (and any it was resumed under)
+    assert json.loads(ds.attrs["git_commits"])[0] == ds.attrs["git_commit"]
+    assert ds.attrs["granflow_git_commit"] == ds.attrs["git_commit"]
     assert ds.attrs["stiffness_number"] > 0.8e4
     steps = ds["step"].values
     assert np.all(np.diff(steps) == make_scene("simple_shear", "tiny").frame_steps)

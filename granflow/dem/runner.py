@@ -69,6 +69,8 @@ class RunState:
     atom_steps: float = 0.0
     commands: list = field(default_factory=list)
     n_checkpoints: int = 0
+    #: git commit of the code at the start and at each resume that changed it
+    git_commits: list = field(default_factory=list)
     version: int = STATE_VERSION
 
     def save(self, path: Path) -> None:
@@ -131,6 +133,9 @@ class Runner:
                     f"a checkpoint of an unfinished run exists at {self.work}; "
                     "continue it with --resume or delete that folder")
             self.state = RunState(scene=scene_spec(self.scene))
+        commit = git_commit()
+        if not self.state.git_commits or self.state.git_commits[-1] != commit:
+            self.state.git_commits.append(commit)
         self.lmp = None
         self.rank = 0
         self.pending_setup = True
@@ -369,7 +374,8 @@ class Runner:
             "atom_steps_per_s": self.state.atom_steps / max(self.state.run_seconds, 1e-9),
             "omp_threads": self.omp_threads,
             "mpi_ranks": self.lmp.extract_setting("world_size"),
-            "git_commit": git_commit(),
+            "git_commit": self.state.git_commits[0],
+            "git_commits": self.state.git_commits,
             "k_n": self.scene.resolved_material.k_n,
             "stiffness_number_target": self.scene.stiffness_number,
         }

@@ -175,4 +175,6 @@ def provenance_attrs(scene, lammps_version: str, lammps_input: str, stats: dict)
     )
     for key, value in stats.items():
         attrs[key] = json_attr(value) if isinstance(value, (dict, list)) else value
+    if "git_commit" in stats:  # the code that ran the DEM, not the one that wrote the file
+        attrs["granflow_git_commit"] = stats["git_commit"]
     return attrs
