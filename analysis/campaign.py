@@ -30,7 +30,9 @@ RUNS_DIR = ROOT / "runs"
 TORQUE = "velocity,stress,torque"
 #: (label, scene, overrides); times in the scene's reduced units.
 RUNS = [
-    ("inclined_chute_t0.60", "inclined_chute", {"tan_theta": 0.60}),
+    # rerun on 2026-12-15 with torques (the stress-symmetry check on the chute) and the current
+    # settling; the first tan 0.60 run (no torques) is in the catalog's git history
+    ("inclined_chute_t0.60", "inclined_chute", {"tan_theta": 0.60, "fields": TORQUE}),
     ("simple_shear_V1.0", "simple_shear", {"V_wall": 1.0, "t_steady_max": 600, "frame_dt": 1.5}),
     ("simple_shear_V0.2", "simple_shear", {"V_wall": 0.2, "t_steady_max": 1500, "frame_dt": 5.0}),
     ("simple_shear_V2.5", "simple_shear", {"V_wall": 2.5, "t_steady_max": 400, "frame_dt": 1.5}),

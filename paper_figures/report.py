@@ -17,9 +17,11 @@ entry in the catalog (about a minute more to calibrate without one).
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import numpy as np
 import paths
+import xarray as xr
 
 from granflow.calibrate import CHUTES, GEOMETRIES, comparison_table
 from granflow.calibrate.compare import PAPER_P2_PANEL
@@ -133,8 +135,10 @@ def symmetry_section(root) -> list[str]:
     from granflow.coarse.averaging import antisymmetry_summary
 
     rows = []
-    for name, ds in sorted(catalog.planar_fields(root).items()):
-        summary = antisymmetry_summary(ds.load()) if "sigma_a_xz" in ds else {}
+    runs = {n: e for n, e in catalog.load_index(root).items() if e.kind == "dem_fields"}
+    for name, entry in sorted(runs.items()):
+        with xr.open_dataset(Path(root) / entry.file) as ds:
+            summary = antisymmetry_summary(ds.load()) if "sigma_a_xz" in ds else {}
         for comp, s in summary.items():
             rows.append(f"| {name} | {comp} | {s['points']} | {fmt(s['rms_z'], '.3g')} | "
                         f"{fmt(100 * s['fraction_beyond_3se'], '.2g')} | "

@@ -103,14 +103,14 @@ def test_theta_scaling_collapses_mu1():
     assert ratio + 2 * se < 1.0, (ratio, se)
 
 
-@pytest.mark.parametrize("name", sorted(PLANAR))
+@pytest.mark.parametrize("name", sorted(FIELDS))
 def test_contact_stress_is_symmetric_within_its_error(name):
     """The antisymmetric part of the contact stress (from the particle torques, runs that
     extracted them) is zero within its standard error: z-scores of rms below 1.5 and at most 5 %
     of the kept points beyond 3 standard errors, for every component."""
     from granflow.coarse.averaging import antisymmetry_summary
 
-    summary = antisymmetry_summary(load(PLANAR[name]))
+    summary = antisymmetry_summary(load(FIELDS[name]))
     if not summary:
         pytest.skip("run made without torques")
     for comp, s in summary.items():
