@@ -9,7 +9,8 @@ catalog entry yet: coarse-grain it on the paper's grid (planes every 0.25 d; the
 97 x 97 lines, averaged with its y -> -y mirror image; the antisymmetric stress too where the
 run extracted torques), record whether the flow drifted over the averaging window
 (``window_drift``: the two halves compared, :mod:`granflow.coarse.stationarity`), add the
-fields as ``<label>`` and the last frame as ``<label>_snapshot``.  Cost: about 10 s per planar run, 1-2 minutes per chute run.
+fields as ``<label>`` and the last frame as ``<label>_snapshot``.  Cost: a few seconds per run (7 s
+for a quick chute run on 2 cores).
 """
 
 from __future__ import annotations
