@@ -127,7 +127,7 @@ def run() -> str:
         ts = next(x for x in rows if x[0] == "steady" and x[1] == g and x[2] == reg)
         speed.append(f"| {g[0]}x{g[1]} | {reg:g} | {ts[3]:.3g} | {tp[3]:.3g} | "
                      f"{tp[3] / ts[3]:.0f}x{' (lower bound)' if 'lower' in tp[8] else ''} | "
-                     f"{ts[4]:.2e} / {tp[4]:.2e} |")
+                     f"{'reference' if g == GRIDS[-1] else f'{ts[4]:.2e}'} / {tp[4]:.2e} |")
     ns = [g[0] * g[1] for g in GRIDS]
     exp_steady = {reg: _fit(ns, [steady[g][1][reg][1] for g in GRIDS]) for reg in REGS}
     reached = [x for x in rows if x[0] == "projection" and x[2] == REGS[0] and "lower" not in x[8]]

@@ -27,6 +27,7 @@ from granflow.coarse import (
     reference,
     time_average,
 )
+from granflow.coarse.fields import FieldPlan
 
 PLANES = PlaneGrid.spanning(0.0, 10.0, 0.25)
 
@@ -221,8 +222,10 @@ def test_file_path_equals_in_memory_average_on_mirrored_lines(tmp_path, monkeypa
     in-memory per-frame fields, on a mirrored line grid with sigma_a: fewer frames than blocks,
     chunks not aligned with blocks plus a partial last block, and stored chunks split into
     ``kernel_frames``-frame tasks that each span block edges."""
+    grid = LineGrid(y0=-4.0, ny=33, z0=3.0, nz=33)
+    fields = "phi,v,T,sigma,sigma_a"
     if kernel_frames is not None:
-        per_frame = 8 * 32 * 33 * 33   # the 32 fields of phi,v,T,sigma,sigma_a, 33 x 33 grid
+        per_frame = 8 * len(FieldPlan.from_request(fields).outputs) * grid.ny * grid.nz
         monkeypatch.setattr(api, "OUTPUT_CHUNK_BYTES", kernel_frames * per_frame)
     traj = synthetic_chute(n_particles=500, n_frames=n_frames, seed=9)
     rng = np.random.default_rng(9)
@@ -231,8 +234,6 @@ def test_file_path_equals_in_memory_average_on_mirrored_lines(tmp_path, monkeypa
                                        rng.normal(0, 0.2, traj.x.shape).astype(np.float32))
     path = tmp_path / "chute.nc"
     traj.to_netcdf(path)
-    grid = LineGrid(y0=-4.0, ny=33, z0=3.0, nz=33)
-    fields = "phi,v,T,sigma,sigma_a"
     out = coarse_grain_file(path, tmp_path / "f.nc", grid=grid, fields=fields, mirror=True,
                             n_blocks=n_blocks, frames_per_chunk=frames_per_chunk)
     expected = time_average(coarse_grain(traj, grid, fields=fields), n_blocks=n_blocks,

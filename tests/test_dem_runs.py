@@ -143,9 +143,15 @@ def test_killed_run_resumes_to_a_complete_trajectory(tmp_path):
     assert state.exists()
     with pytest.raises(RunError, match="--resume"):
         run_scene(make_scene("simple_shear", "tiny"), out)
+    # as if the run had been started under another commit: provenance keeps that one first
+    saved = json.loads(state.read_text())
+    state.write_text(json.dumps(saved | {"git_commits": ["commit-at-start"]}))
     resumed = subprocess.run(base + ["--resume"], capture_output=True, text=True)
     assert resumed.returncode == 0, resumed.stderr
     ds = xr.load_dataset(out)
+    assert ds.attrs["git_commit"] == ds.attrs["granflow_git_commit"] == "commit-at-start"
+    commits = json.loads(ds.attrs["git_commits"])
+    assert commits[0] == "commit-at-start" and len(commits) == 2
     scene = make_scene("simple_shear", "tiny")
     assert ds.sizes["frame"] == scene.n_frames
     assert np.all(np.diff(ds["step"].values) == scene.frame_steps)
