@@ -6,7 +6,7 @@ import xarray as xr
 from rheology_fixtures import PLANTED, synthetic_run
 
 from granflow.rheology.labelled import model_stress
-from granflow.rheology.model import second_order_stress, strain_rate_parts
+from granflow.rheology.model import second_order_stress, shear_rate, strain_rate_parts
 
 
 def random_rotation(rng, shape=()):
@@ -21,6 +21,22 @@ def spin(w):
     zero = np.zeros_like(wx)
     return np.stack([np.stack([zero, -wz, wy], -1), np.stack([wz, zero, -wx], -1),
                      np.stack([-wy, wx, zero], -1)], -2)
+
+
+@pytest.mark.parametrize("reg", [0.0, 0.3])
+def test_shear_rate_equals_the_tensor_formula(rng, reg):
+    """Component by component against sqrt(2 D':D' + reg^2) with the deviator built as a tensor
+    (plain numpy), on gradients with a trace and in any memory layout; and in simple shear
+    gdot = |dv_x/dz|."""
+    L = rng.normal(size=(4, 5, 3, 3))
+    D = 0.5 * (L + np.swapaxes(L, -1, -2))
+    Dp = D - np.trace(D, axis1=-2, axis2=-1)[..., None, None] / 3 * np.eye(3)
+    expected = np.sqrt(2 * np.einsum("...ij,...ij->...", Dp, Dp) + reg**2)
+    np.testing.assert_allclose(shear_rate(L, reg), expected, rtol=1e-14)
+    np.testing.assert_allclose(shear_rate(np.asfortranarray(L), reg), expected, rtol=1e-14)
+    shear = np.zeros((3, 3, 3))
+    shear[:, 0, 2] = [-2.0, 0.5, 1e-3]
+    np.testing.assert_allclose(shear_rate(shear), [2.0, 0.5, 1e-3], rtol=1e-15)
 
 
 @pytest.fixture

@@ -15,7 +15,7 @@ from granflow.coarse.api import (
     time_average,
 )
 from granflow.coarse.averaging import blocking_standard_error
-from granflow.coarse.derived import derived_fields, strain_rate, velocity_gradient
+from granflow.coarse.derived import derived_fields, shear_rate_field, velocity_gradient
 from granflow.coarse.fields import ALL_GROUPS, GROUPS
 from granflow.coarse.grids import Box, LineGrid, PlaneGrid, parse_grid
 from granflow.coarse.symmetry import mirror_y
@@ -34,7 +34,7 @@ __all__ = [
     "mirror_y",
     "open_trajectory",
     "parse_grid",
-    "strain_rate",
+    "shear_rate_field",
     "time_average",
     "velocity_gradient",
 ]

@@ -17,7 +17,7 @@ import numpy as np
 import xarray as xr
 
 from granflow.coarse.fields import AXES, TENSOR
-from granflow.rheology.model import strain_rate_parts
+from granflow.rheology.model import shear_rate
 
 
 def pressure(ds: xr.Dataset) -> xr.DataArray:
@@ -41,7 +41,7 @@ def velocity_gradient(ds: xr.Dataset) -> xr.DataArray:
     Components along directions in which the grid does not extend are zero.
     """
     v = ds.v_x
-    L = np.zeros((3, 3) + v.shape)  # components outermost: whole-grid loops in strain_rate
+    L = np.zeros((3, 3) + v.shape)  # components outermost: whole-grid loops in shear_rate
     for i, comp in enumerate(AXES):
         for j, axis in enumerate(AXES):
             if axis in ds.dims:
@@ -55,13 +55,10 @@ def nonzero_gradient_components(ds: xr.Dataset) -> list[tuple[str, str]]:
     return [(i, j) for i in AXES for j in gradient_axes(ds)]
 
 
-def strain_rate(L: xr.DataArray):
-    """Strain-rate tensor ``D``, spin ``W`` and shear rate ``gdot = sqrt(2 D':D')`` of ``L``.
-
-    Thin labelled wrapper of :func:`granflow.rheology.model.strain_rate_parts`.
-    """
-    return xr.apply_ufunc(strain_rate_parts, L, input_core_dims=[["i", "j"]],
-                          output_core_dims=[["i", "j"], ["i", "j"], []])
+def shear_rate_field(L: xr.DataArray) -> xr.DataArray:
+    """``gdot = sqrt(2 D':D')`` of ``L``: labelled wrapper of
+    :func:`granflow.rheology.model.shear_rate`."""
+    return xr.apply_ufunc(shear_rate, L, input_core_dims=[["i", "j"]])
 
 
 def inertial_number(gdot: xr.DataArray, d_bar: xr.DataArray, P: xr.DataArray,
@@ -96,7 +93,7 @@ def derived_fields(ds: xr.Dataset, rho_s: float) -> xr.Dataset:
         L = velocity_gradient(ds)
         for i, j in nonzero_gradient_components(ds):
             out[f"L_{i}{j}"] = L.sel(i=i, j=j, drop=True)
-        out["gdot"] = strain_rate(L)[2]
+        out["gdot"] = shear_rate_field(L)
         if "P" in out:
             out["I"] = inertial_number(out["gdot"], ds.d_bar, out["P"], rho_s)
     return xr.Dataset(out)

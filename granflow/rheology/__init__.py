@@ -1,7 +1,7 @@
 """The second-order non-local constitutive law (Eqs. 3-5), its inversion (Eq. 15), normal stress
 differences and the parameter functions (Section 2.3).
 
-Array functions: :func:`second_order_stress`, :func:`strain_rate_parts`, :func:`planar_inversion`,
+Array functions: :func:`second_order_stress`, :func:`strain_rate_parts`, :func:`shear_rate`, :func:`planar_inversion`,
 :func:`project_stress`, :func:`basis_tensors`, :func:`normal_stress_differences`,
 :func:`normal_stress_ratios`.  The xarray layer (component variables of docs/DATA_MODEL.md):
 :func:`model_stress`, :func:`invert_planar`, :func:`project`, :func:`normal_stresses`.
@@ -9,7 +9,7 @@ Array functions: :func:`second_order_stress`, :func:`strain_rate_parts`, :func:`
 
 from granflow.rheology.inversion import basis_tensors, planar_inversion, project_stress
 from granflow.rheology.labelled import invert_planar, model_stress, normal_stresses, project
-from granflow.rheology.model import second_order_stress, strain_rate_parts
+from granflow.rheology.model import second_order_stress, shear_rate, strain_rate_parts
 from granflow.rheology.normal_stress import normal_stress_differences, normal_stress_ratios
 from granflow.rheology.parameters import PAPER, ParameterFunctions, PowerSum, from_calibration
 
@@ -17,5 +17,5 @@ __all__ = [
     "PAPER", "ParameterFunctions", "PowerSum", "basis_tensors", "from_calibration",
     "invert_planar", "model_stress", "normal_stress_differences", "normal_stress_ratios",
     "normal_stresses", "planar_inversion", "project", "project_stress", "second_order_stress",
-    "strain_rate_parts",
+    "shear_rate", "strain_rate_parts",
 ]

@@ -18,6 +18,26 @@ def _deviator(A):
     return out
 
 
+def shear_rate(L, gdot_reg: float = 0.0) -> np.ndarray:
+    """Shear rate ``gdot = sqrt(2 D':D' + gdot_reg^2)`` of a velocity gradient ``L`` (..., 3, 3).
+
+    Summed component by component (``D'_ij = (L_ij + L_ji)/2 - delta_ij tr(L)/3``, the six
+    independent ones), so that no (..., 3, 3) temporaries are made: a gradient of many grid
+    points and averaging blocks costs a few of its component arrays.
+    """
+    L = np.moveaxis(np.asarray(L, dtype=float), (-2, -1), (0, 1))
+    third = (L[0, 0] + L[1, 1] + L[2, 2]) / 3.0
+    total = np.zeros(L.shape[2:])
+    for i in range(3):
+        for j in range(i, 3):
+            d = L[i, i] - third if i == j else 0.5 * (L[i, j] + L[j, i])
+            d *= d
+            total += d if i == j else 2.0 * d
+    total *= 2.0
+    total += gdot_reg**2
+    return np.sqrt(total, out=total)
+
+
 def strain_rate_parts(L, gdot_reg: float = 0.0):
     """Strain-rate tensor, spin tensor and shear rate of a velocity gradient.
 
@@ -33,15 +53,11 @@ def strain_rate_parts(L, gdot_reg: float = 0.0):
     D, W : ndarray, shape (..., 3, 3)
         ``D = (L + L^T)/2`` and ``W = (L - L^T)/2``.
     gdot : ndarray, shape (...)
-        ``sqrt(2 D':D')`` (plus the regularisation).
+        :func:`shear_rate`.
     """
     L = np.asarray(L, dtype=float)
     Lt = np.swapaxes(L, -1, -2)
-    D = 0.5 * (L + Lt)
-    W = 0.5 * (L - Lt)
-    Dp = _deviator(D)
-    gdot = np.sqrt(2.0 * np.einsum("...ij,...ij->...", Dp, Dp) + gdot_reg**2)
-    return D, W, gdot
+    return 0.5 * (L + Lt), 0.5 * (L - Lt), shear_rate(L, gdot_reg)
 
 
 def second_order_stress(L, P, mu1, mu2, mu3, gdot_reg: float = 0.0):
