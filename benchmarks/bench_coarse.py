@@ -137,6 +137,32 @@ def _row(name, n, n_frames, n_blocks, path, t_read, t_cg):
             f"{t_read:.2f} | {t_cg:.2f} | {t_cg / t_read:.1f} |")
 
 
+def _frame_chunk(path) -> int:
+    with xr.open_dataset(path) as ds:
+        return ds["z"].encoding["chunksizes"][0]
+
+
+def _layouts(path: Path, rewritten: Path):
+    """The trajectory as stored and, when the DEM writer now chunks differently (a run written
+    before the writer changed), the same data rewritten by :func:`write_trajectory`."""
+    stored = _frame_chunk(path)
+    yield f"{stored}-frame chunks as stored", path
+    with xr.open_dataset(path) as ds:
+        write_trajectory(ds.load(), rewritten)
+    if _frame_chunk(rewritten) != stored:
+        yield f"rewritten by the current writer, {_frame_chunk(rewritten)}-frame chunks", rewritten
+
+
+def _real_row(name, path: Path, out: Path, mirror: bool) -> str:
+    with xr.open_dataset(path) as ds:
+        shape = ds.sizes["particle"], ds.sizes["frame"]
+        names = list(required_variables(FieldPlan.from_request(GROUPS), default_grid(ds)))
+    coarse_grain_file(path, out, mirror=mirror)
+    times = _median_times(lambda: _read(path, names),
+                          lambda: coarse_grain_file(path, out, mirror=mirror), repeat=7)
+    return _row(name, *shape, 32, path, *times)
+
+
 def bench_end_to_end(rng, tmp: Path) -> str:
     n = 20_000
     rows, t_read, t_cg = [], {}, {}
@@ -155,19 +181,13 @@ def bench_end_to_end(rng, tmp: Path) -> str:
     marginal = (t_cg[64, 4] - t_cg[16, 4]) / (t_read[64, 4] - t_read[16, 4])
     runs = Path(__file__).resolve().parent.parent / "runs"
     for label, mirror in REAL_TRAJECTORIES:
-        path, out = runs / f"{label}.traj.nc", tmp / "fields.nc"
+        path = runs / f"{label}.traj.nc"
         if not path.exists():
             rows.append(f"| {label} (DEM) | not on this machine | | | | | | |")
             continue
-        with xr.open_dataset(path) as ds:
-            shape = ds.sizes["particle"], ds.sizes["frame"]
-            names = list(required_variables(FieldPlan.from_request(GROUPS), default_grid(ds)))
-        coarse_grain_file(path, out, mirror=mirror)
-        times = _median_times(lambda path=path, names=names: _read(path, names),
-                              lambda path=path, out=out, m=mirror: coarse_grain_file(path, out,
-                                                                                   mirror=m))
-        rows.append(_row(f"{label} (DEM{', mirrored' if mirror else ''})", *shape, 32, path,
-                         *times))
+        for layout, file in _layouts(path, tmp / f"{label}.rewritten.nc"):
+            rows.append(_real_row(f"{label} (DEM{', mirrored' if mirror else ''}; {layout})",
+                                  file, tmp / "fields.nc", mirror))
     return (
         "### End-to-end coarse-graining vs reading the frames\n\n"
         "All fields (on the 97 x 97 line grid for chutes, planes every 0.25 d for planar runs), "

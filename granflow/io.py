@@ -22,6 +22,10 @@ REFERENCES = (
     "Kim, S. & Kamrin, K. (2023). A second-order non-local model for granular flows. "
     f"Front. Phys. 11:1092233, {PAPER_DOI}"
 )
+#: Frames per stored chunk of a trajectory's per-particle variables (fewer when a chunk would
+#: exceed 2**20 values): the unit in which coarse-graining decompresses, so small enough that
+#: reading the next chunk overlaps the kernels of this one.
+TRAJECTORY_CHUNK_FRAMES = 16
 
 
 def git_commit(default: str = "unknown") -> str:

@@ -19,7 +19,6 @@ from hypothesis import strategies as st
 from granflow.coarse import (
     LineGrid,
     PlaneGrid,
-    api,
     coarse_grain,
     coarse_grain_file,
     open_trajectory,
@@ -27,7 +26,7 @@ from granflow.coarse import (
     reference,
     time_average,
 )
-from granflow.coarse.fields import FieldPlan
+from granflow.coarse.symmetry import mirror_in_place
 
 PLANES = PlaneGrid.spanning(0.0, 10.0, 0.25)
 
@@ -154,6 +153,23 @@ def test_mirror_symmetrises_with_sign_flips(tmp_path):
             xr.testing.assert_allclose(ds[name], sign * flip[name])
 
 
+@pytest.mark.parametrize("ny", [1, 2, 7, 8])
+def test_mirror_in_place_equals_the_plain_formula(ny):
+    """In place, half by half, against ``(f + s flip(f)) / 2`` in one numpy expression: equal
+    bit for bit, for odd and even y grids (the centre line of an odd grid is zero where s = -1),
+    y on any axis."""
+    rng = np.random.default_rng(ny)
+    data = rng.normal(size=(3, ny, 5))
+    for parity in (1, -1):
+        expected = (data + parity * np.flip(data, axis=1)) * 0.5
+        np.testing.assert_array_equal(mirror_in_place(data.copy(), parity, axis=1), expected)
+    last = rng.normal(size=(2, 3, ny))
+    np.testing.assert_array_equal(mirror_in_place(last.copy(), -1, axis=-1),
+                                  (last - np.flip(last, axis=-1)) * 0.5)
+    with pytest.raises(ValueError, match="parity"):
+        mirror_in_place(data, 0.5, axis=1)
+
+
 @pytest.mark.parametrize("case, match", [
     ("missing", "missing variable.*vx"),
     ("dims", "variable z has dims"),
@@ -213,20 +229,16 @@ def test_file_path_equals_in_memory_average(trajectory_file, tmp_path):
             xr.testing.assert_allclose(got[name], expected[name], rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.parametrize("n_frames,n_blocks,frames_per_chunk,kernel_frames",
-                         [(5, 8, None, None), (11, 4, 3, None), (23, 3, 10, 2)])
-def test_file_path_equals_in_memory_average_on_mirrored_lines(tmp_path, monkeypatch, n_frames,
-                                                               n_blocks, frames_per_chunk,
-                                                               kernel_frames):
-    """The fused file path (per-chunk sums inside the tasks) against time_average of the
+@pytest.mark.parametrize("n_frames,n_blocks,frames_per_chunk",
+                         [(5, 8, None), (11, 4, 3), (23, 3, 10)])
+def test_file_path_equals_in_memory_average_on_mirrored_lines(tmp_path, n_frames, n_blocks,
+                                                               frames_per_chunk):
+    """The fused file path (per-piece sums inside one task per chunk) against time_average of the
     in-memory per-frame fields, on a mirrored line grid with sigma_a: fewer frames than blocks,
-    chunks not aligned with blocks plus a partial last block, and stored chunks split into
-    ``kernel_frames``-frame tasks that each span block edges."""
+    chunks not aligned with blocks plus a partial last block, and chunks that each span block
+    edges (10-frame chunks, 7-frame blocks)."""
     grid = LineGrid(y0=-4.0, ny=33, z0=3.0, nz=33)
     fields = "phi,v,T,sigma,sigma_a"
-    if kernel_frames is not None:
-        per_frame = 8 * len(FieldPlan.from_request(fields).outputs) * grid.ny * grid.nz
-        monkeypatch.setattr(api, "OUTPUT_CHUNK_BYTES", kernel_frames * per_frame)
     traj = synthetic_chute(n_particles=500, n_frames=n_frames, seed=9)
     rng = np.random.default_rng(9)
     for c in ("xy", "xz", "yz"):

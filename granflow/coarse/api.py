@@ -16,6 +16,7 @@ the points within 3 d of a wall, where wall particles matter.
 from __future__ import annotations
 
 import json
+from functools import partial
 from itertools import pairwise
 from pathlib import Path
 
@@ -37,8 +38,15 @@ from granflow.coarse.fields import GROUPS, FieldPlan
 from granflow.coarse.grids import Box, Grid, LineGrid, PlaneGrid
 from granflow.coarse.kernels import accumulate_finite, deposit_lines, deposit_planes
 from granflow.coarse.metadata import describe
-from granflow.coarse.symmetry import check_symmetric, mirror_array, parity_y
-from granflow.io import cf_global_attrs, check_writable, default_encoding, json_attr, write_netcdf
+from granflow.coarse.symmetry import check_symmetric, mirror_in_place, parity_y
+from granflow.io import (
+    TRAJECTORY_CHUNK_FRAMES,
+    cf_global_attrs,
+    check_writable,
+    default_encoding,
+    json_attr,
+    write_netcdf,
+)
 
 #: Scenes coarse-grained on planes; a scene whose name otherwise contains "chute" gets lines.
 PLANAR_SCENES = ("simple_shear", "shear_gravity", "vertical_chute", "tilted_chute", "concave")
@@ -106,15 +114,12 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
     """Instantaneous fields of one chunk of frames: arrays (n_frames, n_particles) in ``names``
     order (positions then columns); returns (n_frames, n_fields, *grid.shape).
 
-    With ``pieces``, a sequence of consecutive ``(lo, hi)`` frame ranges of the chunk, returns
-    instead for each piece the sums over its frames of the finite fields and their counts, shape
-    (2, n_fields, *grid.shape), without keeping the per-frame fields; frames of the chunk outside
-    the pieces are not looked at (other tasks take them).
+    With ``pieces``, consecutive ``(lo, hi)`` frame ranges covering the chunk, returns instead for
+    each piece the sums over its frames of the finite fields and their counts, shape
+    (2, n_fields, *grid.shape), without keeping the per-frame fields: frame by frame, deposit,
+    fields and sums reuse the same buffers, so that they stay in cache and no memory is taken
+    afresh per frame.
     """
-    if pieces is not None:
-        w0, w1 = pieces[0][0], pieces[-1][1]
-        frames, arrays = frames[w0:w1], [a[w0:w1] for a in arrays]
-        pieces = [(lo - w0, hi - w0) for lo, hi in pieces]
     for name, a in zip(names, arrays):
         bad = ~np.isfinite(a)
         if bad.any():
@@ -123,16 +128,16 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
                              f"particle {particles[i]}")
     npos = len(grid.dims)
     nf, n = arrays[0].shape
-    columns = (np.stack(arrays[npos:], dtype=np.float64) if len(arrays) > npos
-               else np.zeros((0, nf, n)))
+    # as stored (float32 from a file): the kernels promote to float64 as they load
+    columns = np.stack(arrays[npos:]) if len(arrays) > npos else np.zeros((0, nf, n))
 
-    def deposit(lo, hi):
+    def deposit(lo, hi, out=None):
         if isinstance(grid, LineGrid):
-            return deposit_lines(arrays[0][lo:hi], arrays[1][lo:hi], radius, columns[:, lo:hi],
-                                 plan.pairs, grid.y0, grid.dy, grid.ny, grid.z0, grid.dz,
-                                 grid.nz, period)
-        return deposit_planes(arrays[0][lo:hi], radius, columns[:, lo:hi], plan.pairs, grid.z0,
-                              grid.dz, grid.nz)
+            return deposit_lines(arrays[0], arrays[1], radius, columns, plan.pairs, grid.y0,
+                                 grid.dy, grid.ny, grid.z0, grid.dz, grid.nz, period,
+                                 frames=(lo, hi), out=out)
+        return deposit_planes(arrays[0], radius, columns, plan.pairs, grid.z0, grid.dz, grid.nz,
+                              frames=(lo, hi), out=out)
 
     shape = (len(plan.outputs),) + grid.shape
     if pieces is None:
@@ -141,11 +146,12 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
         for f in range(nf):
             plan.finalize(sums[:, f], norm, rho_s, out=out[f])
         return out
-    fields, results = np.empty(shape), []
+    sums, fields, results = np.empty((plan.n_sums, 1) + grid.shape), np.empty(shape), []
     for lo, hi in pieces:
-        out, sums = np.zeros((2,) + shape), deposit(lo, hi)
-        for f in range(hi - lo):  # frame by frame: each frame's fields stay in cache
-            plan.finalize(sums[:, f], norm, rho_s, out=fields)
+        out = np.zeros((2,) + shape)
+        for f in range(lo, hi):
+            deposit(f, f + 1, out=sums)
+            plan.finalize(sums[:, 0], norm, rho_s, out=fields)
             accumulate_finite(fields, out[0], out[1])
         results.append(out)
     return tuple(results)
@@ -183,13 +189,13 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
     """Validate the trajectory and chunk it for the kernel.
 
     Returns the trajectory (dask chunks along frames), the kernel's input variable names, its
-    keyword arguments, the wall surfaces, the coarse-graining attributes and ``step``, the most
-    frames whose per-frame fields fit in ``OUTPUT_CHUNK_BYTES`` (malloc then reuses the
-    buffers).  Chunks: for per-frame output, the stored ones split every ``step`` frames (a
-    stored chunk is still read once); for a reduction (``reduce``), the stored ones as they are
-    (each task then takes ``step`` frames of a chunk, so no split tasks are needed).  An
-    in-memory trajectory stays as it is for per-frame output and is split every ``step`` frames
-    for a reduction, so that dask's threads share it.
+    keyword arguments, the wall surfaces and the coarse-graining attributes.  With ``step`` the
+    most frames whose per-frame fields fit in ``OUTPUT_CHUNK_BYTES`` (malloc then reuses the
+    buffers), the chunks are: for per-frame output, the stored ones split every ``step`` frames
+    (a stored chunk is still read once); for a reduction (``reduce``, whose tasks keep no
+    per-frame fields), the stored ones as they are.  An in-memory trajectory stays as it is for
+    per-frame output and is split every ``step`` frames for a reduction, so that dask's threads
+    share it.
     """
     grid = default_grid(traj) if grid is None else grid
     box = Box.from_attrs(traj.attrs)
@@ -217,14 +223,14 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
         "rho_s": _rho_s(traj.attrs), "period_y": period,
         "weights": "cross-sectional area (planes)" if isinstance(grid, PlaneGrid)
         else "overlap length, minimum image in y (lines)"})}
-    return traj, inputs, kwargs, _wall_surfaces(traj), attrs, step
+    return traj, inputs, kwargs, _wall_surfaces(traj), attrs
 
 
 def _instantaneous(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan,
                    kinds) -> tuple[xr.DataArray, dict, dict]:
     """The per-frame fields as one array (frame, field, *grid), the wall surfaces and the
     coarse-graining attributes."""
-    traj, inputs, kwargs, walls, attrs, _ = _prepare(traj, grid, plan, kinds)
+    traj, inputs, kwargs, walls, attrs = _prepare(traj, grid, plan, kinds)
     grid = kwargs["grid"]
     out = xr.apply_ufunc(
         _frame_block, traj.frame, *(traj[n] for n in inputs),
@@ -247,28 +253,29 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
     inside each chunk's task so the per-frame fields never leave it; with the field template
     (field, *grid), the wall surfaces and the coarse-graining attributes.
 
-    One task per ``step`` frames of a chunk returns the sums of each piece of those frames that
-    lies in one block (tasks take their frames from the stored chunk, and are not split at block
-    edges: few tasks).
+    One task per frame chunk returns the sums of each piece of the chunk that lies in one block
+    (chunks are not split at block edges).  One task rather than several per chunk keeps the
+    trajectory's read going while another thread runs the kernels: with the reads serialised
+    behind the HDF5 lock, a chunk's kernels in one task let the next chunk's reads proceed.
     """
-    traj, inputs, kwargs, walls, attrs, step = _prepare(traj, grid, plan, kinds, reduce=True)
+    traj, inputs, kwargs, walls, attrs = _prepare(traj, grid, plan, kinds, reduce=True)
     grid = kwargs["grid"]
     chunks = traj.chunks["frame"]
     starts = np.cumsum((0,) + chunks)[:-1]
     frames = traj.frame.values
     edges = np.arange(0, nb * b + 1, b)
     delayed = [traj[n].data.to_delayed(optimize_graph=False)[:, 0] for n in inputs]
-    task = dask.delayed(_frame_block, pure=False)  # pure would hash the particle arrays per task
+    # the constant arguments bound once (dask would otherwise traverse them for every task);
+    # not pure, which would hash the particle arrays per task
+    task = dask.delayed(partial(_frame_block, **kwargs), pure=False)
     partials, piece_starts, piece_sizes = [], [], []
     for k, (s, c) in enumerate(zip(starts, chunks)):
-        for w0 in range(s, s + c, step):
-            w1 = min(w0 + step, s + c)
-            cuts = np.unique(np.concatenate([[w0, w1], edges[(edges > w0) & (edges < w1)]]))
-            pieces = [(int(lo - s), int(hi - s)) for lo, hi in pairwise(cuts)]
-            out = task(frames[s:s + c], *(d[k] for d in delayed), pieces=pieces, **kwargs)
-            partials += [out[i] for i in range(len(pieces))]
-            piece_starts += [int(s) + lo for lo, _ in pieces]
-            piece_sizes += [hi - lo for lo, hi in pieces]
+        cuts = np.unique(np.concatenate([[s, s + c], edges[(edges > s) & (edges < s + c)]]))
+        pieces = [(int(lo - s), int(hi - s)) for lo, hi in pairwise(cuts)]
+        out = task(frames[s:s + c], *(d[k] for d in delayed), pieces=pieces)
+        partials += [out[i] for i in range(len(pieces))]
+        piece_starts += [int(lo) for lo in cuts[:-1]]
+        piece_sizes += [hi - lo for lo, hi in pieces]
     template = xr.DataArray(np.zeros((len(plan.outputs),) + grid.shape),
                             dims=("field",) + tuple(grid.dims),
                             coords={"field": list(plan.outputs), **grid.coords()})
@@ -358,22 +365,26 @@ def _average(sums, template: xr.DataArray, frame_ids, t, others: xr.Dataset, att
     nb = nf // b
     others = others.drop_vars("sim_time", errors="ignore")
     groups, others = dask.compute(sums, others.mean("frame"))
-    # one array of samples, the mean first and then the blocks, so that the mirror and the
-    # derived fields run once on plain arrays rather than once per block or per variable
+    # per field one array of samples, the mean first and then the blocks, so that the mirror
+    # and the derived fields run once on plain arrays rather than once per block, and no array
+    # is larger than a field's samples (malloc reuses them from one file to the next)
     total = add_arrays(*groups)
-    samples = np.empty((1 + nb,) + total.shape[1:])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        for k, g in enumerate([total] + list(groups[:nb])):
-            np.divide(g[0], g[1], out=samples[k])
     names = [str(n) for n in template.field.values]
     if mirror:
         if "y" not in template.dims:
             raise ValueError("mirror: the y -> -y average needs a grid with y (the chute's lines)")
         check_symmetric(template.y.values)
-        parity = np.array([parity_y(n) for n in names]).reshape((-1,) + (1,) * (template.ndim - 1))
-        samples = mirror_array(samples, parity, axis=1 + template.get_axis_num("y"))
-    fields = xr.DataArray(samples, dims=("sample",) + template.dims,
-                          coords=template.coords).to_dataset("field")
+    grid_dims = template.dims[1:]
+    fields = {}
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for f, name in enumerate(names):
+            x = np.empty((1 + nb,) + total.shape[2:])
+            for k, g in enumerate([total] + list(groups[:nb])):
+                np.divide(g[0, f], g[1, f], out=x[k])
+            if mirror:
+                mirror_in_place(x, parity_y(name), axis=1 + grid_dims.index("y"))
+            fields[name] = (("sample",) + grid_dims, x)
+    fields = xr.Dataset(fields, coords=template.drop_vars("field").coords)
     fields = fields.assign(derived_fields(fields, json.loads(attrs["coarse_graining"])["rho_s"]))
     blocks = fields.isel(sample=slice(1, None))
     se = {f"{n}_se": ([d for d in v.dims if d != "sample"],
@@ -409,15 +420,16 @@ def open_trajectory(path, fields=GROUPS, grid: Grid | None = None,
     """Open a trajectory lazily with only the variables ``fields`` need (the others are dropped
     before anything is read), chunked along frames.
 
-    ``frames_per_chunk`` defaults to the multiple of the file's own frame chunking closest to 16
-    frames, so that no stored chunk is decompressed twice.
+    ``frames_per_chunk`` defaults to the multiple of the file's own frame chunking closest to
+    ``TRAJECTORY_CHUNK_FRAMES`` (the DEM writer's chunking), so that no stored chunk is
+    decompressed twice.
     """
     with xr.open_dataset(path) as probe:
         names = set(probe.variables)
         attrs = dict(probe.attrs)
         if frames_per_chunk is None:
             stored = (probe["z"].encoding.get("chunksizes") or (1,))[0] if "z" in probe else 1
-            frames_per_chunk = stored * max(1, round(16 / stored))
+            frames_per_chunk = stored * max(1, round(TRAJECTORY_CHUNK_FRAMES / stored))
     grid = default_grid(xr.Dataset(attrs=attrs)) if grid is None else grid
     keep = set(required_variables(FieldPlan.from_request(fields), grid)) | {"frame", "particle"}
     return xr.open_dataset(path, drop_variables=sorted(names - keep),

@@ -59,12 +59,13 @@ def _plane_span(zi, r, z0, dz, nz):
 
 
 @numba.njit(cache=True, nogil=True)
-def _planes(z, radius, columns, pairs, z0, dz, nz, out):
-    nf, n = z.shape
-    nq = out.shape[0]
+def _planes(z, radius, columns, pairs, z0, dz, nz, f0, out):
+    nq, nf = out.shape[0], out.shape[1]
+    n = z.shape[1]
     vals = np.empty(columns.shape[0] + pairs.shape[0])
     buf = np.empty((nz, nq))
-    for f in range(nf):
+    for g in range(nf):
+        f = f0 + g
         buf[:] = 0.0
         for i in range(n):
             r = radius[i]
@@ -82,17 +83,18 @@ def _planes(z, radius, columns, pairs, z0, dz, nz, out):
                     _accumulate(buf[k], w, 2.0 * r, vals)
         for q in range(nq):
             for k in range(nz):
-                out[q, f, k] = buf[k, q]
+                out[q, g, k] = buf[k, q]
 
 
 @numba.njit(cache=True, nogil=True)
-def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, out):
-    nf, n = z.shape
-    nq = out.shape[0]
+def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f0, out):
+    nq, nf = out.shape[0], out.shape[1]
+    n = z.shape[1]
     vals = np.empty(columns.shape[0] + pairs.shape[0])
     buf = np.empty((ny, nz, nq))
     y_last = y0 + (ny - 1) * dy
-    for f in range(nf):
+    for g in range(nf):
+        f = f0 + g
         buf[:] = 0.0
         for i in range(n):
             r = radius[i]
@@ -122,7 +124,7 @@ def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, out):
         for q in range(nq):
             for j in range(ny):
                 for k in range(nz):
-                    out[q, f, j, k] = buf[j, k, q]
+                    out[q, g, j, k] = buf[j, k, q]
 
 
 def n_sums(n_columns: int, n_pairs: int) -> int:
@@ -130,18 +132,42 @@ def n_sums(n_columns: int, n_pairs: int) -> int:
     return 2 + n_columns + n_pairs
 
 
-def _prepare(radius, columns, pairs, nf, n):
+def _floats(a) -> np.ndarray:
+    """A C-contiguous float array: float32 (as the trajectory stores it) or float64 stay as they
+    are (the kernels promote every value to float64 when they load it), anything else becomes
+    float64."""
+    a = np.asarray(a)
+    return np.ascontiguousarray(a, dtype=a.dtype if a.dtype in (np.float32, np.float64)
+                                else np.float64)
+
+
+def _prepare(positions, radius, columns, pairs, frames, out, grid_shape):
+    """Checked kernel inputs: positions and columns as :func:`_floats`, the frame range and the
+    output buffer (new, or ``out`` checked)."""
+    positions = [_floats(p) for p in positions]
+    nf, n = positions[0].shape
+    if any(p.shape != (nf, n) for p in positions):
+        raise ValueError(f"positions have shapes {[p.shape for p in positions]}, expected one")
     radius = np.ascontiguousarray(radius, dtype=np.float64)
-    columns = np.ascontiguousarray(columns, dtype=np.float64).reshape(-1, nf, n)
+    columns = _floats(columns).reshape(-1, nf, n)
     pairs = np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2)
     if radius.shape != (n,):
         raise ValueError(f"radius has shape {radius.shape}, expected ({n},)")
     if pairs.size and (pairs.min() < 0 or pairs.max() >= columns.shape[0]):
         raise ValueError("pairs index a column that does not exist")
-    return radius, columns, pairs
+    f0, f1 = (0, nf) if frames is None else (int(frames[0]), int(frames[1]))
+    if not 0 <= f0 <= f1 <= nf:
+        raise ValueError(f"frames {frames} outside the {nf} frames given")
+    shape = (n_sums(columns.shape[0], pairs.shape[0]), f1 - f0) + tuple(grid_shape)
+    if out is None:
+        out = np.empty(shape)
+    elif not (out.shape == shape and out.dtype == np.float64 and out.flags.c_contiguous):
+        raise ValueError(f"out must be a C-contiguous float64 array of shape {shape}")
+    return positions, radius, columns, pairs, f0, out
 
 
-def deposit_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int) -> np.ndarray:
+def deposit_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, frames=None,
+                   out=None) -> np.ndarray:
     """Weighted sums on planes ``z_k = z0 + k dz`` (cross-section weights, Eq. 6).
 
     Parameters
@@ -156,22 +182,26 @@ def deposit_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int) -> 
         Column pairs whose weighted products are accumulated too (for Eq. 8).
     z0, dz, nz : float, float, int
         The uniform plane grid.
+    frames : (int, int), optional
+        The range of frames to deposit (default all), so that a caller can take a chunk's frames
+        one at a time without copying them.
+    out : ndarray, optional
+        C-contiguous float64 buffer of the result's shape to write into.
 
     Returns
     -------
-    ndarray, shape (2 + n_columns + n_pairs, n_frames, nz)
+    ndarray, shape (2 + n_columns + n_pairs, n_frames in ``frames``, nz)
         Sums in the order given in the module docstring (unnormalised).
     """
-    z = np.ascontiguousarray(z, dtype=np.float64)
-    nf, n = z.shape
-    radius, columns, pairs = _prepare(radius, columns, pairs, nf, n)
-    out = np.empty((n_sums(columns.shape[0], pairs.shape[0]), nf, nz))
-    _planes(z, radius, columns, pairs, float(z0), float(dz), int(nz), out)
+    (z,), radius, columns, pairs, f0, out = _prepare([z], radius, columns, pairs, frames, out,
+                                                     (nz,))
+    _planes(z, radius, columns, pairs, float(z0), float(dz), int(nz), f0, out)
     return out
 
 
 def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z0: float,
-                  dz: float, nz: int, period_y: float = 0.0) -> np.ndarray:
+                  dz: float, nz: int, period_y: float = 0.0, frames=None,
+                  out=None) -> np.ndarray:
     """Weighted sums on x-parallel lines through ``(y0 + j dy, z0 + k dz)`` (chord weights).
 
     Parameters are those of :func:`deposit_planes`, plus the particles' ``y`` (same shape as
@@ -179,17 +209,12 @@ def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z
 
     Returns
     -------
-    ndarray, shape (2 + n_columns + n_pairs, n_frames, ny, nz)
+    ndarray, shape (2 + n_columns + n_pairs, n_frames in ``frames``, ny, nz)
     """
-    z = np.ascontiguousarray(z, dtype=np.float64)
-    y = np.ascontiguousarray(y, dtype=np.float64)
-    nf, n = z.shape
-    if y.shape != z.shape:
-        raise ValueError(f"y has shape {y.shape}, z has {z.shape}")
-    radius, columns, pairs = _prepare(radius, columns, pairs, nf, n)
-    out = np.empty((n_sums(columns.shape[0], pairs.shape[0]), nf, ny, nz))
+    (y, z), radius, columns, pairs, f0, out = _prepare([y, z], radius, columns, pairs, frames,
+                                                       out, (ny, nz))
     _lines(y, z, radius, columns, pairs, float(y0), float(dy), int(ny), float(z0), float(dz),
-           int(nz), float(period_y), out)
+           int(nz), float(period_y), f0, out)
     return out
 
 

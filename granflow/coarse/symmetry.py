@@ -30,20 +30,46 @@ def check_symmetric(y) -> None:
         raise ValueError("mirror: the y grid is not symmetric about y = 0")
 
 
-def mirror_array(data, parity, axis: int) -> np.ndarray:
-    """``(f(y) + s f(-y)) / 2`` of a plain array whose ``axis`` is a symmetric y grid.
+def mirror_in_place(data: np.ndarray, parity: int, axis: int) -> np.ndarray:
+    """Replace ``f`` by ``(f(y) + s f(-y)) / 2`` in a numpy array whose ``axis`` is a symmetric y
+    grid, in place (temporaries of half the array).
 
-    ``parity`` (``s``) broadcasts against ``data``: a scalar, or one sign per field.  Works on
-    numpy and dask arrays alike (lazily for dask).
+    Parameters
+    ----------
+    data : ndarray
+        Modified in place and returned.
+    parity : {+1, -1}
+        ``s``.
+    axis : int
+        The y axis.
+
+    Notes
+    -----
+    With ``s^2 = 1`` the mirrored upper half is ``s`` times the mirrored lower half, so each half
+    is computed once; the values equal ``(data + s * flip(data)) / 2`` exactly.
     """
-    out = np.multiply(np.flip(data, axis=axis), parity)   # one temporary, not three
-    out += data
-    out *= 0.5
-    return out
+    if parity not in (1, -1):
+        raise ValueError(f"mirror: parity must be +1 or -1, got {parity}")
+    n = data.shape[axis]
+    half = n // 2
+
+    def along_y(index):
+        return data[(slice(None),) * (axis % data.ndim) + (index,)]
+
+    lower, upper = along_y(slice(0, half)), along_y(slice(n - 1, n - 1 - half, -1))
+    new = np.multiply(upper, parity)
+    new += lower
+    new *= 0.5
+    lower[...] = new
+    np.multiply(new, parity, out=upper)
+    if n % 2:
+        centre = along_y(slice(half, half + 1))
+        centre[...] = (centre * parity + centre) * 0.5
+    return data
 
 
 def mirror_y(ds: xr.Dataset) -> xr.Dataset:
-    """Symmetrise every variable with a ``y`` dim by ``(f(y) + s f(-y)) / 2``.
+    """Symmetrise every variable with a ``y`` dim by ``(f(y) + s f(-y)) / 2`` (loads the data).
 
     Raises
     ------
@@ -54,6 +80,7 @@ def mirror_y(ds: xr.Dataset) -> xr.Dataset:
     out = ds.copy()
     for name, var in ds.data_vars.items():
         if "y" in var.dims:
-            out[name] = var.copy(data=mirror_array(var.data, parity_y(name),
-                                                   var.get_axis_num("y")))
+            data = np.array(var.values, dtype=float)
+            out[name] = var.copy(data=mirror_in_place(data, parity_y(name),
+                                                      var.get_axis_num("y")))
     return out

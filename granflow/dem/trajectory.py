@@ -28,7 +28,13 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from granflow.io import cf_global_attrs, default_encoding, json_attr, write_netcdf
+from granflow.io import (
+    TRAJECTORY_CHUNK_FRAMES,
+    cf_global_attrs,
+    default_encoding,
+    json_attr,
+    write_netcdf,
+)
 
 STRESS_COMPONENTS = ("xx", "yy", "zz", "xy", "xz", "yz")
 #: ``(sigma_ab - sigma_ba)/2 = sign * tau_k / (2 V)``: component -> (torque axis k, sign).
@@ -151,9 +157,11 @@ def assemble(blocks: list[Path], static: dict, attrs: dict) -> xr.Dataset:
 
 
 def write_trajectory(ds: xr.Dataset, path: Path) -> Path:
-    """netCDF4, float32 per-particle data, chunked by frame, compressed; atomic."""
+    """netCDF4, float32 per-particle data, chunked by ``TRAJECTORY_CHUNK_FRAMES`` frames (at most
+    2**20 values per chunk), compressed; atomic."""
     n_particle = ds.sizes["particle"]
-    chunk = {"frame": max(1, min(ds.sizes["frame"], 2**20 // max(n_particle, 1))), "particle": n_particle}
+    frames = min(TRAJECTORY_CHUNK_FRAMES, ds.sizes["frame"], 2**20 // max(n_particle, 1))
+    chunk = {"frame": max(1, frames), "particle": n_particle}
     enc = default_encoding(ds, zlib=True, chunks=chunk)
     return write_netcdf(ds, path, encoding=enc)
 
