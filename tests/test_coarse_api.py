@@ -219,6 +219,20 @@ def test_grid_specs_and_bounds():
         parse_grid("cubes")
 
 
+def test_trajectory_without_wall_particles(tmp_path):
+    """No kind 1 or 2 (a user's periodic box, say): no wall surfaces, no point cut by the wall
+    mask, and the same fields as the in-memory path (the file path once failed here)."""
+    traj = synthetic_trajectory(n_particles=200, n_frames=8, seed=6)
+    traj["kind"] = xr.zeros_like(traj.kind)
+    path = tmp_path / "traj.nc"
+    traj.to_netcdf(path)
+    with xr.open_dataset(coarse_grain_file(path, tmp_path / "f.nc", grid=PLANES,
+                                           n_blocks=2)) as got:
+        assert "wall_surface_bottom" not in got and not got.mask_wall.any()
+        expected = time_average(coarse_grain(traj, PLANES), n_blocks=2)
+        xr.testing.assert_allclose(got.phi, expected.phi, rtol=1e-12)
+
+
 def test_file_path_equals_in_memory_average(trajectory_file, tmp_path):
     out = coarse_grain_file(trajectory_file, tmp_path / "f.nc", grid=PLANES, n_blocks=3,
                             frames_per_chunk=5)

@@ -364,7 +364,9 @@ def _average(sums, template: xr.DataArray, frame_ids, t, others: xr.Dataset, att
     nf = len(frame_ids)
     nb = nf // b
     others = others.drop_vars("sim_time", errors="ignore")
-    groups, others = dask.compute(sums, others.mean("frame"))
+    if "frame" in others.dims:  # none when the trajectory has no wall particles
+        others = others.mean("frame")
+    groups, others = dask.compute(sums, others)
     # per field one array of samples, the mean first and then the blocks, so that the mirror
     # and the derived fields run once on plain arrays rather than once per block, and no array
     # is larger than a field's samples (malloc reuses them from one file to the next)
