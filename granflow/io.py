@@ -22,10 +22,16 @@ REFERENCES = (
     "Kim, S. & Kamrin, K. (2023). A second-order non-local model for granular flows. "
     f"Front. Phys. 11:1092233, {PAPER_DOI}"
 )
-#: Frames per stored chunk of a trajectory's per-particle variables (fewer when a chunk would
-#: exceed 2**20 values): the unit in which coarse-graining decompresses, so small enough that
-#: reading the next chunk overlaps the kernels of this one.
-TRAJECTORY_CHUNK_FRAMES = 16
+#: Values per stored chunk of a trajectory's per-particle variables (whole frames of all
+#: particles, 1 MiB of float32): the unit in which coarse-graining decompresses, small enough
+#: that reading the next chunk overlaps the kernels of this one, large enough that the reads of
+#: a small system are not many small calls.
+TRAJECTORY_CHUNK_VALUES = 2**18
+
+
+def trajectory_chunk_frames(n_particles: int) -> int:
+    """Frames per stored chunk for ``n_particles`` (at least one)."""
+    return max(1, TRAJECTORY_CHUNK_VALUES // max(n_particles, 1))
 
 
 def git_commit(default: str = "unknown") -> str:

@@ -1,12 +1,14 @@
-"""The per-particle antisymmetric contact stress from torques (granflow.dem.trajectory), against
+"""granflow.dem.trajectory: the per-particle antisymmetric contact stress from torques, against
 the tensor built directly from contact branch vectors and forces (plain numpy), through
-``gather_frame`` with a stand-in for the LAMMPS handle."""
+``gather_frame`` with a stand-in for the LAMMPS handle; the writer's chunk layout."""
 
 import ctypes
 
 import numpy as np
+import pytest
+import xarray as xr
 
-from granflow.dem.trajectory import ANTISYMMETRIC_COMPONENTS, gather_frame
+from granflow.dem.trajectory import ANTISYMMETRIC_COMPONENTS, gather_frame, write_trajectory
 
 AXIS = {"x": 0, "y": 1, "z": 2}
 
@@ -42,3 +44,23 @@ def test_gathered_antisymmetric_stress_equals_that_of_sum_r_f():
         a, b = AXIS[comp[0]], AXIS[comp[1]]
         expected = [0.5 * (s[a, b] - s[b, a]) for s in sigma]
         np.testing.assert_allclose(frame[f"stress_antisym_{comp}"], expected, rtol=1e-6)
+
+
+@pytest.mark.parametrize("n_particles, n_frames, frames_per_chunk", [
+    (10964, 200, 23), (2644, 600, 99), (2644, 40, 40), (300_000, 3, 1)])
+def test_writer_chunks_whole_frames_of_a_fixed_size(tmp_path, n_particles, n_frames,
+                                                    frames_per_chunk):
+    """2**18 values per stored chunk (23 frames of the quick chute's 10964 particles), never
+    more frames than the run has, at least one; float32 and compressed; the data read back
+    equal."""
+    rng = np.random.default_rng(0)
+    z = rng.uniform(0, 30, (n_frames, n_particles)).astype(np.float32)
+    ds = xr.Dataset({"z": (("frame", "particle"), z),
+                     "radius": ("particle", np.full(n_particles, 0.5, np.float32))},
+                    coords={"frame": np.arange(n_frames), "particle": np.arange(n_particles)})
+    path = write_trajectory(ds, tmp_path / "traj.nc")
+    with xr.open_dataset(path) as back:
+        enc = back.z.encoding
+        assert enc["chunksizes"] == (frames_per_chunk, n_particles)
+        assert enc["zlib"] and back.z.dtype == np.float32
+        np.testing.assert_array_equal(back.z.values, z)

@@ -40,11 +40,11 @@ from granflow.coarse.kernels import accumulate_finite, deposit_lines, deposit_pl
 from granflow.coarse.metadata import describe
 from granflow.coarse.symmetry import check_symmetric, mirror_in_place, parity_y
 from granflow.io import (
-    TRAJECTORY_CHUNK_FRAMES,
     cf_global_attrs,
     check_writable,
     default_encoding,
     json_attr,
+    trajectory_chunk_frames,
     write_netcdf,
 )
 
@@ -422,8 +422,8 @@ def open_trajectory(path, fields=GROUPS, grid: Grid | None = None,
     """Open a trajectory lazily with only the variables ``fields`` need (the others are dropped
     before anything is read), chunked along frames.
 
-    ``frames_per_chunk`` defaults to the multiple of the file's own frame chunking closest to
-    ``TRAJECTORY_CHUNK_FRAMES`` (the DEM writer's chunking), so that no stored chunk is
+    ``frames_per_chunk`` defaults to the multiple of the file's own frame chunking closest to the
+    DEM writer's (:func:`granflow.io.trajectory_chunk_frames`), so that no stored chunk is
     decompressed twice.
     """
     with xr.open_dataset(path) as probe:
@@ -431,7 +431,8 @@ def open_trajectory(path, fields=GROUPS, grid: Grid | None = None,
         attrs = dict(probe.attrs)
         if frames_per_chunk is None:
             stored = (probe["z"].encoding.get("chunksizes") or (1,))[0] if "z" in probe else 1
-            frames_per_chunk = stored * max(1, round(TRAJECTORY_CHUNK_FRAMES / stored))
+            target = trajectory_chunk_frames(probe.sizes.get("particle", 1))
+            frames_per_chunk = stored * max(1, round(target / stored))
     grid = default_grid(xr.Dataset(attrs=attrs)) if grid is None else grid
     keep = set(required_variables(FieldPlan.from_request(fields), grid)) | {"frame", "particle"}
     return xr.open_dataset(path, drop_variables=sorted(names - keep),

@@ -29,10 +29,10 @@ import numpy as np
 import xarray as xr
 
 from granflow.io import (
-    TRAJECTORY_CHUNK_FRAMES,
     cf_global_attrs,
     default_encoding,
     json_attr,
+    trajectory_chunk_frames,
     write_netcdf,
 )
 
@@ -157,10 +157,10 @@ def assemble(blocks: list[Path], static: dict, attrs: dict) -> xr.Dataset:
 
 
 def write_trajectory(ds: xr.Dataset, path: Path) -> Path:
-    """netCDF4, float32 per-particle data, chunked by ``TRAJECTORY_CHUNK_FRAMES`` frames (at most
-    2**20 values per chunk), compressed; atomic."""
+    """netCDF4, float32 per-particle data, compressed in chunks of whole frames
+    (:func:`granflow.io.trajectory_chunk_frames`); atomic."""
     n_particle = ds.sizes["particle"]
-    frames = min(TRAJECTORY_CHUNK_FRAMES, ds.sizes["frame"], 2**20 // max(n_particle, 1))
+    frames = min(trajectory_chunk_frames(n_particle), ds.sizes["frame"])
     chunk = {"frame": max(1, frames), "particle": n_particle}
     enc = default_encoding(ds, zlib=True, chunks=chunk)
     return write_netcdf(ds, path, encoding=enc)
