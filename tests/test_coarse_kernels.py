@@ -1,10 +1,11 @@
-"""Deposit kernels against spheres placed by hand and against the np.bincount reference."""
+"""Deposit kernels against spheres placed by hand and against the np.bincount reference; the
+compiled fields against plain numpy."""
 
 import numpy as np
 import pytest
 
 from granflow.coarse import kernels, reference
-from granflow.coarse.fields import FieldPlan
+from granflow.coarse.fields import ANTISYMMETRIC, FieldPlan
 
 PAIRS = FieldPlan.from_request("T").pairs
 
@@ -81,3 +82,38 @@ def test_fused_kernel_equals_bincount_reference(rng, geometry):
         ref = reference.bincount_sums(p, i, w, 97 * 97, r, cols, PAIRS)
     assert got.shape == ref.shape
     np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("fields", ["phi", "phi,v", "T", "sigma", "phi,v,T,sigma,sigma_a",
+                                    "sigma_a"])
+def test_finalize_equals_plain_numpy(fields):
+    """The compiled fields of Eqs. 6-9 against the same formulas in plain numpy, where some grid
+    points have no weight (NaN means, zero phi)."""
+    plan = FieldPlan.from_request(fields)
+    rng = np.random.default_rng(len(fields))
+    sums = rng.normal(size=(3, plan.n_sums, 4, 5))
+    sums[:, 0] = np.abs(sums[:, 0])
+    sums[0, 0, 1, :2] = 0.0                      # two empty points in frame 0
+    norm, rho_s = 2.5, 1.3
+    w = sums[:, 0]
+    inv = np.where(w > 0, 1 / np.where(w > 0, w, 1), np.nan)
+    ncol = len(plan.columns)
+    expected = {"phi": w / norm, "d_bar": sums[:, 1] * inv}
+    for k, a in enumerate("xyz" if plan.velocity else ""):
+        expected[f"v_{a}"] = sums[:, 2 + k] * inv
+    for p, (a, b) in enumerate(plan.pairs):
+        c = ("xx", "yy", "zz", "xy", "xz", "yz")[p]
+        expected[f"T_{c}"] = sums[:, 2 + ncol + p] * inv - expected[f"v_{'xyz'[a]}"] * \
+            expected[f"v_{'xyz'[b]}"]
+        if plan.stress:
+            expected[f"sigma_c_{c}"] = sums[:, 5 + p] / norm
+            expected[f"sigma_k_{c}"] = -rho_s * expected["phi"] * expected[f"T_{c}"]
+            expected[f"sigma_{c}"] = expected[f"sigma_c_{c}"] + expected[f"sigma_k_{c}"]
+    for k, c in enumerate(ANTISYMMETRIC if plan.antisymmetric else ()):
+        expected[f"sigma_a_{c}"] = sums[:, 2 + ncol - 3 + k] / norm
+    assert set(expected) == set(plan.outputs)
+    got = np.stack([plan.finalize(s, norm, rho_s) for s in sums])
+    for k, name in enumerate(plan.outputs):
+        np.testing.assert_allclose(got[:, k], expected[name], rtol=1e-14, atol=1e-15,
+                                   err_msg=name)
+    assert np.isnan(got[0, 1, 1, :2]).all() and (got[0, 0, 1, :2] == 0).all()

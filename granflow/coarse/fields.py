@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from granflow.coarse.kernels import n_sums
+from granflow.coarse.kernels import finalize_fields, n_sums
 
 AXES = ("x", "y", "z")
 #: Symmetric-tensor components, in the trajectory's order (``stress_xx ... stress_yz``).
@@ -107,7 +107,8 @@ class FieldPlan:
 
     def finalize(self, sums: np.ndarray, norm: float, rho_s: float,
                  out: np.ndarray | None = None) -> np.ndarray:
-        """Instantaneous fields (Eqs. 6-9) from the kernel's weighted sums.
+        """Instantaneous fields (Eqs. 6-9) from the kernel's weighted sums
+        (:func:`granflow.coarse.kernels.finalize_fields`).
 
         Parameters
         ----------
@@ -118,7 +119,7 @@ class FieldPlan:
         rho_s : float
             Solid density of the kinetic stress ``-rho_s phi T``.
         out : ndarray, optional
-            Where to write the result.
+            C-contiguous float64 array to write the result into.
 
         Returns
         -------
@@ -126,27 +127,6 @@ class FieldPlan:
             Where no particle touches a grid point, ``phi`` and the contact stress are 0 and the
             weighted means (``d_bar``, ``v``, ``T``, kinetic and total stress) are NaN.
         """
-        if out is None:
-            out = np.empty((len(self.outputs),) + sums.shape[1:])
-        w = sums[0]
-        np.divide(w, norm, out=out[0])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            inv = np.where(w > 0, 1.0 / w, np.nan)
-        ncol = len(self.columns)
-        n_mean = 1 + (3 if self.velocity else 0)
-        np.multiply(sums[1:1 + n_mean], inv, out=out[1:1 + n_mean])
-        if self.temperature:
-            v = out[2:5]
-            T = out[5:11]
-            for p, (a, b) in enumerate(self.pairs):
-                np.multiply(sums[2 + ncol + p], inv, out=T[p])
-                T[p] -= v[a] * v[b]
-        if self.stress:
-            sc, sk, total = out[11:17], out[17:23], out[23:29]
-            np.divide(sums[5:11], norm, out=sc)
-            np.multiply(T, -rho_s * out[0], out=sk)
-            np.add(sc, sk, out=total)
-        if self.antisymmetric:
-            first = 2 + ncol - len(ANTISYMMETRIC)   # the last columns
-            np.divide(sums[first:2 + ncol], norm, out=out[-len(ANTISYMMETRIC):])
-        return out
+        return finalize_fields(sums, len(self.columns), self.pairs, self.velocity, self.stress,
+                               len(ANTISYMMETRIC) if self.antisymmetric else 0, norm, rho_s,
+                               out=out)

@@ -219,6 +219,67 @@ def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z
 
 
 @numba.njit(cache=True, nogil=True)
+def _finalize(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, out):
+    npair = pairs.shape[0]
+    nout = out.shape[0]
+    for p in range(sums.shape[1]):
+        w = sums[0, p]
+        out[0, p] = w / norm
+        inv = 1.0 / w if w > 0 else math.nan
+        out[1, p] = sums[1, p] * inv
+        if velocity:
+            for a in range(3):
+                out[2 + a, p] = sums[2 + a, p] * inv
+        for q in range(npair):
+            out[5 + q, p] = (sums[2 + ncol + q, p] * inv
+                             - out[2 + pairs[q, 0], p] * out[2 + pairs[q, 1], p])
+        if stress:
+            kinetic = -rho_s * out[0, p]
+            for c in range(6):
+                out[11 + c, p] = sums[5 + c, p] / norm
+                out[17 + c, p] = kinetic * out[5 + c, p]
+                out[23 + c, p] = out[11 + c, p] + out[17 + c, p]
+        for c in range(n_anti):
+            out[nout - n_anti + c, p] = sums[2 + ncol - n_anti + c, p] / norm
+
+
+def finalize_fields(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, out=None):
+    """Instantaneous fields (Eqs. 6-9) of every grid point from the kernel's weighted sums, in
+    one compiled pass (no GIL held).
+
+    In the order of :attr:`granflow.coarse.fields.FieldPlan.outputs`: ``phi = S_w / A``,
+    ``d_bar = S_wd / S_w``, ``v_a = S_wa / S_w``, ``T_ab = S_wab / S_w - v_a v_b``, contact stress
+    ``S_sigma / A``, kinetic stress ``-rho_s phi T_ab``, their sum, and the antisymmetric part
+    ``S_a / A``; where ``S_w = 0`` the weighted means are NaN.
+
+    Parameters
+    ----------
+    sums : ndarray, shape (n_sums, ...)
+        One frame's sums (:func:`deposit_lines`, :func:`deposit_planes`).
+    ncol, pairs, velocity, stress, n_anti
+        The request: number of columns, pair indices of the second moments (none without
+        ``T``), whether ``v`` and ``sigma`` are computed, number of antisymmetric components
+        (the last columns).
+    norm, rho_s : float
+        ``A`` of Eq. 6 and the solid density.
+    out : ndarray, shape (n_fields, ...), optional
+        C-contiguous float64 array to write the fields into.
+    """
+    sums = np.ascontiguousarray(sums, dtype=np.float64)
+    npts = sums[0].size
+    nout = 2 + (3 if velocity else 0) + len(pairs) + (18 if stress else 0) + n_anti
+    if out is None:
+        out = np.empty((nout,) + sums.shape[1:])
+    elif not (out.dtype == np.float64 and out.flags.c_contiguous and out.size == nout * npts):
+        raise ValueError(f"finalize_fields: out must be a C-contiguous float64 array of {nout} x "
+                         f"{npts} values")
+    _finalize(sums.reshape(-1, npts), int(ncol),
+              np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2), bool(velocity),
+              bool(stress), int(n_anti), float(norm), float(rho_s), out.reshape(nout, npts))
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
 def _add_finite(values, total, count):
     for i in range(values.size):
         x = values[i]
