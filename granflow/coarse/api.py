@@ -205,6 +205,7 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
     if kinds is not None:
         radius = np.where(np.isin(traj.kind.values, list(kinds)), radius, 0.0)
     inputs = names[:len(grid.dims)] + plan.columns
+    walls = _wall_surfaces(traj)  # before rechunking, which would make kind a dask array again
     step = max(1, OUTPUT_CHUNK_BYTES // (8 * len(plan.outputs) * int(np.prod(grid.shape))))
     stored = next((traj[n].chunks[0] for n in inputs if traj[n].chunks), None)
     if stored is not None:
@@ -223,7 +224,7 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
         "rho_s": _rho_s(traj.attrs), "period_y": period,
         "weights": "cross-sectional area (planes)" if isinstance(grid, PlaneGrid)
         else "overlap length, minimum image in y (lines)"})}
-    return traj, inputs, kwargs, _wall_surfaces(traj), attrs
+    return traj, inputs, kwargs, walls, attrs
 
 
 def _instantaneous(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan,
@@ -420,7 +421,8 @@ def _average(sums, template: xr.DataArray, frame_ids, t, others: xr.Dataset, att
 def open_trajectory(path, fields=GROUPS, grid: Grid | None = None,
                     frames_per_chunk: int | None = None) -> xr.Dataset:
     """Open a trajectory lazily with only the variables ``fields`` need (the others are dropped
-    before anything is read), chunked along frames.
+    before anything is read), chunked along frames; ``radius``, ``kind`` and ``sim_time`` are
+    read at once.
 
     ``frames_per_chunk`` defaults to the multiple of the file's own frame chunking closest to the
     DEM writer's (:func:`granflow.io.trajectory_chunk_frames`), so that no stored chunk is
@@ -435,8 +437,14 @@ def open_trajectory(path, fields=GROUPS, grid: Grid | None = None,
             frames_per_chunk = stored * max(1, round(target / stored))
     grid = default_grid(xr.Dataset(attrs=attrs)) if grid is None else grid
     keep = set(required_variables(FieldPlan.from_request(fields), grid)) | {"frame", "particle"}
-    return xr.open_dataset(path, drop_variables=sorted(names - keep),
+    traj = xr.open_dataset(path, drop_variables=sorted(names - keep),
                            chunks={"frame": frames_per_chunk, "particle": -1})
+    # the small one-dimensional variables in memory at once (one read rather than one dask
+    # computation for each later use)
+    small = [traj.variables[n] for n in ("radius", "kind", "sim_time") if n in traj.variables]
+    for var, values in zip(small, dask.compute(*[v.data for v in small])):
+        var.data = values
+    return traj
 
 
 def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, fields=GROUPS,
