@@ -134,17 +134,18 @@ def _level_sizes(n: int) -> list[int]:
 
 @numba.njit(cache=True, nogil=True)
 def _blocking_se(x, q, out):
-    """Per row of ``x`` (series, samples): the automated-blocking standard error into ``out``;
-    ``q[j]`` is the test threshold of level ``j``."""
+    """Per column of ``x`` (samples, series): the automated-blocking standard error into ``out``;
+    ``q[j]`` is the test threshold of level ``j``.  Samples on the first axis, so that an array
+    of block means (block, grid...) needs no transposed copy."""
     n_lev = q.size
     s2 = np.empty(n_lev)
     stat = np.empty(n_lev)
     sizes = np.empty(n_lev, dtype=np.int64)
-    buf = np.empty(x.shape[1])
-    for r in range(x.shape[0]):
-        n = x.shape[1]
+    buf = np.empty(x.shape[0])
+    for r in range(x.shape[1]):
+        n = x.shape[0]
         for k in range(n):
-            buf[k] = x[r, k]
+            buf[k] = x[k, r]
         for j in range(n_lev):
             mean = 0.0
             for k in range(n):
@@ -192,16 +193,16 @@ def blocking_standard_error(series, axis: int = 0, alpha: float = 0.01) -> np.nd
         The standard error for each independent series; NaN where a sample is NaN or fewer than
         two samples exist.
     """
-    x = np.moveaxis(np.asarray(series, dtype=float), axis, -1)
-    n = x.shape[-1]
+    x = np.moveaxis(np.asarray(series, dtype=float), axis, 0)
+    n = x.shape[0]
     sizes = _level_sizes(n)
     if n < 2:
-        return np.full(x.shape[:-1], np.nan)
+        return np.full(x.shape[1:], np.nan)
     q = chi2.ppf(1.0 - alpha, np.arange(len(sizes), 0, -1))  # n_lev - j degrees of freedom
-    rows = np.ascontiguousarray(x.reshape(-1, n))
-    out = np.empty(rows.shape[0])
-    _blocking_se(rows, q, out)
-    return out.reshape(x.shape[:-1])
+    columns = np.ascontiguousarray(x).reshape(n, -1)   # a copy only if not samples-major
+    out = np.empty(columns.shape[1])
+    _blocking_se(columns, q, out)
+    return out.reshape(x.shape[1:])
 
 
 def shear_mask(gdot, averaging_time: float, min_shear: float = 1.0):
