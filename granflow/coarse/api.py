@@ -114,7 +114,7 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
     """Instantaneous fields of one chunk of frames: arrays (n_frames, n_particles) in ``names``
     order (positions then columns); returns (n_frames, n_fields, *grid.shape).
 
-    With ``pieces``, consecutive ``(lo, hi)`` frame ranges covering the chunk, returns instead for
+    With ``pieces``, consecutive ``(lo, hi)`` frame ranges inside the chunk, returns instead for
     each piece the sums over its frames of the finite fields and their counts, shape
     (2, n_fields, *grid.shape), without keeping the per-frame fields: frame by frame, deposit,
     fields and sums reuse the same buffers, so that they stay in cache and no memory is taken
@@ -257,7 +257,8 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
     One task per frame chunk returns the sums of each piece of the chunk that lies in one block
     (chunks are not split at block edges).  One task rather than several per chunk keeps the
     trajectory's read going while another thread runs the kernels: with the reads serialised
-    behind the HDF5 lock, a chunk's kernels in one task let the next chunk's reads proceed.
+    behind the HDF5 lock, a chunk's kernels in one task let the next chunk's reads proceed.  The
+    last chunk, read when nothing else is, is shared by two tasks.
     """
     traj, inputs, kwargs, walls, attrs = _prepare(traj, grid, plan, kinds, reduce=True)
     grid = kwargs["grid"]
@@ -273,10 +274,13 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
     for k, (s, c) in enumerate(zip(starts, chunks)):
         cuts = np.unique(np.concatenate([[s, s + c], edges[(edges > s) & (edges < s + c)]]))
         pieces = [(int(lo - s), int(hi - s)) for lo, hi in pairwise(cuts)]
-        out = task(frames[s:s + c], *(d[k] for d in delayed), pieces=pieces)
-        partials += [out[i] for i in range(len(pieces))]
-        piece_starts += [int(lo) for lo in cuts[:-1]]
-        piece_sizes += [hi - lo for lo, hi in pieces]
+        # the last chunk's pieces in two tasks: nothing is left to read, both threads finish it
+        h = len(pieces) // 2 if k == len(chunks) - 1 else 0
+        for part in (pieces[:h], pieces[h:]) if h else (pieces,):
+            out = task(frames[s:s + c], *(d[k] for d in delayed), pieces=part)
+            partials += [out[i] for i in range(len(part))]
+            piece_starts += [int(s) + lo for lo, _ in part]
+            piece_sizes += [hi - lo for lo, hi in part]
     template = xr.DataArray(np.zeros((len(plan.outputs),) + grid.shape),
                             dims=("field",) + tuple(grid.dims),
                             coords={"field": list(plan.outputs), **grid.coords()})
