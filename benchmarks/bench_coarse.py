@@ -45,10 +45,6 @@ def _median_times(*fns, repeat=5):
     return [float(np.median(ts)) for ts in times]
 
 
-def _median_time(fn, repeat=5):
-    return _median_times(fn, repeat=repeat)[0]
-
-
 def _particles(rng, n, n_frames=1):
     """Synthetic particles inside the chute grid region (every particle contributes)."""
     r = rng.uniform(0.4, 0.6, n)
@@ -78,7 +74,7 @@ def bench_kernel(rng) -> str:
     t_fused, t_bin, t_triples = _median_times(
         lambda: _kernel(y, z, r, cols, pairs),
         lambda: reference.bincount_sums(p, i, w, GRID.ny * GRID.nz, r, cols[:, 0], pairs),
-        triples, repeat=5)
+        triples, repeat=9)
     ref = reference.bincount_sums(p, i, w, GRID.ny * GRID.nz, r, cols[:, 0], pairs)
     err = float(np.max(np.abs(fused - ref)) / np.max(np.abs(ref)))
     return (
@@ -128,8 +124,13 @@ def _read(path, names=None):
         ds[names].load()
 
 
-#: Real quick-scale DEM trajectories (gitignored; present on a machine that ran the campaign).
-REAL_TRAJECTORIES = (("inclined_chute_t0.60", True), ("simple_shear_V1.0", False))
+#: Real quick-scale DEM trajectories under ``runs/`` (gitignored; present on a machine that ran
+#: the campaign), and whether the chute's mirror average is taken.  ``bench/...`` is the campaign's
+#: simple shear run with 1000 frames instead of 200, made for this benchmark (not in the catalog):
+#: ``granflow run simple_shear --scale quick --set V_wall=1.0 --set t_steady_max=600
+#: --set frame_dt=1.5 --set n_frames=1000``.
+REAL_TRAJECTORIES = (("inclined_chute_t0.60", True), ("simple_shear_V1.0", False),
+                     ("bench/simple_shear_V1.0_n1000", False))
 
 
 def _row(name, n, n_frames, n_blocks, path, t_read, t_cg):
@@ -153,14 +154,14 @@ def _layouts(path: Path, rewritten: Path):
         yield f"rewritten by the current writer, {_frame_chunk(rewritten)}-frame chunks", rewritten
 
 
-def _real_row(name, path: Path, out: Path, mirror: bool) -> str:
+def _real_times(path: Path, out: Path, mirror: bool):
+    """(particles, frames), and the median read and coarse-graining times."""
     with xr.open_dataset(path) as ds:
         shape = ds.sizes["particle"], ds.sizes["frame"]
         names = list(required_variables(FieldPlan.from_request(GROUPS), default_grid(ds)))
     coarse_grain_file(path, out, mirror=mirror)
-    times = _median_times(lambda: _read(path, names),
-                          lambda: coarse_grain_file(path, out, mirror=mirror), repeat=7)
-    return _row(name, *shape, 32, path, *times)
+    return shape, *_median_times(lambda: _read(path, names),
+                                 lambda: coarse_grain_file(path, out, mirror=mirror), repeat=7)
 
 
 def bench_end_to_end(rng, tmp: Path) -> str:
@@ -180,28 +181,39 @@ def bench_end_to_end(rng, tmp: Path) -> str:
                          t_read[n_frames, n_blocks], t_cg[n_frames, n_blocks]))
     marginal = (t_cg[64, 4] - t_cg[16, 4]) / (t_read[64, 4] - t_read[16, 4])
     runs = Path(__file__).resolve().parent.parent / "runs"
+    real = {}
     for label, mirror in REAL_TRAJECTORIES:
         path = runs / f"{label}.traj.nc"
         if not path.exists():
             rows.append(f"| {label} (DEM) | not on this machine | | | | | | |")
             continue
-        for layout, file in _layouts(path, tmp / f"{label}.rewritten.nc"):
-            rows.append(_real_row(f"{label} (DEM{', mirrored' if mirror else ''}; {layout})",
-                                  file, tmp / "fields.nc", mirror))
+        for k, (layout, file) in enumerate(_layouts(path, tmp / "rewritten.nc")):
+            shape, *times = _real_times(file, tmp / "fields.nc", mirror)
+            if k == 0:
+                real[label] = times
+            rows.append(_row(f"{label} (DEM{', mirrored' if mirror else ''}; {layout})",
+                             *shape, 32, file, *times))
+    planar = ""
+    short, long = real.get("simple_shear_V1.0"), real.get("bench/simple_shear_V1.0_n1000")
+    if short and long:
+        slope = (long[1] - short[1]) / (long[0] - short[0])
+        planar = (f"  Simple shear, 200 against 1000 frames: marginal cost coarse-grain over read "
+                  f"**{slope:.1f}x**, fixed cost per file **{short[1] - slope * short[0]:.2f} s** "
+                  "(open, graph, the time average's ~90 output variables written to netCDF).")
     return (
         "### End-to-end coarse-graining vs reading the frames\n\n"
         "All fields (on the 97 x 97 line grid for chutes, planes every 0.25 d for planar runs), "
         "time average with standard errors of every field and derived field, masks, written to "
-        "netCDF; against loading the same variables (16 for lines, 15 for planes) of the same "
+        "netCDF; against loading the same variables (14 for lines, 13 for planes) of the same "
         "frames.  Files in the DEM writer's format (float32, zlib, chunked by frame), page cache "
-        "warm; the synthetic chute is not DEM output, the DEM rows are the campaign's own "
-        "trajectories.\n\n"
+        "warm; the synthetic chute (every particle inside the grid region: about twice the "
+        "kernel work per particle of the real chute) is not DEM output, the DEM rows are "
+        "granflow's own runs (a trajectory written before the writer's chunking changed is also "
+        "timed as the current writer stores it).\n\n"
         "| trajectory | particles | frames | averaging blocks | file (MiB) | read (s) | "
         "coarse-grain (s) | ratio |\n|---|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n"
         f"Marginal cost per frame (synthetic, 16 -> 64 frames, 4 blocks), coarse-grain over read: "
-        f"**{marginal:.1f}x**.  The rest is a fixed cost per file that grows with the number of "
-        "averaging blocks (derived fields and standard errors of every block, ~100 output "
-        "variables).  Goal: ratio <= 2.\n"
+        f"**{marginal:.1f}x**.{planar}  Goal: ratio <= 2.\n"
     )
 
 
@@ -211,15 +223,15 @@ def _slope(x, t):
 
 def bench_scaling(rng, tmp: Path) -> str:
     pairs = FieldPlan.from_request("sigma").pairs
+    # sizes timed alternately (the machine's speed drifts over seconds), medians of 7
     ns = (25_000, 50_000, 100_000, 200_000)
-    t_n = []
-    for n in ns:
-        r, y, z, cols = _particles(rng, n, 4)
-        t_n.append(_median_time(lambda a=(y, z, r, cols, pairs): _kernel(*a), 3))
+    inputs = [_particles(rng, n, 4) for n in ns]
+    t_n = _median_times(*[lambda a=(y, z, r, cols, pairs): _kernel(*a)
+                          for r, y, z, cols in inputs], repeat=7)
     frames = (8, 16, 32, 64)
     r, y, z, cols = _particles(rng, 25_000, max(frames))
-    t_f = [_median_time(lambda f=f: _kernel(y[:f], z[:f], r, cols[:, :f], pairs), 3)
-           for f in frames]
+    slices = [(y[:f], z[:f], r, np.ascontiguousarray(cols[:, :f]), pairs) for f in frames]
+    t_f = _median_times(*[lambda a=a: _kernel(*a) for a in slices], repeat=7)
     mem_frames = (16, 64, 256)
     paths = {f: _synthetic_chute_file(tmp / f"mem_{f}.nc", rng, 10_000, f, frame_chunk=8)
              for f in mem_frames}
