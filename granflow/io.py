@@ -14,8 +14,10 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+import dask
 import numpy as np
 import xarray as xr
+from xarray.backends import NetCDF4DataStore
 
 PAPER_DOI = "doi:10.3389/fphy.2023.1092233"
 REFERENCES = (
@@ -91,6 +93,37 @@ def default_encoding(ds: xr.Dataset, float32: bool = False, zlib: bool = True,
     return enc
 
 
+class _DeferredWrites:
+    """Array writer for :meth:`xarray.Dataset.dump_to_store` that holds the (in-memory) arrays
+    until :meth:`flush`: netCDF-4 leaves define mode at each write, which costs ~0.5 ms per
+    variable when definitions and writes alternate (0.06 s for a fields file of ~90 variables,
+    against 0.02 s with every variable defined first)."""
+
+    def __init__(self):
+        self.pending = []
+
+    def add(self, source, target, region=None):
+        self.pending.append((source, target, region or Ellipsis))
+
+    def flush(self):
+        for source, target, region in self.pending:
+            target[region] = source
+        self.pending = []
+
+
+def _write_defined_first(ds: xr.Dataset, path, encoding: dict) -> None:
+    """What ``ds.to_netcdf(path, encoding=encoding, engine="netcdf4")`` writes, for in-memory
+    data, with every variable defined before any is written."""
+    store = NetCDF4DataStore.open(path, mode="w", format="NETCDF4")
+    writes = _DeferredWrites()
+    try:
+        ds.dump_to_store(store, writer=writes, encoding=encoding,
+                         unlimited_dims=ds.encoding.get("unlimited_dims"))
+        writes.flush()
+    finally:
+        store.close()
+
+
 def write_netcdf(ds: xr.Dataset, path, encoding: dict | None = None) -> Path:
     """Write ``ds`` to ``path`` atomically (temporary file in the same folder, then rename)."""
     path = Path(path)
@@ -99,9 +132,12 @@ def write_netcdf(ds: xr.Dataset, path, encoding: dict | None = None) -> Path:
         raise PermissionError(f"output folder is not writable: {path.parent}")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
+    encoding = encoding if encoding is not None else default_encoding(ds)
     try:
-        ds.to_netcdf(tmp, encoding=encoding if encoding is not None else default_encoding(ds),
-                     engine="netcdf4")
+        if any(dask.is_dask_collection(v.data) for v in ds.variables.values()):
+            ds.to_netcdf(tmp, encoding=encoding, engine="netcdf4")  # chunk by chunk, via dask
+        else:
+            _write_defined_first(ds, tmp, encoding)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -1,0 +1,57 @@
+"""granflow.io.write_netcdf against xarray's own ``to_netcdf``: the same file content and encodings
+(in memory: every variable defined before any is written; dask-backed: chunk by chunk), and
+nothing left behind when a write fails."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from granflow.io import default_encoding, write_netcdf
+
+
+def _dataset(rng):
+    z = np.arange(12.0)
+    ds = xr.Dataset(
+        {"phi": ("z", rng.uniform(0.5, 0.6, 12), {"long_name": "packing fraction", "units": "1"}),
+         "phi_se": ("z", rng.uniform(0, 0.01, 12)),
+         "valid": ("z", rng.uniform(size=12) > 0.3),
+         "kind": ("particle", np.array([0, 1, 2], dtype=np.int8)),
+         "traj": (("frame", "particle"), rng.normal(size=(5, 3)).astype(np.float32)),
+         "label": ((), "synthetic")},
+        coords={"z": z, "frame": np.arange(5), "particle": [1, 2, 3]},
+        attrs={"title": "synthetic test data, not DEM output", "n": 3})
+    ds["phi"][3] = np.nan
+    return ds
+
+
+def _same_files(a_path, b_path):
+    with xr.open_dataset(a_path) as a, xr.open_dataset(b_path) as b:
+        xr.testing.assert_identical(a, b)
+        for name in a.variables:
+            strip = ("source",)
+            assert (str({k: v for k, v in a[name].encoding.items() if k not in strip})
+                    == str({k: v for k, v in b[name].encoding.items() if k not in strip})), name
+
+
+@pytest.mark.parametrize("zlib", [False, True])
+def test_in_memory_write_equals_xarrays(tmp_path, rng, zlib):
+    ds = _dataset(rng)
+    encoding = default_encoding(ds, zlib=zlib, chunks={"frame": 2})
+    ds.to_netcdf(tmp_path / "xarray.nc", encoding=encoding, engine="netcdf4")
+    write_netcdf(ds, tmp_path / "granflow.nc", encoding)
+    _same_files(tmp_path / "xarray.nc", tmp_path / "granflow.nc")
+
+
+def test_dask_backed_write_equals_the_in_memory_one(tmp_path, rng):
+    ds = _dataset(rng)
+    encoding = default_encoding(ds, chunks={"frame": 2})
+    write_netcdf(ds, tmp_path / "memory.nc", encoding)
+    write_netcdf(ds.chunk({"frame": 2}), tmp_path / "dask.nc", encoding)
+    _same_files(tmp_path / "memory.nc", tmp_path / "dask.nc")
+
+
+def test_failed_write_leaves_nothing(tmp_path, rng):
+    ds = _dataset(rng)
+    with pytest.raises(ValueError, match="chunksizes"):
+        write_netcdf(ds, tmp_path / "bad.nc", {"phi": {"chunksizes": (99, 99)}})
+    assert list(tmp_path.iterdir()) == []
