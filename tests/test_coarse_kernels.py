@@ -117,3 +117,5 @@ def test_finalize_equals_plain_numpy(fields):
         np.testing.assert_allclose(got[:, k], expected[name], rtol=1e-14, atol=1e-15,
                                    err_msg=name)
     assert np.isnan(got[0, 1, 1, :2]).all() and (got[0, 0, 1, :2] == 0).all()
+    with pytest.raises(ValueError, match="out must be"):   # the kernel never writes past it
+        plan.finalize(sums[0], norm, rho_s, out=np.empty((len(plan.outputs) - 1, 4, 5)))

@@ -127,6 +127,8 @@ class FieldPlan:
             Where no particle touches a grid point, ``phi`` and the contact stress are 0 and the
             weighted means (``d_bar``, ``v``, ``T``, kinetic and total stress) are NaN.
         """
+        if out is None:
+            out = np.empty((len(self.outputs),) + sums.shape[1:])
         return finalize_fields(sums, len(self.columns), self.pairs, self.velocity, self.stress,
                                len(ANTISYMMETRIC) if self.antisymmetric else 0, norm, rho_s,
-                               out=out)
+                               out)

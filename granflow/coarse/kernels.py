@@ -243,7 +243,7 @@ def _finalize(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, out):
             out[nout - n_anti + c, p] = sums[2 + ncol - n_anti + c, p] / norm
 
 
-def finalize_fields(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, out=None):
+def finalize_fields(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, out) -> np.ndarray:
     """Instantaneous fields (Eqs. 6-9) of every grid point from the kernel's weighted sums, in
     one compiled pass (no GIL held).
 
@@ -262,15 +262,13 @@ def finalize_fields(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, ou
         (the last columns).
     norm, rho_s : float
         ``A`` of Eq. 6 and the solid density.
-    out : ndarray, shape (n_fields, ...), optional
-        C-contiguous float64 array to write the fields into.
+    out : ndarray, shape (n_fields, ...)
+        C-contiguous float64 array the fields are written into, and returned.
     """
     sums = np.ascontiguousarray(sums, dtype=np.float64)
     npts = sums[0].size
     nout = 2 + (3 if velocity else 0) + len(pairs) + (18 if stress else 0) + n_anti
-    if out is None:
-        out = np.empty((nout,) + sums.shape[1:])
-    elif not (out.dtype == np.float64 and out.flags.c_contiguous and out.size == nout * npts):
+    if not (out.dtype == np.float64 and out.flags.c_contiguous and out.size == nout * npts):
         raise ValueError(f"finalize_fields: out must be a C-contiguous float64 array of {nout} x "
                          f"{npts} values")
     _finalize(sums.reshape(-1, npts), int(ncol),
