@@ -27,7 +27,7 @@ from granflow.coarse import LineGrid, coarse_grain_file, kernels, reference
 from granflow.coarse.api import default_grid, required_variables
 from granflow.coarse.fields import GROUPS, FieldPlan
 from granflow.dem.trajectory import write_trajectory
-from granflow.io import default_encoding, write_netcdf
+from granflow.io import default_encoding, trajectory_chunk_frames, write_netcdf
 
 GRID = LineGrid()
 PERIOD = 40.0
@@ -138,20 +138,17 @@ def _row(name, n, n_frames, n_blocks, path, t_read, t_cg):
             f"{t_read:.2f} | {t_cg:.2f} | {t_cg / t_read:.1f} |")
 
 
-def _frame_chunk(path) -> int:
-    with xr.open_dataset(path) as ds:
-        return ds["z"].encoding["chunksizes"][0]
-
-
 def _layouts(path: Path, rewritten: Path):
     """The trajectory as stored and, when the DEM writer now chunks differently (a run written
     before the writer changed), the same data rewritten by :func:`write_trajectory`."""
-    stored = _frame_chunk(path)
+    with xr.open_dataset(path) as ds:   # closed while timing: an open handle shares its cache
+        stored = ds["z"].encoding["chunksizes"][0]
+        current = min(trajectory_chunk_frames(ds.sizes["particle"]), ds.sizes["frame"])
     yield f"{stored}-frame chunks as stored", path
-    with xr.open_dataset(path) as ds:
-        write_trajectory(ds.load(), rewritten)
-    if _frame_chunk(rewritten) != stored:
-        yield f"rewritten by the current writer, {_frame_chunk(rewritten)}-frame chunks", rewritten
+    if current != stored:
+        with xr.open_dataset(path) as ds:
+            write_trajectory(ds.load(), rewritten)
+        yield f"rewritten by the current writer, {current}-frame chunks", rewritten
 
 
 def _real_times(path: Path, out: Path, mirror: bool):

@@ -96,8 +96,8 @@ def default_encoding(ds: xr.Dataset, float32: bool = False, zlib: bool = True,
 class _DeferredWrites:
     """Array writer for :meth:`xarray.Dataset.dump_to_store` that holds the (in-memory) arrays
     until :meth:`flush`: netCDF-4 leaves define mode at each write, which costs ~0.5 ms per
-    variable when definitions and writes alternate (0.06 s for a fields file of ~90 variables,
-    against 0.02 s with every variable defined first)."""
+    variable when definitions and writes alternate (a 92-variable fields file: 64 ms, against
+    27 ms with every variable defined first, measured in one process)."""
 
     def __init__(self):
         self.pending = []

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from granflow.coarse import kernels, reference
-from granflow.coarse.fields import ANTISYMMETRIC, FieldPlan
+from granflow.coarse.fields import ANTISYMMETRIC, TENSOR, FieldPlan
 
 PAIRS = FieldPlan.from_request("T").pairs
 
@@ -102,7 +102,7 @@ def test_finalize_equals_plain_numpy(fields):
     for k, a in enumerate("xyz" if plan.velocity else ""):
         expected[f"v_{a}"] = sums[:, 2 + k] * inv
     for p, (a, b) in enumerate(plan.pairs):
-        c = ("xx", "yy", "zz", "xy", "xz", "yz")[p]
+        c = TENSOR[p]
         expected[f"T_{c}"] = sums[:, 2 + ncol + p] * inv - expected[f"v_{'xyz'[a]}"] * \
             expected[f"v_{'xyz'[b]}"]
         if plan.stress:

@@ -25,12 +25,13 @@ def _dataset(rng):
 
 
 def _same_files(a_path, b_path):
+    """Identical content, and identical encodings except the file each was read from (compared
+    as text, so that NaN fill values compare equal)."""
     with xr.open_dataset(a_path) as a, xr.open_dataset(b_path) as b:
         xr.testing.assert_identical(a, b)
         for name in a.variables:
-            strip = ("source",)
-            assert (str({k: v for k, v in a[name].encoding.items() if k not in strip})
-                    == str({k: v for k, v in b[name].encoding.items() if k not in strip})), name
+            assert (str({k: v for k, v in a[name].encoding.items() if k != "source"})
+                    == str({k: v for k, v in b[name].encoding.items() if k != "source"})), name
 
 
 @pytest.mark.parametrize("zlib", [False, True])
