@@ -119,3 +119,34 @@ def test_finalize_equals_plain_numpy(fields):
     assert np.isnan(got[0, 1, 1, :2]).all() and (got[0, 0, 1, :2] == 0).all()
     with pytest.raises(ValueError, match="out must be"):   # the kernel never writes past it
         plan.finalize(sums[0], norm, rho_s, out=np.empty((len(plan.outputs) - 1, 4, 5)))
+
+
+@pytest.mark.parametrize("geometry", ["planes", "lines"])
+@pytest.mark.parametrize("fields", ["phi", "phi,v", "T", "phi,v,T,sigma,sigma_a"])
+def test_field_sums_equal_deposit_finalize_accumulate(rng, geometry, fields):
+    """The fused sums over frames of the finite fields equal depositing each frame, computing its
+    fields and adding the finite ones (plain numpy), on grids wider than the particles so that
+    some points are empty in some frames (NaN fields, counted out)."""
+    plan = FieldPlan.from_request(fields)
+    nf, n = 5, 400
+    r = rng.uniform(0.4, 0.6, n)
+    y, z = rng.uniform(-8, 8, (nf, n)), rng.uniform(2, 10, (nf, n))
+    z[1, :] += 4.0                       # frame 1 leaves the lowest planes empty
+    cols = rng.normal(size=(len(plan.columns), nf, n)).astype(np.float32)
+    norm, rho_s = 3.0, 1.2
+    request = {"velocity": plan.velocity, "stress": plan.stress, "n_anti": plan.n_antisymmetric,
+               "norm": norm, "rho_s": rho_s}
+    if geometry == "planes":
+        grid = (0.5, 0.25, 48)
+        got = kernels.field_sums_planes(z, r, cols, plan.pairs, *grid, **request)
+        sums = kernels.deposit_planes(z, r, cols, plan.pairs, *grid)
+    else:
+        grid = (-10.0, 0.5, 41, 0.5, 0.5, 24, 16.0)
+        got = kernels.field_sums_lines(y, z, r, cols, plan.pairs, *grid, **request)
+        sums = kernels.deposit_lines(y, z, r, cols, plan.pairs, *grid)
+    fields_per_frame = np.stack([plan.finalize(sums[:, f], norm, rho_s) for f in range(nf)])
+    finite = np.isfinite(fields_per_frame)
+    assert not finite.all()              # the test covers empty points
+    np.testing.assert_allclose(got[0], np.where(finite, fields_per_frame, 0).sum(0),
+                               rtol=1e-13, atol=1e-13 * np.abs(got[0]).max())
+    np.testing.assert_array_equal(got[1], finite.sum(0))

@@ -36,7 +36,12 @@ from granflow.coarse.averaging import (
 from granflow.coarse.derived import derived_fields
 from granflow.coarse.fields import GROUPS, FieldPlan
 from granflow.coarse.grids import Box, Grid, LineGrid, PlaneGrid
-from granflow.coarse.kernels import accumulate_finite, deposit_lines, deposit_planes
+from granflow.coarse.kernels import (
+    deposit_lines,
+    deposit_planes,
+    field_sums_lines,
+    field_sums_planes,
+)
 from granflow.coarse.metadata import describe
 from granflow.coarse.symmetry import check_symmetric, mirror_in_place, parity_y
 from granflow.io import (
@@ -116,9 +121,9 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
 
     With ``pieces``, consecutive ``(lo, hi)`` frame ranges inside the chunk, returns instead for
     each piece the sums over its frames of the finite fields and their counts, shape
-    (2, n_fields, *grid.shape), without keeping the per-frame fields: frame by frame, deposit,
-    fields and sums reuse the same buffers, so that they stay in cache and no memory is taken
-    afresh per frame.
+    (2, n_fields, *grid.shape), from the fused kernels (:func:`field_sums_lines`), which keep no
+    per-frame fields; a piece's columns are copied into one reused buffer (a chunk's stacked
+    columns would take tens of MB of fresh memory).
     """
     first = pieces[0][0] if pieces else 0   # the frames this task reads
     last = pieces[-1][1] if pieces else len(frames)
@@ -129,33 +134,39 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
             raise ValueError(f"trajectory: {name} is not finite at frame {frames[first + f]}, "
                              f"particle {particles[i]}")
     npos = len(grid.dims)
+    positions, columns = arrays[:npos], arrays[npos:]
     nf, n = arrays[0].shape
-    # as stored (float32 from a file): the kernels promote to float64 as they load
-    columns = np.stack(arrays[npos:]) if len(arrays) > npos else np.zeros((0, nf, n))
-
-    def deposit(lo, hi, out=None):
-        if isinstance(grid, LineGrid):
-            return deposit_lines(arrays[0], arrays[1], radius, columns, plan.pairs, grid.y0,
-                                 grid.dy, grid.ny, grid.z0, grid.dz, grid.nz, period,
-                                 frames=(lo, hi), out=out)
-        return deposit_planes(arrays[0], radius, columns, plan.pairs, grid.z0, grid.dz, grid.nz,
-                              frames=(lo, hi), out=out)
-
-    shape = (len(plan.outputs),) + grid.shape
+    lines = isinstance(grid, LineGrid)
     if pieces is None:
-        sums = deposit(0, nf)
-        out = np.empty((nf,) + shape)
+        # as stored (float32 from a file): the kernels promote to float64 as they load
+        stacked = np.stack(columns) if columns else np.zeros((0, nf, n))
+        if lines:
+            sums = deposit_lines(*positions, radius, stacked, plan.pairs, grid.y0, grid.dy,
+                                 grid.ny, grid.z0, grid.dz, grid.nz, period)
+        else:
+            sums = deposit_planes(*positions, radius, stacked, plan.pairs, grid.z0, grid.dz,
+                                  grid.nz)
+        out = np.empty((nf, len(plan.outputs)) + grid.shape)
         for f in range(nf):
             plan.finalize(sums[:, f], norm, rho_s, out=out[f])
         return out
-    sums, fields, results = np.empty((plan.n_sums, 1) + grid.shape), np.empty(shape), []
+    request = {"velocity": plan.velocity, "stress": plan.stress, "n_anti": plan.n_antisymmetric,
+               "norm": norm, "rho_s": rho_s}
+    longest = max(hi - lo for lo, hi in pieces)
+    staged = np.empty(len(columns) * longest * n, dtype=np.result_type(*columns, np.float32))
+    results = []
     for lo, hi in pieces:
-        out = np.zeros((2,) + shape)
-        for f in range(lo, hi):
-            deposit(f, f + 1, out=sums)
-            plan.finalize(sums[:, 0], norm, rho_s, out=fields)
-            accumulate_finite(fields, out[0], out[1])
-        results.append(out)
+        piece_columns = staged[:len(columns) * (hi - lo) * n].reshape(len(columns), hi - lo, n)
+        for c, a in enumerate(columns):
+            piece_columns[c] = a[lo:hi]
+        piece_positions = [p[lo:hi] for p in positions]
+        if lines:
+            results.append(field_sums_lines(*piece_positions, radius, piece_columns, plan.pairs,
+                                            grid.y0, grid.dy, grid.ny, grid.z0, grid.dz, grid.nz,
+                                            period, **request))
+        else:
+            results.append(field_sums_planes(*piece_positions, radius, piece_columns, plan.pairs,
+                                             grid.z0, grid.dz, grid.nz, **request))
     return tuple(results)
 
 

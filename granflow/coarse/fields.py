@@ -102,6 +102,11 @@ class FieldPlan:
         return tuple(out)
 
     @property
+    def n_antisymmetric(self) -> int:
+        """Number of antisymmetric stress components computed (the last columns)."""
+        return len(ANTISYMMETRIC) if self.antisymmetric else 0
+
+    @property
     def n_sums(self) -> int:
         return n_sums(len(self.columns), len(self.pairs))
 
@@ -130,5 +135,4 @@ class FieldPlan:
         if out is None:
             out = np.empty((len(self.outputs),) + sums.shape[1:])
         return finalize_fields(sums, len(self.columns), self.pairs, self.velocity, self.stress,
-                               len(ANTISYMMETRIC) if self.antisymmetric else 0, norm, rho_s,
-                               out)
+                               self.n_antisymmetric, norm, rho_s, out)

@@ -12,6 +12,11 @@ each of shape (n_frames, *grid shape).  Within a frame the kernel accumulates in
 scratch buffer (all sums of a grid point side by side, so a particle's contributions stay in a
 few cache lines) and stores it sums-major at the end of the frame.
 
+The instantaneous fields of a grid point follow from its sums alone (:func:`finalize_fields`);
+:func:`field_sums_lines` and :func:`field_sums_planes` fuse the deposit, the fields and their sum
+over frames (the time average's numerators and counts) in one compiled pass, so that neither the
+sums nor the fields of a frame ever leave the point-major scratch buffers.
+
 Weights (PHYSICS.md section 3):
 
 * planes ``z = z_k``: ``w_ki = pi (r_i^2 - (z_i - z_k)^2)_+``, the cross-section of sphere i;
@@ -58,29 +63,65 @@ def _plane_span(zi, r, z0, dz, nz):
     return max(math.ceil((zi - r - z0) / dz), 0), min(math.floor((zi + r - z0) / dz), nz - 1)
 
 
+@numba.njit(cache=True, inline="always")
+def _plane_frame(z, radius, columns, pairs, z0, dz, nz, f, vals, buf):
+    """Deposit frame f's particles on the planes into the zeroed point-major ``buf`` (nz, nq)."""
+    for i in range(z.shape[1]):
+        r = radius[i]
+        if r <= 0.0:
+            continue
+        zi = z[f, i]
+        k0, k1 = _plane_span(zi, r, z0, dz, nz)
+        if k1 < k0:
+            continue
+        _load(vals, columns, pairs, f, i)
+        for k in range(k0, k1 + 1):
+            s = zi - (z0 + k * dz)
+            w = math.pi * (r * r - s * s)
+            if w > 0.0:
+                _accumulate(buf[k], w, 2.0 * r, vals)
+
+
+@numba.njit(cache=True, inline="always")
+def _line_frame(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f, vals, buf):
+    """Deposit frame f's particles on the lines into the zeroed point-major ``buf``
+    (ny, nz, nq)."""
+    y_last = y0 + (ny - 1) * dy
+    for i in range(z.shape[1]):
+        r = radius[i]
+        if r <= 0.0:
+            continue
+        zi = z[f, i]
+        k0, k1 = _plane_span(zi, r, z0, dz, nz)
+        if k1 < k0:
+            continue
+        yi = y[f, i]
+        if period > 0.0:
+            m0 = math.ceil((y0 - r - yi) / period)
+            m1 = math.floor((y_last + r - yi) / period)
+        else:
+            m0, m1 = 0, 0
+        _load(vals, columns, pairs, f, i)
+        for m in range(m0, m1 + 1):
+            yc = yi + m * period
+            j0, j1 = _plane_span(yc, r, y0, dy, ny)
+            for j in range(j0, j1 + 1):
+                sy = yc - (y0 + j * dy)
+                for k in range(k0, k1 + 1):
+                    sz = zi - (z0 + k * dz)
+                    q = r * r - sy * sy - sz * sz
+                    if q > 0.0:
+                        _accumulate(buf[j, k], 2.0 * math.sqrt(q), 2.0 * r, vals)
+
+
 @numba.njit(cache=True, nogil=True)
 def _planes(z, radius, columns, pairs, z0, dz, nz, f0, out):
     nq, nf = out.shape[0], out.shape[1]
-    n = z.shape[1]
     vals = np.empty(columns.shape[0] + pairs.shape[0])
     buf = np.empty((nz, nq))
     for g in range(nf):
-        f = f0 + g
         buf[:] = 0.0
-        for i in range(n):
-            r = radius[i]
-            if r <= 0.0:
-                continue
-            zi = z[f, i]
-            k0, k1 = _plane_span(zi, r, z0, dz, nz)
-            if k1 < k0:
-                continue
-            _load(vals, columns, pairs, f, i)
-            for k in range(k0, k1 + 1):
-                s = zi - (z0 + k * dz)
-                w = math.pi * (r * r - s * s)
-                if w > 0.0:
-                    _accumulate(buf[k], w, 2.0 * r, vals)
+        _plane_frame(z, radius, columns, pairs, z0, dz, nz, f0 + g, vals, buf)
         for q in range(nq):
             for k in range(nz):
                 out[q, g, k] = buf[k, q]
@@ -89,38 +130,12 @@ def _planes(z, radius, columns, pairs, z0, dz, nz, f0, out):
 @numba.njit(cache=True, nogil=True)
 def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f0, out):
     nq, nf = out.shape[0], out.shape[1]
-    n = z.shape[1]
     vals = np.empty(columns.shape[0] + pairs.shape[0])
     buf = np.empty((ny, nz, nq))
-    y_last = y0 + (ny - 1) * dy
     for g in range(nf):
-        f = f0 + g
         buf[:] = 0.0
-        for i in range(n):
-            r = radius[i]
-            if r <= 0.0:
-                continue
-            zi = z[f, i]
-            k0, k1 = _plane_span(zi, r, z0, dz, nz)
-            if k1 < k0:
-                continue
-            yi = y[f, i]
-            if period > 0.0:
-                m0 = math.ceil((y0 - r - yi) / period)
-                m1 = math.floor((y_last + r - yi) / period)
-            else:
-                m0, m1 = 0, 0
-            _load(vals, columns, pairs, f, i)
-            for m in range(m0, m1 + 1):
-                yc = yi + m * period
-                j0, j1 = _plane_span(yc, r, y0, dy, ny)
-                for j in range(j0, j1 + 1):
-                    sy = yc - (y0 + j * dy)
-                    for k in range(k0, k1 + 1):
-                        sz = zi - (z0 + k * dz)
-                        q = r * r - sy * sy - sz * sz
-                        if q > 0.0:
-                            _accumulate(buf[j, k], 2.0 * math.sqrt(q), 2.0 * r, vals)
+        _line_frame(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f0 + g, vals,
+                    buf)
         for q in range(nq):
             for j in range(ny):
                 for k in range(nz):
@@ -141,9 +156,8 @@ def _floats(a) -> np.ndarray:
                                 else np.float64)
 
 
-def _prepare(positions, radius, columns, pairs, frames, out, grid_shape):
-    """Checked kernel inputs: positions and columns as :func:`_floats`, the frame range and the
-    output buffer (new, or ``out`` checked)."""
+def _inputs(positions, radius, columns, pairs):
+    """Checked kernel inputs: positions and columns as :func:`_floats`, radius, pairs."""
     positions = [_floats(p) for p in positions]
     nf, n = positions[0].shape
     if any(p.shape != (nf, n) for p in positions):
@@ -155,6 +169,13 @@ def _prepare(positions, radius, columns, pairs, frames, out, grid_shape):
         raise ValueError(f"radius has shape {radius.shape}, expected ({n},)")
     if pairs.size and (pairs.min() < 0 or pairs.max() >= columns.shape[0]):
         raise ValueError("pairs index a column that does not exist")
+    return positions, radius, columns, pairs
+
+
+def _prepare(positions, radius, columns, pairs, frames, out, grid_shape):
+    """:func:`_inputs`, the frame range and the output buffer (new, or ``out`` checked)."""
+    positions, radius, columns, pairs = _inputs(positions, radius, columns, pairs)
+    nf = positions[0].shape[0]
     f0, f1 = (0, nf) if frames is None else (int(frames[0]), int(frames[1]))
     if not 0 <= f0 <= f1 <= nf:
         raise ValueError(f"frames {frames} outside the {nf} frames given")
@@ -218,29 +239,39 @@ def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z
     return out
 
 
+@numba.njit(cache=True, inline="always")
+def _point_fields(row, ncol, pairs, velocity, stress, n_anti, norm, rho_s, out):
+    """The fields of one grid point (``out``, in :func:`finalize_fields`'s order) from its sums
+    ``row``."""
+    nout = out.shape[0]
+    w = row[0]
+    out[0] = w / norm
+    inv = 1.0 / w if w > 0 else math.nan
+    out[1] = row[1] * inv
+    if velocity:
+        for a in range(3):
+            out[2 + a] = row[2 + a] * inv
+    for q in range(pairs.shape[0]):
+        out[5 + q] = row[2 + ncol + q] * inv - out[2 + pairs[q, 0]] * out[2 + pairs[q, 1]]
+    if stress:
+        kinetic = -rho_s * out[0]
+        for c in range(6):
+            out[11 + c] = row[5 + c] / norm
+            out[17 + c] = kinetic * out[5 + c]
+            out[23 + c] = out[11 + c] + out[17 + c]
+    for c in range(n_anti):
+        out[nout - n_anti + c] = row[2 + ncol - n_anti + c] / norm
+
+
 @numba.njit(cache=True, nogil=True)
 def _finalize(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, out):
-    npair = pairs.shape[0]
-    nout = out.shape[0]
     for p in range(sums.shape[1]):
-        w = sums[0, p]
-        out[0, p] = w / norm
-        inv = 1.0 / w if w > 0 else math.nan
-        out[1, p] = sums[1, p] * inv
-        if velocity:
-            for a in range(3):
-                out[2 + a, p] = sums[2 + a, p] * inv
-        for q in range(npair):
-            out[5 + q, p] = (sums[2 + ncol + q, p] * inv
-                             - out[2 + pairs[q, 0], p] * out[2 + pairs[q, 1], p])
-        if stress:
-            kinetic = -rho_s * out[0, p]
-            for c in range(6):
-                out[11 + c, p] = sums[5 + c, p] / norm
-                out[17 + c, p] = kinetic * out[5 + c, p]
-                out[23 + c, p] = out[11 + c, p] + out[17 + c, p]
-        for c in range(n_anti):
-            out[nout - n_anti + c, p] = sums[2 + ncol - n_anti + c, p] / norm
+        _point_fields(sums[:, p], ncol, pairs, velocity, stress, n_anti, norm, rho_s, out[:, p])
+
+
+def n_fields(velocity: bool, n_pairs: int, stress: bool, n_anti: int) -> int:
+    """Number of instantaneous fields of a request (:func:`finalize_fields`)."""
+    return 2 + (3 if velocity else 0) + n_pairs + (18 if stress else 0) + n_anti
 
 
 def finalize_fields(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, out) -> np.ndarray:
@@ -267,7 +298,7 @@ def finalize_fields(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, ou
     """
     sums = np.ascontiguousarray(sums, dtype=np.float64)
     npts = sums[0].size
-    nout = 2 + (3 if velocity else 0) + len(pairs) + (18 if stress else 0) + n_anti
+    nout = n_fields(velocity, len(pairs), stress, n_anti)
     if not (out.dtype == np.float64 and out.flags.c_contiguous and out.size == nout * npts):
         raise ValueError(f"finalize_fields: out must be a C-contiguous float64 array of {nout} x "
                          f"{npts} values")
@@ -302,3 +333,106 @@ def accumulate_finite(values: np.ndarray, total: np.ndarray, count: np.ndarray) 
             raise ValueError(f"accumulate_finite: {name} must be a C-contiguous float64 array")
     _add_finite(np.ascontiguousarray(values, dtype=np.float64).reshape(-1), total.reshape(-1),
                 count.reshape(-1))
+
+
+@numba.njit(cache=True, inline="always")
+def _add_point_fields(buf, ncol, pairs, velocity, stress, n_anti, norm, rho_s, vals, total,
+                      missing):
+    """Fields of every point of the point-major sums ``buf`` (n_points, nq) added to ``total``
+    where finite; ``missing`` counts the others (both (n_points, n_fields))."""
+    for p in range(buf.shape[0]):
+        _point_fields(buf[p], ncol, pairs, velocity, stress, n_anti, norm, rho_s, vals)
+        for c in range(vals.shape[0]):
+            x = vals[c]
+            if math.isfinite(x):
+                total[p, c] += x
+            else:
+                missing[p, c] += 1.0
+
+
+@numba.njit(cache=True, inline="always")
+def _store_sums(total, missing, nf, out):
+    """``out[0] = total``, ``out[1] = nf - missing``, transposed to fields-major (2, nout, np)."""
+    for c in range(total.shape[1]):
+        for p in range(total.shape[0]):
+            out[0, c, p] = total[p, c]
+            out[1, c, p] = nf - missing[p, c]
+
+
+@numba.njit(cache=True, nogil=True)
+def _plane_field_sums(z, radius, columns, pairs, z0, dz, nz, velocity, stress, n_anti, norm,
+                      rho_s, out):
+    nf, nout = z.shape[0], out.shape[1]
+    ncol = columns.shape[0]
+    vals, fields = np.empty(ncol + pairs.shape[0]), np.empty(nout)
+    buf = np.empty((nz, 2 + ncol + pairs.shape[0]))
+    total, missing = np.zeros((nz, nout)), np.zeros((nz, nout))
+    for f in range(nf):
+        buf[:] = 0.0
+        _plane_frame(z, radius, columns, pairs, z0, dz, nz, f, vals, buf)
+        _add_point_fields(buf, ncol, pairs, velocity, stress, n_anti, norm, rho_s, fields,
+                          total, missing)
+    _store_sums(total, missing, nf, out)
+
+
+@numba.njit(cache=True, nogil=True)
+def _line_field_sums(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, velocity,
+                     stress, n_anti, norm, rho_s, out):
+    nf, nout = z.shape[0], out.shape[1]
+    ncol = columns.shape[0]
+    nq = 2 + ncol + pairs.shape[0]
+    vals, fields = np.empty(ncol + pairs.shape[0]), np.empty(nout)
+    buf = np.empty((ny, nz, nq))
+    flat = buf.reshape((ny * nz, nq))
+    total, missing = np.zeros((ny * nz, nout)), np.zeros((ny * nz, nout))
+    for f in range(nf):
+        buf[:] = 0.0
+        _line_frame(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f, vals, buf)
+        _add_point_fields(flat, ncol, pairs, velocity, stress, n_anti, norm, rho_s, fields,
+                          total, missing)
+    _store_sums(total, missing, nf, out)
+
+
+def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, velocity: bool,
+                      stress: bool, n_anti: int, norm: float, rho_s: float) -> np.ndarray:
+    """Sums over frames of the finite instantaneous fields on planes, and their counts.
+
+    Equal to depositing every frame (:func:`deposit_planes`), computing its fields
+    (:func:`finalize_fields`) and adding them where finite (:func:`accumulate_finite`), in one
+    compiled pass whose sums and fields stay in point-major scratch buffers.
+
+    Parameters
+    ----------
+    z, radius, columns, pairs, z0, dz, nz
+        As :func:`deposit_planes`.
+    velocity, stress, n_anti, norm, rho_s
+        The request and normalisation, as :func:`finalize_fields` (whose ``ncol`` is the number
+        of columns given).
+
+    Returns
+    -------
+    ndarray, shape (2, n_fields, nz)
+        The sums over the frames of each field where finite, and the number of those frames.
+    """
+    (z,), radius, columns, pairs = _inputs([z], radius, columns, pairs)
+    out = np.empty((2, n_fields(velocity, len(pairs), stress, n_anti), nz))
+    _plane_field_sums(z, radius, columns, pairs, float(z0), float(dz), int(nz), bool(velocity),
+                      bool(stress), int(n_anti), float(norm), float(rho_s), out)
+    return out
+
+
+def field_sums_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z0: float,
+                     dz: float, nz: int, period_y: float, velocity: bool, stress: bool,
+                     n_anti: int, norm: float, rho_s: float) -> np.ndarray:
+    """:func:`field_sums_planes` on x-parallel lines (parameters of :func:`deposit_lines`).
+
+    Returns
+    -------
+    ndarray, shape (2, n_fields, ny, nz)
+    """
+    (y, z), radius, columns, pairs = _inputs([y, z], radius, columns, pairs)
+    out = np.empty((2, n_fields(velocity, len(pairs), stress, n_anti), ny, nz))
+    _line_field_sums(y, z, radius, columns, pairs, float(y0), float(dy), int(ny), float(z0),
+                     float(dz), int(nz), float(period_y), bool(velocity), bool(stress),
+                     int(n_anti), float(norm), float(rho_s), out.reshape(2, out.shape[1], -1))
+    return out
