@@ -116,6 +116,24 @@ def test_open_trajectory_drops_unneeded_variables(trajectory_file):
         assert "x" not in traj and traj.vx.chunks is not None
 
 
+def test_coarse_grain_file_reads_only_what_the_request_needs(trajectory_file, tmp_path,
+                                                              monkeypatch):
+    """A request for phi and v reads positions, velocities and the particle metadata from disk,
+    never the stress columns nor x."""
+    wrapper = xr.backends.netCDF4_.NetCDF4ArrayWrapper
+    read, getitem = set(), wrapper.__getitem__
+
+    def recording(self, key):
+        read.add(self.variable_name)
+        return getitem(self, key)
+
+    monkeypatch.setattr(wrapper, "__getitem__", recording)
+    coarse_grain_file(trajectory_file, tmp_path / "fields.nc", grid=PLANES, fields="phi,v",
+                      n_blocks=4)
+    # the index coordinates are read when the file is opened
+    assert read - {"frame", "particle"} == {"z", "vx", "vy", "vz", "radius", "kind", "sim_time"}
+
+
 def test_coarse_grain_file_output_metadata(trajectory_file, tmp_path):
     out = coarse_grain_file(trajectory_file, tmp_path / "fields.nc", n_blocks=4)
     with xr.open_dataset(out, decode_cf=False) as raw:

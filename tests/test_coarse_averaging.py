@@ -114,7 +114,10 @@ def _fields(v_x, v_y, v_z, coords, dims, P=2.0):
 def test_derived_fields_of_planar_shear():
     z = np.linspace(0, 5, 21)
     ds = _fields(0.3 * z + 0.1 * z**2, 0 * z, 0 * z, {"z": z}, ("z",))
+    ds.v_x.attrs["long_name"] = "velocity x"
     d = derived_fields(ds, rho_s=1.0)
+    assert d.gdot.dims == ("z",) and (d.z == z).all()
+    assert not d.gdot.attrs and not d.L_xz.attrs     # metadata is the labelling layer's
     np.testing.assert_allclose(d.L_xz, 0.3 + 0.2 * z, rtol=1e-12)
     np.testing.assert_allclose(d.gdot, 0.3 + 0.2 * z, rtol=1e-12)
     np.testing.assert_allclose(d.P, 2.0)

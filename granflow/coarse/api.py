@@ -446,22 +446,27 @@ def open_trajectory(path, fields=GROUPS, grid: Grid | None = None,
     DEM writer's (:func:`granflow.io.trajectory_chunk_frames`), so that no stored chunk is
     decompressed twice.
     """
-    with xr.open_dataset(path) as probe:
-        names = set(probe.variables)
-        attrs = dict(probe.attrs)
+    lazy = xr.open_dataset(path)   # one open: nothing is read until the variables are chunked
+    try:
         if frames_per_chunk is None:
-            stored = (probe["z"].encoding.get("chunksizes") or (1,))[0] if "z" in probe else 1
-            target = trajectory_chunk_frames(probe.sizes.get("particle", 1))
+            stored = (lazy["z"].encoding.get("chunksizes") or (1,))[0] if "z" in lazy else 1
+            target = trajectory_chunk_frames(lazy.sizes.get("particle", 1))
             frames_per_chunk = stored * max(1, round(target / stored))
-    grid = default_grid(xr.Dataset(attrs=attrs)) if grid is None else grid
-    keep = set(required_variables(FieldPlan.from_request(fields), grid)) | {"frame", "particle"}
-    traj = xr.open_dataset(path, drop_variables=sorted(names - keep),
-                           chunks={"frame": frames_per_chunk, "particle": -1})
-    # the small one-dimensional variables in memory at once (one read rather than one dask
-    # computation for each later use)
-    small = [traj.variables[n] for n in ("radius", "kind", "sim_time") if n in traj.variables]
-    for var, values in zip(small, dask.compute(*[v.data for v in small])):
-        var.data = values
+        grid = default_grid(xr.Dataset(attrs=lazy.attrs)) if grid is None else grid
+        keep = set(required_variables(FieldPlan.from_request(fields), grid)) | {"frame",
+                                                                                "particle"}
+        traj = lazy.drop_vars(sorted(set(lazy.variables) - keep))
+        # the small one-dimensional variables in memory at once (rather than one dask
+        # computation for each later use), the others chunked along frames
+        small = {n: traj.variables[n].load().data for n in ("radius", "kind", "sim_time")
+                 if n in traj.variables}
+        traj = traj.chunk({"frame": frames_per_chunk, "particle": -1})
+        for n, values in small.items():
+            traj.variables[n].data = values
+    except Exception:
+        lazy.close()
+        raise
+    traj.set_close(lazy.close)
     return traj
 
 

@@ -132,46 +132,62 @@ def _level_sizes(n: int) -> list[int]:
     return sizes
 
 
+#: Series handled side by side by :func:`_blocking_se` (its inner loops run over them).
+_TILE = 64
+
+
 @numba.njit(cache=True, nogil=True)
 def _blocking_se(x, q, out):
     """Per column of ``x`` (samples, series): the automated-blocking standard error into ``out``;
     ``q[j]`` is the test threshold of level ``j``.  Samples on the first axis, so that an array
-    of block means (block, grid...) needs no transposed copy."""
+    of block means (block, grid...) needs no transposed copy; the columns are taken ``_TILE`` at
+    a time, with the innermost loops over them (contiguous, vectorised), each column's sums in
+    the order of its samples."""
+    n0, ncols = x.shape
     n_lev = q.size
-    s2 = np.empty(n_lev)
-    stat = np.empty(n_lev)
+    buf = np.empty((n0, _TILE))
+    mean, var, gamma = np.empty(_TILE), np.empty(_TILE), np.empty(_TILE)
+    s2, stat = np.empty((n_lev, _TILE)), np.empty((n_lev, _TILE))
     sizes = np.empty(n_lev, dtype=np.int64)
-    buf = np.empty(x.shape[0])
-    for r in range(x.shape[1]):
-        n = x.shape[0]
-        for k in range(n):
-            buf[k] = x[k, r]
+    for c0 in range(0, ncols, _TILE):
+        w = min(_TILE, ncols - c0)
+        for k in range(n0):
+            for t in range(w):
+                buf[k, t] = x[k, c0 + t]
+        n = n0
         for j in range(n_lev):
-            mean = 0.0
+            mean[:w] = 0.0
             for k in range(n):
-                mean += buf[k]
-            mean /= n
-            var = 0.0
-            gamma = 0.0
-            for k in range(n):
-                dev = buf[k] - mean
-                var += dev * dev
-                if k > 0:
-                    gamma += dev * (buf[k - 1] - mean)
-            var /= n
-            gamma /= n
-            sizes[j], s2[j] = n, var
-            stat[j] = n * (gamma / var) ** 2 if var > 0 else 0.0
+                for t in range(w):
+                    mean[t] += buf[k, t]
+            for t in range(w):
+                mean[t] /= n
+                dev = buf[0, t] - mean[t]
+                var[t] = dev * dev
+                gamma[t] = 0.0
+            for k in range(1, n):
+                for t in range(w):
+                    dev = buf[k, t] - mean[t]
+                    var[t] += dev * dev
+                    gamma[t] += dev * (buf[k - 1, t] - mean[t])
+            sizes[j] = n
+            for t in range(w):
+                v = var[t] / n
+                g = gamma[t] / n
+                s2[j, t] = v
+                stat[j, t] = n * (g / v) ** 2 if v > 0 else 0.0
             m = n // 2
             for k in range(m):
-                buf[k] = 0.5 * (buf[2 * k] + buf[2 * k + 1])
+                for t in range(w):
+                    buf[k, t] = 0.5 * (buf[2 * k, t] + buf[2 * k + 1, t])
             n = m
-        first, tail = n_lev - 1, 0.0
-        for j in range(n_lev - 1, -1, -1):   # M_j = sum_{k >= j} stat_k
-            tail += stat[j]
-            if tail < q[j]:
-                first = j
-        out[r] = math.sqrt(s2[first] / max(sizes[first] - 1, 1))
+        for t in range(w):
+            first, tail = n_lev - 1, 0.0
+            for j in range(n_lev - 1, -1, -1):   # M_j = sum_{k >= j} stat_k
+                tail += stat[j, t]
+                if tail < q[j]:
+                    first = j
+            out[c0 + t] = math.sqrt(s2[first, t] / max(sizes[first] - 1, 1))
 
 
 def blocking_standard_error(series, axis: int = 0, alpha: float = 0.01) -> np.ndarray:

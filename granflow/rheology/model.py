@@ -18,24 +18,28 @@ def _deviator(A):
     return out
 
 
-def shear_rate(L, gdot_reg: float = 0.0) -> np.ndarray:
-    """Shear rate ``gdot = sqrt(2 D':D' + gdot_reg^2)`` of a velocity gradient ``L`` (..., 3, 3).
-
-    Summed component by component (``D'_ij = (L_ij + L_ji)/2 - delta_ij tr(L)/3``, the six
-    independent ones), so that no (..., 3, 3) temporaries are made: a gradient of many grid
-    points and averaging blocks costs a few of its component arrays.
-    """
-    L = np.moveaxis(np.asarray(L, dtype=float), (-2, -1), (0, 1))
-    third = (L[0, 0] + L[1, 1] + L[2, 2]) / 3.0
-    total = np.zeros(L.shape[2:])
+def shear_rate_of_components(L, gdot_reg: float = 0.0) -> np.ndarray:
+    """:func:`shear_rate` from the components ``L[i][j]`` (arrays of one shape, or the scalar 0
+    where a component vanishes), summed component by component (``D'_ij = (L_ij + L_ji)/2 -
+    delta_ij tr(L)/3``, the six independent ones): a gradient of many grid points and averaging
+    blocks costs a few of its component arrays."""
+    third = (L[0][0] + L[1][1] + L[2][2]) / 3.0
+    total = np.zeros(np.broadcast_shapes(*(np.shape(c) for row in L for c in row)))
     for i in range(3):
         for j in range(i, 3):
-            d = L[i, i] - third if i == j else 0.5 * (L[i, j] + L[j, i])
-            d *= d
+            d = L[i][i] - third if i == j else 0.5 * (L[i][j] + L[j][i])
+            d = d * d
             total += d if i == j else 2.0 * d
     total *= 2.0
     total += gdot_reg**2
     return np.sqrt(total, out=total)
+
+
+def shear_rate(L, gdot_reg: float = 0.0) -> np.ndarray:
+    """Shear rate ``gdot = sqrt(2 D':D' + gdot_reg^2)`` of a velocity gradient ``L`` (..., 3, 3)
+    (:func:`shear_rate_of_components`, no (..., 3, 3) temporaries)."""
+    L = np.moveaxis(np.asarray(L, dtype=float), (-2, -1), (0, 1))
+    return shear_rate_of_components(L, gdot_reg)
 
 
 def strain_rate_parts(L, gdot_reg: float = 0.0):
