@@ -136,17 +136,27 @@ def test_field_sums_equal_deposit_finalize_accumulate(rng, geometry, fields):
     norm, rho_s = 3.0, 1.2
     request = {"velocity": plan.velocity, "stress": plan.stress, "n_anti": plan.n_antisymmetric,
                "norm": norm, "rho_s": rho_s}
+    pieces = [(0, 2), (2, 2), (2, 5)]    # an empty piece too
     if geometry == "planes":
         grid = (0.5, 0.25, 48)
-        got = kernels.field_sums_planes(z, r, cols, plan.pairs, *grid, **request)
+        # columns as a list of (frame, particle) arrays, read in place
+        got = kernels.field_sums_planes(z, r, list(cols), plan.pairs, *grid, **request,
+                                        pieces=pieces)
         sums = kernels.deposit_planes(z, r, cols, plan.pairs, *grid)
     else:
         grid = (-10.0, 0.5, 41, 0.5, 0.5, 24, 16.0)
-        got = kernels.field_sums_lines(y, z, r, cols, plan.pairs, *grid, **request)
+        got = kernels.field_sums_lines(y, z, r, cols, plan.pairs, *grid, **request,
+                                       pieces=pieces)
         sums = kernels.deposit_lines(y, z, r, cols, plan.pairs, *grid)
     fields_per_frame = np.stack([plan.finalize(sums[:, f], norm, rho_s) for f in range(nf)])
     finite = np.isfinite(fields_per_frame)
     assert not finite.all()              # the test covers empty points
-    np.testing.assert_allclose(got[0], np.where(finite, fields_per_frame, 0).sum(0),
-                               rtol=1e-13, atol=1e-13 * np.abs(got[0]).max())
-    np.testing.assert_array_equal(got[1], finite.sum(0))
+    assert got.shape == (len(pieces), 2) + fields_per_frame.shape[1:]
+    for (lo, hi), piece in zip(pieces, got):
+        expected = np.where(finite, fields_per_frame, 0)[lo:hi].sum(0)
+        np.testing.assert_allclose(piece[0], expected, rtol=1e-13,
+                                   atol=1e-13 * np.abs(got[:, 0]).max())
+        np.testing.assert_array_equal(piece[1], finite[lo:hi].sum(0))
+    with pytest.raises(ValueError, match="pieces"):
+        kernels.field_sums_planes(z, r, cols, plan.pairs, 0.5, 0.25, 48, **request,
+                                  pieces=[(3, 6)])

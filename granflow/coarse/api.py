@@ -121,9 +121,9 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
 
     With ``pieces``, consecutive ``(lo, hi)`` frame ranges inside the chunk, returns instead for
     each piece the sums over its frames of the finite fields and their counts, shape
-    (2, n_fields, *grid.shape), from the fused kernels (:func:`field_sums_lines`), which keep no
-    per-frame fields; a piece's columns are copied into one reused buffer (a chunk's stacked
-    columns would take tens of MB of fresh memory).
+    (2, n_fields, *grid.shape), from one call of the fused kernels (:func:`field_sums_lines`),
+    which keep no per-frame fields.  The kernels read the columns where they are (stacking a
+    chunk's columns took tens of MB of fresh memory per task).
     """
     first = pieces[0][0] if pieces else 0   # the frames this task reads
     last = pieces[-1][1] if pieces else len(frames)
@@ -135,39 +135,28 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
                              f"particle {particles[i]}")
     npos = len(grid.dims)
     positions, columns = arrays[:npos], arrays[npos:]
-    nf, n = arrays[0].shape
     lines = isinstance(grid, LineGrid)
     if pieces is None:
         # as stored (float32 from a file): the kernels promote to float64 as they load
-        stacked = np.stack(columns) if columns else np.zeros((0, nf, n))
         if lines:
-            sums = deposit_lines(*positions, radius, stacked, plan.pairs, grid.y0, grid.dy,
+            sums = deposit_lines(*positions, radius, columns, plan.pairs, grid.y0, grid.dy,
                                  grid.ny, grid.z0, grid.dz, grid.nz, period)
         else:
-            sums = deposit_planes(*positions, radius, stacked, plan.pairs, grid.z0, grid.dz,
+            sums = deposit_planes(*positions, radius, columns, plan.pairs, grid.z0, grid.dz,
                                   grid.nz)
-        out = np.empty((nf, len(plan.outputs)) + grid.shape)
-        for f in range(nf):
+        out = np.empty((len(frames), len(plan.outputs)) + grid.shape)
+        for f in range(len(frames)):
             plan.finalize(sums[:, f], norm, rho_s, out=out[f])
         return out
     request = {"velocity": plan.velocity, "stress": plan.stress, "n_anti": plan.n_antisymmetric,
-               "norm": norm, "rho_s": rho_s}
-    longest = max(hi - lo for lo, hi in pieces)
-    staged = np.empty(len(columns) * longest * n, dtype=np.result_type(*columns, np.float32))
-    results = []
-    for lo, hi in pieces:
-        piece_columns = staged[:len(columns) * (hi - lo) * n].reshape(len(columns), hi - lo, n)
-        for c, a in enumerate(columns):
-            piece_columns[c] = a[lo:hi]
-        piece_positions = [p[lo:hi] for p in positions]
-        if lines:
-            results.append(field_sums_lines(*piece_positions, radius, piece_columns, plan.pairs,
-                                            grid.y0, grid.dy, grid.ny, grid.z0, grid.dz, grid.nz,
-                                            period, **request))
-        else:
-            results.append(field_sums_planes(*piece_positions, radius, piece_columns, plan.pairs,
-                                             grid.z0, grid.dz, grid.nz, **request))
-    return tuple(results)
+               "norm": norm, "rho_s": rho_s, "pieces": pieces}
+    if lines:
+        out = field_sums_lines(*positions, radius, columns, plan.pairs, grid.y0, grid.dy,
+                               grid.ny, grid.z0, grid.dz, grid.nz, period, **request)
+    else:
+        out = field_sums_planes(*positions, radius, columns, plan.pairs, grid.z0, grid.dz,
+                                grid.nz, **request)
+    return tuple(out)
 
 
 def _label(ds: xr.Dataset) -> xr.Dataset:

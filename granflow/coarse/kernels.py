@@ -156,25 +156,44 @@ def _floats(a) -> np.ndarray:
                                 else np.float64)
 
 
-def _inputs(positions, radius, columns, pairs):
-    """Checked kernel inputs: positions and columns as :func:`_floats`, radius, pairs."""
+def _inputs(positions, radius, columns, pairs, in_place: bool = False):
+    """Checked kernel inputs: positions as :func:`_floats`, radius, the columns, their number and
+    the pairs.
+
+    The columns become an array (n_columns, n_frames, n_particles) as :func:`_floats`, or with
+    ``in_place`` a tuple of C-contiguous (n_frames, n_particles) arrays of one float type that
+    the fused kernels read where they are (from an array of that shape or a sequence of such
+    arrays); without columns, the tuple holds one unused array (a compiled kernel needs a typed
+    tuple).
+    """
     positions = [_floats(p) for p in positions]
     nf, n = positions[0].shape
     if any(p.shape != (nf, n) for p in positions):
         raise ValueError(f"positions have shapes {[p.shape for p in positions]}, expected one")
     radius = np.ascontiguousarray(radius, dtype=np.float64)
-    columns = _floats(columns).reshape(-1, nf, n)
-    pairs = np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2)
     if radius.shape != (n,):
         raise ValueError(f"radius has shape {radius.shape}, expected ({n},)")
-    if pairs.size and (pairs.min() < 0 or pairs.max() >= columns.shape[0]):
+    if in_place:
+        columns = [_floats(c) for c in columns]
+        if any(c.shape != (nf, n) for c in columns):
+            raise ValueError(f"columns have shapes {[c.shape for c in columns]}, expected "
+                             f"{(nf, n)} each")
+        nc = len(columns)
+        dtype = np.result_type(*columns) if columns else np.float64
+        columns = tuple(np.ascontiguousarray(c, dtype=dtype) for c in columns) or \
+            (np.zeros((1, 1)),)
+    else:
+        columns = _floats(columns).reshape(-1, nf, n)
+        nc = columns.shape[0]
+    pairs = np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2)
+    if pairs.size and (pairs.min() < 0 or pairs.max() >= nc):
         raise ValueError("pairs index a column that does not exist")
-    return positions, radius, columns, pairs
+    return positions, radius, columns, nc, pairs
 
 
 def _prepare(positions, radius, columns, pairs, frames, out, grid_shape):
     """:func:`_inputs`, the frame range and the output buffer (new, or ``out`` checked)."""
-    positions, radius, columns, pairs = _inputs(positions, radius, columns, pairs)
+    positions, radius, columns, _, pairs = _inputs(positions, radius, columns, pairs)
     nf = positions[0].shape[0]
     f0, f1 = (0, nf) if frames is None else (int(frames[0]), int(frames[1]))
     if not 0 <= f0 <= f1 <= nf:
@@ -340,9 +359,17 @@ def _add_point_fields(buf, ncol, pairs, velocity, stress, n_anti, norm, rho_s, v
                       missing):
     """Fields of every point of the point-major sums ``buf`` (n_points, nq) added to ``total``
     where finite; ``missing`` counts the others (both (n_points, n_fields))."""
+    nout = vals.shape[0]
     for p in range(buf.shape[0]):
         _point_fields(buf[p], ncol, pairs, velocity, stress, n_anti, norm, rho_s, vals)
-        for c in range(vals.shape[0]):
+        finite = True
+        for c in range(nout):
+            finite &= math.isfinite(vals[c])
+        if finite:   # every point some particle reaches: one vectorised addition
+            for c in range(nout):
+                total[p, c] += vals[c]
+            continue
+        for c in range(nout):
             x = vals[c]
             if math.isfinite(x):
                 total[p, c] += x
@@ -352,54 +379,94 @@ def _add_point_fields(buf, ncol, pairs, velocity, stress, n_anti, norm, rho_s, v
 
 @numba.njit(cache=True, inline="always")
 def _store_sums(total, missing, nf, out):
-    """``out[0] = total``, ``out[1] = nf - missing``, transposed to fields-major (2, nout, np)."""
-    for c in range(total.shape[1]):
-        for p in range(total.shape[0]):
-            out[0, c, p] = total[p, c]
-            out[1, c, p] = nf - missing[p, c]
+    """``out[0] = total``, ``out[1] = nf - missing``, transposed to fields-major (2, nout, np)
+    64 points at a time (a point-major tile stays in cache while each field's row is written)."""
+    npts = total.shape[0]
+    for p0 in range(0, npts, 64):
+        p1 = min(p0 + 64, npts)
+        for c in range(total.shape[1]):
+            for p in range(p0, p1):
+                out[0, c, p] = total[p, c]
+                out[1, c, p] = nf - missing[p, c]
+
+
+@numba.njit(cache=True, inline="always")
+def _stage(columns, nc, lo, hi, staged):
+    """Copy frames ``[lo, hi)`` of the tuple ``columns`` into ``staged`` (nc, hi - lo, n): the
+    deposit then reads one array (indexing the tuple per particle doubles its cost)."""
+    for c in range(nc):
+        col = columns[c]
+        for f in range(lo, hi):
+            for i in range(col.shape[1]):
+                staged[c, f - lo, i] = col[f, i]
 
 
 @numba.njit(cache=True, nogil=True)
-def _plane_field_sums(z, radius, columns, pairs, z0, dz, nz, velocity, stress, n_anti, norm,
-                      rho_s, out):
-    nf, nout = z.shape[0], out.shape[1]
-    ncol = columns.shape[0]
-    vals, fields = np.empty(ncol + pairs.shape[0]), np.empty(nout)
-    buf = np.empty((nz, 2 + ncol + pairs.shape[0]))
-    total, missing = np.zeros((nz, nout)), np.zeros((nz, nout))
-    for f in range(nf):
-        buf[:] = 0.0
-        _plane_frame(z, radius, columns, pairs, z0, dz, nz, f, vals, buf)
-        _add_point_fields(buf, ncol, pairs, velocity, stress, n_anti, norm, rho_s, fields,
-                          total, missing)
-    _store_sums(total, missing, nf, out)
+def _plane_field_sums(z, radius, columns, nc, pairs, z0, dz, nz, velocity, stress, n_anti, norm,
+                      rho_s, pieces, staged, out):
+    nout = out.shape[2]
+    vals, fields = np.empty(nc + pairs.shape[0]), np.empty(nout)
+    buf = np.empty((nz, 2 + nc + pairs.shape[0]))
+    total, missing = np.empty((nz, nout)), np.empty((nz, nout))
+    for k in range(pieces.shape[0]):
+        lo, hi = pieces[k, 0], pieces[k, 1]
+        piece = staged[:, :hi - lo]
+        _stage(columns, nc, lo, hi, piece)
+        total[:] = 0.0
+        missing[:] = 0.0
+        for f in range(lo, hi):
+            buf[:] = 0.0
+            _plane_frame(z[lo:hi], radius, piece, pairs, z0, dz, nz, f - lo, vals, buf)
+            _add_point_fields(buf, nc, pairs, velocity, stress, n_anti, norm, rho_s, fields,
+                              total, missing)
+        _store_sums(total, missing, hi - lo, out[k])
 
 
 @numba.njit(cache=True, nogil=True)
-def _line_field_sums(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, velocity,
-                     stress, n_anti, norm, rho_s, out):
-    nf, nout = z.shape[0], out.shape[1]
-    ncol = columns.shape[0]
-    nq = 2 + ncol + pairs.shape[0]
-    vals, fields = np.empty(ncol + pairs.shape[0]), np.empty(nout)
+def _line_field_sums(y, z, radius, columns, nc, pairs, y0, dy, ny, z0, dz, nz, period, velocity,
+                     stress, n_anti, norm, rho_s, pieces, staged, out):
+    nout = out.shape[2]
+    nq = 2 + nc + pairs.shape[0]
+    vals, fields = np.empty(nc + pairs.shape[0]), np.empty(nout)
     buf = np.empty((ny, nz, nq))
     flat = buf.reshape((ny * nz, nq))
-    total, missing = np.zeros((ny * nz, nout)), np.zeros((ny * nz, nout))
-    for f in range(nf):
-        buf[:] = 0.0
-        _line_frame(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f, vals, buf)
-        _add_point_fields(flat, ncol, pairs, velocity, stress, n_anti, norm, rho_s, fields,
-                          total, missing)
-    _store_sums(total, missing, nf, out)
+    total, missing = np.empty((ny * nz, nout)), np.empty((ny * nz, nout))
+    for k in range(pieces.shape[0]):
+        lo, hi = pieces[k, 0], pieces[k, 1]
+        piece = staged[:, :hi - lo]
+        _stage(columns, nc, lo, hi, piece)
+        total[:] = 0.0
+        missing[:] = 0.0
+        for f in range(lo, hi):
+            buf[:] = 0.0
+            _line_frame(y[lo:hi], z[lo:hi], radius, piece, pairs, y0, dy, ny, z0, dz, nz, period,
+                        f - lo, vals, buf)
+            _add_point_fields(flat, nc, pairs, velocity, stress, n_anti, norm, rho_s, fields,
+                              total, missing)
+        _store_sums(total, missing, hi - lo, out[k])
+
+
+def _pieces_and_stage(pieces, n_columns: int, shape, dtype):
+    """Checked frame ranges (n_pieces, 2; all frames as one piece by default) and the buffer
+    the fused kernels stage a piece's columns in."""
+    nf = shape[0]
+    pieces = np.array([(0, nf)] if pieces is None else pieces, dtype=np.int64).reshape(-1, 2)
+    if np.any(pieces[:, 0] < 0) or np.any(pieces[:, 1] > nf) or \
+            np.any(pieces[:, 1] < pieces[:, 0]):
+        raise ValueError(f"pieces {pieces.tolist()} are not frame ranges inside the {nf} frames")
+    longest = int((pieces[:, 1] - pieces[:, 0]).max(initial=0))
+    return pieces, np.empty((n_columns, longest, shape[1]), dtype=dtype)
 
 
 def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, velocity: bool,
-                      stress: bool, n_anti: int, norm: float, rho_s: float) -> np.ndarray:
+                      stress: bool, n_anti: int, norm: float, rho_s: float,
+                      pieces=None) -> np.ndarray:
     """Sums over frames of the finite instantaneous fields on planes, and their counts.
 
     Equal to depositing every frame (:func:`deposit_planes`), computing its fields
     (:func:`finalize_fields`) and adding them where finite (:func:`accumulate_finite`), in one
-    compiled pass whose sums and fields stay in point-major scratch buffers.
+    compiled pass whose sums and fields stay in point-major scratch buffers (allocated once per
+    call, however many pieces).
 
     Parameters
     ----------
@@ -408,31 +475,38 @@ def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, 
     velocity, stress, n_anti, norm, rho_s
         The request and normalisation, as :func:`finalize_fields` (whose ``ncol`` is the number
         of columns given).
+    pieces : sequence of (int, int), optional
+        Frame ranges ``[lo, hi)`` summed separately (default all frames as one).
 
     Returns
     -------
-    ndarray, shape (2, n_fields, nz)
-        The sums over the frames of each field where finite, and the number of those frames.
+    ndarray, shape (n_pieces, 2, n_fields, nz)
+        For each piece the sums over its frames of each field where finite, and the number of
+        those frames.
     """
-    (z,), radius, columns, pairs = _inputs([z], radius, columns, pairs)
-    out = np.empty((2, n_fields(velocity, len(pairs), stress, n_anti), nz))
-    _plane_field_sums(z, radius, columns, pairs, float(z0), float(dz), int(nz), bool(velocity),
-                      bool(stress), int(n_anti), float(norm), float(rho_s), out)
+    (z,), radius, columns, nc, pairs = _inputs([z], radius, columns, pairs, in_place=True)
+    pieces, staged = _pieces_and_stage(pieces, nc, z.shape, columns[0].dtype)
+    out = np.empty((len(pieces), 2, n_fields(velocity, len(pairs), stress, n_anti), nz))
+    _plane_field_sums(z, radius, columns, nc, pairs, float(z0), float(dz), int(nz),
+                      bool(velocity), bool(stress), int(n_anti), float(norm), float(rho_s),
+                      pieces, staged, out)
     return out
 
 
 def field_sums_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z0: float,
                      dz: float, nz: int, period_y: float, velocity: bool, stress: bool,
-                     n_anti: int, norm: float, rho_s: float) -> np.ndarray:
+                     n_anti: int, norm: float, rho_s: float, pieces=None) -> np.ndarray:
     """:func:`field_sums_planes` on x-parallel lines (parameters of :func:`deposit_lines`).
 
     Returns
     -------
-    ndarray, shape (2, n_fields, ny, nz)
+    ndarray, shape (n_pieces, 2, n_fields, ny, nz)
     """
-    (y, z), radius, columns, pairs = _inputs([y, z], radius, columns, pairs)
-    out = np.empty((2, n_fields(velocity, len(pairs), stress, n_anti), ny, nz))
-    _line_field_sums(y, z, radius, columns, pairs, float(y0), float(dy), int(ny), float(z0),
-                     float(dz), int(nz), float(period_y), bool(velocity), bool(stress),
-                     int(n_anti), float(norm), float(rho_s), out.reshape(2, out.shape[1], -1))
+    (y, z), radius, columns, nc, pairs = _inputs([y, z], radius, columns, pairs, in_place=True)
+    pieces, staged = _pieces_and_stage(pieces, nc, z.shape, columns[0].dtype)
+    out = np.empty((len(pieces), 2, n_fields(velocity, len(pairs), stress, n_anti), ny, nz))
+    _line_field_sums(y, z, radius, columns, nc, pairs, float(y0), float(dy),
+                     int(ny), float(z0), float(dz), int(nz), float(period_y), bool(velocity),
+                     bool(stress), int(n_anti), float(norm), float(rho_s), pieces, staged,
+                     out.reshape(out.shape[:3] + (-1,)))
     return out
