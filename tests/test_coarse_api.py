@@ -257,7 +257,8 @@ def test_file_path_equals_in_memory_average(trajectory_file, tmp_path):
     with xr.open_dataset(trajectory_file) as traj:
         expected = time_average(coarse_grain(traj.load(), PLANES), n_blocks=3)
     with xr.open_dataset(out) as got:
-        for name in ("phi", "v_x", "T_xz", "sigma_xz", "P", "gdot", "phi_se", "I_se", "valid"):
+        for name in ("phi", "v_x", "T_xz", "sigma_xz", "P", "gdot", "phi_se", "I_se", "valid",
+                     "wall_surface_bottom", "wall_surface_top"):
             xr.testing.assert_allclose(got[name], expected[name], rtol=1e-12, atol=1e-15)
 
 

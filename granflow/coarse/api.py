@@ -115,7 +115,7 @@ def _validate(traj: xr.Dataset, names, box: Box, grid: Grid) -> None:
 
 
 def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, period, rho_s,
-                 pieces=None):
+                 walls, pieces=None):
     """Instantaneous fields of one chunk of frames: arrays (n_frames, n_particles) in ``names``
     order (positions then columns); returns (n_frames, n_fields, *grid.shape).
 
@@ -123,7 +123,9 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
     each piece the sums over its frames of the finite fields and their counts, shape
     (2, n_fields, *grid.shape), from one call of the fused kernels (:func:`field_sums_lines`),
     which keep no per-frame fields.  The kernels read the columns where they are (stacking a
-    chunk's columns took tens of MB of fresh memory per task).
+    chunk's columns took tens of MB of fresh memory per task).  The last element is then the sum
+    over the pieces' frames of each wall surface (:func:`_wall_surface`; ``walls`` maps each
+    side to its particles' positions in the arrays and their radii).
     """
     first = pieces[0][0] if pieces else 0   # the frames this task reads
     last = pieces[-1][1] if pieces else len(frames)
@@ -156,7 +158,10 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
     else:
         out = field_sums_planes(*positions, radius, columns, plan.pairs, grid.z0, grid.dz,
                                 grid.nz, **request)
-    return tuple(out)
+    z = positions[-1][first:last]
+    wall_sums = np.array([_wall_surface(side, z[:, sel].astype(np.float64), r).sum()
+                          for side, (sel, r) in walls.items()])
+    return tuple(out) + (wall_sums,)
 
 
 def _label(ds: xr.Dataset) -> xr.Dataset:
@@ -166,20 +171,27 @@ def _label(ds: xr.Dataset) -> xr.Dataset:
     return ds
 
 
-def _wall_surfaces(traj: xr.Dataset) -> dict:
-    """Per-frame wall surfaces: highest ``z + r`` of the bottom wall, lowest ``z - r`` of the top
+def _wall_surface(side: str, z, r):
+    """A wall's surface in each frame (``z``: its particles' heights, particles on the last
+    axis): highest ``z + r`` of the bottom wall, lowest ``z - r`` of the top."""
+    return (z + r).max(axis=-1) if side == "bottom" else (z - r).min(axis=-1)
+
+
+def _wall_particles(traj: xr.Dataset) -> dict:
+    """For each wall side present, the positions of its particles and their radii (float64)
     (whether or not the wall particles enter the fields: the walls are there either way)."""
-    out = {}
     kind = traj.kind.values
-    for side, k in WALL_KINDS.items():
-        sel = np.nonzero(kind == k)[0]
-        if sel.size == 0:
-            continue
-        z = traj.z.isel(particle=sel).astype(np.float64)
-        r = traj.radius.isel(particle=sel).astype(np.float64)
-        out[f"wall_surface_{side}"] = ((z + r).max("particle") if side == "bottom"
-                                       else (z - r).min("particle"))
-    return out
+    radius = np.asarray(traj.radius.values, dtype=np.float64)
+    return {side: (sel, radius[sel]) for side, k in WALL_KINDS.items()
+            if (sel := np.nonzero(kind == k)[0]).size}
+
+
+def _wall_surfaces(traj: xr.Dataset) -> dict:
+    """Per-frame wall surfaces (:func:`_wall_surface`), lazily for a dask-backed trajectory."""
+    z = traj.z.astype(np.float64)
+    return {f"wall_surface_{side}": _wall_surface(side, z.isel(particle=sel),
+                                                  xr.DataArray(r, dims="particle"))
+            for side, (sel, r) in _wall_particles(traj).items()}
 
 
 def _compute_chunks(stored, step: int) -> tuple[int, ...]:
@@ -191,7 +203,8 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
     """Validate the trajectory and chunk it for the kernel.
 
     Returns the trajectory (dask chunks along frames), the kernel's input variable names, its
-    keyword arguments, the wall surfaces and the coarse-graining attributes.  With ``step`` the
+    keyword arguments, the per-frame wall surfaces (for per-frame output; a reduction's tasks sum
+    them) and the coarse-graining attributes.  With ``step`` the
     most frames whose per-frame fields fit in ``OUTPUT_CHUNK_BYTES`` (malloc then reuses the
     buffers), the chunks are: for per-frame output, the stored ones split every ``step`` frames
     (a stored chunk is still read once); for a reduction (``reduce``, whose tasks keep no
@@ -207,7 +220,8 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
     if kinds is not None:
         radius = np.where(np.isin(traj.kind.values, list(kinds)), radius, 0.0)
     inputs = names[:len(grid.dims)] + plan.columns
-    walls = _wall_surfaces(traj)  # before rechunking, which would make kind a dask array again
+    # before rechunking, which would make kind a dask array again
+    walls = {} if reduce else _wall_surfaces(traj)
     step = max(1, OUTPUT_CHUNK_BYTES // (8 * len(plan.outputs) * int(np.prod(grid.shape))))
     stored = next((traj[n].chunks[0] for n in inputs if traj[n].chunks), None)
     if stored is not None:
@@ -219,7 +233,7 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
     period = box.lengths[1] if box.periodic[1] else 0.0
     kwargs = {"names": inputs, "particles": traj.particle.values, "radius": radius,
               "plan": plan, "grid": grid, "norm": grid.normalisation(box), "period": period,
-              "rho_s": _rho_s(traj.attrs)}
+              "rho_s": _rho_s(traj.attrs), "walls": _wall_particles(traj)}
     attrs = {"coarse_graining": json_attr({
         "grid": grid.to_dict(), "fields": list(plan.groups), "kinds": "all" if kinds is None
         else sorted(int(k) for k in kinds), "normalisation": grid.normalisation(box),
@@ -254,7 +268,8 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
     """Per-block sums and counts of the instantaneous fields (as
     :func:`granflow.coarse.averaging.block_sums` of :func:`coarse_grain`'s output), reduced
     inside each chunk's task so the per-frame fields never leave it; with the field template
-    (field, *grid), the wall surfaces and the coarse-graining attributes.
+    (field, *grid), the time means of the wall surfaces (lazy) and the coarse-graining
+    attributes.
 
     One task per frame chunk returns the sums of each piece of the chunk that lies in one block
     (chunks are not split at block edges).  One task rather than several per chunk keeps the
@@ -262,7 +277,7 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
     behind the HDF5 lock, a chunk's kernels in one task let the next chunk's reads proceed.  The
     last chunk, read when nothing else is, is shared by two tasks.
     """
-    traj, inputs, kwargs, walls, attrs = _prepare(traj, grid, plan, kinds, reduce=True)
+    traj, inputs, kwargs, _, attrs = _prepare(traj, grid, plan, kinds, reduce=True)
     grid = kwargs["grid"]
     chunks = traj.chunks["frame"]
     starts = np.cumsum((0,) + chunks)[:-1]
@@ -272,7 +287,7 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
     # the constant arguments bound once (dask would otherwise traverse them for every task);
     # not pure, which would hash the particle arrays per task
     task = dask.delayed(partial(_frame_block, **kwargs), pure=False)
-    partials, piece_starts, piece_sizes = [], [], []
+    partials, piece_starts, piece_sizes, wall_sums = [], [], [], []
     for k, (s, c) in enumerate(zip(starts, chunks)):
         cuts = np.unique(np.concatenate([[s, s + c], edges[(edges > s) & (edges < s + c)]]))
         pieces = [(int(lo - s), int(hi - s)) for lo, hi in pairwise(cuts)]
@@ -281,11 +296,15 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
         for part in (pieces[:h], pieces[h:]) if h else (pieces,):
             out = task(frames[s:s + c], *(d[k] for d in delayed), pieces=part)
             partials += [out[i] for i in range(len(part))]
+            wall_sums.append(out[len(part)])
             piece_starts += [int(s) + lo for lo, _ in part]
             piece_sizes += [hi - lo for lo, hi in part]
     template = xr.DataArray(np.zeros((len(plan.outputs),) + grid.shape),
                             dims=("field",) + tuple(grid.dims),
                             coords={"field": list(plan.outputs), **grid.coords()})
+    n_frames = sum(piece_sizes)
+    wall_means = dask.delayed(lambda *sums: add_arrays(*sums) / n_frames)(*wall_sums)
+    walls = {f"wall_surface_{side}": wall_means[k] for k, side in enumerate(kwargs["walls"])}
     return (group_sums(partials, piece_starts, piece_sizes, b, nb), template, walls, attrs)
 
 
@@ -358,22 +377,21 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
     b = block_length(stacked.sizes["frame"], n_blocks)
     nb = stacked.sizes["frame"] // b
     template = stacked.isel(frame=0, drop=True).drop_vars("sim_time", errors="ignore")
+    walls = {n: v.mean("frame").data for n, v in per_frame.data_vars.items()
+             if n.startswith("wall_surface_")}
     return _average(block_sums(stacked.data, b, nb), template, stacked.frame.values,
-                    stacked.sim_time.values, per_frame.drop_vars(on_grid), per_frame.attrs, b,
-                    mirror, wall_distance, min_shear)
+                    stacked.sim_time.values, walls, per_frame.attrs, b, mirror, wall_distance,
+                    min_shear)
 
 
-def _average(sums, template: xr.DataArray, frame_ids, t, others: xr.Dataset, attrs: dict, b: int,
+def _average(sums, template: xr.DataArray, frame_ids, t, walls: dict, attrs: dict, b: int,
              mirror: bool, wall_distance: float, min_shear: float) -> xr.Dataset:
     """:func:`time_average` from the (lazy) per-block sums and counts of the fields ``template``
     (dims field, *grid) labels, over the frames ``frame_ids`` at times ``t``, ``b`` frames per
-    block."""
+    block, and the (lazy) time means of the wall surfaces ``walls``."""
     nf = len(frame_ids)
     nb = nf // b
-    others = others.drop_vars("sim_time", errors="ignore")
-    if "frame" in others.dims:  # none when the trajectory has no wall particles
-        others = others.mean("frame")
-    groups, others = dask.compute(sums, others)
+    groups, walls = dask.compute(sums, walls)
     # per field one array of samples, the mean first and then the blocks, so that the mirror
     # and the derived fields run once on plain arrays rather than once per block, and no array
     # is larger than a field's samples (one 72 MB array for the chute cost up to 0.2 s in fresh
@@ -400,7 +418,8 @@ def _average(sums, template: xr.DataArray, frame_ids, t, others: xr.Dataset, att
     se = {f"{n}_se": ([d for d in v.dims if d != "sample"],
                       blocking_standard_error(v.values, axis=v.get_axis_num("sample")))
           for n, v in blocks.data_vars.items()}
-    out = fields.isel(sample=0, drop=True).assign(others.data_vars).assign(se)
+    out = fields.isel(sample=0, drop=True).assign(
+        {n: ((), float(v)) for n, v in walls.items()}).assign(se)
     averaging_time = float(t[-1] - t[0]) if nf > 1 else 0.0
     masks = {}
     if "gdot" in out:
@@ -497,8 +516,7 @@ def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, field
             sums, template, walls, cg_attrs = _block_sums_of_trajectory(
                 traj, grid, FieldPlan.from_request(fields), kinds, b, traj.sizes["frame"] // b)
             fields_ds = _average(sums, template, traj.frame.values, traj.sim_time.values,
-                                 xr.Dataset(walls), cg_attrs, b, mirror, wall_distance=3.0,
-                                 min_shear=1.0)
+                                 walls, cg_attrs, b, mirror, wall_distance=3.0, min_shear=1.0)
         attrs = {k: v for k, v in traj.attrs.items()}
         old_history = attrs.pop("history", "")
         attrs.update(fields_ds.attrs)
