@@ -63,7 +63,7 @@ def _plane_span(zi, r, z0, dz, nz):
     return max(math.ceil((zi - r - z0) / dz), 0), min(math.floor((zi + r - z0) / dz), nz - 1)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, nogil=True)
 def _plane_frame(z, radius, columns, pairs, z0, dz, nz, f, vals, buf):
     """Deposit frame f's particles on the planes into the zeroed point-major ``buf`` (nz, nq)."""
     for i in range(z.shape[1]):
@@ -82,7 +82,7 @@ def _plane_frame(z, radius, columns, pairs, z0, dz, nz, f, vals, buf):
                 _accumulate(buf[k], w, 2.0 * r, vals)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, nogil=True)
 def _line_frame(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f, vals, buf):
     """Deposit frame f's particles on the lines into the zeroed point-major ``buf``
     (ny, nz, nq)."""
