@@ -2,6 +2,7 @@
 files and bad input."""
 
 import json
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -27,6 +28,7 @@ from granflow.coarse import (
     time_average,
 )
 from granflow.coarse.symmetry import mirror_in_place
+from granflow.io import default_encoding, write_netcdf
 
 PLANES = PlaneGrid.spanning(0.0, 10.0, 0.25)
 
@@ -287,6 +289,26 @@ def test_file_path_equals_in_memory_average_on_mirrored_lines(tmp_path, n_frames
         assert set(expected.data_vars) <= set(got.data_vars)
         for name in expected.data_vars:
             xr.testing.assert_allclose(got[name], expected[name], rtol=1e-10, atol=1e-13)
+
+
+def test_file_path_memory_does_not_grow_with_frames(tmp_path):
+    """Peak traced memory of coarse_grain_file with two long averaging blocks over many chunks:
+    8x the frames (4 -> 32 chunks), at most 50 % more memory, since each chunk's sums are added
+    as they come.  Measured: 7.9 -> 10.1 MiB, the growth being dask's bookkeeping (a few kB per
+    task); one reduction over every chunk's task (for the wall surfaces) made dask hold all the
+    chunks' sums: 7.9 -> 21.9 MiB here, 88 -> 177 MiB from 256 to 1024 frames of the
+    benchmark's chute."""
+    grid = LineGrid(y0=-4.0, ny=33, z0=3.0, nz=33)
+    peaks = []
+    for n_frames in (128, 128, 1024):      # the first run compiles and imports
+        path = tmp_path / f"chute_{n_frames}.nc"
+        traj = synthetic_chute(n_particles=2000, n_frames=n_frames, seed=4)
+        write_netcdf(traj, path, default_encoding(traj, chunks={"frame": 32, "particle": 2000}))
+        tracemalloc.start()
+        coarse_grain_file(path, tmp_path / "f.nc", grid=grid, n_blocks=2, frames_per_chunk=32)
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+    assert peaks[2] < 1.5 * peaks[1], [p / 2**20 for p in peaks]
 
 
 def test_mirror_needs_a_y_grid(trajectory_file, tmp_path):

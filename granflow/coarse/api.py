@@ -29,6 +29,7 @@ from granflow.coarse.averaging import (
     block_length,
     block_sums,
     blocking_standard_error,
+    chained_sum,
     group_sums,
     shear_mask,
     wall_mask,
@@ -302,8 +303,9 @@ def _block_sums_of_trajectory(traj: xr.Dataset, grid: Grid | None, plan: FieldPl
     template = xr.DataArray(np.zeros((len(plan.outputs),) + grid.shape),
                             dims=("field",) + tuple(grid.dims),
                             coords={"field": list(plan.outputs), **grid.coords()})
-    n_frames = sum(piece_sizes)
-    wall_means = dask.delayed(lambda *sums: add_arrays(*sums) / n_frames)(*wall_sums)
+    # a chain, not one task over every chunk's result: dask then holds all of them (measured:
+    # peak memory 88 -> 177 MiB from 256 to 1024 frames of the benchmark's chute, 4 blocks)
+    wall_means = chained_sum(wall_sums) / sum(piece_sizes)
     walls = {f"wall_surface_{side}": wall_means[k] for k, side in enumerate(kwargs["walls"])}
     return (group_sums(partials, piece_starts, piece_sizes, b, nb), template, walls, attrs)
 

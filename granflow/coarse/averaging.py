@@ -55,7 +55,27 @@ def add_arrays(*arrays) -> np.ndarray:
     return total
 
 
-def group_sums(partials, starts, sizes, b: int, nb: int, fan_in: int = 4) -> list:
+def _add_into(total: np.ndarray, a) -> np.ndarray:
+    """``total += a`` in place (``total`` is a running sum no other task holds)."""
+    total += a
+    return total
+
+
+def chained_sum(items):
+    """Delayed sum, in order, of delayed arrays of one shape: a chain of additions whose first
+    link makes a new array and whose others add into it, so that memory holds one running total
+    and the items not yet added, however many there are (a tree of additions holds a partial sum
+    per level)."""
+    if len(items) == 1:
+        return items[0]
+    total = dask.delayed(add_arrays, pure=False)(items[0], items[1])
+    into = dask.delayed(_add_into, pure=False)
+    for a in items[2:]:
+        total = into(total, a)
+    return total
+
+
+def group_sums(partials, starts, sizes, b: int, nb: int) -> list:
     """Per-block sums from per-chunk sums, each chunk lying inside one block.
 
     Parameters
@@ -67,9 +87,6 @@ def group_sums(partials, starts, sizes, b: int, nb: int, fan_in: int = 4) -> lis
         First frame position and length of each chunk.
     b, nb : int
         As :func:`block_sums`.
-    fan_in : int
-        Chunks added per task: a tree of additions, so memory does not grow with the frames a
-        block holds.
 
     Returns
     -------
@@ -86,14 +103,9 @@ def group_sums(partials, starts, sizes, b: int, nb: int, fan_in: int = 4) -> lis
     if np.any(np.minimum((starts + sizes - 1) // b, nb) != group):
         raise ValueError("group_sums: a frame chunk straddles a block edge")
     bounds = np.searchsorted(group, np.arange(group[-1] + 2))
-    add = dask.delayed(add_arrays, pure=False)
-    out = []
-    for lo, hi in pairwise(bounds):
-        level = list(partials[lo:hi])
-        while len(level) > 1:
-            level = [add(*level[k:k + fan_in]) for k in range(0, len(level), fan_in)]
-        out.append(level[0])
-    return out
+    # each block's chunks added one after the other (chained_sum): memory does not grow with
+    # the frames a block holds
+    return [chained_sum(list(partials[lo:hi])) for lo, hi in pairwise(bounds)]
 
 
 def block_sums(data, b: int, nb: int) -> list:
