@@ -8,7 +8,7 @@
    same frames.
 3. Cost versus particles and frames (fitted exponents) and peak traced memory versus frames.
 
-Run: ``python -m benchmarks coarse`` (about 2 cpu-minutes).
+Run: ``python -m benchmarks coarse`` (about 2.5 cpu-minutes).
 """
 
 from __future__ import annotations
@@ -177,8 +177,10 @@ def bench_end_to_end(rng, tmp: Path) -> str:
         rows.append(_row("synthetic chute", n, n_frames, n_blocks, path,
                          t_read[n_frames, n_blocks], t_cg[n_frames, n_blocks]))
     marginal = (t_cg[64, 4] - t_cg[16, 4]) / (t_read[64, 4] - t_read[16, 4])
+    fixed = t_cg[16, 4] - marginal * t_read[16, 4]
+    synthetic = [t_cg[k] / t_read[k] for k in cases]
     runs = Path(__file__).resolve().parent.parent / "runs"
-    real = {}
+    real, dem_ratios = {}, []
     for label, mirror in REAL_TRAJECTORIES:
         path = runs / f"{label}.traj.nc"
         if not path.exists():
@@ -188,6 +190,7 @@ def bench_end_to_end(rng, tmp: Path) -> str:
             shape, *times = _real_times(file, tmp / "fields.nc", mirror)
             if k == 0:
                 real[label] = times
+            dem_ratios.append(times[1] / times[0])
             rows.append(_row(f"{label} (DEM{', mirrored' if mirror else ''}; {layout})",
                              *shape, 32, file, *times))
     planar = ""
@@ -210,7 +213,15 @@ def bench_end_to_end(rng, tmp: Path) -> str:
         "| trajectory | particles | frames | averaging blocks | file (MiB) | read (s) | "
         "coarse-grain (s) | ratio |\n|---|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n"
         f"Marginal cost per frame (synthetic, 16 -> 64 frames, 4 blocks), coarse-grain over read: "
-        f"**{marginal:.1f}x**.{planar}  Goal: ratio <= 2.\n"
+        f"**{marginal:.1f}x**, fixed cost per file on the 97 x 97 grid **{fixed:.2f} s**."
+        f"{planar}  Goal: ratio <= 2; "
+        + (f"on granflow's DEM trajectories **{'met' if max(dem_ratios) <= 2 else 'NOT met'}** "
+           f"(largest ratio {max(dem_ratios):.2f}). " if dem_ratios else
+           "no DEM trajectory on this machine. ")
+        + f"The synthetic rows (ratios {min(synthetic):.1f}-{max(synthetic):.1f}) are cost "
+        "probes, not DEM output: 16 frames (a read of well under 0.1 s) and 2 frames per "
+        "averaging block are dominated by the fixed cost per file, and every synthetic particle "
+        "lies inside the grid region (twice the real chute's kernel work per particle).\n"
     )
 
 
@@ -229,7 +240,7 @@ def bench_scaling(rng, tmp: Path) -> str:
     r, y, z, cols = _particles(rng, 25_000, max(frames))
     slices = [(y[:f], z[:f], r, np.ascontiguousarray(cols[:, :f]), pairs) for f in frames]
     t_f = _median_times(*[lambda a=a: _kernel(*a) for a in slices], repeat=7)
-    mem_frames = (16, 64, 256)
+    mem_frames = (16, 64, 256, 1024)
     paths = {f: _synthetic_chute_file(tmp / f"mem_{f}.nc", rng, 10_000, f, frame_chunk=8)
              for f in mem_frames}
     peaks = {}
