@@ -25,7 +25,6 @@ import numpy as np
 import xarray as xr
 
 from granflow.coarse.averaging import (
-    add_arrays,
     block_length,
     block_sums,
     blocking_standard_error,
@@ -393,12 +392,12 @@ def _average(sums, template: xr.DataArray, frame_ids, t, walls: dict, attrs: dic
     block, and the (lazy) time means of the wall surfaces ``walls``."""
     nf = len(frame_ids)
     nb = nf // b
-    groups, walls = dask.compute(sums, walls)
+    # the total in the same computation, added block by block as the blocks complete
+    groups, total, walls = dask.compute(sums, chained_sum(sums), walls)
     # per field one array of samples, the mean first and then the blocks, so that the mirror
     # and the derived fields run once on plain arrays rather than once per block, and no array
     # is larger than a field's samples (one 72 MB array for the chute cost up to 0.2 s in fresh
     # pages on this project's machines)
-    total = add_arrays(*groups)
     names = [str(n) for n in template.field.values]
     if mirror:
         if "y" not in template.dims:
