@@ -6,9 +6,10 @@ by :mod:`granflow.coarse.metadata`.  Later stages (calibration, solver compariso
 
 Velocity gradient stencil: ``L_ij = dv_i/dx_j`` on the grid's nodes, second-order centred
 differences at interior nodes and second-order one-sided differences at the first and last node
-(``np.gradient(..., edge_order=2)`` through :meth:`xarray.DataArray.differentiate`); a NaN
-velocity (a node no particle reaches) makes the gradient at its neighbours NaN.  Derivatives along
-x, and along y on planes, are zero by symmetry (flows invariant in those directions).
+(``np.gradient(..., edge_order=2)`` along the grid's coordinates, what
+:meth:`xarray.DataArray.differentiate` computes); a NaN velocity (a node no particle reaches)
+makes the gradient at its neighbours NaN.  Derivatives along x, and along y on planes, are zero by
+symmetry (flows invariant in those directions).
 """
 
 from __future__ import annotations
@@ -20,13 +21,13 @@ from granflow.coarse.fields import AXES, TENSOR
 from granflow.rheology.model import shear_rate, shear_rate_of_components
 
 
-def pressure(ds) -> xr.DataArray:
+def pressure(ds) -> xr.DataArray | xr.Variable:
     """``P = -tr(sigma)/3`` of the total stress (``ds``: a Dataset, or a mapping of names to
     Variables, as every function here)."""
     return -(ds["sigma_xx"] + ds["sigma_yy"] + ds["sigma_zz"]) / 3.0
 
 
-def scalar_temperature(ds) -> xr.DataArray:
+def scalar_temperature(ds) -> xr.DataArray | xr.Variable:
     """The paper's granular temperature ``T = (T_yy + T_zz)/2`` (Section 2.2.1)."""
     return 0.5 * (ds["T_yy"] + ds["T_zz"])
 
