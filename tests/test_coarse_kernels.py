@@ -160,3 +160,7 @@ def test_field_sums_equal_deposit_finalize_accumulate(rng, geometry, fields):
     with pytest.raises(ValueError, match="pieces"):
         kernels.field_sums_planes(z, r, cols, plan.pairs, 0.5, 0.25, 48, **request,
                                   pieces=[(3, 6)])
+    if len(cols):
+        with pytest.raises(ValueError, match="columns have shapes"):
+            kernels.field_sums_planes(z, r, [c[:-1] for c in cols], plan.pairs, 0.5, 0.25, 48,
+                                      **request)
