@@ -85,7 +85,7 @@ def _plane_frame(z, radius, columns, pairs, z0, dz, nz, f, vals, buf):
 @numba.njit(cache=True, nogil=True)
 def _line_frame(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f, vals, buf):
     """Deposit frame f's particles on the lines into the zeroed point-major ``buf``
-    (ny, nz, nq)."""
+    (ny * nz, nq; point ``j * nz + k``)."""
     y_last = y0 + (ny - 1) * dy
     for i in range(z.shape[1]):
         r = radius[i]
@@ -111,35 +111,43 @@ def _line_frame(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f,
                     sz = zi - (z0 + k * dz)
                     q = r * r - sy * sy - sz * sz
                     if q > 0.0:
-                        _accumulate(buf[j, k], 2.0 * math.sqrt(q), 2.0 * r, vals)
+                        _accumulate(buf[j * nz + k], 2.0 * math.sqrt(q), 2.0 * r, vals)
 
 
 @numba.njit(cache=True, nogil=True)
-def _planes(z, radius, columns, pairs, z0, dz, nz, f0, out):
-    nq, nf = out.shape[0], out.shape[1]
-    vals = np.empty(columns.shape[0] + pairs.shape[0])
-    buf = np.empty((nz, nq))
-    for g in range(nf):
-        buf[:] = 0.0
-        _plane_frame(z, radius, columns, pairs, z0, dz, nz, f0 + g, vals, buf)
-        for q in range(nq):
-            for k in range(nz):
-                out[q, g, k] = buf[k, q]
+def _deposit_frame(y, z, radius, columns, pairs, grid, f, vals, buf):
+    """Deposit frame f into the zeroed point-major ``buf`` (n_points, nq) on ``grid`` =
+    ``(lines, y0, dy, ny, z0, dz, nz, period)`` (planes when ``lines`` is false: ``y`` and the
+    y grid unused)."""
+    lines, y0, dy, ny, z0, dz, nz, period = grid
+    if lines:
+        _line_frame(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f, vals, buf)
+    else:
+        _plane_frame(z, radius, columns, pairs, z0, dz, nz, f, vals, buf)
 
 
 @numba.njit(cache=True, nogil=True)
-def _lines(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f0, out):
-    nq, nf = out.shape[0], out.shape[1]
+def _deposit(y, z, radius, columns, pairs, grid, f0, out):
+    """Sums of frames ``f0, f0 + 1, ...`` into ``out`` (nq, n_frames, n_points), sums-major."""
+    nq, nf, npts = out.shape
     vals = np.empty(columns.shape[0] + pairs.shape[0])
-    buf = np.empty((ny, nz, nq))
+    buf = np.empty((npts, nq))
     for g in range(nf):
         buf[:] = 0.0
-        _line_frame(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f0 + g, vals,
-                    buf)
+        _deposit_frame(y, z, radius, columns, pairs, grid, f0 + g, vals, buf)
         for q in range(nq):
-            for j in range(ny):
-                for k in range(nz):
-                    out[q, g, j, k] = buf[j, k, q]
+            for p in range(npts):
+                out[q, g, p] = buf[p, q]
+
+
+def _plane_grid(z0, dz, nz) -> tuple:
+    """The kernels' grid tuple of the planes ``z0 + k dz``."""
+    return (False, 0.0, 1.0, 1, float(z0), float(dz), int(nz), 0.0)
+
+
+def _line_grid(y0, dy, ny, z0, dz, nz, period) -> tuple:
+    """The kernels' grid tuple of the lines through ``(y0 + j dy, z0 + k dz)``."""
+    return (True, float(y0), float(dy), int(ny), float(z0), float(dz), int(nz), float(period))
 
 
 def n_sums(n_columns: int, n_pairs: int) -> int:
@@ -235,7 +243,7 @@ def deposit_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, fra
     """
     (z,), radius, columns, pairs, f0, out = _prepare([z], radius, columns, pairs, frames, out,
                                                      (nz,))
-    _planes(z, radius, columns, pairs, float(z0), float(dz), int(nz), f0, out)
+    _deposit(z, z, radius, columns, pairs, _plane_grid(z0, dz, nz), f0, out)
     return out
 
 
@@ -253,8 +261,8 @@ def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z
     """
     (y, z), radius, columns, pairs, f0, out = _prepare([y, z], radius, columns, pairs, frames,
                                                        out, (ny, nz))
-    _lines(y, z, radius, columns, pairs, float(y0), float(dy), int(ny), float(z0), float(dz),
-           int(nz), float(period_y), f0, out)
+    _deposit(y, z, radius, columns, pairs, _line_grid(y0, dy, ny, z0, dz, nz, period_y), f0,
+             out.reshape(out.shape[:2] + (-1,)))
     return out
 
 
@@ -402,12 +410,14 @@ def _stage(columns, nc, lo, hi, staged):
 
 
 @numba.njit(cache=True, nogil=True)
-def _plane_field_sums(z, radius, columns, nc, pairs, z0, dz, nz, velocity, stress, n_anti, norm,
-                      rho_s, pieces, staged, out):
-    nout = out.shape[2]
+def _field_sums(y, z, radius, columns, nc, pairs, grid, velocity, stress, n_anti, norm, rho_s,
+                pieces, staged, out):
+    """For each piece k of frames, the finite fields' sums and counts into ``out[k]`` (2, nout,
+    n_points); ``staged`` holds the piece's columns while it is deposited."""
+    npts, nout = out.shape[3], out.shape[2]
     vals, fields = np.empty(nc + pairs.shape[0]), np.empty(nout)
-    buf = np.empty((nz, 2 + nc + pairs.shape[0]))
-    total, missing = np.empty((nz, nout)), np.empty((nz, nout))
+    buf = np.empty((npts, 2 + nc + pairs.shape[0]))
+    total, missing = np.empty((npts, nout)), np.empty((npts, nout))
     for k in range(pieces.shape[0]):
         lo, hi = pieces[k, 0], pieces[k, 1]
         piece = staged[:, :hi - lo]
@@ -416,46 +426,29 @@ def _plane_field_sums(z, radius, columns, nc, pairs, z0, dz, nz, velocity, stres
         missing[:] = 0.0
         for f in range(lo, hi):
             buf[:] = 0.0
-            _plane_frame(z[lo:hi], radius, piece, pairs, z0, dz, nz, f - lo, vals, buf)
+            _deposit_frame(y[lo:hi], z[lo:hi], radius, piece, pairs, grid, f - lo, vals, buf)
             _add_point_fields(buf, nc, pairs, velocity, stress, n_anti, norm, rho_s, fields,
                               total, missing)
         _store_sums(total, missing, hi - lo, out[k])
 
 
-@numba.njit(cache=True, nogil=True)
-def _line_field_sums(y, z, radius, columns, nc, pairs, y0, dy, ny, z0, dz, nz, period, velocity,
-                     stress, n_anti, norm, rho_s, pieces, staged, out):
-    nout = out.shape[2]
-    nq = 2 + nc + pairs.shape[0]
-    vals, fields = np.empty(nc + pairs.shape[0]), np.empty(nout)
-    buf = np.empty((ny, nz, nq))
-    flat = buf.reshape((ny * nz, nq))
-    total, missing = np.empty((ny * nz, nout)), np.empty((ny * nz, nout))
-    for k in range(pieces.shape[0]):
-        lo, hi = pieces[k, 0], pieces[k, 1]
-        piece = staged[:, :hi - lo]
-        _stage(columns, nc, lo, hi, piece)
-        total[:] = 0.0
-        missing[:] = 0.0
-        for f in range(lo, hi):
-            buf[:] = 0.0
-            _line_frame(y[lo:hi], z[lo:hi], radius, piece, pairs, y0, dy, ny, z0, dz, nz, period,
-                        f - lo, vals, buf)
-            _add_point_fields(flat, nc, pairs, velocity, stress, n_anti, norm, rho_s, fields,
-                              total, missing)
-        _store_sums(total, missing, hi - lo, out[k])
-
-
-def _pieces_and_stage(pieces, n_columns: int, shape, dtype):
-    """Checked frame ranges (n_pieces, 2; all frames as one piece by default) and the buffer
-    the fused kernels stage a piece's columns in."""
-    nf = shape[0]
+def _fused(y, z, radius, columns, nc, pairs, grid, grid_shape, velocity, stress, n_anti, norm,
+           rho_s, pieces) -> np.ndarray:
+    """Run :func:`_field_sums` on checked inputs: the frame ranges (all frames as one piece by
+    default), the buffer a piece's columns are staged in, the output (n_pieces, 2, n_fields,
+    *grid_shape)."""
+    nf, n = z.shape
     pieces = np.array([(0, nf)] if pieces is None else pieces, dtype=np.int64).reshape(-1, 2)
     if np.any(pieces[:, 0] < 0) or np.any(pieces[:, 1] > nf) or \
             np.any(pieces[:, 1] < pieces[:, 0]):
         raise ValueError(f"pieces {pieces.tolist()} are not frame ranges inside the {nf} frames")
     longest = int((pieces[:, 1] - pieces[:, 0]).max(initial=0))
-    return pieces, np.empty((n_columns, longest, shape[1]), dtype=dtype)
+    staged = np.empty((nc, longest, n), dtype=columns[0].dtype)
+    out = np.empty((len(pieces), 2, n_fields(velocity, len(pairs), stress, n_anti)) + grid_shape)
+    _field_sums(y, z, radius, columns, nc, pairs, grid, bool(velocity), bool(stress),
+                int(n_anti), float(norm), float(rho_s), pieces, staged,
+                out.reshape(out.shape[:3] + (-1,)))
+    return out
 
 
 def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, velocity: bool,
@@ -485,12 +478,8 @@ def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, 
         those frames.
     """
     (z,), radius, columns, nc, pairs = _inputs([z], radius, columns, pairs, in_place=True)
-    pieces, staged = _pieces_and_stage(pieces, nc, z.shape, columns[0].dtype)
-    out = np.empty((len(pieces), 2, n_fields(velocity, len(pairs), stress, n_anti), nz))
-    _plane_field_sums(z, radius, columns, nc, pairs, float(z0), float(dz), int(nz),
-                      bool(velocity), bool(stress), int(n_anti), float(norm), float(rho_s),
-                      pieces, staged, out)
-    return out
+    return _fused(z, z, radius, columns, nc, pairs, _plane_grid(z0, dz, nz), (nz,), velocity,
+                  stress, n_anti, norm, rho_s, pieces)
 
 
 def field_sums_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z0: float,
@@ -503,10 +492,5 @@ def field_sums_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int
     ndarray, shape (n_pieces, 2, n_fields, ny, nz)
     """
     (y, z), radius, columns, nc, pairs = _inputs([y, z], radius, columns, pairs, in_place=True)
-    pieces, staged = _pieces_and_stage(pieces, nc, z.shape, columns[0].dtype)
-    out = np.empty((len(pieces), 2, n_fields(velocity, len(pairs), stress, n_anti), ny, nz))
-    _line_field_sums(y, z, radius, columns, nc, pairs, float(y0), float(dy),
-                     int(ny), float(z0), float(dz), int(nz), float(period_y), bool(velocity),
-                     bool(stress), int(n_anti), float(norm), float(rho_s), pieces, staged,
-                     out.reshape(out.shape[:3] + (-1,)))
-    return out
+    return _fused(y, z, radius, columns, nc, pairs, _line_grid(y0, dy, ny, z0, dz, nz, period_y),
+                  (ny, nz), velocity, stress, n_anti, norm, rho_s, pieces)
