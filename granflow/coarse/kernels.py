@@ -127,17 +127,17 @@ def _deposit_frame(y, z, radius, columns, pairs, grid, f, vals, buf):
 
 
 @numba.njit(cache=True, nogil=True)
-def _deposit(y, z, radius, columns, pairs, grid, f0, out):
-    """Sums of frames ``f0, f0 + 1, ...`` into ``out`` (nq, n_frames, n_points), sums-major."""
+def _deposit(y, z, radius, columns, pairs, grid, out):
+    """Sums of every frame into ``out`` (nq, n_frames, n_points), sums-major."""
     nq, nf, npts = out.shape
     vals = np.empty(columns.shape[0] + pairs.shape[0])
     buf = np.empty((npts, nq))
-    for g in range(nf):
+    for f in range(nf):
         buf[:] = 0.0
-        _deposit_frame(y, z, radius, columns, pairs, grid, f0 + g, vals, buf)
+        _deposit_frame(y, z, radius, columns, pairs, grid, f, vals, buf)
         for q in range(nq):
             for p in range(npts):
-                out[q, g, p] = buf[p, q]
+                out[q, f, p] = buf[p, q]
 
 
 def _plane_grid(z0, dz, nz) -> tuple:
@@ -199,23 +199,7 @@ def _inputs(positions, radius, columns, pairs, in_place: bool = False):
     return positions, radius, columns, nc, pairs
 
 
-def _prepare(positions, radius, columns, pairs, frames, out, grid_shape):
-    """:func:`_inputs`, the frame range and the output buffer (new, or ``out`` checked)."""
-    positions, radius, columns, _, pairs = _inputs(positions, radius, columns, pairs)
-    nf = positions[0].shape[0]
-    f0, f1 = (0, nf) if frames is None else (int(frames[0]), int(frames[1]))
-    if not 0 <= f0 <= f1 <= nf:
-        raise ValueError(f"frames {frames} outside the {nf} frames given")
-    shape = (n_sums(columns.shape[0], pairs.shape[0]), f1 - f0) + tuple(grid_shape)
-    if out is None:
-        out = np.empty(shape)
-    elif not (out.shape == shape and out.dtype == np.float64 and out.flags.c_contiguous):
-        raise ValueError(f"out must be a C-contiguous float64 array of shape {shape}")
-    return positions, radius, columns, pairs, f0, out
-
-
-def deposit_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, frames=None,
-                   out=None) -> np.ndarray:
+def deposit_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int) -> np.ndarray:
     """Weighted sums on planes ``z_k = z0 + k dz`` (cross-section weights, Eq. 6).
 
     Parameters
@@ -230,26 +214,20 @@ def deposit_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, fra
         Column pairs whose weighted products are accumulated too (for Eq. 8).
     z0, dz, nz : float, float, int
         The uniform plane grid.
-    frames : (int, int), optional
-        The range of frames to deposit (default all), so that a caller can take a chunk's frames
-        one at a time without copying them.
-    out : ndarray, optional
-        C-contiguous float64 buffer of the result's shape to write into.
 
     Returns
     -------
-    ndarray, shape (2 + n_columns + n_pairs, n_frames in ``frames``, nz)
+    ndarray, shape (2 + n_columns + n_pairs, n_frames, nz)
         Sums in the order given in the module docstring (unnormalised).
     """
-    (z,), radius, columns, pairs, f0, out = _prepare([z], radius, columns, pairs, frames, out,
-                                                     (nz,))
-    _deposit(z, z, radius, columns, pairs, _plane_grid(z0, dz, nz), f0, out)
+    (z,), radius, columns, nc, pairs = _inputs([z], radius, columns, pairs)
+    out = np.empty((n_sums(nc, len(pairs)), z.shape[0], nz))
+    _deposit(z, z, radius, columns, pairs, _plane_grid(z0, dz, nz), out)
     return out
 
 
 def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z0: float,
-                  dz: float, nz: int, period_y: float = 0.0, frames=None,
-                  out=None) -> np.ndarray:
+                  dz: float, nz: int, period_y: float = 0.0) -> np.ndarray:
     """Weighted sums on x-parallel lines through ``(y0 + j dy, z0 + k dz)`` (chord weights).
 
     Parameters are those of :func:`deposit_planes`, plus the particles' ``y`` (same shape as
@@ -257,11 +235,11 @@ def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z
 
     Returns
     -------
-    ndarray, shape (2 + n_columns + n_pairs, n_frames in ``frames``, ny, nz)
+    ndarray, shape (2 + n_columns + n_pairs, n_frames, ny, nz)
     """
-    (y, z), radius, columns, pairs, f0, out = _prepare([y, z], radius, columns, pairs, frames,
-                                                       out, (ny, nz))
-    _deposit(y, z, radius, columns, pairs, _line_grid(y0, dy, ny, z0, dz, nz, period_y), f0,
+    (y, z), radius, columns, nc, pairs = _inputs([y, z], radius, columns, pairs)
+    out = np.empty((n_sums(nc, len(pairs)), z.shape[0], ny, nz))
+    _deposit(y, z, radius, columns, pairs, _line_grid(y0, dy, ny, z0, dz, nz, period_y),
              out.reshape(out.shape[:2] + (-1,)))
     return out
 
