@@ -205,11 +205,11 @@ def _prepare(traj: xr.Dataset, grid: Grid | None, plan: FieldPlan, kinds, reduce
     Returns the trajectory (dask chunks along frames), the kernel's input variable names, its
     keyword arguments, the per-frame wall surfaces (for per-frame output; a reduction's tasks sum
     them) and the coarse-graining attributes.  With ``step`` the most frames whose per-frame
-    fields fit in ``OUTPUT_CHUNK_BYTES`` (malloc then reuses the buffers), the chunks are: for per-frame output, the stored ones split every ``step`` frames
-    (a stored chunk is still read once); for a reduction (``reduce``, whose tasks keep no
-    per-frame fields), the stored ones as they are.  An in-memory trajectory stays as it is for
-    per-frame output and is split every ``step`` frames for a reduction, so that dask's threads
-    share it.
+    fields fit in ``OUTPUT_CHUNK_BYTES`` (malloc then reuses the buffers), the chunks are: for
+    per-frame output, the stored ones split every ``step`` frames (a stored chunk is still read
+    once); for a reduction (``reduce``, whose tasks keep no per-frame fields), the stored ones as
+    they are.  An in-memory trajectory stays as it is for per-frame output and is split every
+    ``step`` frames for a reduction, so that dask's threads share it.
     """
     grid = default_grid(traj) if grid is None else grid
     box = Box.from_attrs(traj.attrs)

@@ -1,10 +1,11 @@
 """The second-order non-local constitutive law (Eqs. 3-5), its inversion (Eq. 15), normal stress
 differences and the parameter functions (Section 2.3).
 
-Array functions: :func:`second_order_stress`, :func:`strain_rate_parts`, :func:`shear_rate`, :func:`planar_inversion`,
-:func:`project_stress`, :func:`basis_tensors`, :func:`normal_stress_differences`,
-:func:`normal_stress_ratios`.  The xarray layer (component variables of docs/DATA_MODEL.md):
-:func:`model_stress`, :func:`invert_planar`, :func:`project`, :func:`normal_stresses`.
+Array functions: :func:`second_order_stress`, :func:`strain_rate_parts`, :func:`shear_rate`,
+:func:`planar_inversion`, :func:`project_stress`, :func:`basis_tensors`,
+:func:`normal_stress_differences`, :func:`normal_stress_ratios`.  The xarray layer (component
+variables of docs/DATA_MODEL.md): :func:`model_stress`, :func:`invert_planar`, :func:`project`,
+:func:`normal_stresses`.
 """
 
 from granflow.rheology.inversion import basis_tensors, planar_inversion, project_stress
