@@ -9,8 +9,9 @@ catalog entry yet: coarse-grain it on the paper's grid (planes every 0.25 d; the
 97 x 97 lines, averaged with its y -> -y mirror image; the antisymmetric stress too where the
 run extracted torques), record whether the flow drifted over the averaging window
 (``window_drift``: the two halves compared, :mod:`granflow.coarse.stationarity`), add the
-fields as ``<label>`` and the last frame as ``<label>_snapshot``.  Cost: a few seconds per run (7 s
-for a quick chute run on 2 cores).
+fields and the last frame under the names :func:`granflow.catalog.entry_name` gives them
+(``<label>`` and ``<label>_snapshot``: the campaign's labels are those names).  Cost: a few
+seconds per run (7 s for a quick chute run on 2 cores).
 """
 
 from __future__ import annotations
@@ -52,10 +53,10 @@ def ingest(label: str, scene: str, replace: bool = False) -> None:
         return
     ds.attrs.update(extra)
     write_netcdf(ds, fields, default_encoding(ds, zlib=True))
-    entry = catalog.add(fields, name=label, replace=replace)
+    entry = catalog.add(fields, replace=replace)
     print(f"[ingest] {entry.name}: {entry.file}", flush=True)
     snap = snapshot(traj, RUNS_DIR / f"{label}.snapshot.nc")
-    entry = catalog.add(snap, kind="dem_snapshot", name=f"{label}_snapshot", replace=replace)
+    entry = catalog.add(snap, kind="dem_snapshot", replace=replace)
     print(f"[ingest] {entry.name}: {entry.file}", flush=True)
 
 

@@ -35,19 +35,22 @@ def root(tmp_path):
 def test_add_then_verify(tmp_path, root):
     f = synthetic_fields(tmp_path, "a", V_wall=1.0, P_wall=1.0)
     entry = catalog.add(f, root=root)
-    assert entry.name == "simple_shear_V1"
+    assert entry.name == "simple_shear_V1.0"
     assert entry.params == {"V_wall": 1.0, "P_wall": 1.0}
     assert entry.summary["steady_state_time"] == 5.0
     assert (root / entry.file).exists()
     assert catalog.verify(root) == []
     index = json.loads((root / INDEX_NAME).read_text())
-    assert [e["name"] for e in index["entries"]] == ["simple_shear_V1"]
+    assert [e["name"] for e in index["entries"]] == ["simple_shear_V1.0"]
 
 
 def test_verify_finds_a_changed_file_and_a_stray_one(tmp_path, root):
     entry = catalog.add(synthetic_fields(tmp_path, "a", V_wall=1.0), root=root)
-    with open(root / entry.file, "ab") as fh:
-        fh.write(b"\0")
+    with open(root / entry.file, "r+b") as fh:  # one byte changed in place: same size
+        fh.seek(-1, 2)
+        last = fh.read(1)
+        fh.seek(-1, 2)
+        fh.write(bytes([last[0] ^ 0xFF]))
     (root / "dem_fields" / "stray.nc").write_bytes(b"x")
     problems = catalog.verify(root)
     assert any("sha256" in p for p in problems)
@@ -60,7 +63,7 @@ def test_a_failed_add_leaves_the_catalog_as_it_was(tmp_path, root, monkeypatch):
     second = synthetic_fields(tmp_path, "b", V_wall=2.0)
     # a name already taken
     with pytest.raises(CatalogError, match="exists"):
-        catalog.add(second, name="simple_shear_V1", root=root)
+        catalog.add(second, name="simple_shear_V1.0", root=root)
     # a file without the schema's variables
     bad = tmp_path / "bad.nc"
     xr.open_dataset(second).drop_vars(["phi", "P_se"]).to_netcdf(bad)
@@ -86,7 +89,7 @@ def test_replace_keeps_one_file_per_entry(tmp_path, root):
     ds["phi"] = ds["phi"] * 1.0001
     changed = tmp_path / "changed.nc"
     ds.to_netcdf(changed)
-    entry = catalog.add(changed, name="simple_shear_V1", replace=True, root=root)
+    entry = catalog.add(changed, name="simple_shear_V1.0", replace=True, root=root)
     files = sorted(p.name for p in (root / "dem_fields").glob("*.nc"))
     assert files == [entry.file.split("/")[-1]]
     assert catalog.verify(root) == []
@@ -97,7 +100,7 @@ def test_open_is_lazy_and_views_label_what_they_pool(tmp_path, root):
     catalog.add(synthetic_fields(tmp_path, "b", scene="inclined_chute", tan_theta=0.6), root=root)
     catalog.add(synthetic_fields(tmp_path, "c", scene="inclined_chute", tan_theta=0.47), root=root)
     tree = catalog.open(root)
-    phi = tree["dem_fields/simple_shear_V1"]["phi"]
+    phi = tree["dem_fields/simple_shear_V1.0"]["phi"]
     assert isinstance(phi.data, da.Array)
     chute = catalog.chute_fields(root)
     assert list(chute["angle"].values) == [0.47, 0.6]
@@ -107,7 +110,7 @@ def test_open_is_lazy_and_views_label_what_they_pool(tmp_path, root):
     assert float(abs(chute["phi"].sel(angle=0.6) - single["phi"]).max()) == 0.0
     with pytest.raises(CatalogError, match="0.55"):
         catalog.chute_fields(root, angles=[0.55])
-    assert list(catalog.planar_fields(root)) == ["simple_shear_V1"]
+    assert list(catalog.planar_fields(root)) == ["simple_shear_V1.0"]
 
 
 def test_a_snapshot_is_its_own_entry(tmp_path, root):
@@ -123,7 +126,7 @@ def test_a_snapshot_is_its_own_entry(tmp_path, root):
     snap = snapshot(src, tmp_path / "snap.nc")
     catalog.add(synthetic_fields(tmp_path, "a", V_wall=1.0), root=root)
     entry = catalog.add(snap, kind="dem_snapshot", root=root)
-    assert entry.name == "simple_shear_V1_snapshot"
+    assert entry.name == "simple_shear_V1.0_snapshot"
     ds = xr.open_dataset(root / entry.file)
     assert ds["z"].dims == ("particle",)
     assert float(abs(ds["z"] - traj["z"].isel(frame=-1)).max()) == 0.0

@@ -1,18 +1,23 @@
-"""The catalog's index: one JSON file, rewritten atomically, listing every entry."""
+"""The catalog's index: one JSON file, rewritten atomically under a lock, listing every entry."""
 
 from __future__ import annotations
 
 import dataclasses
+import fcntl
 import hashlib
 import json
 import os
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 CATALOG_DIR = Path(__file__).resolve().parent.parent.parent / "catalog"
 INDEX_NAME = "index.json"
 KINDS = ("dem_fields", "dem_snapshot", "calibration", "solver")
+#: Prefix of every temporary file the catalog writes (git ignores ``.tmp*``).
+TEMP_PREFIX = ".tmp-"
 
 
 class CatalogError(ValueError):
@@ -28,7 +33,7 @@ class Entry:
     name : str
         Unique key (also the group name in :func:`granflow.catalog.open`).
     kind : str
-        ``dem_fields``, ``calibration`` or ``solver``.
+        ``dem_fields``, ``dem_snapshot``, ``calibration`` or ``solver``.
     file : str
         Path relative to the catalog folder.
     sha256 : str
@@ -43,6 +48,9 @@ class Entry:
         Wall time of the run that made it.
     summary : dict
         The run's log summary: steps, steady-state time, averaging window, atom-steps/s.
+    size : int or None
+        Size of the file in bytes, checked whenever the entry is opened (``None`` in an index
+        written before sizes were recorded: then only the checksum checks the file).
     """
 
     name: str
@@ -57,6 +65,7 @@ class Entry:
     git_commit: str = ""
     wall_time_s: float = 0.0
     summary: dict = field(default_factory=dict)
+    size: int | None = None
 
 
 def sha256(path: Path) -> str:
@@ -77,12 +86,36 @@ def load_index(root: Path = CATALOG_DIR) -> dict[str, Entry]:
 
 
 def save_index(entries: dict[str, Entry], root: Path = CATALOG_DIR) -> None:
-    """Rewrite the index atomically (temporary file, then rename), entries sorted by name."""
+    """Rewrite the index atomically (temporary file, then rename), entries sorted by name.
+
+    Callers that read, change and rewrite the index hold :func:`locked` around all three.
+    """
     root = Path(root)
     doc = {"format": "granflow-catalog-1",
            "entries": [dataclasses.asdict(entries[k]) for k in sorted(entries)]}
-    fd, tmp = tempfile.mkstemp(prefix=f".{INDEX_NAME}.", dir=root)
-    with os.fdopen(fd, "w") as fh:
-        json.dump(doc, fh, indent=1, sort_keys=True, default=float)
-        fh.write("\n")
-    os.replace(tmp, root / INDEX_NAME)
+    fd, tmp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{INDEX_NAME}.", dir=root)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(doc, fh, indent=1, sort_keys=True, default=float)
+            fh.write("\n")
+        os.replace(tmp, root / INDEX_NAME)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+@contextmanager
+def locked(root: Path = CATALOG_DIR) -> Iterator[None]:
+    """Hold the catalog at ``root`` exclusively: an ``fcntl.flock`` on its folder, so that
+    concurrent writers (other processes included) take turns and no index update is lost.
+
+    The lock is on the folder, not on a lock file, so it leaves nothing in the catalog; the
+    kernel releases it when the holder exits, however it exits.
+    """
+    fd = os.open(root, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)

@@ -14,12 +14,22 @@ REQUIRED = {
     "solver": ("v_x", "v_y", "v_z", "P"),
 }
 
+#: The dims of each kind's required variables (one of these layouts, the same for all of them)
+#: and every dim a file of the kind may have (``None``: any).
+DIMS = {
+    "dem_fields": ((("z",), ("y", "z")), ("y", "z")),
+    "dem_snapshot": ((("particle",),), ("particle",)),
+    "calibration": (((),), None),
+    "solver": ((("y", "z"),), ("y", "z", "iteration")),
+}
+
 
 def check_dataset(ds: xr.Dataset, kind: str) -> list[str]:
     """Problems of ``ds`` as a catalog file of ``kind`` (empty list: none).
 
-    Checks the kind's required variables, ``long_name`` and ``units`` on every variable,
-    the CF global attributes, and, for DEM fields, dims ``(z)`` or ``(y, z)``.
+    Checks the kind's required variables and their dims (:data:`DIMS`: a per-frame or
+    per-particle file is not time-averaged fields, a trajectory is not a snapshot), ``long_name``
+    and ``units`` on every variable, and the CF global attributes.
     """
     problems = [f"missing variable {v!r}" for v in REQUIRED[kind] if v not in ds.variables]
     for name, var in ds.variables.items():
@@ -33,9 +43,24 @@ def check_dataset(ds: xr.Dataset, kind: str) -> list[str]:
         if var.attrs.get("units") == "d":
             problems.append(f"variable {name!r} has units 'd' (UDUNITS reads day)")
     problems += [f"missing global attribute {a!r}" for a in GLOBAL_ATTRS if a not in ds.attrs]
-    if kind == "dem_fields" and "phi" in ds:
-        if ds["phi"].dims not in (("z",), ("y", "z")):
-            problems.append(f"phi has dims {ds['phi'].dims}, expected (z) or (y, z)")
+    problems += _dim_problems(ds, kind)
     if "time" in ds.variables:
         problems.append("a variable is named 'time' (CF tools then expect a calendar)")
+    return problems
+
+
+def _dim_problems(ds: xr.Dataset, kind: str) -> list[str]:
+    layouts, allowed = DIMS[kind]
+    problems = []
+    found = {v: ds[v].dims for v in REQUIRED[kind] if v in ds.variables}
+    wrong = {v: d for v, d in found.items() if d not in layouts}
+    if wrong:
+        problems.append(f"variables {sorted(wrong)} have dims {sorted(set(wrong.values()))}; "
+                        f"a {kind} file's have one of {list(layouts)}")
+    elif len(set(found.values())) > 1:
+        problems.append(f"variables {sorted(found)} differ in dims {sorted(set(found.values()))}")
+    if allowed is not None:
+        extra = [f"{d!r} ({n})" for d, n in ds.sizes.items() if d not in allowed]
+        if extra:
+            problems.append(f"dims {', '.join(extra)} are not {kind} dims {allowed}")
     return problems

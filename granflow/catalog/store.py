@@ -2,7 +2,8 @@
 
 :func:`add` is atomic: the file is checked first, copied under a name that no other entry
 uses, and only then is the index rewritten (one rename); a failure at any step leaves the
-catalog as it was.
+catalog as it was.  It refuses what would make two entries of one thing: a taken name, a name
+that differs from an entry's only in number formatting, a file already registered.
 """
 
 from __future__ import annotations
@@ -17,14 +18,21 @@ import xarray as xr
 
 from granflow.catalog.index import (
     CATALOG_DIR,
+    INDEX_NAME,
     KINDS,
+    TEMP_PREFIX,
     CatalogError,
     Entry,
     load_index,
+    locked,
     save_index,
     sha256,
 )
+from granflow.catalog.naming import check_name, entry_name, name_key
 from granflow.catalog.schema import check_dataset
+
+#: Files of the catalog folder that are not entries.
+UNINDEXED = ("README.md", INDEX_NAME)
 
 #: Scene parameters that tell runs of one geometry apart.
 RUN_PARAMS = ("tan_theta", "V_wall", "P_wall", "G", "theta_deg", "G_concave")
@@ -62,24 +70,6 @@ def describe_run(ds: xr.Dataset) -> dict:
     }
 
 
-def default_name(info: dict, kind: str = "dem_fields") -> str:
-    """``<geometry>_<param><value>...`` from the run parameters that differ between runs
-    (``_snapshot`` appended for a snapshot of the run)."""
-    suffix = "_snapshot" if kind == "dem_snapshot" else ""
-    return run_name(info) + suffix
-
-
-def run_name(info: dict) -> str:
-    p = info["params"]
-    if info["geometry"] == "inclined_chute":
-        return f"inclined_chute_t{p.get('tan_theta', 0):.2f}"
-    keys = {"simple_shear": ("V_wall",), "shear_gravity": ("V_wall", "P_wall"),
-            "vertical_chute": ("P_wall",), "tilted_chute": ("P_wall",),
-            "concave": ("G_concave", "V_wall")}.get(info["geometry"], ())
-    short = {"V_wall": "V", "P_wall": "P", "G_concave": "Gc"}
-    return "_".join([info["geometry"] or "entry"] + [f"{short[k]}{p[k]:g}" for k in keys if k in p])
-
-
 def add(path, kind: str = "dem_fields", name: str | None = None, replace: bool = False,
         root: Path = CATALOG_DIR) -> Entry:
     """Register ``path`` in the catalog at ``root``.
@@ -89,16 +79,23 @@ def add(path, kind: str = "dem_fields", name: str | None = None, replace: bool =
     path : path
         netCDF file to add (it is copied; the original stays).
     kind : str
-        ``dem_fields``, ``calibration`` or ``solver``.
+        ``dem_fields``, ``dem_snapshot``, ``calibration`` or ``solver``.
     name : str, optional
-        Entry name; by default derived from the geometry and run parameters.
+        Entry name; by default :func:`.naming.entry_name` of the geometry and run parameters.
     replace : bool
-        Replace an entry of the same name (otherwise refused).
+        Replace the entry of this exact name (otherwise refused).
 
     Raises
     ------
     CatalogError
-        Unknown kind, unreadable file, a schema or CF problem, or a name already taken.
+        Unknown kind, unreadable file, a schema or CF problem, a name already taken or one that
+        differs from an entry's only in how its numbers are written, or a file whose sha256
+        another entry already has.
+
+    Notes
+    -----
+    The whole add holds the catalog's lock (:func:`.index.locked`): concurrent adds take turns,
+    and the temporaries an interrupted add left behind (``.tmp-*``) are removed first.
     """
     root, path = Path(root), Path(path)
     if kind not in KINDS:
@@ -111,26 +108,49 @@ def add(path, kind: str = "dem_fields", name: str | None = None, replace: bool =
         raise CatalogError(f"cannot read {path}: {exc}") from None
     if problems:
         raise CatalogError(f"{path} does not fit the {kind} schema: " + "; ".join(problems))
-    name = name or default_name(info, kind)
-    entries = load_index(root)
+    name = check_name(name or entry_name(info["geometry"], info["params"], kind))
+    digest = sha256(path)
+    root.mkdir(parents=True, exist_ok=True)
+    with locked(root):
+        _remove_temporaries(root)
+        entries = load_index(root)
+        _refuse_conflicts(entries, name, digest, replace, path)
+        return _copy_in(path, kind, name, digest, info, entries, root)
+
+
+def _refuse_conflicts(entries: dict[str, Entry], name: str, digest: str, replace: bool,
+                      path: Path) -> None:
     if name in entries and not replace:
         raise CatalogError(f"catalog entry {name!r} exists; pass replace=True (--replace)")
-    digest = sha256(path)
+    alike = [n for n in entries if n != name and name_key(n) == name_key(name)]
+    if alike:
+        raise CatalogError(f"entry name {name!r} differs from the catalog entry {alike[0]!r} "
+                           "only in how its numbers are written; use that name (with --replace "
+                           "to replace it) or another one")
+    same = [e for e in entries.values() if e.sha256 == digest and e.name != name]
+    if same:
+        raise CatalogError(f"{path} is already in the catalog as {same[0].name!r} "
+                           f"({same[0].file}); nothing added")
+
+
+def _copy_in(path: Path, kind: str, name: str, digest: str, info: dict,
+             entries: dict[str, Entry], root: Path) -> Entry:
+    """Copy ``path`` to its entry file and index it; on any failure take the copy back."""
     rel = Path(kind) / f"{name}-{digest[:10]}.nc"
     dest = root / rel
     dest.parent.mkdir(parents=True, exist_ok=True)
     existed = dest.exists()  # the same file already registered under this name
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", dir=dest.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{dest.name}.", dir=dest.parent)
     os.close(fd)
     try:
         shutil.copyfile(path, tmp)
         if sha256(Path(tmp)) != digest:
             raise CatalogError(f"copy of {path} changed on the way; nothing added")
         os.replace(tmp, dest)
-        entry = Entry(name=name, kind=kind, file=str(rel), sha256=digest, **info)
+        entry = Entry(name=name, kind=kind, file=str(rel), sha256=digest,
+                      size=dest.stat().st_size, **info)
         old = entries.get(name)
-        entries[name] = entry
-        save_index(entries, root)
+        save_index({**entries, name: entry}, root)
     except BaseException:  # nothing was indexed: take back what was copied
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -142,24 +162,59 @@ def add(path, kind: str = "dem_fields", name: str | None = None, replace: bool =
     return entry
 
 
+def _remove_temporaries(root: Path) -> None:
+    """Delete the temporaries (``.tmp-*``) that interrupted adds left in the catalog at ``root``
+    (only while holding :func:`.index.locked`: an add in progress holds it)."""
+    for folder in (root, *(root / k for k in KINDS)):
+        for path in folder.glob(f"{TEMP_PREFIX}*") if folder.is_dir() else ():
+            if path.is_file():
+                path.unlink()
+
+
 def verify(root: Path = CATALOG_DIR) -> list[str]:
-    """Check every entry's file, checksum and schema; return the problems (empty: all good)."""
+    """Check the catalog at ``root``; return the problems (empty: all good).
+
+    Every entry's file, size, checksum and schema; no two entries with one checksum or with
+    names that differ only in number formatting; and no file under the catalog folder that the
+    index does not list (temporaries included; ``README.md`` and the index excepted).
+    """
     root = Path(root)
     problems = []
     entries = load_index(root)
     for name, e in entries.items():
         path = root / e.file
-        if not path.exists():
+        if not path.is_file():
             problems.append(f"{name}: file {e.file} is missing")
+            continue
+        if e.size is not None and path.stat().st_size != e.size:
+            problems.append(f"{name}: {e.file} has {path.stat().st_size} bytes, the index "
+                            f"records {e.size}")
             continue
         if sha256(path) != e.sha256:
             problems.append(f"{name}: sha256 of {e.file} does not match the index")
             continue
         with xr.open_dataset(path) as ds:
             problems += [f"{name}: {p}" for p in check_dataset(ds, e.kind)]
-    listed = {e.file for e in entries.values()}
-    for kind in KINDS:
-        for path in sorted((root / kind).glob("*.nc")) if (root / kind).exists() else []:
-            if str(path.relative_to(root)) not in listed:
-                problems.append(f"{path.relative_to(root)} is not in the index")
+    problems += _index_problems(entries)
+    listed = {e.file for e in entries.values()} | set(UNINDEXED)
+    for path in sorted(root.rglob("*")):
+        rel = path.relative_to(root).as_posix()
+        if not path.is_dir() and rel not in listed:
+            why = (" (a temporary of an interrupted add: the next add removes it)"
+                   if path.name.startswith(TEMP_PREFIX) else "")
+            problems.append(f"{rel} is not in the index{why}")
+    return problems
+
+
+def _index_problems(entries: dict[str, Entry]) -> list[str]:
+    problems = []
+    by_sha: dict[str, list[str]] = {}
+    by_key: dict[str, list[str]] = {}
+    for name, e in entries.items():
+        by_sha.setdefault(e.sha256, []).append(name)
+        by_key.setdefault(name_key(name), []).append(name)
+    problems += [f"entries {' and '.join(sorted(n))} hold the same file (sha256)"
+                 for n in by_sha.values() if len(n) > 1]
+    problems += [f"entry names {' and '.join(sorted(n))} differ only in number formatting"
+                 for n in by_key.values() if len(n) > 1]
     return problems
