@@ -1,58 +1,169 @@
-"""Labelled views of the catalog: the whole tree, pooled planar runs, the chute on (angle, y, z)."""
+"""Labelled views of the catalog: one entry, the whole tree, pooled planar runs, the chute on
+(angle, y, z).
+
+Views choose their entries explicitly, by ``scale`` and by run parameters given as keyword
+arguments (``planar_fields(scale="quick", P_wall=1.0)``).  What they select must be of one
+scale (pass ``scale=`` otherwise), and each slot -- a chute angle, a planar run's geometry and
+parameters -- must be held by one entry: two entries that compete for it are an error that
+names both, never a silent choice.
+
+Opening an entry checks that its file exists and has the size the index records (cheap) and,
+with ``verify=True``, its sha256; a failed check raises :class:`CatalogError` naming the entry.
+"""
 
 from __future__ import annotations
 
-import builtins
+from collections.abc import Callable
 from pathlib import Path
 
 import xarray as xr
 
-from granflow.catalog.index import CATALOG_DIR, CatalogError, load_index
-
-CHUTE = "inclined_chute"
-
-
-def _open(root: Path, entry) -> xr.Dataset:
-    return xr.open_dataset(root / entry.file, chunks={})
+from granflow.catalog.index import CATALOG_DIR, CatalogError, Entry, load_index, sha256
+from granflow.catalog.labels import CHUTE, label, run_labels
 
 
-def open(root: Path = CATALOG_DIR) -> xr.DataTree:  # noqa: A001 - the catalog's verb
-    """The whole catalog as a DataTree ``/<kind>/<name>``, every variable dask-backed."""
+def open_entry(name: str, root: Path = CATALOG_DIR, verify: bool = False) -> xr.Dataset:
+    """The labelled Dataset of entry ``name`` (lazy, dask-backed; see :mod:`.labels`)."""
     root = Path(root)
-    tree = {f"{e.kind}/{name}": _open(root, e) for name, e in load_index(root).items()}
+    entries = load_index(root)
+    if name not in entries:
+        raise CatalogError(f"no catalog entry {name!r} in {root}")
+    return _open(root, entries[name], verify)
+
+
+def _open(root: Path, entry: Entry, verify: bool = False) -> xr.Dataset:
+    path = root / entry.file
+    if not path.is_file():
+        raise CatalogError(f"catalog entry {entry.name!r}: its file {entry.file} is missing "
+                           "(granflow catalog verify lists what else is)")
+    size = path.stat().st_size
+    if entry.size is not None and size != entry.size:
+        raise CatalogError(f"catalog entry {entry.name!r}: {entry.file} has {size} bytes, the "
+                           f"index records {entry.size} (changed or truncated since it was added)")
+    if verify and sha256(path) != entry.sha256:
+        raise CatalogError(f"catalog entry {entry.name!r}: the sha256 of {entry.file} does not "
+                           "match the index (the file changed since it was added)")
+    try:
+        ds = xr.open_dataset(path, chunks={})
+    except (OSError, ValueError) as exc:
+        raise CatalogError(f"catalog entry {entry.name!r}: cannot read {entry.file}: "
+                           f"{exc}") from None
+    return label(ds, entry)
+
+
+def open(root: Path = CATALOG_DIR, verify: bool = False) -> xr.DataTree:  # noqa: A001
+    """The whole catalog as a DataTree ``/<kind>/<name>`` of labelled, dask-backed entries."""
+    root = Path(root)
+    tree = {f"{e.kind}/{name}": _open(root, e, verify) for name, e in load_index(root).items()}
     return xr.DataTree.from_dict(tree)
 
 
-def planar_fields(root: Path = CATALOG_DIR, scale: str | None = None) -> dict[str, xr.Dataset]:
-    """Time-averaged planar DEM fields by entry name (lazy), optionally of one scale."""
+def _same(a, b) -> bool:
+    return abs(float(a) - float(b)) <= 1e-9 * max(1.0, abs(float(b)))
+
+
+def _select(root: Path, keep: Callable[[Entry], bool], scale: str | None,
+            params: dict) -> list[Entry]:
+    """Entries that ``keep`` accepts, of ``scale`` (any if ``None``) and with ``params``."""
+    return [e for e in load_index(root).values()
+            if keep(e) and (scale is None or e.scale == scale)
+            and all(k in e.params and _same(e.params[k], v) for k, v in params.items())]
+
+
+def _one_scale(entries: list[Entry], what: str, root: Path) -> None:
+    scales: dict[str, list[str]] = {}
+    for e in entries:
+        scales.setdefault(e.scale, []).append(e.name)
+    if len(scales) > 1:
+        listing = "; ".join(f"{s or 'no scale'}: {', '.join(sorted(n))}"
+                            for s, n in sorted(scales.items()))
+        raise CatalogError(f"the {what} in {root} are of several scales ({listing}); "
+                           "choose one with scale=")
+
+
+def _one_per_slot(entries: list[Entry], slot: Callable[[Entry], object],
+                  describe: Callable[[object], str], root: Path) -> dict:
+    by_slot: dict = {}
+    for e in entries:
+        by_slot.setdefault(slot(e), []).append(e)
+    for key, group in by_slot.items():
+        if len(group) > 1:
+            names = " and ".join(repr(n) for n in sorted(e.name for e in group))
+            raise CatalogError(f"catalog entries {names} in {root} compete for {describe(key)}; "
+                               "choose with scale= or a run parameter, or remove one")
+    return {key: group[0] for key, group in by_slot.items()}
+
+
+def planar_entries(root: Path = CATALOG_DIR, scale: str | None = None,
+                   **params) -> dict[str, Entry]:
+    """The planar DEM-fields entries by name: one scale, one entry per run (see module doc)."""
     root = Path(root)
-    return {name: _open(root, e) for name, e in load_index(root).items()
-            if e.kind == "dem_fields" and e.geometry != CHUTE and (scale is None or e.scale == scale)}
+    found = _select(root, lambda e: e.kind == "dem_fields" and e.geometry != CHUTE, scale, params)
+    _one_scale(found, "planar DEM fields", root)
+    _one_per_slot(found, lambda e: (e.geometry, tuple(sorted((k, round(float(v), 9))
+                                                             for k, v in e.params.items()))),
+                  lambda key: f"the {key[0]} run with {dict(key[1])}", root)
+    return {e.name: e for e in found}
 
 
-def pooled_planar(root: Path = CATALOG_DIR, scale: str | None = None) -> xr.Dataset:
-    """Every planar run pooled along ``point`` with ``geometry`` and ``run`` coordinates
-    (:func:`granflow.calibrate.pool_planar`)."""
+def chute_entries(root: Path = CATALOG_DIR, angles=None, scale: str | None = None,
+                  **params) -> dict[float, Entry]:
+    """The chute DEM-fields entry of each angle (tan theta, rounded to 4 decimals), in the order
+    of ``angles`` (all the catalog's, ascending, if ``None``): one scale, one entry per angle."""
+    root = Path(root)
+    found = _select(root, lambda e: e.kind == "dem_fields" and e.geometry == CHUTE, scale, params)
+
+    def angle(e: Entry) -> float:
+        return round(float(e.params["tan_theta"]), 4)
+
+    have = sorted({angle(e) for e in found})
+    wanted = have if angles is None else [round(float(a), 4) for a in angles]
+    missing = [a for a in wanted if a not in have]
+    if missing or not wanted:
+        chosen = f" of scale {scale}" if scale is not None else ""
+        raise CatalogError(f"no chute fields{chosen} for tan(theta) = {missing or 'any'} in "
+                           f"{root} (it has {have or 'none'})")
+    found = [e for e in found if angle(e) in wanted]
+    _one_scale(found, "chute fields", root)
+    by_angle = _one_per_slot(found, angle, lambda a: f"the chute at tan(theta) = {a:g}", root)
+    return {a: by_angle[a] for a in wanted}
+
+
+def planar_fields(root: Path = CATALOG_DIR, scale: str | None = None, verify: bool = False,
+                  **params) -> dict[str, xr.Dataset]:
+    """Time-averaged planar DEM fields by entry name (lazy, labelled), chosen as
+    :func:`planar_entries` says."""
+    root = Path(root)
+    return {name: _open(root, e, verify)
+            for name, e in planar_entries(root, scale, **params).items()}
+
+
+def pooled_planar(root: Path = CATALOG_DIR, scale: str | None = None, verify: bool = False,
+                  **params) -> xr.Dataset:
+    """Every planar run of :func:`planar_entries` pooled along ``point`` with ``geometry`` and
+    ``run`` coordinates (:func:`granflow.calibrate.pool_planar`)."""
     from granflow.calibrate import pool_planar
 
-    runs = planar_fields(root, scale)
+    root = Path(root)
+    runs = planar_entries(root, scale, **params)
     if not runs:
         raise CatalogError(f"the catalog at {root} has no planar DEM fields")
-    return pool_planar({k: v.load() for k, v in runs.items()})
+    # the pool labels points itself: the entries' scalar labels stay out of it
+    return pool_planar({name: _open(root, e, verify).drop_vars(list(run_labels(e))).load()
+                        for name, e in runs.items()})
 
 
-def chute_fields(root: Path = CATALOG_DIR, angles=None) -> xr.Dataset:
-    """Chute fields stacked on ``angle`` (tan theta), dims ``(angle, y, z)``."""
+def chute_fields(root: Path = CATALOG_DIR, angles=None, scale: str | None = None,
+                 verify: bool = False, **params) -> xr.Dataset:
+    """Chute fields stacked on ``angle`` (tan theta), dims ``(angle, y, z)``, chosen as
+    :func:`chute_entries` says; the entries must share one (y, z) grid."""
     root = Path(root)
-    found = {}
-    for e in load_index(root).values():
-        if e.kind == "dem_fields" and e.geometry == CHUTE:
-            found[round(float(e.params["tan_theta"]), 4)] = _open(root, e)
-    wanted = sorted(found) if angles is None else [round(float(a), 4) for a in angles]
-    missing = [a for a in wanted if a not in found]
-    if missing or not wanted:
-        raise CatalogError(f"no chute fields for tan(theta) = {missing or 'any'} in {root}")
-    ds = xr.concat([found[a] for a in wanted], dim="angle", combine_attrs="drop_conflicts")
-    ds.coords["angle"] = ("angle", builtins.list(wanted),
-                          {"long_name": "tangent of the chute inclination", "units": "1"})
-    return ds
+    chosen = chute_entries(root, angles, scale, **params)
+    parts = [_open(root, e, verify) for e in chosen.values()]
+    try:
+        return xr.concat(parts, dim="angle", data_vars="all", coords="different",
+                         compat="equals", join="exact", combine_attrs="drop_conflicts")
+    except ValueError as exc:
+        names = ", ".join(e.name for e in chosen.values())
+        raise CatalogError(f"chute entries {names} do not stack on one (y, z) grid: "
+                           f"{exc}") from None

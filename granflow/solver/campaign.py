@@ -10,7 +10,8 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from granflow.catalog import CATALOG_DIR, add, chute_fields, load_index
+from granflow.catalog import CATALOG_DIR, add, chute_entries, chute_fields, load_index
+from granflow.catalog.naming import number_text
 from granflow.io import write_netcdf
 from granflow.rheology.parameters import PAPER, from_calibration
 
@@ -19,7 +20,7 @@ FIGURE_VARIANTS = ("second_order", "mu2_zero", "mu3_zero", "first_order")
 
 
 def entry_name(variant: str, angle_tan: float) -> str:
-    return f"solver_{variant}_t{angle_tan:.2f}"
+    return f"solver_{variant}_t{number_text(angle_tan, 2)}"
 
 
 def parameter_functions(source: str, root: Path = CATALOG_DIR):
@@ -49,9 +50,8 @@ def solve_case(angle_tan: float, variant: str = "second_order", solver: str = "s
 
 
 def dem_entry(angle_tan: float, root: Path = CATALOG_DIR):
-    return next(e for e in load_index(root).values()
-                if e.kind == "dem_fields" and e.geometry == "inclined_chute"
-                and round(e.params.get("tan_theta", -1), 4) == round(angle_tan, 4))
+    """The chute entry the solver reads at ``angle_tan`` (the one :func:`chute_fields` stacks)."""
+    return next(iter(chute_entries(root, angles=[angle_tan]).values()))
 
 
 def _up_to_date(name: str, angle_tan: float, root: Path) -> bool:
