@@ -114,10 +114,12 @@ def coarse_grain(trajectory, grid, fields, out, kinds, frames, mirror, n_blocks,
 @click.option("--scale", default="quick", show_default=True, help="use catalog runs of this scale")
 @click.option("--n-boot", type=int, default=200, show_default=True, help="bootstrap replicates over runs")
 @click.option("--seed", type=int, default=0, show_default=True)
-@click.option("--register/--no-register", default=True, show_default=True,
-              help="add the result to the catalog as calibration_<scale>")
+@click.option("--register", is_flag=True,
+              help="also add the result to the catalog as calibration_<scale>, replacing it")
 def calibrate(out, table, scale, n_boot, seed, register):
-    """Calibrate mu1, mu2, mu3 (Section 2.3) from every planar run in the catalog."""
+    """Calibrate mu1, mu2, mu3 (Section 2.3) from every planar run in the catalog.
+
+    Writes --out only; the catalog changes only with --register."""
     import dataclasses
     from pathlib import Path
 
@@ -139,6 +141,8 @@ def calibrate(out, table, scale, n_boot, seed, register):
         if register:
             entry = add(out, kind="calibration", name=f"calibration_{scale}", replace=True)
             click.echo(f"registered {entry.name}: {entry.file}")
+        else:
+            click.echo(f"not registered (--register adds it as calibration_{scale})", err=True)
     except (CatalogError, ValueError, PermissionError) as exc:
         click.echo(f"error: {exc}", err=True)
         sys.exit(2)
