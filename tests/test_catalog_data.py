@@ -115,3 +115,72 @@ def test_contact_stress_is_symmetric_within_its_error(name):
         pytest.skip("run made without torques")
     for comp, s in summary.items():
         assert s["rms_z"] < 1.5 and s["fraction_beyond_3se"] <= 0.05, (comp, s)
+
+
+# ---------------------------------------------------------------------------------------------
+# names, sizes and labels of the committed entries
+
+SOLVER = {n: e for n, e in INDEX.items() if e.kind == "solver"}
+
+
+def test_committed_entries_record_their_sizes():
+    sizes = {n: e.size for n, e in INDEX.items()}
+    assert sizes == {n: (catalog.CATALOG_DIR / e.file).stat().st_size for n, e in INDEX.items()}
+
+
+def test_committed_dem_entries_bear_the_canonical_names():
+    """Every DEM entry is named by granflow.catalog.entry_name of its own index parameters."""
+    dem = {n: e for n, e in INDEX.items() if e.kind in ("dem_fields", "dem_snapshot")}
+    assert {n: catalog.entry_name(e.geometry, e.params, e.kind) for n, e in dem.items()} == {
+        n: n for n in dem}
+
+
+def test_campaign_labels_are_the_canonical_names():
+    """analysis/campaign.py's labels are what analysis/ingest.py registers the runs as: the
+    canonical names of the scenes it runs (defaults and overrides resolved by make_scene)."""
+    import importlib.util
+
+    from granflow.catalog.store import RUN_PARAMS
+    from granflow.scenes import make_scene
+
+    path = catalog.CATALOG_DIR.parent / "analysis" / "campaign.py"
+    spec = importlib.util.spec_from_file_location("analysis_campaign", path)
+    campaign = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(campaign)
+    for label, scene, overrides in campaign.RUNS:
+        sc = make_scene(scene, "quick", **overrides)
+        params = {k: getattr(sc, k) for k in RUN_PARAMS if hasattr(sc, k)}
+        assert catalog.entry_name(scene, params) == label
+
+
+def test_committed_chute_entries_stack_with_plain_xarray():
+    if len(CHUTE) < 2:
+        pytest.skip("fewer than two chute angles in the catalog")
+    parts = [catalog.open_entry(n) for n in sorted(CHUTE)]
+    stacked = xr.concat(parts, dim="angle")
+    angles = sorted(float(e.params["tan_theta"]) for e in CHUTE.values())
+    assert list(stacked["angle"].values) == angles
+    for e in CHUTE.values():
+        own = load(e)
+        np.testing.assert_array_equal(stacked["v_x"].sel(angle=e.params["tan_theta"]), own["v_x"])
+    xr.testing.assert_equal(stacked[["v_x", "P"]], catalog.chute_fields()[["v_x", "P"]])
+
+
+def test_committed_solver_entries_stack_along_angle():
+    """The solver outputs of one variant on (angle, y, zeta): each angle's z cells, domain and
+    convergence history are its file's."""
+    second = {n: e for n, e in SOLVER.items() if load(e).attrs.get("variant") == "second_order"}
+    if len(second) < 2:
+        pytest.skip("fewer than two second-order solver entries in the catalog")
+    stacked = xr.concat([catalog.open_entry(n) for n in sorted(second)], dim="angle", join="outer")
+    for e in second.values():
+        own = load(e)
+        one = stacked.sel(angle=float(own.attrs["angle_tan"]))
+        np.testing.assert_array_equal(one["v_x"].values, own["v_x"].values)
+        np.testing.assert_array_equal(one["z"].values, own["z"].values)
+        grid = json.loads(own.attrs["grid"])
+        np.testing.assert_allclose([float(one["z_min"]), float(one["z_max"])],
+                                   [grid["z_min"], grid["z_max"]], rtol=1e-12)
+        n = own.sizes["iteration"]
+        np.testing.assert_array_equal(one["history_residual_max"].values[:n],
+                                      own["history_residual_max"].values)
