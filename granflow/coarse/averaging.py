@@ -25,7 +25,7 @@ import dask.array as da
 import numba
 import numpy as np
 import xarray as xr
-from scipy.stats import chi2
+from scipy.special import gammaincinv
 
 from granflow.coarse.kernels import accumulate_finite
 
@@ -136,6 +136,15 @@ def block_sums(data, b: int, nb: int) -> list:
                       np.diff(edges), b, nb)
 
 
+def chi2_quantile(p, dof):
+    """Quantile ``p`` of the chi-squared distribution with ``dof`` degrees of freedom.
+
+    ``scipy.stats.chi2.ppf``'s formula (the same values, bit for bit), without the start-up cost
+    of importing ``scipy.stats`` for one function.
+    """
+    return 2 * gammaincinv(np.asarray(dof) / 2, p)
+
+
 def _level_sizes(n: int) -> list[int]:
     """Series lengths of the blocking levels: ``n``, then halved while at least four remain."""
     sizes = [n]
@@ -226,7 +235,7 @@ def blocking_standard_error(series, axis: int = 0, alpha: float = 0.01) -> np.nd
     sizes = _level_sizes(n)
     if n < 2:
         return np.full(x.shape[1:], np.nan)
-    q = chi2.ppf(1.0 - alpha, np.arange(len(sizes), 0, -1))  # n_lev - j degrees of freedom
+    q = chi2_quantile(1.0 - alpha, np.arange(len(sizes), 0, -1))  # n_lev - j degrees of freedom
     columns = np.ascontiguousarray(x).reshape(n, -1)   # a copy only if not samples-major
     out = np.empty(columns.shape[1])
     _blocking_se(columns, q, out)
