@@ -5,10 +5,15 @@ The pipeline, stage by stage (every stage hands the next a labelled xarray Datas
 
 1. :func:`make_scene` and :func:`run_scene`: LAMMPS runs of the paper's flows;
 2. :func:`coarse_grain_file` (:func:`coarse_grain`, :func:`time_average`): continuum fields;
-3. :func:`calibrate` on :func:`granflow.catalog.pooled_planar`: mu1, mu2, mu3 against I and Theta;
+3. :func:`granflow.calibrate.calibrate` on :func:`granflow.catalog.pooled_planar`: mu1, mu2, mu3
+   against I and Theta;
 4. :func:`solve_chute` (:mod:`granflow.solver`): the chute cross-section, steady or projection;
 5. :mod:`granflow.catalog`: the shared netCDF data the figures read.
 """
+
+from typing import TYPE_CHECKING
+
+from granflow._lazy import lazy_exports
 
 __version__ = "0.1.0"
 
@@ -17,36 +22,48 @@ class GranflowWarning(UserWarning):
     """Warnings raised by granflow itself (tests turn them into errors)."""
 
 
-#: Public names and the modules that define them; imported on first use (PEP 562), so that
-#: ``granflow --help`` or ``import granflow.scenes`` does not load scipy, dask and numba.
+#: Public names by defining module; imported on first use (PEP 562), so that ``granflow --help``
+#: or ``import granflow.scenes`` does not load scipy, dask and numba.  The calibration function
+#: is not among them: ``granflow.calibrate`` is the subpackage, which replaces any attribute of
+#: that name as soon as anything imports it.
 _EXPORTS = {
-    "CalibrationSettings": "granflow.calibrate", "calibrate": "granflow.calibrate",
-    "comparison_table": "granflow.calibrate", "pool_planar": "granflow.calibrate",
-    "LineGrid": "granflow.coarse", "PlaneGrid": "granflow.coarse",
-    "coarse_grain": "granflow.coarse", "coarse_grain_file": "granflow.coarse",
-    "time_average": "granflow.coarse", "run_scene": "granflow.dem",
-    "Material": "granflow.material", "PAPER": "granflow.rheology",
-    "ParameterFunctions": "granflow.rheology", "from_calibration": "granflow.rheology",
-    "invert_planar": "granflow.rheology", "model_stress": "granflow.rheology",
-    "project": "granflow.rheology", "second_order_stress": "granflow.rheology",
-    "SCENE_NAMES": "granflow.scenes", "make_scene": "granflow.scenes",
-    "SolverDivergence": "granflow.solver", "solve_angles": "granflow.solver",
-    "solve_chute": "granflow.solver",
+    "granflow.calibrate": ("CalibrationSettings", "comparison_table", "pool_planar"),
+    "granflow.coarse": (
+        "LineGrid", "PlaneGrid", "coarse_grain", "coarse_grain_file", "time_average",
+    ),
+    "granflow.dem": ("run_scene",),
+    "granflow.material": ("Material",),
+    "granflow.rheology": (
+        "PAPER", "ParameterFunctions", "from_calibration", "invert_planar", "model_stress",
+        "project", "second_order_stress",
+    ),
+    "granflow.scenes": ("SCENE_NAMES", "make_scene"),
+    "granflow.solver": ("SolverDivergence", "solve_angles", "solve as solve_chute"),
 }
-_RENAMED = {"solve_chute": "solve"}
 
-__all__ = ["GranflowWarning", "__version__", *_EXPORTS]
+if TYPE_CHECKING:
+    from granflow.calibrate import CalibrationSettings, comparison_table, pool_planar
+    from granflow.coarse import LineGrid, PlaneGrid, coarse_grain, coarse_grain_file, time_average
+    from granflow.dem import run_scene
+    from granflow.material import Material
+    from granflow.rheology import (
+        PAPER,
+        ParameterFunctions,
+        from_calibration,
+        invert_planar,
+        model_stress,
+        project,
+        second_order_stress,
+    )
+    from granflow.scenes import SCENE_NAMES, make_scene
+    from granflow.solver import SolverDivergence, solve_angles
+    from granflow.solver import solve as solve_chute
 
-
-def __getattr__(name: str):
-    if name not in _EXPORTS:
-        raise AttributeError(f"module 'granflow' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(_EXPORTS[name]), _RENAMED.get(name, name))
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(__all__)
+__all__ = [
+    "CalibrationSettings", "GranflowWarning", "LineGrid", "Material", "PAPER",
+    "ParameterFunctions", "PlaneGrid", "SCENE_NAMES", "SolverDivergence", "__version__",
+    "coarse_grain", "coarse_grain_file", "comparison_table", "from_calibration",
+    "invert_planar", "make_scene", "model_stress", "pool_planar", "project", "run_scene",
+    "second_order_stress", "solve_angles", "solve_chute", "time_average",
+]
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -7,18 +7,36 @@ Layers: :mod:`~granflow.coarse.kernels` (fused deposit on plain arrays),
 :mod:`~granflow.coarse.api` (labelled Datasets, dask chunking, files).
 """
 
-from granflow.coarse.api import (
-    coarse_grain,
-    coarse_grain_file,
-    default_grid,
-    open_trajectory,
-    time_average,
-)
-from granflow.coarse.averaging import blocking_standard_error
-from granflow.coarse.derived import derived_fields, shear_rate_field, velocity_gradient
-from granflow.coarse.fields import ALL_GROUPS, GROUPS
-from granflow.coarse.grids import Box, LineGrid, PlaneGrid, parse_grid
-from granflow.coarse.symmetry import mirror_y
+from typing import TYPE_CHECKING
+
+from granflow._lazy import lazy_exports
+
+#: Public names by defining module, imported on first use (so that the grids, say, come
+#: without xarray, dask and numba).
+_EXPORTS = {
+    "granflow.coarse.api": (
+        "coarse_grain", "coarse_grain_file", "default_grid", "open_trajectory", "time_average",
+    ),
+    "granflow.coarse.averaging": ("blocking_standard_error",),
+    "granflow.coarse.derived": ("derived_fields", "shear_rate_field", "velocity_gradient"),
+    "granflow.coarse.fields": ("ALL_GROUPS", "GROUPS"),
+    "granflow.coarse.grids": ("Box", "LineGrid", "PlaneGrid", "parse_grid"),
+    "granflow.coarse.symmetry": ("mirror_y",),
+}
+
+if TYPE_CHECKING:
+    from granflow.coarse.api import (
+        coarse_grain,
+        coarse_grain_file,
+        default_grid,
+        open_trajectory,
+        time_average,
+    )
+    from granflow.coarse.averaging import blocking_standard_error
+    from granflow.coarse.derived import derived_fields, shear_rate_field, velocity_gradient
+    from granflow.coarse.fields import ALL_GROUPS, GROUPS
+    from granflow.coarse.grids import Box, LineGrid, PlaneGrid, parse_grid
+    from granflow.coarse.symmetry import mirror_y
 
 __all__ = [
     "ALL_GROUPS",
@@ -38,3 +56,4 @@ __all__ = [
     "time_average",
     "velocity_gradient",
 ]
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -8,11 +8,25 @@ variables of docs/DATA_MODEL.md): :func:`model_stress`, :func:`invert_planar`, :
 :func:`normal_stresses`.
 """
 
-from granflow.rheology.inversion import basis_tensors, planar_inversion, project_stress
-from granflow.rheology.labelled import invert_planar, model_stress, normal_stresses, project
-from granflow.rheology.model import second_order_stress, shear_rate, strain_rate_parts
-from granflow.rheology.normal_stress import normal_stress_differences, normal_stress_ratios
-from granflow.rheology.parameters import PAPER, ParameterFunctions, PowerSum, from_calibration
+from typing import TYPE_CHECKING
+
+from granflow._lazy import lazy_exports
+
+#: Public names by defining module, imported on first use.
+_EXPORTS = {
+    "granflow.rheology.inversion": ("basis_tensors", "planar_inversion", "project_stress"),
+    "granflow.rheology.labelled": ("invert_planar", "model_stress", "normal_stresses", "project"),
+    "granflow.rheology.model": ("second_order_stress", "shear_rate", "strain_rate_parts"),
+    "granflow.rheology.normal_stress": ("normal_stress_differences", "normal_stress_ratios"),
+    "granflow.rheology.parameters": ("PAPER", "ParameterFunctions", "PowerSum", "from_calibration"),
+}
+
+if TYPE_CHECKING:
+    from granflow.rheology.inversion import basis_tensors, planar_inversion, project_stress
+    from granflow.rheology.labelled import invert_planar, model_stress, normal_stresses, project
+    from granflow.rheology.model import second_order_stress, shear_rate, strain_rate_parts
+    from granflow.rheology.normal_stress import normal_stress_differences, normal_stress_ratios
+    from granflow.rheology.parameters import PAPER, ParameterFunctions, PowerSum, from_calibration
 
 __all__ = [
     "PAPER", "ParameterFunctions", "PowerSum", "basis_tensors", "from_calibration",
@@ -20,3 +34,4 @@ __all__ = [
     "normal_stresses", "planar_inversion", "project", "project_stress", "second_order_stress",
     "shear_rate", "strain_rate_parts",
 ]
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
