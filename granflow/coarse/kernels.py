@@ -28,6 +28,10 @@ Weights (PHYSICS.md section 3):
 Particles with ``r_i <= 0`` are skipped: that is how a caller leaves out particle kinds.
 Heights are not periodic (every scene has walls or a free surface in z).  Kernels release the GIL,
 so dask's threads run frame chunks in parallel.
+
+Compiled kernels are cached on disk (``cache=True``), so that only the first process compiles
+them: beside this file in ``__pycache__`` (a clone or an editable install), in numba's user-wide
+cache directory when the package directory is not writable, or in ``NUMBA_CACHE_DIR`` if set.
 """
 
 from __future__ import annotations
