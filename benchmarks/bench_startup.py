@@ -1,0 +1,191 @@
+"""Start-up cost: a whole ``granflow coarse-grain`` process on a small trajectory, the coarse
+package's import, against importing xarray and dask.array alone (the floor of the stack).
+
+Run: ``python -m benchmarks startup`` (part of ``make bench``).  Cost: about 10 minutes on 2 shared
+cores (load average 9-13); the first time also a short LAMMPS run (2 minutes) that makes the
+trajectory, cached in ``benchmarks/out/startup/``.
+
+- Trajectory: granflow's own ``simple_shear`` run at quick scale in an 8 d x 8 d x 11 d box
+  (1,058 particles), 192 frames 0.1 apart after a 6-unit flow phase, written by the DEM writer.
+- First run against cached run: ``granflow coarse-grain`` with ``NUMBA_CACHE_DIR`` set to an
+  empty folder (numba compiles and writes its cache), then again on that cache; numba's cache log
+  (``NUMBA_DEBUG_CACHE``) says what each run saved and loaded.
+- Whole processes, alternating (the order rotates every round), median of ``REPEATS``: the
+  coarse-graining (numba cache where it lives by default, warmed first), ``import
+  granflow.coarse``, the coarse-graining API's import and the floor.  Wall and CPU (user +
+  system, from the children's resource usage) times: the machine is shared, and CPU time is the
+  less load-sensitive of the two.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from benchmarks.__main__ import machine_facts
+from granflow.dem.runner import Runner, work_dir_for
+from granflow.scenes import make_scene
+
+OUT = Path(__file__).resolve().parent / "out" / "startup"
+TRAJECTORY = OUT / "simple_shear_1058x192.traj.nc"
+SCENE = dict(Lx=8.0, Ly=8.0, H=11.0, t_steady_max=6.0, steady_window=3.0, require_steady=False,
+             n_frames=192, frame_dt=0.1)
+REPEATS = 9
+FIRST_RUN_REPEATS = 3
+#: Goals: the coarse package's import within this factor of the floor; the whole coarse-graining
+#: process under this many seconds.
+IMPORT_RATIO_GOAL = 1.3
+PROCESS_GOAL_S = 2.0
+
+
+def trajectory() -> Path:
+    """The benchmark's trajectory, made (or a killed making continued) when absent."""
+    if not TRAJECTORY.exists():
+        OUT.mkdir(parents=True, exist_ok=True)
+        resume = (work_dir_for(TRAJECTORY) / "state.json").exists()
+        Runner(make_scene("simple_shear", "quick", **SCENE), TRAJECTORY, resume=resume).run()
+    return TRAJECTORY
+
+
+def _granflow() -> list[str]:
+    script = Path(sys.executable).with_name("granflow")
+    return [str(script)] if script.exists() else [sys.executable, "-m", "granflow"]
+
+
+def _clean_env(**extra) -> dict:
+    """This process's environment without numba cache settings, plus ``extra``."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("NUMBA_CACHE_DIR", "NUMBA_CACHE_LOCATOR_CLASSES", "NUMBA_DEBUG_CACHE")}
+    return dict(env, **extra)
+
+
+def timed(cmd: list[str], cwd: Path, env: dict) -> tuple[float, float, str]:
+    """Wall and CPU seconds of one whole process, and its standard output."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr}")
+    cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+    return wall, cpu, proc.stdout
+
+
+def first_and_cached(cg: list[str], tmp: Path) -> dict:
+    """Median wall and CPU times of a coarse-graining on an empty numba cache and on the cache it
+    wrote, and the numbers of cache entries each saved and loaded."""
+    runs = {"first": [], "cached": []}
+    for k in range(FIRST_RUN_REPEATS):
+        cache = tmp / f"numba_cache_{k}"
+        env = _clean_env(NUMBA_CACHE_DIR=str(cache), NUMBA_DEBUG_CACHE="1")
+        for label in runs:
+            wall, cpu, log = timed(cg, tmp, env)
+            runs[label].append((wall, cpu, log.count("[cache] data saved"),
+                                log.count("[cache] data loaded")))
+        shutil.rmtree(cache)
+    return {label: [statistics.median(r[i] for r in rows) for i in range(4)]
+            for label, rows in runs.items()}
+
+
+def alternating(commands: dict[str, list[str]], tmp: Path) -> dict[str, tuple[float, float]]:
+    """Median wall and CPU times of each command, run in turn, the order rotating each round."""
+    env = _clean_env()
+    names = list(commands)
+    for name in names:       # warm the page cache and numba's default cache
+        timed(commands[name], tmp, env)
+    times = {name: [] for name in names}
+    for k in range(REPEATS):
+        for name in names[k % len(names):] + names[:k % len(names)]:
+            times[name].append(timed(commands[name], tmp, env)[:2])
+    return {name: (statistics.median(t[0] for t in ts), statistics.median(t[1] for t in ts))
+            for name, ts in times.items()}
+
+
+def other_load() -> str:
+    """The LAMMPS runs (``granflow run``) and the load average while measuring."""
+    runs = 0
+    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+        try:
+            args = cmdline.read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if any(a.endswith(b"granflow") for a in args) and b"run" in args:
+            runs += 1
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    return (f"{runs} LAMMPS run(s) (`granflow run`) running; load average {load} on "
+            f"{os.cpu_count()} cores")
+
+
+def _n_particles_frames(path: Path) -> tuple[int, int]:
+    import xarray as xr
+
+    with xr.open_dataset(path) as ds:
+        return ds.sizes["particle"], ds.sizes["frame"]
+
+
+def _verdict(ok: bool) -> str:
+    return "**met**" if ok else "**NOT met**"
+
+
+def run() -> str:
+    traj = trajectory()
+    n, frames = _n_particles_frames(traj)
+    python = sys.executable
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        cg = [*_granflow(), "coarse-grain", str(traj), "--out", str(tmp / "fields.nc")]
+        load_before = other_load()
+        first = first_and_cached(cg, tmp)
+        commands = {
+            "`granflow coarse-grain` (phi, v, T, sigma)": cg,
+            "`python -c \"import granflow.coarse\"`": [python, "-c", "import granflow.coarse"],
+            "`python -c \"from granflow.coarse import coarse_grain_file\"`":
+                [python, "-c", "from granflow.coarse import coarse_grain_file"],
+            "`python -c \"import xarray, dask.array\"` (floor)":
+                [python, "-c", "import xarray, dask.array"],
+        }
+        times = alternating(commands, tmp)
+        load_after = other_load()
+    (cg_wall, cg_cpu), (pkg_wall, pkg_cpu), (api_wall, api_cpu), (floor_wall, floor_cpu) = (
+        times[name] for name in commands)
+    rows = ["| command | wall (s) | CPU (s) | wall / floor | CPU / floor |",
+            "|---|---:|---:|---:|---:|"]
+    for name, (wall, cpu) in times.items():
+        rows.append(f"| {name} | {wall:.2f} | {cpu:.2f} | {wall / floor_wall:.2f}x | "
+                    f"{cpu / floor_cpu:.2f}x |")
+    f_wall, f_cpu, f_saved, f_loaded = first["first"]
+    c_wall, c_cpu, c_saved, c_loaded = first["cached"]
+    cache_ok = c_saved == 0 and c_loaded > 0
+    return (
+        "## startup: whole-process start-up cost (issue 20)\n\n"
+        "Machine of this section:\n\n" + machine_facts() + "\n"
+        f"Trajectory: `simple_shear` quick, {n:,} particles x {frames} frames, made by granflow's "
+        f"LAMMPS runner ({', '.join(f'{k}={v}' for k, v in SCENE.items())}); coarse-grained on "
+        "the default planar grid (planes every 0.25 d).  Load while measuring: at the start "
+        f"{load_before}; at the end {load_after}.  Under this load wall times are up to several "
+        "times the CPU times; the commands alternate, so their ratios see the same load.\n\n"
+        f"First run against cached run (`NUMBA_CACHE_DIR` on an empty folder, median of "
+        f"{FIRST_RUN_REPEATS} pairs): first {f_wall:.2f} s wall / {f_cpu:.2f} s CPU "
+        f"({f_saved:.0f} cache entries saved, {f_loaded:.0f} loaded), cached {c_wall:.2f} s wall "
+        f"/ {c_cpu:.2f} s CPU ({c_saved:.0f} saved, {c_loaded:.0f} loaded): compiled kernels from "
+        f"the disk cache after the first run {_verdict(cache_ok)}.\n\n"
+        f"Whole processes, numba cache warm, median of {REPEATS} alternating rounds:\n\n"
+        + "\n".join(rows) + "\n\n"
+        f"Goals: import within {IMPORT_RATIO_GOAL}x of the floor: `import granflow.coarse` "
+        f"{pkg_wall / floor_wall:.2f}x wall {_verdict(pkg_wall / floor_wall <= IMPORT_RATIO_GOAL)} "
+        "(the package's names are imported on first use, so this loads almost nothing); the "
+        f"coarse-graining API it exports {api_wall / floor_wall:.2f}x wall "
+        f"{_verdict(api_wall / floor_wall <= IMPORT_RATIO_GOAL)}, {api_cpu / floor_cpu:.2f}x CPU "
+        f"{_verdict(api_cpu / floor_cpu <= IMPORT_RATIO_GOAL)}.  Whole-process coarse-graining "
+        f"under {PROCESS_GOAL_S} s: {cg_wall:.2f} s wall {_verdict(cg_wall < PROCESS_GOAL_S)}, "
+        f"{cg_cpu:.2f} s CPU {_verdict(cg_cpu < PROCESS_GOAL_S)} (the floor alone: "
+        f"{floor_wall:.2f} s wall, {floor_cpu:.2f} s CPU).\n"
+    )
