@@ -23,10 +23,10 @@ LAZY_PACKAGES = ("granflow", "granflow.calibrate", "granflow.coarse", "granflow.
                  "granflow.solver")
 
 
-def imported_modules(*args: str, env: dict | None = None) -> set[str]:
+def imported_modules(*args: str) -> set[str]:
     """The modules a fresh ``python -X importtime ARGS`` imports (its stderr lists each)."""
     proc = subprocess.run([sys.executable, "-X", "importtime", *args], capture_output=True,
-                          text=True, env=env)
+                          text=True)
     assert proc.returncode == 0, proc.stderr
     return set(re.findall(r"^import time:\s+\d+ \|\s+\d+ \|\s*(\S+)$", proc.stderr, re.M))
 
@@ -144,7 +144,8 @@ def test_numba_kernels_load_from_the_disk_cache_after_the_first_run(tmp_path, lo
         pytest.skip("this numba cannot be told to skip the in-tree cache")
     src = tmp_path / "run.traj.nc"
     synthetic_trajectory(n_frames=8).to_netcdf(src)
-    env = dict(os.environ, **CACHE_LOCATIONS[location](tmp_path / "cache"))
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    env.update(CACHE_LOCATIONS[location](tmp_path / "cache"))
     first = cache_stats(src, tmp_path / "a.nc", env)
     assert {"_field_sums", "_blocking_se"} <= set(first)
     second = cache_stats(src, tmp_path / "b.nc", env)
