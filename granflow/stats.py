@@ -33,16 +33,22 @@ and it holds at least ``min_independent`` independent samples of its slowest cor
     N = m / (2 max(tau_int, tau_exp(W*))) >= min_independent,   tau_int = m SE^2 / (2 s_B^2),
 
 with ``s_B^2 = C(0) + SE^2`` the sample variance corrected for the mean.  ``tau_int`` is the
-integrated autocorrelation time in samples (1/2 for independent samples, so ``N = m`` at most),
-and ``tau_exp`` catches a window that the rule closed early because the autocorrelation decays
-too slowly for the series to measure (a random walk has ``N`` below 10 for any length).  On
-synthetic AR(1) series the resolved fraction falls from about 1 to 0.15 as the correlation time
-grows from 0 to a tenth of the series (``tests/test_stats.py``).  A resolved error is an estimate
-with a statistical error of its own (about 25 % for 32 independent samples); an unresolved one
-is too short an error, typically by 20-60 %.
+integrated autocorrelation time in samples (1/2 for independent samples: ``N`` is then about
+``m``), and ``tau_exp`` catches a window that the rule closed early because the autocorrelation
+decays too slowly for the series to measure (98 % of random walks of 32 or 128 samples are
+flagged).  The flag judges each series by its own noisy estimate, so it is a statement about the
+run, not a correction.  A resolved error has a statistical error of its own (about 27 % with
+32 independent samples, 13 % with 128).  On AR(1) series of 32 block means, as the correlation time grows from 0
+to a sixteenth and a tenth of the series, the resolved fraction falls from 0.99 to 0.29 and
+0.14; where at least 90 % of the series are resolved their errors are within 10 % of the truth
+on average, but where few are, the resolved ones are the low estimates (0.57 of the truth at a
+sixteenth), and an unresolved error may be too large or too small by up to 2x.  A field whose
+errors are resolved at far fewer than 90 % of its points does not resolve its correlation time.
 
-A constant series has ``SE = 0`` and counts as resolved; a series with a NaN sample, or whose
-``S(W*)`` is not positive (no estimate exists), has ``SE = NaN`` and is not resolved.
+Where ``S(W*)`` is not positive (samples anticorrelated by chance, frequent only with fewer than
+about 16 samples) the error is that of independent samples, ``SE^2 = C(0) / (m - 1)``, not
+resolved.  A constant series has ``SE = 0`` and counts as resolved; a series with a NaN sample
+has ``SE = NaN``.
 """
 
 from __future__ import annotations
@@ -140,8 +146,8 @@ def _standard_error(x, s_tau, min_independent, se, resolved):
                 continue
             lw = window[t]
             v = total[t] / (m - (2 * lw + 1) + lw * (lw + 1) / m)
-            if not v > 0.0:
-                se[first + t] = np.nan
+            if not v > 0.0:                # anticorrelated by chance: no estimate of the sum
+                se[first + t] = math.sqrt(c / (m - 1))
                 resolved[first + t] = False
                 continue
             se[first + t] = math.sqrt(v)
@@ -169,8 +175,8 @@ def standard_error(series, axis: int = 0, s_tau: float = S_TAU,
     Returns
     -------
     se : ndarray
-        The standard error for each series (module docstring); NaN where a sample is NaN, fewer
-        than two samples exist or no estimate exists.
+        The standard error for each series (module docstring); NaN where a sample is NaN or
+        fewer than two samples exist.
     resolved : ndarray of bool
         Whether the series resolves its correlation time.
 

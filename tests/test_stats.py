@@ -47,12 +47,10 @@ def series():
 def test_mean_error_matches_ar1_with_blocks_shorter_than_the_correlation(series, n_blocks, tau):
     """Over many series, the mean estimated error is within 15 % of the exact one, for
     correlation times up to twice (32 blocks of 128 frames) or eight times (128 blocks of 32) the
-    first block; where at least 90 % of the series are resolved, so are the resolved ones.  Fewer
-    than 1 % have no estimate (NaN: block means anticorrelated by chance)."""
+    first block; where at least 90 % of the series are resolved, so are the resolved ones."""
     se, resolved = standard_error(block_means(series[tau], n_blocks), axis=0)
     ratio = se / ar1_standard_error(tau, N_FRAMES)
-    assert np.isnan(ratio).mean() < 0.01
-    assert TOLERANCE[0] <= np.nanmean(ratio) <= TOLERANCE[1], np.nanmean(ratio)
+    assert TOLERANCE[0] <= ratio.mean() <= TOLERANCE[1], ratio.mean()
     if resolved.mean() >= 0.9:
         assert TOLERANCE[0] <= ratio[resolved].mean() <= TOLERANCE[1], ratio[resolved].mean()
 
@@ -84,8 +82,6 @@ def test_seed_to_seed_z_scores(rng, tau):
     correlation time."""
     a, b = (block_means(ar1(rng, tau, N_FRAMES, 1500), 32) for _ in range(2))
     z = (a.mean(axis=0) - b.mean(axis=0)) / np.hypot(standard_error(a)[0], standard_error(b)[0])
-    z = z[np.isfinite(z)]
-    assert z.size > 1450
     assert 0.8 <= np.sqrt(np.mean(z**2)) <= 1.25, np.sqrt(np.mean(z**2))
 
 
@@ -111,7 +107,7 @@ def reference(x, s_tau=1.5, min_independent=10.0):
         open_ &= ~stop
     v = total / (m - (2 * window + 1) + window * (window + 1) / m)
     with np.errstate(invalid="ignore", divide="ignore"):
-        se = np.where(v > 0, np.sqrt(np.where(v > 0, v, 0)), np.nan)
+        se = np.sqrt(np.where(v > 0, v, c0 / (m - 1)))
         tau_int = m * v / (2 * (c0 + v))
         n_ind = m / (2 * np.maximum(tau_int, tau_exp))
     resolved = found & (window > 0) & (v > 0) & (n_ind >= min_independent)
@@ -140,5 +136,26 @@ def test_short_series_and_bad_parameters():
     assert np.isnan(se) and not resolved
     se, resolved = standard_error(np.array([1.0, 2.0]))     # no window: independent samples
     assert se == pytest.approx(0.5) and not resolved
+    alternating = np.array([1.0, -1.0] * 8)                  # S(1) < 0: independent samples
+    se, resolved = standard_error(alternating)
+    assert se == pytest.approx(alternating.std(ddof=1) / 4) and not resolved
     with pytest.raises(ValueError, match="min_independent"):
         standard_error(np.ones(8), min_independent=0)
+
+
+def test_wall_pressure_summary_of_correlated_frames(rng):
+    """The top-wall pressure of 20,000 correlated frames (tau = 20): mean, the exact error within
+    10 % and resolved; a drifting pressure is flagged (1 / 0: netCDF attributes)."""
+    import xarray as xr
+
+    from granflow.dem.measure import wall_pressure_summary
+
+    n, tau = 20_000, 20.0
+    p = 2.0 + 0.1 * ar1(rng, tau, n, 1)[:, 0]
+    out = wall_pressure_summary(xr.Dataset({"wall_pressure": ("frame", p)}))
+    assert out["wall_pressure_mean"] == pytest.approx(p.mean())
+    assert out["wall_pressure_se"] == pytest.approx(0.1 * ar1_standard_error(tau, n), rel=0.1)
+    assert out["wall_pressure_se_resolved"] == 1
+    drift = xr.Dataset({"wall_pressure": ("frame", 2.0 + 0.01 * rng.normal(size=n).cumsum())})
+    assert wall_pressure_summary(drift)["wall_pressure_se_resolved"] == 0
+    assert wall_pressure_summary(xr.Dataset()) == {}

@@ -37,15 +37,18 @@ def stiffness_number_reached(ds, scene) -> float:
 
 
 def wall_pressure_summary(ds) -> dict:
-    """Mean top-wall pressure of a planar trajectory and its standard error (automated
-    blocking over frames); empty for scenes without a top wall."""
+    """Mean top-wall pressure of a planar trajectory, its standard error over the frames
+    (:func:`granflow.stats.standard_error`) and whether the frames resolve its correlation time
+    (``wall_pressure_se_resolved``, 1 or 0: netCDF attributes hold no booleans); empty for scenes
+    without a top wall."""
     if "wall_pressure" not in ds:
         return {}
-    from granflow.coarse.averaging import blocking_standard_error
+    from granflow.stats import standard_error
 
     p = np.asarray(ds["wall_pressure"].values, dtype=float)
-    return {"wall_pressure_mean": float(p.mean()),
-            "wall_pressure_se": float(blocking_standard_error(p))}
+    se, resolved = standard_error(p)
+    return {"wall_pressure_mean": float(p.mean()), "wall_pressure_se": float(se),
+            "wall_pressure_se_resolved": int(resolved)}
 
 
 def lowest_mobile_height(ds, layer: float = 1.0) -> dict:
