@@ -150,9 +150,11 @@ def test_coarse_grain_file_output_metadata(trajectory_file, tmp_path):
         assert "synthetic" in raw.attrs["history"] and raw.attrs["Conventions"].startswith("CF-")
     with xr.open_dataset(out) as ds:
         for name in ("phi", "v_x", "T_xx", "sigma_xz", "P", "T", "Theta", "L_xz", "gdot", "I",
-                     "phi_se", "I_se", "mask_shear", "mask_wall", "valid"):
+                     "phi_se", "I_se", "phi_se_resolved", "I_se_resolved", "mask_shear",
+                     "mask_wall", "valid"):
             assert name in ds, name
-        assert ds.valid.dtype == bool and ds.phi.dims == ("z",)
+        assert ds.valid.dtype == bool and ds.phi_se_resolved.dtype == bool
+        assert ds.phi.dims == ("z",)
         # the wall cut keeps 3 d from each wall surface
         bottom, top = float(ds.wall_surface_bottom), float(ds.wall_surface_top)
         kept = ds.z.values[~ds.mask_wall.values]

@@ -1,14 +1,13 @@
-"""Blocking standard errors on synthetic AR(1) series, derived fields on analytic velocity
-fields, time averaging and the cut masks."""
+"""Time averaging and its standard errors on synthetic AR(1) series, derived fields on analytic
+velocity fields, and the cut masks."""
 
 import json
 
 import numpy as np
 import pytest
 import xarray as xr
-from scipy.stats import chi2
 
-from granflow.coarse import blocking_standard_error, derived_fields, time_average
+from granflow.coarse import derived_fields, time_average
 from granflow.coarse.averaging import shear_mask, wall_mask
 
 
@@ -25,61 +24,6 @@ def ar1(rng, rho, n, m):
 def ar1_standard_error(rho, n):
     """Large-n standard error of the mean of AR(1): sqrt(var/n * (1 + rho)/(1 - rho))."""
     return np.sqrt(1.0 / (1 - rho**2) / n * (1 + rho) / (1 - rho))
-
-
-@pytest.mark.parametrize("rho", [0.0, 0.6, 0.9])
-def test_blocking_standard_error_of_ar1(rng, rho):
-    n, m = 8192, 200
-    se = blocking_standard_error(ar1(rng, rho, n, m), axis=0)
-    assert se.shape == (m,)
-    assert se.mean() == pytest.approx(ar1_standard_error(rho, n), rel=0.12)
-
-
-def test_naive_error_would_fail_the_same_check(rng):
-    x = ar1(rng, 0.9, 8192, 200)
-    naive = x.std(axis=0) / np.sqrt(len(x))
-    assert naive.mean() < 0.5 * ar1_standard_error(0.9, len(x))
-
-
-def test_blocking_nan_and_short_series():
-    assert np.isnan(blocking_standard_error(np.array([1.0, np.nan, 2.0, 3.0])))
-    assert np.isnan(blocking_standard_error(np.array([1.0])))
-
-
-def blocking_reference(x, alpha=0.01):
-    """Jonsson's automated blocking in plain numpy, level by level over axis 0 (the reference
-    for the compiled kernel)."""
-    levels = []
-    while x.shape[0] >= 4 or not levels:
-        n = x.shape[0]
-        dev = x - x.mean(axis=0)
-        s2 = (dev**2).mean(axis=0)
-        gamma = (dev[:-1] * dev[1:]).sum(axis=0) / n
-        with np.errstate(invalid="ignore", divide="ignore"):
-            stat = np.where(s2 > 0, n * (gamma / s2) ** 2, 0.0)
-        levels.append((n, s2, stat))
-        if n < 2:
-            break
-        x = 0.5 * (x[0:2 * (n // 2):2] + x[1:2 * (n // 2):2])
-    stats = np.stack([lv[2] for lv in levels])
-    tail = np.cumsum(stats[::-1], axis=0)[::-1]
-    q = chi2.ppf(1 - alpha, np.arange(len(levels), 0, -1))
-    passed = tail < q[:, None]
-    first = np.where(passed.any(axis=0), passed.argmax(axis=0), len(levels) - 1)
-    var = np.stack([lv[1] / max(lv[0] - 1, 1) for lv in levels])
-    se = np.sqrt(np.take_along_axis(var, first[None], axis=0)[0])
-    return se if levels[0][0] >= 2 else np.full(se.shape, np.nan)
-
-
-@pytest.mark.parametrize("n", [2, 3, 4, 5, 7, 8, 9, 31, 32, 33, 100, 1024])
-def test_blocking_kernel_matches_numpy_reference(rng, n):
-    x = rng.normal(size=(n, 60)).cumsum(axis=0) * 0.2 + rng.normal(size=(n, 60))
-    x[:, 0] = 1.5                       # constant: zero variance at every level
-    x[n // 2, 1] = np.nan               # one missing sample
-    ref = blocking_reference(x)
-    se = blocking_standard_error(x[:, :, None].repeat(2, axis=2), axis=0)[:, 0]
-    np.testing.assert_array_equal(np.isnan(se), np.isnan(ref))
-    np.testing.assert_allclose(se, ref, rtol=1e-12, equal_nan=True)
 
 
 def _per_frame(rng, n_frames=2048, nz=40, rho=0.8):
@@ -101,6 +45,24 @@ def test_time_average_standard_error_matches_ar1(rng):
     assert params["block_frames"] == 32 and params["n_frames"] == 2048
     assert params["averaging_time"] == pytest.approx(204.7)
     np.testing.assert_array_equal(out.mask_wall, out.z < 4.0)
+
+
+def test_time_average_error_with_correlation_longer_than_a_block(rng):
+    """Frames correlated over 128 frames (rho = exp(-1/128)), 32 blocks of 128 frames: the mean
+    error is within 15 % of the exact one (the automated blocking this replaced gave 0.63 of it
+    on such series), most points are flagged resolved, and a drifting field (a random walk in
+    every point) is flagged unresolved; the estimator is recorded."""
+    n, nz, rho = 4096, 200, np.exp(-1 / 128)
+    ds = _per_frame(rng, n_frames=n, nz=nz, rho=rho)
+    walk = rng.normal(size=(n, nz)).cumsum(axis=0)
+    out = time_average(ds.assign(d_bar=(("frame", "z"), 1.0 + 0.01 * walk)), n_blocks=32)
+    k = np.arange(1, n)
+    exact = 0.01 * np.sqrt(1 / (1 - rho**2) / n * (1 + 2 * np.sum((1 - k / n) * rho**k)))
+    assert float(out.phi_se.mean()) == pytest.approx(exact, rel=0.15)
+    assert 0.5 < float(out.phi_se_resolved.mean()) and float(out.d_bar_se_resolved.mean()) < 0.1
+    assert out.phi_se_resolved.dtype == bool and out.phi_se_resolved.attrs["long_name"]
+    params = json.loads(out.attrs["time_averaging"])
+    assert "Wolff" in params["se_method"] and params["se_min_independent"] == 10
 
 
 def _fields(v_x, v_y, v_z, coords, dims, P=2.0):
@@ -163,3 +125,19 @@ def test_antisymmetry_summary_against_known_distributions():
     biased = antisymmetry_summary(ds.assign(sigma_a_xz=10 * ds.sigma_a_xz_se))["xz"]
     assert biased["fraction_beyond_3se"] == 1.0 and biased["rms_z"] == pytest.approx(10.0)
     assert antisymmetry_summary(ds.drop_vars(["sigma_a_xz", "sigma_a_xz_se"])) == {}
+
+
+def test_antisymmetry_summary_counts_unresolved_errors():
+    """Points whose error is flagged unresolved are counted and stay in the z-scores; data
+    without the flags count none."""
+    from granflow.coarse.averaging import antisymmetry_summary
+
+    n = 1000
+    resolved = np.arange(n) % 4 == 0
+    ds = xr.Dataset({"sigma_a_xz": ("z", np.full(n, 0.01)),
+                     "sigma_a_xz_se": ("z", np.full(n, 0.01)),
+                     "sigma_a_xz_se_resolved": ("z", resolved),
+                     "P": ("z", np.full(n, 2.0)), "valid": ("z", np.arange(n) < 800)})
+    s = antisymmetry_summary(ds)["xz"]
+    assert s["points"] == 800 and s["unresolved"] == 600 and s["rms_z"] == pytest.approx(1.0)
+    assert antisymmetry_summary(ds.drop_vars("sigma_a_xz_se_resolved"))["xz"]["unresolved"] == 0

@@ -8,9 +8,9 @@ import xarray as xr
 
 from granflow.coarse import PlaneGrid, coarse_grain
 from granflow.coarse.api import open_trajectory
-from granflow.coarse.averaging import blocking_standard_error
 from granflow.dem.runner import Runner
 from granflow.scenes import make_scene
+from granflow.stats import standard_error
 
 pytestmark = pytest.mark.lammps
 
@@ -84,10 +84,11 @@ def test_grid_integral_of_contact_stress_converges_to_the_particle_sum(run):
 def test_density_and_velocity_profiles_agree_with_lammps_binning(run):
     """phi and v_x of the bulk (LAMMPS's 2 d slabs at least 2 d from either wall) agree with
     fix ave/chunk within 3 standard errors of their frame-by-frame difference; the frames are
-    correlated, so the error comes from automated blocking of the difference series.  The box
-    is larger than the tiny preset (16 d gap): in the 8 d gap the wall layering reaches the
-    middle, where the two weightings (volume cut by a plane, whole particles by their centre)
-    then differ by about 2 %."""
+    correlated, so the error comes from the autocorrelation time of the difference series
+    (granflow.stats; the tiny run's frames do not resolve it, so that the error is if anything too
+    small and the check stricter).  The box is larger than the tiny preset (16 d gap): in the 8 d gap
+    the wall layering reaches the middle, where the two weightings (volume cut by a plane, whole
+    particles by their centre) then differ by about 2 %."""
     traj, slabs, path = run
     lmp = np.stack([slabs[int(s)] for s in traj["step"].values])  # (frame, chunk, 4)
     dz = 0.05
@@ -108,6 +109,6 @@ def test_density_and_velocity_profiles_agree_with_lammps_binning(run):
     vx_ours = (f["v_x"].values[:, inside] * w).sum(axis=1) / w.sum(axis=1)
     for ours, theirs in ((phi_ours, phi_lmp), (vx_ours, vx_lmp)):
         diff = ours - theirs
-        se = float(blocking_standard_error(diff))
+        se = float(standard_error(diff)[0])
         assert abs(diff.mean()) < 3 * se, (diff.mean(), se)
         assert se < 0.05 * abs(theirs.mean())  # the comparison has teeth

@@ -3,8 +3,9 @@
 Layers: :mod:`~granflow.coarse.kernels` (fused deposit on plain arrays),
 :mod:`~granflow.coarse.fields` (which columns a request needs; Eqs. 6-9 from the sums),
 :mod:`~granflow.coarse.derived` (P, T, Theta, L, gdot, I), :mod:`~granflow.coarse.averaging`
-(blocking standard errors, cut masks), :mod:`~granflow.coarse.symmetry` (chute mirror) and
-:mod:`~granflow.coarse.api` (labelled Datasets, dask chunking, files).
+(block sums, cut masks), :mod:`~granflow.coarse.symmetry` (chute mirror) and
+:mod:`~granflow.coarse.api` (labelled Datasets, dask chunking, files); the standard errors are
+:mod:`granflow.stats`.
 """
 
 from granflow.coarse.api import (
@@ -14,7 +15,6 @@ from granflow.coarse.api import (
     open_trajectory,
     time_average,
 )
-from granflow.coarse.averaging import blocking_standard_error
 from granflow.coarse.derived import derived_fields, shear_rate_field, velocity_gradient
 from granflow.coarse.fields import ALL_GROUPS, GROUPS
 from granflow.coarse.grids import Box, LineGrid, PlaneGrid, parse_grid
@@ -26,7 +26,6 @@ __all__ = [
     "GROUPS",
     "LineGrid",
     "PlaneGrid",
-    "blocking_standard_error",
     "coarse_grain",
     "coarse_grain_file",
     "default_grid",

@@ -27,7 +27,6 @@ import xarray as xr
 from granflow.coarse.averaging import (
     block_length,
     block_sums,
-    blocking_standard_error,
     chained_sum,
     group_sums,
     shear_mask,
@@ -52,6 +51,7 @@ from granflow.io import (
     trajectory_chunk_frames,
     write_netcdf,
 )
+from granflow.stats import method_attrs, standard_error
 
 #: Scenes coarse-grained on planes; a scene whose name otherwise contains "chute" gets lines.
 PLANAR_SCENES = ("simple_shear", "shear_gravity", "vertical_chute", "tilted_chute", "concave")
@@ -347,19 +347,20 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
     """Steady-state fields: time means, standard errors, derived fields and the cut masks.
 
     Every instantaneous field is averaged over all frames (NaN frames, where no particle reaches a
-    point, skipped).  Standard errors come from automated blocking
-    (:func:`granflow.coarse.averaging.blocking_standard_error`) of the means of ``n_frames //
-    n_blocks``-frame blocks (at least ``n_blocks`` blocks; the frames left over enter the mean
-    only), computed in the same pass (:func:`granflow.coarse.averaging.block_sums`); derived
-    fields (:func:`granflow.coarse.derived.derived_fields`) are computed from the means, and their
-    errors from the same fields computed block by block.
+    point, skipped).  Standard errors come from the integrated autocorrelation time of the means
+    of ``n_frames // n_blocks``-frame blocks (:func:`granflow.stats.standard_error`; at least
+    ``n_blocks`` blocks, the frames left over enter the mean only), computed in the same pass
+    (:func:`granflow.coarse.averaging.block_sums`), with a flag saying whether the window
+    resolves the correlation time; derived fields (:func:`granflow.coarse.derived.derived_fields`)
+    are computed from the means, and their errors from the same fields computed block by block.
 
     Parameters
     ----------
     per_frame : Dataset
         Output of :func:`coarse_grain` over the steady window.
     n_blocks : int
-        Number of first-level blocks for the standard errors.
+        Number of blocks for the standard errors (more blocks: a more precise error where the
+        correlation time is shorter than a block, and about 10 MiB each for the chute's fields).
     mirror : bool
         Average each field with its ``y -> -y`` mirror image (chute only,
         :func:`granflow.coarse.symmetry.mirror_y`).
@@ -369,8 +370,10 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
     Returns
     -------
     Dataset
-        Fields on the grid, ``<name>_se``, ``mask_shear``, ``mask_wall``, ``valid``; attributes
-        record the window, the averaging time and the options.
+        Fields on the grid, ``<name>_se``, ``<name>_se_resolved`` (false where the window holds
+        fewer than 10 independent samples of the field's slowest correlation: its error is then
+        unreliable), ``mask_shear``, ``mask_wall``, ``valid``; attributes record the window, the
+        averaging time, the options and the error's method.
     """
     on_grid = [v for v in per_frame.data_vars if per_frame[v].dims == per_frame.phi.dims]
     stacked = per_frame[on_grid].to_dataarray("field").transpose("frame", "field", ...)
@@ -415,9 +418,11 @@ def _average(sums, template: xr.DataArray, frame_ids, t, walls: dict, attrs: dic
     fields = xr.Dataset(fields, coords=template.drop_vars("field").coords)
     fields = fields.assign(derived_fields(fields, json.loads(attrs["coarse_graining"])["rho_s"]))
     blocks = fields.isel(sample=slice(1, None))
-    se = {f"{n}_se": ([d for d in v.dims if d != "sample"],
-                      blocking_standard_error(v.values, axis=v.get_axis_num("sample")))
-          for n, v in blocks.data_vars.items()}
+    se = {}
+    for n, v in blocks.data_vars.items():
+        dims = [d for d in v.dims if d != "sample"]
+        error, resolved = standard_error(v.values, axis=v.get_axis_num("sample"))
+        se[f"{n}_se"], se[f"{n}_se_resolved"] = (dims, error), (dims, resolved)
     out = fields.isel(sample=0, drop=True).assign(
         {n: ((), float(v)) for n, v in walls.items()}).assign(se)
     averaging_time = float(t[-1] - t[0]) if nf > 1 else 0.0
@@ -437,7 +442,7 @@ def _average(sums, template: xr.DataArray, frame_ids, t, walls: dict, attrs: dic
         "frames": [int(frame_ids[0]), int(frame_ids[-1])],
         "n_frames": nf, "sim_time_window": [float(t[0]), float(t[-1])],
         "averaging_time": averaging_time, "block_frames": b, "n_blocks": nb,
-        "standard_error": "automated blocking (Jonsson 2018) of block means",
+        **method_attrs(),
         "mirror_y": bool(mirror), "wall_distance": wall_distance, "min_shear": min_shear,
         "wall_surface": "bottom: max(z_i + r_i) of kind 1; top: min(z_i - r_i) of kind 2"})
     out.attrs["mirror_y"] = int(bool(mirror))

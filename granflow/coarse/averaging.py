@@ -1,31 +1,19 @@
-"""Time averaging with correlated-frame standard errors, and the data cuts of Section 2.2.1.
+"""Time averaging in blocks, and the data cuts of Section 2.2.1.
 
 Plain arrays (numpy, or xarray objects through their operators).
 
-Standard errors use the automated blocking method of Jonsson (2018, Phys. Rev. E 98, 043304),
-a Flyvbjerg-Petersen blocking transformation with a hypothesis test that picks the block length:
-the series is repeatedly halved by averaging neighbour pairs (an odd last element is dropped), and
-the first level ``j`` at which the remaining levels' lag-1 autocorrelations are consistent with
-zero, ``M_j = sum_{k >= j} n_k (gamma_k / s_k^2)^2 < chi2_{0.99}(levels left)``, gives the error
-``sqrt(s_j^2 / n_j)``.  When no level passes (too few frames for the correlation time), the
-coarsest level with at least four blocks is used: the error is then a lower bound.
-
-Memory stays bounded because blocking starts from block means (see :func:`block_length` and
-:func:`block_sums`), computed in the same pass as the mean; the method is unchanged by starting
-at a coarser level as long as that first block length is not longer than needed.
+Memory stays bounded because the standard errors (:mod:`granflow.stats`) start from block means
+(see :func:`block_length` and :func:`block_sums`), computed in the same pass as the mean.
 """
 
 from __future__ import annotations
 
-import math
 from itertools import pairwise
 
 import dask
 import dask.array as da
-import numba
 import numpy as np
 import xarray as xr
-from scipy.stats import chi2
 
 from granflow.coarse.kernels import accumulate_finite
 
@@ -136,103 +124,6 @@ def block_sums(data, b: int, nb: int) -> list:
                       np.diff(edges), b, nb)
 
 
-def _level_sizes(n: int) -> list[int]:
-    """Series lengths of the blocking levels: ``n``, then halved while at least four remain."""
-    sizes = [n]
-    while sizes[-1] // 2 >= 4:
-        sizes.append(sizes[-1] // 2)
-    return sizes
-
-
-#: Series handled side by side by :func:`_blocking_se` (its inner loops run over them).
-_TILE = 64
-
-
-@numba.njit(cache=True, nogil=True)
-def _blocking_se(x, q, out):
-    """Per column of ``x`` (samples, series): the automated-blocking standard error into ``out``;
-    ``q[j]`` is the test threshold of level ``j``.  Samples on the first axis, so that an array
-    of block means (block, grid...) needs no transposed copy; the columns are taken ``_TILE`` at
-    a time, with the innermost loops over them (contiguous, vectorised), each column's sums in
-    the order of its samples."""
-    n0, ncols = x.shape
-    n_lev = q.size
-    buf = np.empty((n0, _TILE))
-    mean, var, gamma = np.empty(_TILE), np.empty(_TILE), np.empty(_TILE)
-    s2, stat = np.empty((n_lev, _TILE)), np.empty((n_lev, _TILE))
-    sizes = np.empty(n_lev, dtype=np.int64)
-    for c0 in range(0, ncols, _TILE):
-        w = min(_TILE, ncols - c0)
-        for k in range(n0):
-            for t in range(w):
-                buf[k, t] = x[k, c0 + t]
-        n = n0
-        for j in range(n_lev):
-            mean[:w] = 0.0
-            for k in range(n):
-                for t in range(w):
-                    mean[t] += buf[k, t]
-            for t in range(w):
-                mean[t] /= n
-                dev = buf[0, t] - mean[t]
-                var[t] = dev * dev
-                gamma[t] = 0.0
-            for k in range(1, n):
-                for t in range(w):
-                    dev = buf[k, t] - mean[t]
-                    var[t] += dev * dev
-                    gamma[t] += dev * (buf[k - 1, t] - mean[t])
-            sizes[j] = n
-            for t in range(w):
-                v = var[t] / n
-                g = gamma[t] / n
-                s2[j, t] = v
-                stat[j, t] = n * (g / v) ** 2 if v > 0 else 0.0
-            m = n // 2
-            for k in range(m):
-                for t in range(w):
-                    buf[k, t] = 0.5 * (buf[2 * k, t] + buf[2 * k + 1, t])
-            n = m
-        for t in range(w):
-            first, tail = n_lev - 1, 0.0
-            for j in range(n_lev - 1, -1, -1):   # M_j = sum_{k >= j} stat_k
-                tail += stat[j, t]
-                if tail < q[j]:
-                    first = j
-            out[c0 + t] = math.sqrt(s2[first, t] / max(sizes[first] - 1, 1))
-
-
-def blocking_standard_error(series, axis: int = 0, alpha: float = 0.01) -> np.ndarray:
-    """Standard error of the mean of a correlated series (automated blocking, Jonsson 2018).
-
-    Parameters
-    ----------
-    series : array_like
-        Samples (frames, or means of equal-length consecutive blocks of frames) along ``axis``;
-        other axes are independent series (grid points).
-    axis : int
-        The sample axis.
-    alpha : float
-        Significance level of the autocorrelation test.
-
-    Returns
-    -------
-    ndarray
-        The standard error for each independent series; NaN where a sample is NaN or fewer than
-        two samples exist.
-    """
-    x = np.moveaxis(np.asarray(series, dtype=float), axis, 0)
-    n = x.shape[0]
-    sizes = _level_sizes(n)
-    if n < 2:
-        return np.full(x.shape[1:], np.nan)
-    q = chi2.ppf(1.0 - alpha, np.arange(len(sizes), 0, -1))  # n_lev - j degrees of freedom
-    columns = np.ascontiguousarray(x).reshape(n, -1)   # a copy only if not samples-major
-    out = np.empty(columns.shape[1])
-    _blocking_se(columns, q, out)
-    return out.reshape(x.shape[1:])
-
-
 def shear_mask(gdot, averaging_time: float, min_shear: float = 1.0):
     """True where the total local shear ``gdot * averaging_time`` is below ``min_shear`` (or
     unknown): the first cut of Section 2.2.1."""
@@ -245,13 +136,21 @@ def wall_mask(z, bottom, top, distance: float = 3.0):
     return ((z - bottom) < distance) | ((top - z) < distance)
 
 
+def resolved_error(ds: xr.Dataset, name: str) -> xr.DataArray:
+    """Where the standard error of ``name`` is resolved (``<name>_se_resolved``; everywhere for
+    data made before the flag existed)."""
+    flag = f"{name}_se_resolved"
+    return ds[flag] if flag in ds else xr.ones_like(ds["valid"], dtype=bool)
+
+
 def antisymmetry_summary(ds: xr.Dataset) -> dict:
     """How far the time-averaged contact stress is from symmetric, where ``valid``.
 
     For each component of the antisymmetric part ``sigma_a`` (from the particle torques): the rms
     of ``sigma_a / sigma_a_se`` (about 1 if it is zero within its error), the fraction of points
-    beyond 3 standard errors, and the largest ``|sigma_a| / P``.  Empty when ``ds`` has no
-    ``sigma_a``.
+    beyond 3 standard errors, the largest ``|sigma_a| / P``, and the points whose error does not
+    resolve its correlation time (``unresolved``; their z-scores are unreliable).  Empty when
+    ``ds`` has no ``sigma_a``.
     """
     out = {}
     for c in ("xy", "xz", "yz"):
@@ -262,7 +161,9 @@ def antisymmetry_summary(ds: xr.Dataset) -> dict:
         z = (ds[name] / ds[f"{name}_se"]).where(keep).values
         z = z[np.isfinite(z)]
         ratio = (abs(ds[name]) / ds["P"]).where(keep & (ds["P"] > 0))
-        out[c] = {"points": int(z.size), "rms_z": float(np.sqrt(np.mean(z**2))) if z.size else np.nan,
+        unresolved = int((keep & ~resolved_error(ds, name)).sum())
+        out[c] = {"points": int(z.size), "unresolved": unresolved,
+                  "rms_z": float(np.sqrt(np.mean(z**2))) if z.size else np.nan,
                   "fraction_beyond_3se": float(np.mean(np.abs(z) > 3)) if z.size else np.nan,
                   "max_over_P": float(ratio.max()) if z.size else np.nan}
     return out

@@ -58,10 +58,18 @@ def describe(name: str) -> dict:
     KeyError
         For a name granflow does not define.
     """
+    if name.endswith("_se_resolved"):
+        base = describe(name[:-len("_se_resolved")])["long_name"]
+        return {"long_name": f"whether the standard error of the time average of the {base} "
+                             "resolves its correlation time", "units": "1",
+                "comment": "true = at least se_min_independent (time_averaging attribute) "
+                           "independent samples of the slowest correlation in the window; false: "
+                           "the run is too short to measure its correlation time here, the error "
+                           "is unreliable (granflow.stats)"}
     if name.endswith("_se"):
         attrs = describe(name[:-3])
-        attrs["long_name"] = ("standard error of the time average of the "
-                              + attrs["long_name"] + " (automated blocking)")
+        attrs["long_name"] = ("standard error of the time average of the " + attrs["long_name"]
+                              + " (integrated autocorrelation time of block means)")
         return attrs
     if name in _SCALAR:
         long_name, comment = _SCALAR[name]
