@@ -6,7 +6,10 @@ during the window.  :func:`window_drift` time-averages the first and the second 
 frames separately and compares them field by field where both halves pass the cuts:
 
 * ``z = (f_2 - f_1) / sqrt(se_1^2 + se_2^2)``: its rms is about 1 and few points lie beyond 3 when
-  the difference is noise (standard errors from blocking within each half);
+  the difference is noise (standard errors of each half, :mod:`granflow.stats`);
+  ``unresolved`` counts the points where either half does not resolve its error's correlation
+  time (a drift within the halves, or halves too short), whose ``z`` is unreliable (they stay
+  in: leaving them out would let a drifting window pass on its resolved points alone);
 * ``relative_change``: the largest ``|f_2 - f_1|`` over the largest ``|f|``, the size of a drift
   that is resolved but small.
 """
@@ -17,6 +20,7 @@ import numpy as np
 import xarray as xr
 
 from granflow.coarse.api import coarse_grain, open_trajectory, time_average
+from granflow.coarse.averaging import resolved_error
 
 #: Fields compared by default (the fields the calibration and the solver comparison rest on).
 DRIFT_FIELDS = ("v_x", "P")
@@ -27,12 +31,14 @@ def compare_halves(first: xr.Dataset, second: xr.Dataset, names=DRIFT_FIELDS) ->
     keep = first["valid"] & second["valid"]
     out = {}
     for name in names:
+        resolved = resolved_error(first, name) & resolved_error(second, name)
         diff = (second[name] - first[name]).where(keep)
         z = (diff / np.sqrt(first[f"{name}_se"] ** 2 + second[f"{name}_se"] ** 2)).values
         z = z[np.isfinite(z)]
         scale = float(np.abs(first[name].where(keep)).max())
         out[name] = {
             "points": int(z.size),
+            "unresolved": int((keep & ~resolved).sum()),
             "rms_z": float(np.sqrt(np.mean(z**2))) if z.size else np.nan,
             "fraction_beyond_3se": float(np.mean(np.abs(z) > 3)) if z.size else np.nan,
             "relative_change": float(np.abs(diff).max()) / scale if z.size and scale > 0
@@ -42,7 +48,7 @@ def compare_halves(first: xr.Dataset, second: xr.Dataset, names=DRIFT_FIELDS) ->
 
 
 def window_drift(trajectory_path, names=DRIFT_FIELDS, mirror: bool = False,
-                 n_blocks: int = 16) -> dict:
+                 n_blocks: int = 32) -> dict:
     """Compare the time averages of the first and second half of a stored trajectory's frames.
 
     Parameters
@@ -53,13 +59,14 @@ def window_drift(trajectory_path, names=DRIFT_FIELDS, mirror: bool = False,
     names : sequence of str
         Fields to compare.
     mirror, n_blocks
-        As :func:`granflow.coarse.time_average` (blocks per half).
+        As :func:`granflow.coarse.time_average` (blocks per half: with 16, a fifth of the
+        points whose frames are independent would count as unresolved).
 
     Returns
     -------
     dict
-        ``{name: {points, rms_z, fraction_beyond_3se, relative_change}}`` plus ``frames`` (per
-        half).
+        ``{name: {points, unresolved, rms_z, fraction_beyond_3se, relative_change}}`` plus
+        ``frames`` (per half).
     """
     fields = "sigma" if any(n not in ("phi", "v_x", "v_y", "v_z") for n in names) else "phi,v"
     with open_trajectory(trajectory_path, fields=fields) as traj:
