@@ -10,45 +10,48 @@ removed.  With the sample autocovariances
 
 and, for a window ``W``, ``S(W) = C(0) + 2 sum_{t=1}^{W} C(t)``, ``tau(W) = S(W) / (2 C(0))``:
 
-* the window ``W*`` is the first ``W = 1, 2, ..., (m - 1) // 2`` at which ``tau(W) <= 1/2`` or
+* the window ``W*`` is the first ``W = 1, 2, ..., (m - 1) // 2`` at which
 
       g(W) = exp(-W / tau_exp(W)) - tau_exp(W) / sqrt(W m) < 0,
       tau_exp(W) = s_tau / ln((2 tau(W) + 1) / (2 tau(W) - 1)),
 
   the window that balances the truncated tail of an exponentially decaying autocorrelation
   (first term) against the statistical error of the sum (second); ``s_tau`` = 1.5 (Wolff's
-  default; ``tau_exp = 0`` where ``tau(W) <= 1/2``);
+  default).  Where the lags up to ``W`` sum to no positive correlation, ``tau(W) <= 1/2``, the
+  window closes before that lag, ``W* = W - 1`` (Wolff closes it at ``W``; taking a lag that
+  brings the sum down only adds noise, and with 32 independent samples it made 2.6 % of the
+  errors less than half the truth);
 * the variance of the mean is
 
       SE^2 = S(W*) / (m - (2 W* + 1) + W* (W* + 1) / m),
 
   which is unbiased when the autocorrelation vanishes beyond ``W*``: each ``C(t)`` estimates the
   autocovariance less the variance of the mean, ``E C(t) = (1 - t/m) (Gamma(t) - SE^2)``, and the
-  denominator undoes that.  With fewer than three samples (no window) ``W* = 0``: the error of
-  independent samples, ``C(0) / (m - 1)``.
+  denominator undoes that.  ``W* = 0`` gives the error of independent samples, ``C(0) / (m - 1)``.
 
-The series resolves its own correlation time (``resolved``) when a window was found, ``SE^2 > 0``
-and it holds at least ``min_independent`` independent samples of its slowest correlation:
+The series resolves its own correlation time (``resolved``) when a window closed within
+``(m - 1) // 2`` lags and it holds at least ``min_independent`` independent samples of its
+slowest correlation:
 
     N = m / (2 max(tau_int, tau_exp(W*))) >= min_independent,   tau_int = m SE^2 / (2 s_B^2),
 
 with ``s_B^2 = C(0) + SE^2`` the sample variance corrected for the mean.  ``tau_int`` is the
 integrated autocorrelation time in samples (1/2 for independent samples: ``N`` is then about
-``m``), and ``tau_exp`` catches a window that the rule closed early because the autocorrelation
-decays too slowly for the series to measure (98 % of random walks of 32 or 128 samples are
-flagged).  The flag judges each series by its own noisy estimate, so it is a statement about the
-run, not a correction.  A resolved error has a statistical error of its own (about 27 % with
-32 independent samples, 13 % with 128).  On AR(1) series of 32 block means, as the correlation time grows from 0
-to a sixteenth and a tenth of the series, the resolved fraction falls from 0.99 to 0.29 and
-0.14; where at least 90 % of the series are resolved their errors are within 10 % of the truth
-on average, but where few are, the resolved ones are the low estimates (0.57 of the truth at a
-sixteenth), and an unresolved error may be too large or too small by up to 2x.  A field whose
-errors are resolved at far fewer than 90 % of its points does not resolve its correlation time.
+``m``; ``tau_exp = 0`` for ``W* = 0``), and ``tau_exp`` catches a window that the rule closed
+early because the autocorrelation decays too slowly for the series to measure (98 % of random
+walks of 32 or 128 samples are flagged).  The flag judges each series by its own noisy estimate,
+so it is a statement about the run, not a correction.  A resolved error has a statistical error
+of its own, and errs high where the samples are independent: scatter 19 % and mean 1.08 of the
+truth with 32 independent samples, 10 % and 1.05 with 128.  On AR(1) series of 32 block means,
+as the correlation time grows from 0 to a sixteenth and a tenth of the series, the resolved
+fraction falls from 0.99 to 0.29 and 0.14; where at least 90 % of the series are resolved their
+errors are within 10 % of the truth on average, but where few are, the resolved ones are the low
+estimates (0.57 of the truth at a sixteenth), and an unresolved error may be too large or too
+small by up to 2x.  A field whose errors are resolved at far fewer than 90 % of its points does
+not resolve its correlation time.
 
-Where ``S(W*)`` is not positive (samples anticorrelated by chance, frequent only with fewer than
-about 16 samples) the error is that of independent samples, ``SE^2 = C(0) / (m - 1)``, not
-resolved.  A constant series has ``SE = 0`` and counts as resolved; a series with a NaN sample
-has ``SE = NaN``.
+A constant series has ``SE = 0`` and counts as resolved; a series with a NaN sample has
+``SE = NaN``; two samples give the error of independent samples, not resolved.
 """
 
 from __future__ import annotations
@@ -121,17 +124,17 @@ def _standard_error(x, s_tau, min_independent, se, resolved):
             for t in range(w):
                 if found[t]:
                     continue
-                total[t] += 2.0 * lag[t] / m
+                extended = total[t] + 2.0 * lag[t] / m
+                tau = extended / (2.0 * c0[t])
+                if tau <= 0.5:             # no positive correlation up to this lag: not taken
+                    found[t] = True
+                    n_open -= 1
+                    continue
+                total[t] = extended
                 window[t] = lag_w
-                tau = total[t] / (2.0 * c0[t])
-                if tau <= 0.5:
-                    tau_exp[t] = 0.0
-                    stop = True
-                else:
-                    rate = math.log((2.0 * tau + 1.0) / (2.0 * tau - 1.0)) / s_tau
-                    tau_exp[t] = 1.0 / rate
-                    stop = math.exp(-lag_w * rate) < tau_exp[t] * noise
-                if stop:
+                rate = math.log((2.0 * tau + 1.0) / (2.0 * tau - 1.0)) / s_tau
+                tau_exp[t] = 1.0 / rate
+                if math.exp(-lag_w * rate) < tau_exp[t] * noise:
                     found[t] = True
                     n_open -= 1
         for t in range(w):
@@ -145,14 +148,10 @@ def _standard_error(x, s_tau, min_independent, se, resolved):
                 resolved[first + t] = True
                 continue
             lw = window[t]
-            v = total[t] / (m - (2 * lw + 1) + lw * (lw + 1) / m)
-            if not v > 0.0:                # anticorrelated by chance: no estimate of the sum
-                se[first + t] = math.sqrt(c / (m - 1))
-                resolved[first + t] = False
-                continue
+            v = total[t] / (m - (2 * lw + 1) + lw * (lw + 1) / m)   # > 0: S(W*) >= C(0)
             se[first + t] = math.sqrt(v)
             tau_int = m * v / (2.0 * (c + v))
-            resolved[first + t] = (found[t] and lw > 0
+            resolved[first + t] = (found[t]
                                    and m / (2.0 * max(tau_int, tau_exp[t])) >= min_independent)
 
 

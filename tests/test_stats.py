@@ -94,23 +94,23 @@ def reference(x, s_tau=1.5, min_independent=10.0):
     open_ = c0 > 0
     found = np.zeros(x.shape[1], bool)
     for w in range(1, (m - 1) // 2 + 1):
-        c = (dev[:-w] * dev[w:]).sum(axis=0) / m
-        total = np.where(open_, total + 2 * c, total)
-        window = np.where(open_, w, window)
+        extended = total + 2 * (dev[:-w] * dev[w:]).sum(axis=0) / m
         with np.errstate(invalid="ignore", divide="ignore"):
-            tau = total / (2 * c0)
+            tau = extended / (2 * c0)
             t_e = np.where(tau > 0.5, s_tau / np.log((2 * tau + 1) / (2 * tau - 1)), 0.0)
             g = np.exp(-w / t_e) - t_e / np.sqrt(w * m)
+        taken = open_ & (tau > 0.5)
+        total = np.where(taken, extended, total)
+        window = np.where(taken, w, window)
+        tau_exp = np.where(taken, t_e, tau_exp)
         stop = open_ & ((tau <= 0.5) | (g < 0))
-        tau_exp = np.where(open_, t_e, tau_exp)
         found |= stop
         open_ &= ~stop
     v = total / (m - (2 * window + 1) + window * (window + 1) / m)
     with np.errstate(invalid="ignore", divide="ignore"):
-        se = np.sqrt(np.where(v > 0, v, c0 / (m - 1)))
-        tau_int = m * v / (2 * (c0 + v))
-        n_ind = m / (2 * np.maximum(tau_int, tau_exp))
-    resolved = found & (window > 0) & (v > 0) & (n_ind >= min_independent)
+        se = np.sqrt(v)
+        n_ind = m / (2 * np.maximum(m * v / (2 * (c0 + v)), tau_exp))
+    resolved = found & (n_ind >= min_independent)
     se = np.where(c0 == 0, 0.0, se)
     resolved = np.where(c0 == 0, True, resolved)
     return np.where(np.isnan(c0), np.nan, se), resolved & ~np.isnan(c0)
@@ -136,9 +136,9 @@ def test_short_series_and_bad_parameters():
     assert np.isnan(se) and not resolved
     se, resolved = standard_error(np.array([1.0, 2.0]))     # no window: independent samples
     assert se == pytest.approx(0.5) and not resolved
-    alternating = np.array([1.0, -1.0] * 8)                  # S(1) < 0: independent samples
+    alternating = np.array([1.0, -1.0] * 8)        # anticorrelated: window 0, independent
     se, resolved = standard_error(alternating)
-    assert se == pytest.approx(alternating.std(ddof=1) / 4) and not resolved
+    assert se == pytest.approx(alternating.std(ddof=1) / 4) and resolved
     with pytest.raises(ValueError, match="min_independent"):
         standard_error(np.ones(8), min_independent=0)
 
