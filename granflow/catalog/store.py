@@ -42,6 +42,7 @@ def describe_run(ds: xr.Dataset) -> dict:
     a = ds.attrs
     params = _json(a.get("scene_params"), {})
     steady = _json(a.get("steady_state"), {})
+    timing = _json(a.get("lammps_timing"), {})
     return {
         "geometry": str(a.get("scene", "")),
         "params": {k: params[k] for k in RUN_PARAMS if k in params},
@@ -58,6 +59,9 @@ def describe_run(ds: xr.Dataset) -> dict:
             "atom_steps_per_s": float(a.get("atom_steps_per_s", float("nan"))),
             "atoms": int(a.get("atoms", 0)),
             **{k: float(a[k]) for k in ("wall_pressure_mean", "wall_pressure_se") if k in a},
+            # LAMMPS's loop time and the share of each section of it (Pair, Neigh, Modify, ...)
+            **({"lammps_timing": {k: timing[k] for k in ("loop_s", "percent")}}
+               if "percent" in timing else {}),
         },
     }
 

@@ -27,6 +27,7 @@ import numpy as np
 
 from granflow._lammps import lammps_module, load_libmpi
 from granflow.dem.steady import SteadyStateDetector
+from granflow.dem.timing import LogTail, add_runs, parse_runs, summary
 from granflow.dem.trajectory import (
     assemble,
     gather_frame,
@@ -71,6 +72,8 @@ class RunState:
     n_checkpoints: int = 0
     #: git commit of the code at the start and at each resume that changed it
     git_commits: list = field(default_factory=list)
+    #: LAMMPS's timing breakdown summed over the runs so far (:func:`granflow.dem.timing.add_runs`)
+    timing: dict = field(default_factory=dict)
     version: int = STATE_VERSION
 
     def save(self, path: Path) -> None:
@@ -153,6 +156,17 @@ class Runner:
         self.lmp = lammps_module().lammps(cmdargs=args)
         self.rank = self.lmp.extract_setting("world_rank")
         self.version = str(self.lmp.version())
+        self._open_log()
+
+    def _open_log(self) -> None:
+        """Append LAMMPS's log to ``<out>.work/lammps.log`` (rank 0 writes it), where every
+        run's timing breakdown is read from."""
+        log = self.work / "lammps.log"
+        self.log = None
+        if self.rank == 0:
+            self.work.mkdir(parents=True, exist_ok=True)
+            self.log = LogTail(log)
+        self.lmp.command(f"log \"{log}\" append")
 
     def cmd(self, line: str) -> None:
         self.state.commands.append(line)
@@ -166,10 +180,13 @@ class Runner:
     def advance(self, nsteps: int) -> None:
         if nsteps <= 0:
             return
-        line = f"run {nsteps}" if self.pending_setup else f"run {nsteps} pre no post no"
+        line = f"run {nsteps}" if self.pending_setup else f"run {nsteps} pre no"
         t0 = time.perf_counter()
         self.cmd(line)
         dt = time.perf_counter() - t0
+        if self.log is not None:
+            self.lmp.flush_buffers()
+            self.state.timing = add_runs(self.state.timing, parse_runs(self.log.read()))
         self.pending_setup = False
         self.state.step += nsteps
         self.state.run_seconds += dt
@@ -372,6 +389,7 @@ class Runner:
             "wall_time_s": self.state.wall_seconds,
             "lammps_run_time_s": self.state.run_seconds,
             "atom_steps_per_s": self.state.atom_steps / max(self.state.run_seconds, 1e-9),
+            "lammps_timing": summary(self.state.timing),
             "omp_threads": self.omp_threads,
             "mpi_ranks": self.lmp.extract_setting("world_size"),
             "git_commit": self.state.git_commits[0],
