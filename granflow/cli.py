@@ -45,19 +45,25 @@ def scenes():
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="trajectory file [default: runs/SCENE_SCALE.traj.nc]")
 @click.option("--resume", is_flag=True, help="continue a killed run from its last checkpoint")
-@click.option("--np", "n_ranks", type=int, default=1, show_default=True, help="MPI ranks (mpiexec)")
-@click.option("--omp", "omp_threads", type=int, default=1, show_default=True, help="OpenMP threads")
+@click.option("--np", "n_ranks", type=int, default=None,
+              help="MPI ranks (mpiexec) [default: chosen from idle cores and particles]")
+@click.option("--omp", "omp_threads", type=int, default=None, help="OpenMP threads [default: 1]")
 @click.option("--checkpoint-every", type=float, default=300.0, show_default=True,
               help="wall seconds between checkpoints")
 @click.option("--halt-after-checkpoint", type=int, default=None, hidden=True)
 def run(scene, scale, sets, out, resume, n_ranks, omp_threads, checkpoint_every, halt_after_checkpoint):
     """Run SCENE in LAMMPS and write its particle trajectory (netCDF)."""
     from granflow.dem import RunError, Runner
-    from granflow.dem.mpi import run_scene_mpi
+    from granflow.dem.mpi import choose_layout, run_scene_mpi
 
     try:
         sc = make_scene(scene, scale, **_parse_sets(sets))
         out = out or f"runs/{scene}_{scale}.traj.nc"
+        if n_ranks is None and omp_threads is None:
+            layout = choose_layout(sc.n_particles())
+            click.echo(layout.describe(), err=True)
+            n_ranks, omp_threads = layout.mpi_ranks, layout.omp_threads
+        n_ranks, omp_threads = n_ranks or 1, omp_threads or 1
         if n_ranks > 1:
             path = run_scene_mpi(sc, out, n_ranks, resume=resume, checkpoint_every=checkpoint_every)
         else:

@@ -1,4 +1,5 @@
-"""Running a scene on several MPI ranks under the mpich wheel's ``mpiexec``."""
+"""Running a scene on several MPI ranks under the mpich wheel's ``mpiexec``, and choosing how
+many when the user does not say."""
 
 from __future__ import annotations
 
@@ -7,12 +8,55 @@ import os
 import subprocess
 import sys
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 from granflow._lammps import load_libmpi, mpiexec_executable
 from granflow.dem.runner import RunError, work_dir_for
 from granflow.io import check_writable
 from granflow.scenes import Scene, scene_spec
+
+#: Fewest particles per MPI rank for which :func:`choose_layout` adds a rank: below that, ghost
+#: exchange outweighs the work a rank takes over.
+MIN_PARTICLES_PER_RANK = 2000
+
+
+@dataclass(frozen=True)
+class Layout:
+    """MPI ranks and OpenMP threads of a run, and why they were chosen."""
+
+    mpi_ranks: int
+    omp_threads: int
+    reason: str
+
+    def describe(self) -> str:
+        return (f"layout: {self.mpi_ranks} MPI rank(s) x {self.omp_threads} OpenMP thread(s) "
+                f"({self.reason})")
+
+
+def idle_cores(cores: int | None = None, load: float | None = None) -> int:
+    """Cores this process may use less the one-minute load average, rounded, at least one."""
+    cores = len(os.sched_getaffinity(0)) if cores is None else cores
+    load = os.getloadavg()[0] if load is None else load
+    return max(1, min(cores, int(cores - load + 0.5)))
+
+
+def choose_layout(n_particles: int, cores: int | None = None, load: float | None = None) -> Layout:
+    """The parallel layout of a run given neither ``--np`` nor ``--omp``.
+
+    MPI ranks, one per idle core (:func:`idle_cores`) but no more than one per
+    ``MIN_PARTICLES_PER_RANK`` particles, and one OpenMP thread each: on the quick chute two MPI
+    ranks (``processors * * 1``) ran 1.94x faster than one core, two OpenMP threads 1.23x.
+    """
+    idle = idle_cores(cores, load)
+    by_size = max(1, n_particles // MIN_PARTICLES_PER_RANK)
+    ranks = min(idle, by_size)
+    if ranks == 1:
+        why = (f"{idle} idle core(s)" if idle == 1 else f"{n_particles} particles: too few for "
+               f"2 ranks of at least {MIN_PARTICLES_PER_RANK}")
+    else:
+        why = f"{idle} idle core(s), {n_particles} particles"
+    return Layout(ranks, 1, why)
 
 
 def run_scene_mpi(scene: Scene, out, n_ranks: int, resume=False, checkpoint_every=300.0,
