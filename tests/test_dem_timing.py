@@ -27,6 +27,9 @@ def test_each_run_gets_its_loop_time_and_average_section_times():
     assert runs[0].sections == {"Pair": 0.0069534, "Neigh": 0.010231, "Comm": 0.18842,
                                 "Output": 4.8501e-05, "Modify": 0.013526, "Other": 0.2386}
     assert runs[1].sections == {}  # post no: no table
+    assert [r.cpu_percent for r in runs] == [32.6, None, 31.5]
+    # 1.354 Matom-step/s in LAMMPS's performance line, over 2 ranks at 32.6 % CPU each
+    assert runs[0].atom_steps_per_cpu_s == pytest.approx(1.354e6 / (2 * 0.326), rel=1e-3)
     assert runs[2].sections["Comm"] == 0.12272 and runs[2].sections["Other"] == 0.1685
 
 
@@ -46,6 +49,7 @@ def test_totals_over_chunks_do_not_depend_on_how_the_log_was_read():
     assert at_once["loop_s"] == pytest.approx(0.457805 + 0.266488 + 0.308089, rel=1e-12)
     assert at_once["steps"] == 1200 and at_once["runs"] == 3
     assert at_once["runs_without_table"] == 1
+    assert at_once["cpu_s"] == pytest.approx(2 * (0.457805 * 0.326 + 0.308089 * 0.315))
     assert at_once["sections_s"]["Pair"] == pytest.approx(0.0069534 + 0.0056569, rel=1e-12)
 
 
@@ -83,6 +87,7 @@ def test_a_run_records_a_breakdown_that_adds_up_to_its_measured_loop_time(tmp_pa
     assert 0.9 * measured <= timing["loop_s"] <= measured
     assert timing["atom_steps_per_s"] == pytest.approx(
         ds.attrs["atom_steps_per_s"] * measured / timing["loop_s"], rel=1e-9)
+    assert timing["atom_steps_per_cpu_s"] >= 0.99 * timing["atom_steps_per_s"]
     # and the catalog entry of the run's fields carries it
     assert describe_run(ds)["summary"]["lammps_timing"] == {k: timing[k]
                                                             for k in ("loop_s", "percent")}

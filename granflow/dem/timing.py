@@ -27,19 +27,30 @@ from pathlib import Path
 
 _LOOP = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms",
                    re.MULTILINE)
+_CPU = re.compile(r"^(\S+)% CPU use with", re.MULTILINE)
 _TABLE = "MPI task timing breakdown:"
 
 
 @dataclass(frozen=True)
 class RunTiming:
     """One LAMMPS ``run``: its loop time (s), steps, atoms, MPI ranks and, when LAMMPS printed
-    the breakdown, the average time (s) of each section."""
+    them, the average time (s) of each section and the CPU time of a rank over the loop time in
+    percent (below 100 where other processes took the cores part of the time)."""
 
     loop_s: float
     steps: int
     atoms: int
     procs: int
     sections: dict
+    cpu_percent: float | None = None
+
+    @property
+    def atom_steps_per_cpu_s(self) -> float:
+        """Atom-steps per second of CPU time of one rank, the throughput per core that other
+        processes on the machine leave (nearly) unchanged; NaN without the CPU figure."""
+        if not self.cpu_percent:
+            return float("nan")
+        return self.steps * self.atoms / (self.loop_s * self.cpu_percent / 100.0 * self.procs)
 
 
 def _table(text: str) -> dict:
@@ -77,21 +88,25 @@ def parse_runs(text: str) -> list[RunTiming]:
         end = matches[k + 1].start() if k + 1 < len(matches) else len(text)
         tail = text[m.end():end]
         at = tail.find(_TABLE)
+        cpu = _CPU.search(tail)
         runs.append(RunTiming(loop_s=float(m.group(1)), procs=int(m.group(2)),
                               steps=int(m.group(3)), atoms=int(m.group(4)),
-                              sections=_table(tail[at:]) if at >= 0 else {}))
+                              sections=_table(tail[at:]) if at >= 0 else {},
+                              cpu_percent=float(cpu.group(1)) if cpu else None))
     return runs
 
 
 def add_runs(totals: dict, runs: list[RunTiming]) -> dict:
-    """``totals`` (as returned before, or empty) with ``runs`` added: loop seconds, steps,
-    atom-steps, the number of runs and of those without a breakdown, seconds per section."""
-    out = {"loop_s": 0.0, "steps": 0, "atom_steps": 0.0, "runs": 0, "runs_without_table": 0,
-           "sections_s": {}}
+    """``totals`` (as returned before, or empty) with ``runs`` added: loop seconds, CPU seconds
+    of all ranks, steps, atom-steps, the number of runs and of those without a breakdown,
+    seconds per section."""
+    out = {"loop_s": 0.0, "cpu_s": 0.0, "steps": 0, "atom_steps": 0.0, "runs": 0,
+           "runs_without_table": 0, "sections_s": {}}
     out.update({k: v for k, v in totals.items() if k != "sections_s"})
     sections = dict(totals.get("sections_s", {}))
     for run in runs:
         out["loop_s"] += run.loop_s
+        out["cpu_s"] += run.loop_s * (run.cpu_percent or 0.0) / 100.0 * run.procs
         out["steps"] += run.steps
         out["atom_steps"] += float(run.steps) * run.atoms
         out["runs"] += 1
@@ -103,8 +118,9 @@ def add_runs(totals: dict, runs: list[RunTiming]) -> dict:
 
 
 def summary(totals: dict) -> dict:
-    """Seconds and percentages of the loop time per section, the loop time and atom-steps/s
-    (by LAMMPS's loop time) of accumulated ``totals``; empty for empty totals."""
+    """Seconds and percentages of the loop time per section, the loop time, atom-steps/s (by
+    LAMMPS's loop time) and atom-steps per CPU second (per core, whatever else ran on the
+    machine) of accumulated ``totals``; empty for empty totals."""
     if not totals.get("runs"):
         return {}
     loop = totals["loop_s"]
@@ -115,6 +131,8 @@ def summary(totals: dict) -> dict:
         "runs": totals["runs"],
         "runs_without_table": totals["runs_without_table"],
         "atom_steps_per_s": totals["atom_steps"] / loop if loop > 0 else float("nan"),
+        "atom_steps_per_cpu_s": (totals["atom_steps"] / totals["cpu_s"] if totals.get("cpu_s")
+                                 else float("nan")),
         "seconds": dict(sections),
         "percent": {k: 100.0 * s / loop if loop > 0 else float("nan")
                     for k, s in sections.items()},
