@@ -2,7 +2,7 @@
 
 Usage::
 
-    python analysis/ingest.py [--only LABEL ...] [--replace]
+    python analysis/ingest.py [--only LABEL ...] [--replace] [--scheduler SPEC]
 
 For every run of ``analysis/campaign.py`` whose trajectory exists in ``runs/`` and has no
 catalog entry yet: coarse-grain it on the paper's grid (planes every 0.25 d; the chute's
@@ -10,7 +10,9 @@ catalog entry yet: coarse-grain it on the paper's grid (planes every 0.25 d; the
 run extracted torques), record whether the flow drifted over the averaging window
 (``window_drift``: the two halves compared, :mod:`granflow.coarse.stationarity`), add the
 fields as ``<label>`` and the last frame as ``<label>_snapshot``.  Cost: a few seconds per run (7 s
-for a quick chute run on 2 cores).
+for a quick chute run on 2 cores).  ``--scheduler`` says where the coarse-graining computes
+(:func:`granflow.coarse.scheduler.open_scheduler`: ``threads``, ``local[:N]`` for a
+dask.distributed LocalCluster, or a scheduler's address).
 """
 
 from __future__ import annotations
@@ -26,13 +28,14 @@ from campaign import RUNS, RUNS_DIR, trajectory  # noqa: E402
 
 from granflow import catalog  # noqa: E402
 from granflow.coarse import GROUPS, coarse_grain_file  # noqa: E402
+from granflow.coarse.scheduler import open_scheduler  # noqa: E402
 from granflow.coarse.stationarity import window_drift  # noqa: E402
 from granflow.dem.measure import lowest_mobile_height, wall_pressure_summary  # noqa: E402
 from granflow.dem.snapshot import snapshot  # noqa: E402
 from granflow.io import default_encoding, json_attr, write_netcdf  # noqa: E402
 
 
-def ingest(label: str, scene: str, replace: bool = False) -> None:
+def ingest(label: str, scene: str, replace: bool = False, scheduler=None) -> None:
     traj = trajectory(label)
     fields = RUNS_DIR / f"{label}.fields.nc"
     with xr.open_dataset(traj) as t:
@@ -40,7 +43,7 @@ def ingest(label: str, scene: str, replace: bool = False) -> None:
         # the antisymmetric stress where the run extracted torques (the symmetry check)
         groups = GROUPS + (("sigma_a",) if "stress_antisym_xy" in t else ())
     mirror = scene == "inclined_chute"
-    coarse_grain_file(traj, fields, fields=groups, mirror=mirror)
+    coarse_grain_file(traj, fields, fields=groups, mirror=mirror, scheduler=scheduler)
     extra["window_drift"] = json_attr(window_drift(traj, mirror=mirror))
     # measured wall pressure / lowest mobile layer travel with the fields; compressed for the
     # catalog (a chute's 97 x 97 fields: 7.1 MB plain, 3.6 MB with zlib)
@@ -63,14 +66,16 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="*", default=None)
     ap.add_argument("--replace", action="store_true")
+    ap.add_argument("--scheduler", default=None)
     args = ap.parse_args(argv)
     present = catalog.load_index()
-    for label, scene, _ in RUNS:
-        if args.only is not None and label not in args.only:
-            continue
-        if not trajectory(label).exists() or (label in present and not args.replace):
-            continue
-        ingest(label, scene, args.replace)
+    with open_scheduler(args.scheduler) as where:
+        for label, scene, _ in RUNS:
+            if args.only is not None and label not in args.only:
+                continue
+            if not trajectory(label).exists() or (label in present and not args.replace):
+                continue
+            ingest(label, scene, args.replace, where)
     return 0
 
 

@@ -91,21 +91,28 @@ def run(scene, scale, sets, out, resume, n_ranks, omp_threads, checkpoint_every,
 @click.option("--mirror", is_flag=True, help="average the chute with its y -> -y mirror image")
 @click.option("--n-blocks", type=int, default=32, show_default=True, help="blocks for the standard errors")
 @click.option("--per-frame", is_flag=True, help="write every frame's fields, not the time average")
-def coarse_grain(trajectory, grid, fields, out, kinds, frames, mirror, n_blocks, per_frame):
+@click.option("--scheduler", default=None, metavar="SPEC",
+              help="threads | local[:N] (a dask.distributed LocalCluster of N processes) | "
+                   "ADDRESS of a dask.distributed scheduler [default: dask's configuration]")
+def coarse_grain(trajectory, grid, fields, out, kinds, frames, mirror, n_blocks, per_frame,
+                 scheduler):
     """Coarse-grain a particle TRAJECTORY into continuum fields (Eqs. 6-10)."""
     from pathlib import Path
 
     from granflow.coarse import coarse_grain_file
     from granflow.coarse.grids import parse_grid
+    from granflow.coarse.scheduler import open_scheduler
 
     out = out or str(Path(trajectory).with_suffix("")).removesuffix(".traj") + ".fields.nc"
     try:
         window = slice(*(int(x) if x else None for x in frames.split(":"))) if frames else None
-        path = coarse_grain_file(
-            trajectory, out, grid=parse_grid(grid) if grid else None,
-            fields=tuple(f for f in fields.split(",") if f),
-            kinds=[int(k) for k in kinds.split(",")] if kinds else None,
-            frames=window, mirror=mirror, n_blocks=n_blocks, per_frame=per_frame)
+        with open_scheduler(scheduler) as where:
+            path = coarse_grain_file(
+                trajectory, out, grid=parse_grid(grid) if grid else None,
+                fields=tuple(f for f in fields.split(",") if f),
+                kinds=[int(k) for k in kinds.split(",")] if kinds else None,
+                frames=window, mirror=mirror, n_blocks=n_blocks, per_frame=per_frame,
+                scheduler=where)
     except (ValueError, KeyError, PermissionError) as exc:
         click.echo(f"error: {exc}", err=True)
         sys.exit(2)

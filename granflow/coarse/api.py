@@ -385,14 +385,16 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
 
 
 def _average(sums, template: xr.DataArray, frame_ids, t, walls: dict, attrs: dict, b: int,
-             mirror: bool, wall_distance: float, min_shear: float) -> xr.Dataset:
+             mirror: bool, wall_distance: float, min_shear: float,
+             scheduler=None) -> xr.Dataset:
     """:func:`time_average` from the (lazy) per-block sums and counts of the fields ``template``
     (dims field, *grid) labels, over the frames ``frame_ids`` at times ``t``, ``b`` frames per
-    block, and the (lazy) time means of the wall surfaces ``walls``."""
+    block, and the (lazy) time means of the wall surfaces ``walls``, computed on ``scheduler``
+    (:func:`granflow.coarse.scheduler.open_scheduler`)."""
     nf = len(frame_ids)
     nb = nf // b
     # the total in the same computation, added block by block as the blocks complete
-    groups, total, walls = dask.compute(sums, chained_sum(sums), walls)
+    groups, total, walls = dask.compute(sums, chained_sum(sums), walls, scheduler=scheduler)
     # per field one array of samples, the mean first and then the blocks, so that the mirror
     # and the derived fields run once on plain arrays rather than once per block, and no array
     # is larger than a field's samples (one 72 MB array for the chute cost up to 0.2 s in fresh
@@ -481,7 +483,7 @@ def open_trajectory(path, fields=GROUPS, grid: Grid | None = None,
 def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, fields=GROUPS,
                       kinds=None, frames: slice | None = None, mirror: bool = False,
                       n_blocks: int = 32, frames_per_chunk: int | None = None,
-                      per_frame: bool = False) -> Path:
+                      per_frame: bool = False, scheduler=None) -> Path:
     """Coarse-grain a stored trajectory into a fields file (atomic write; nothing on error).
 
     Parameters
@@ -499,6 +501,10 @@ def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, field
         :func:`open_trajectory`.
     per_frame : bool
         Write the instantaneous fields of every frame instead of the time average.
+    scheduler : optional
+        Where the time average is computed: what
+        :func:`granflow.coarse.scheduler.open_scheduler` yields (default: dask's configured
+        scheduler).  The result does not depend on it.
 
     Returns
     -------
@@ -516,7 +522,8 @@ def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, field
             sums, template, walls, cg_attrs = _block_sums_of_trajectory(
                 traj, grid, FieldPlan.from_request(fields), kinds, b, traj.sizes["frame"] // b)
             fields_ds = _average(sums, template, traj.frame.values, traj.sim_time.values,
-                                 walls, cg_attrs, b, mirror, wall_distance=3.0, min_shear=1.0)
+                                 walls, cg_attrs, b, mirror, wall_distance=3.0, min_shear=1.0,
+                                 scheduler=scheduler)
         attrs = {k: v for k, v in traj.attrs.items()}
         old_history = attrs.pop("history", "")
         attrs.update(fields_ds.attrs)

@@ -1,0 +1,56 @@
+"""The dask scheduler that coarse-graining computes on: dask's local threads by default, or a
+``dask.distributed`` cluster (one started here, or a running one given by its address).
+
+Processes rather than threads pay off where the threads wait for each other: a trajectory's
+reads go through the HDF5 library one thread at a time in a process, and each worker process
+has its own.  The results do not depend on the scheduler: every task is the same computation on
+the same chunk, and the partial sums are added in a fixed order.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+
+import dask
+
+
+@contextlib.contextmanager
+def open_scheduler(spec: str | None = None):
+    """Yield what ``dask.compute(..., scheduler=...)`` takes for ``spec``, and shut down what
+    was started here on leaving.
+
+    Parameters
+    ----------
+    spec : str or None
+        ``None``: dask's configured scheduler, a ``dask.distributed`` one if dask's
+        configuration names a ``scheduler-address`` (``DASK_SCHEDULER_ADDRESS``), else local
+        threads; ``"threads"``: local threads; ``"local"`` or ``"local:N"``: a
+        ``dask.distributed`` LocalCluster of N worker processes (default: the cores this
+        process may use) with one thread each; anything else: the address of a running
+        ``dask.distributed`` scheduler (``tcp://host:8786``).
+
+    Raises
+    ------
+    ValueError
+        For ``local:N`` with N not a positive integer.
+    """
+    if spec == "threads" or (spec is None and not dask.config.get("scheduler-address", None)):
+        yield "threads" if spec else None
+        return
+    from distributed import Client, LocalCluster
+
+    if spec is None:
+        with Client(dask.config.get("scheduler-address")) as client:
+            yield client
+        return
+    if spec == "local" or spec.startswith("local:"):
+        n = spec.partition(":")[2] or str(len(os.sched_getaffinity(0)))
+        if not (n.isdigit() and int(n) > 0):
+            raise ValueError(f"--scheduler {spec!r}: local:N needs a positive worker count N")
+        with LocalCluster(n_workers=int(n), threads_per_worker=1, processes=True,
+                          dashboard_address=None) as cluster, Client(cluster) as client:
+            yield client
+        return
+    with Client(spec) as client:
+        yield client
