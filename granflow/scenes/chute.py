@@ -111,19 +111,50 @@ class InclinedChute(Scene):
             "set group all omega 0.0 0.0 0.0",
         ]
 
+    def commands_gravity(self) -> list[str]:
+        """Zone gravity on the mobile particles: ``fix gravity`` per zone on dynamic groups.
+
+        The groups are re-evaluated at every step from the positions the forces are computed at
+        (``fix group`` in ``post_integrate``), and the middle zone's region is bounded by the
+        doubles next to ``-w`` and ``w``, so that it holds exactly ``|y| < w``; the outer zone is
+        its complement.  Each force component then gets one product ``m * (+-g)``, the same
+        force to the last bit as :meth:`commands_gravity_variable`.
+        """
+        gs, gc, w = self._gravity_parts()
+        inner = math.nextafter(w, 0.0)
+        return [
+            f"region zone_middle block INF INF {-inner!r} {inner!r} INF INF units box",
+            f"region zone_outer block INF INF {-inner!r} {inner!r} INF INF side out units box",
+            "group zone_middle dynamic mobile region zone_middle every 1",
+            "group zone_outer dynamic mobile region zone_outer every 1",
+            f"fix grav_z mobile gravity {gc:.10g} vector 0 0 -1",
+            f"fix grav_middle zone_middle gravity {gs:.10g} vector 1 0 0",
+            f"fix grav_outer zone_outer gravity {gs:.10g} vector -1 0 0",
+        ]
+
+    def commands_gravity_variable(self) -> list[str]:
+        """The zone gravity of :meth:`commands_gravity` as atom-style variables, evaluated for
+        every atom at every step: the reference of the equivalence test and the slower
+        formulation of the DEM benchmark's comparison."""
+        gs, gc, w = self._gravity_parts()
+        return [
+            f"variable g_x atom mass*{gs:.10g}*(2*(abs(y)<{w:.10g})-1)",
+            f"variable g_z atom -mass*{gc:.10g}",
+            "fix grav mobile addforce v_g_x 0.0 v_g_z",
+        ]
+
+    def _gravity_parts(self) -> tuple[float, float, float]:
+        return self.G * math.sin(self.theta), self.G * math.cos(self.theta), self.zone_half_width
+
     def commands_flow(self) -> list[str]:
         """Gravity zones and monitors (re-issued after a restart)."""
-        gs = self.G * math.sin(self.theta)
-        gc = self.G * math.cos(self.theta)
         w = self.zone_half_width
         return [
             f"group mobile type {MOBILE}",
             f"group base type {BASE}",
             f"neigh_modify exclude type {BASE} {BASE}",
             "fix integ mobile nve/sphere",
-            f"variable g_x atom mass*{gs:.10g}*(2*(abs(y)<{w:.10g})-1)",
-            f"variable g_z atom -mass*{gc:.10g}",
-            "fix grav mobile addforce v_g_x 0.0 v_g_z",
+            *self.commands_gravity(),
             "compute ke mobile ke",
             "variable mon_ke equal c_ke/count(mobile)",
             f"variable vx_middle atom vx*(abs(y)<{w:.10g})",
