@@ -1,10 +1,16 @@
-"""DEM stage: LAMMPS throughput per scene, the runner's overhead, and the 2-core speed-up.
+"""DEM stage: LAMMPS throughput per scene against LAMMPS's own granular chute benchmark, the
+zone-gravity formulations of the chute, the runner's overhead, and the 2-core speed-up.
 
-Run: ``python -m benchmarks dem`` (part of ``make bench``).  Cost: about 10 minutes on 2 cores,
-most of it building the quick-scale packings once (cached in ``benchmarks/out/dem/``).
+Run: ``python -m benchmarks dem`` (part of ``make bench``).  Cost: about 15 minutes on 2 cores,
+most of it building the quick-scale packings and the reference's data file once (cached in
+``benchmarks/out/dem/``).
 
 - Throughput: every scene at ``quick`` scale, continued from its settled packing for a short
-  window with the flow phase's fixes, LAMMPS's own loop time, median of 3.
+  window with the flow phase's fixes, one core; each measurement followed by one of LAMMPS's
+  chute benchmark (``benchmarks/lammps_chute/``), so that each ratio is of two runs side by side;
+  medians of 3.  Throughput per CPU second of the run (LAMMPS's loop time times its CPU share),
+  which other processes on the machine leave nearly unchanged; atoms counted as LAMMPS counts
+  them, frozen walls and base included (a column also gives the ratio of mobile atom-steps).
 - Overhead: ``granflow run`` of a short simple-shear schedule against raw ``lmp -in`` on the
   exact input the run recorded (its ``lammps_input`` attribute), alternating, median of 3.
 - Speed-up: the quick chute (11k particles) on 1 core, 2 OpenMP threads and 2 MPI ranks.
@@ -13,7 +19,6 @@ most of it building the quick-scale packings once (cached in ``benchmarks/out/de
 from __future__ import annotations
 
 import os
-import re
 import shutil
 import statistics
 import subprocess
@@ -22,14 +27,19 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import xarray as xr
 
-from granflow._lammps import lmp_executable, load_libmpi, mpiexec_executable
+from benchmarks.lammps_chute.build_data import N_ATOMS, N_BASE, build
+from granflow._lammps import lmp_executable, load_libmpi, mpiexec_executable, new_lammps
 from granflow.dem.runner import Runner, work_dir_for
+from granflow.dem.timing import RunTiming, parse_runs
 from granflow.scenes import SCENE_NAMES, make_scene
 
 CACHE = Path(__file__).resolve().parent / "out" / "dem"
+REFERENCE = Path(__file__).resolve().parent / "lammps_chute"
 REPEATS = 3
+SECTIONS = ("Pair", "Neigh", "Comm", "Modify", "Output", "Other")
 
 
 def _env(threads: int = 1) -> dict:
@@ -54,28 +64,95 @@ def settled_restart(name: str) -> tuple[Path, Runner]:
     return restart, runner
 
 
-def loop_time(lines: list[str], launcher: list[str], extra: list[str], threads: int = 1) -> float:
-    """Run an input with ``lmp`` and return LAMMPS's reported loop time (s)."""
+def last_run(lines: list[str], launcher: list[str], extra: list[str], threads: int = 1,
+             data: Path | None = None) -> RunTiming:
+    """Run an input with ``lmp`` (``data`` linked into its folder) and return LAMMPS's timing of
+    its last run."""
     with tempfile.TemporaryDirectory() as tmp:
         inp, log = Path(tmp) / "in.lmp", Path(tmp) / "log.lammps"
         inp.write_text("\n".join(lines) + "\n")
+        if data is not None:
+            (Path(tmp) / data.name).symlink_to(data)
         subprocess.run([*launcher, lmp_executable(), *extra, "-in", str(inp), "-log", str(log),
                         "-screen", "none", "-nocite"], check=True, env=_env(threads), cwd=tmp)
-        times = re.findall(r"Loop time of ([0-9.eE+-]+)", log.read_text())
-    return float(times[-1])
+        return parse_runs(log.read_text())[-1]
+
+
+def loop_time(lines: list[str], launcher: list[str], extra: list[str], threads: int = 1) -> float:
+    """LAMMPS's loop time (s) of the last run of an input."""
+    return last_run(lines, launcher, extra, threads).loop_s
+
+
+def reference_run() -> RunTiming:
+    """LAMMPS's granular chute benchmark (``bench/in.chute``) on one core."""
+    data = CACHE / "data.chute"
+    if not data.exists():
+        CACHE.mkdir(parents=True, exist_ok=True)
+        build(data)
+    return last_run((REFERENCE / "in.chute").read_text().splitlines(), [], [], data=data)
+
+
+def with_variable_gravity(runner: Runner, lines: list[str]) -> list[str]:
+    """The chute's flow input with the zone gravity as atom-style variables."""
+    ours = runner.scene.commands_gravity()
+    at = lines.index(ours[0])
+    return lines[:at] + runner.scene.commands_gravity_variable() + lines[at + len(ours):]
 
 
 def throughput() -> str:
-    rows = ["| scene (quick) | particles | steps | atom-steps/s (1 core, median of 3) |",
-            "|---|---:|---:|---:|"]
-    for name in SCENE_NAMES:
-        restart, runner = settled_restart(name)
-        scene = runner.scene
-        n, steps = scene.n_particles(), (2000 if scene.family == "planar" else 1000)
-        lines = [*runner.flow_input(restart), "run 100", f"run {steps}"]
-        t = statistics.median(loop_time(lines, [], []) for _ in range(REPEATS))
-        rows.append(f"| {name} | {n} | {steps} | {n * steps / t:.3g} |")
-    return "\n".join(rows)
+    cases = [(name, name, False) for name in SCENE_NAMES]
+    cases.append(("inclined_chute, zone gravity as atom-style variables", "inclined_chute", True))
+    pairs = {label: [] for label, _, _ in cases}  # (scene run, reference run right after it)
+    for _ in range(REPEATS):
+        for label, name, variable in cases:
+            restart, runner = settled_restart(name)
+            steps = 3000 if runner.scene.family == "planar" else 2000
+            lines = [*runner.flow_input(restart), "run 100", f"run {steps}"]
+            if variable:
+                lines = with_variable_gravity(runner, lines)
+            pairs[label].append((last_run(lines, [], []), reference_run()))
+    refs = [ref for label in pairs for _, ref in pairs[label]]
+    rows = ["| run (1 core) | atoms | frozen | steps | atom-steps per CPU s | ratio to the "
+            "reference | ratio, mobile atoms only | atom-steps/s (wall) | CPU share | "
+            + " | ".join(f"{k} %" for k in SECTIONS) + " |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|" + "---:|" * len(SECTIONS),
+            _row(f"LAMMPS bench/in.chute (reference, median of {len(refs)})", refs, N_BASE, "1",
+                 "1")]
+    ref_mobile = (N_ATOMS - N_BASE) / N_ATOMS
+    below = []
+    for label, name, variable in cases:
+        runs = [t for t, _ in pairs[label]]
+        frozen = _frozen_atoms(name)
+        ratio = statistics.median(t.atom_steps_per_cpu_s / r.atom_steps_per_cpu_s
+                                  for t, r in pairs[label])
+        mobile = ratio * (runs[0].atoms - frozen) / runs[0].atoms / ref_mobile
+        rows.append(_row(label, runs, frozen, f"**{ratio:.2f}**", f"{mobile:.2f}"))
+        if ratio < 0.8 and not variable:
+            below.append(f"{name} ({ratio:.2f})")
+    goal = ("met by every scene" if not below else "not met by " + ", ".join(below))
+    return "\n".join(rows) + f"\n\nGoal >= 0.8x the reference per core (all atoms): {goal}."
+
+
+def _row(label: str, runs: list[RunTiming], frozen: int, ratio: str, mobile: str) -> str:
+    """A table row of medians over ``runs``."""
+    med = statistics.median
+    shares = [med(100.0 * t.sections[k] / t.loop_s for t in runs) for k in SECTIONS]
+    return (f"| {label} | {runs[0].atoms} | {frozen} | {runs[0].steps} | "
+            f"{med(t.atom_steps_per_cpu_s for t in runs):.3g} | {ratio} | {mobile} | "
+            f"{med(t.steps * t.atoms / t.loop_s for t in runs):.3g} | "
+            f"{med(t.cpu_percent for t in runs):.0f} % | "
+            + " | ".join(f"{x:.1f}" for x in shares) + " |")
+
+
+def _frozen_atoms(name: str) -> int:
+    """Atoms of the wall or base types in a scene's settled packing."""
+    restart, _ = settled_restart(name)
+    lmp = new_lammps()
+    try:
+        lmp.command(f"read_restart {restart}")
+        return int((np.ctypeslib.as_array(lmp.gather("type", 0, 1)) != 1).sum())
+    finally:
+        lmp.close()
 
 
 def overhead() -> str:
