@@ -124,13 +124,32 @@ def _write_defined_first(ds: xr.Dataset, path, encoding: dict) -> None:
         store.close()
 
 
+def new_file_mode() -> int:
+    """The mode ``open()`` gives a new file: 0o666 less the process umask."""
+    umask = os.umask(0o022)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+def output_tempfile(path, suffix: str = "") -> tuple[int, str]:
+    """A temporary file beside ``path`` to be renamed onto it, as ``(fd, name)``.
+
+    Unlike :func:`tempfile.mkstemp`'s private 0600 the file gets :func:`new_file_mode`, so the
+    output it becomes has the permissions any other program's new file would have.
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    os.fchmod(fd, new_file_mode())
+    return fd, tmp
+
+
 def write_netcdf(ds: xr.Dataset, path, encoding: dict | None = None) -> Path:
     """Write ``ds`` to ``path`` atomically (temporary file in the same folder, then rename)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     if not os.access(path.parent, os.W_OK):
         raise PermissionError(f"output folder is not writable: {path.parent}")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = output_tempfile(path, suffix=".tmp")
     os.close(fd)
     encoding = encoding if encoding is not None else default_encoding(ds)
     try:

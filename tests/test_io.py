@@ -1,6 +1,9 @@
 """granflow.io.write_netcdf against xarray's own ``to_netcdf``: the same file content and encodings
-(in memory: every variable defined before any is written; dask-backed: chunk by chunk), and
-nothing left behind when a write fails."""
+(in memory: every variable defined before any is written; dask-backed: chunk by chunk), the
+umask's file mode, and nothing left behind when a write fails."""
+
+import os
+import stat
 
 import numpy as np
 import pytest
@@ -56,3 +59,23 @@ def test_failed_write_leaves_nothing(tmp_path, rng):
     with pytest.raises(ValueError, match="chunksizes"):
         write_netcdf(ds, tmp_path / "bad.nc", {"phi": {"chunksizes": (99, 99)}})
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o077, 0o002])
+def test_outputs_get_the_mode_the_umask_gives(tmp_path, rng, umask):
+    """As ``open()`` would create them (0o666 less the umask), not mkstemp's private 0600: the
+    netCDF writer and the catalog's index writer."""
+    from granflow.catalog.index import INDEX_NAME, save_index
+
+    old = os.umask(umask)
+    try:
+        nc = write_netcdf(_dataset(rng), tmp_path / "out.nc")
+        save_index({}, tmp_path)
+        with open(tmp_path / "plain", "w"):
+            pass
+    finally:
+        os.umask(old)
+    expected = stat.S_IMODE(os.stat(tmp_path / "plain").st_mode)
+    assert expected == 0o666 & ~umask
+    for path in (nc, tmp_path / INDEX_NAME):
+        assert stat.S_IMODE(os.stat(path).st_mode) == expected, path

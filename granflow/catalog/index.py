@@ -6,9 +6,10 @@ import dataclasses
 import hashlib
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from granflow.io import output_tempfile
 
 CATALOG_DIR = Path(__file__).resolve().parent.parent.parent / "catalog"
 INDEX_NAME = "index.json"
@@ -81,7 +82,7 @@ def save_index(entries: dict[str, Entry], root: Path = CATALOG_DIR) -> None:
     root = Path(root)
     doc = {"format": "granflow-catalog-1",
            "entries": [dataclasses.asdict(entries[k]) for k in sorted(entries)]}
-    fd, tmp = tempfile.mkstemp(prefix=f".{INDEX_NAME}.", dir=root)
+    fd, tmp = output_tempfile(root / INDEX_NAME)
     with os.fdopen(fd, "w") as fh:
         json.dump(doc, fh, indent=1, sort_keys=True, default=float)
         fh.write("\n")

@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import tempfile
 from pathlib import Path
 
 import xarray as xr
@@ -25,6 +24,7 @@ from granflow.catalog.index import (
     sha256,
 )
 from granflow.catalog.schema import check_dataset
+from granflow.io import output_tempfile
 
 #: Scene parameters that tell runs of one geometry apart.
 RUN_PARAMS = ("tan_theta", "V_wall", "P_wall", "G", "theta_deg", "G_concave")
@@ -120,7 +120,7 @@ def add(path, kind: str = "dem_fields", name: str | None = None, replace: bool =
     dest = root / rel
     dest.parent.mkdir(parents=True, exist_ok=True)
     existed = dest.exists()  # the same file already registered under this name
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", dir=dest.parent)
+    fd, tmp = output_tempfile(dest)
     os.close(fd)
     try:
         shutil.copyfile(path, tmp)
