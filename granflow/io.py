@@ -24,6 +24,8 @@ REFERENCES = (
     "Kim, S. & Kamrin, K. (2023). A second-order non-local model for granular flows. "
     f"Front. Phys. 11:1092233, {PAPER_DOI}"
 )
+#: The CF version granflow's files declare and meet.
+CF_CONVENTIONS = "CF-1.11"
 #: Values per stored chunk of a trajectory's per-particle variables (whole frames of all
 #: particles, 1 MiB of float32): the unit in which coarse-graining decompresses, small enough
 #: that reading the next chunk overlaps the kernels of this one, large enough that the reads of
@@ -53,10 +55,13 @@ def git_commit(default: str = "unknown") -> str:
 
 
 def cf_global_attrs(title: str, source: str, history: str) -> dict:
-    """CF-1.8 global attributes shared by every granflow file."""
+    """CF global attributes shared by every granflow file.
+
+    The files meet CF-1.11 (the IOOS compliance checker's ``cf:1.11`` suite finds no issue).
+    """
     stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     return {
-        "Conventions": "CF-1.8",
+        "Conventions": CF_CONVENTIONS,
         "title": title,
         "institution": "granflow",
         "source": source,
@@ -71,15 +76,28 @@ def json_attr(obj) -> str:
     return json.dumps(obj, sort_keys=True, default=float)
 
 
+def _fits_int32(data) -> bool:
+    """Whether every value of an integer array lies in the int32 range (an empty one does)."""
+    if data.size == 0:
+        return True
+    lo, hi = dask.compute(data.min(), data.max())
+    info = np.iinfo(np.int32)
+    return info.min <= int(lo) and int(hi) <= info.max
+
+
 def default_encoding(ds: xr.Dataset, float32: bool = False, zlib: bool = True,
                      chunks: dict | None = None) -> dict:
-    """Encoding for :func:`write_netcdf`: no fill value on coordinates, optional float32 and
-    compression on data variables, optional chunk sizes by dimension name."""
+    """Encoding for :func:`write_netcdf`: no fill value on coordinates, 64-bit integers stored as
+    int32 where every value fits (CF admits 64-bit types only from 1.9 on, so older readers and
+    checkers refuse them), optional float32 and compression on data variables, optional chunk
+    sizes by dimension name."""
     enc = {}
     for name, var in ds.variables.items():
         e = {}
         if var.dtype.kind in "OU":
             e["dtype"] = "S1"  # char arrays: CF checkers reject netCDF-4 variable-length strings
+        if var.dtype.kind in "iu" and var.dtype.itemsize == 8 and _fits_int32(var.data):
+            e["dtype"] = "int32"
         if name in ds.coords or name in ds.dims:
             e["_FillValue"] = None
         elif np.issubdtype(var.dtype, np.floating):
@@ -91,6 +109,20 @@ def default_encoding(ds: xr.Dataset, float32: bool = False, zlib: bool = True,
                 e["chunksizes"] = tuple(min(chunks.get(d, var.sizes[d]), var.sizes[d]) for d in var.dims)
         enc[name] = e
     return enc
+
+
+def with_cf_flags(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` with CF ``flag_values``/``flag_meanings`` on every boolean variable.
+
+    xarray stores a boolean as int8 with the attribute ``dtype: bool`` (and reads it back as
+    bool); the flag attributes say the same to CF readers.  Returns a shallow copy.
+    """
+    out = ds.copy()
+    for var in out.variables.values():
+        if var.dtype == bool:
+            var.attrs.update(flag_values=np.array([0, 1], dtype=np.int8),
+                             flag_meanings="false true")
+    return out
 
 
 class _DeferredWrites:
@@ -144,8 +176,10 @@ def output_tempfile(path, suffix: str = "") -> tuple[int, str]:
 
 
 def write_netcdf(ds: xr.Dataset, path, encoding: dict | None = None) -> Path:
-    """Write ``ds`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    """Write ``ds`` to ``path`` atomically (temporary file in the same folder, then rename), with
+    CF flag attributes on its boolean variables (:func:`with_cf_flags`)."""
     path = Path(path)
+    ds = with_cf_flags(ds)
     path.parent.mkdir(parents=True, exist_ok=True)
     if not os.access(path.parent, os.W_OK):
         raise PermissionError(f"output folder is not writable: {path.parent}")

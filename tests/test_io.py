@@ -1,6 +1,7 @@
 """granflow.io.write_netcdf against xarray's own ``to_netcdf``: the same file content and encodings
-(in memory: every variable defined before any is written; dask-backed: chunk by chunk), the
-umask's file mode, and nothing left behind when a write fails."""
+(in memory: every variable defined before any is written; dask-backed: chunk by chunk), the CF
+flag attributes of booleans, int32 for 64-bit integers that fit, the umask's file mode, and
+nothing left behind when a write fails."""
 
 import os
 import stat
@@ -9,7 +10,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from granflow.io import default_encoding, write_netcdf
+from granflow.io import default_encoding, with_cf_flags, write_netcdf
 
 
 def _dataset(rng):
@@ -41,7 +42,7 @@ def _same_files(a_path, b_path):
 def test_in_memory_write_equals_xarrays(tmp_path, rng, zlib):
     ds = _dataset(rng)
     encoding = default_encoding(ds, zlib=zlib, chunks={"frame": 2})
-    ds.to_netcdf(tmp_path / "xarray.nc", encoding=encoding, engine="netcdf4")
+    with_cf_flags(ds).to_netcdf(tmp_path / "xarray.nc", encoding=encoding, engine="netcdf4")
     write_netcdf(ds, tmp_path / "granflow.nc", encoding)
     _same_files(tmp_path / "xarray.nc", tmp_path / "granflow.nc")
 
@@ -59,6 +60,43 @@ def test_failed_write_leaves_nothing(tmp_path, rng):
     with pytest.raises(ValueError, match="chunksizes"):
         write_netcdf(ds, tmp_path / "bad.nc", {"phi": {"chunksizes": (99, 99)}})
     assert list(tmp_path.iterdir()) == []
+
+
+def test_64_bit_integers_are_stored_as_int32_where_they_fit(tmp_path):
+    import netCDF4
+
+    big = np.array([0, 2**31], dtype=np.int64)  # 2**31 is one beyond int32
+    ds = xr.Dataset({"step": ("frame", np.array([-(2**31), 2**31 - 1], dtype=np.int64)),
+                     "count": ((), np.int64(7)), "huge": ("frame", big),
+                     "kind": ("frame", np.array([0, 2], dtype=np.int8))},
+                    coords={"frame": np.arange(2, dtype=np.int64)})
+    path = write_netcdf(ds, tmp_path / "ints.nc")
+    with netCDF4.Dataset(path) as nc:
+        stored = {name: nc[name].dtype for name in ("step", "count", "huge", "kind", "frame")}
+    assert stored == {"step": np.int32, "count": np.int32, "huge": np.int64, "kind": np.int8,
+                      "frame": np.int32}
+    with xr.open_dataset(path) as back:
+        for name in ("step", "count", "huge", "kind", "frame"):
+            np.testing.assert_array_equal(back[name].values, ds[name].values)
+
+
+def test_booleans_carry_cf_flags_and_read_back_as_bool(tmp_path, rng):
+    import netCDF4
+
+    mask = rng.uniform(size=12) > 0.3
+    path = write_netcdf(xr.Dataset({"valid": ("z", mask)}), tmp_path / "mask.nc")
+    with netCDF4.Dataset(path) as nc:
+        var = nc["valid"]
+        assert var.dtype == np.int8
+        np.testing.assert_array_equal(var.flag_values, [0, 1])
+        assert var.flag_values.dtype == var.dtype and var.flag_meanings == "false true"
+    with xr.open_dataset(path) as back:
+        assert back["valid"].dtype == bool
+        np.testing.assert_array_equal(back["valid"].values, mask)
+        # a dataset read back and written again keeps one set of flags
+        again = write_netcdf(back.load(), tmp_path / "again.nc")
+    with netCDF4.Dataset(again) as nc:
+        np.testing.assert_array_equal(nc["valid"].flag_values, [0, 1])
 
 
 @pytest.mark.parametrize("umask", [0o022, 0o077, 0o002])
