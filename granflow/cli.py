@@ -8,6 +8,9 @@ import click
 
 from granflow.scenes import SCALES, SCENE_NAMES, SceneError, make_scene
 
+#: The netCDF library's error code for a file of unknown format (NC_ENOTNC), as OSError.errno.
+NC_NOT_NETCDF = -51
+
 
 def _parse_sets(pairs: tuple[str, ...]) -> dict:
     out = {}
@@ -19,7 +22,64 @@ def _parse_sets(pairs: tuple[str, ...]) -> dict:
     return out
 
 
-@click.group()
+def _integers(text: str, sep: str, option: str, allow_empty: bool = False) -> list:
+    """The whole numbers of ``text`` split at ``sep`` (an empty part is None where allowed)."""
+    values = []
+    for part in text.split(sep):
+        if allow_empty and not part.strip():
+            values.append(None)
+            continue
+        try:
+            values.append(int(part))
+        except ValueError:
+            raise click.BadParameter(f"{part!r} is not a whole number", param_hint=option) from None
+    return values
+
+
+def _frame_window(text: str) -> slice:
+    """``START:STOP`` (either may be empty) as a slice of frame positions."""
+    bounds = _integers(text, ":", "--frames", allow_empty=True)
+    if len(bounds) != 2:
+        raise click.BadParameter(f"expected START:STOP, got {text!r}", param_hint="--frames")
+    return slice(*bounds)
+
+
+def _error_message(exc: BaseException) -> str:
+    """One line for a failure the user can act on; an unreadable file is named as such."""
+    if isinstance(exc, OSError) and exc.filename is not None:
+        if exc.errno == NC_NOT_NETCDF:
+            return f"{exc.filename}: not a netCDF file"
+        if exc.errno is not None and exc.errno < 0:  # the other netCDF library error codes
+            return f"{exc.filename}: unreadable netCDF file, truncated or damaged ({exc.strerror})"
+        return f"{exc.filename}: {exc.strerror or exc}"
+    if isinstance(exc, KeyError) and exc.args:
+        return str(exc.args[0])
+    return str(exc)
+
+
+def _is_user_error(exc: BaseException) -> bool:
+    """Bad input (ValueError, KeyError for a missing name), a file that cannot be read or written
+    (OSError) or one of granflow's own errors; anything else is a bug and keeps its traceback."""
+    return (isinstance(exc, (ValueError, KeyError, OSError))
+            or type(exc).__module__.split(".")[0] == "granflow")
+
+
+class GranflowGroup(click.Group):
+    """The ``granflow`` group: a command that fails on bad input, an unreadable or unwritable file
+    or a solver that does not converge ends with one line ``error: ...`` on stderr and exit
+    status 2 (or the error's own ``exit_status``, 3 for :class:`granflow.SolverDivergence`)."""
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except Exception as exc:
+            if not _is_user_error(exc):
+                raise
+            click.echo(f"error: {_error_message(exc)}", err=True)
+            ctx.exit(getattr(exc, "exit_status", 2))
+
+
+@click.group(cls=GranflowGroup)
 @click.version_option(package_name="granflow")
 def main():
     """granflow: DEM scenes, coarse-graining, calibration and the chute solver of Kim & Kamrin (2023)."""
@@ -73,13 +133,14 @@ def run(scene, scale, sets, out, resume, n_ranks, omp_threads, checkpoint_every,
 @main.command(name="coarse-grain")
 @click.argument("trajectory", type=click.Path(exists=True, dir_okay=False))
 @click.option("--grid", default=None, metavar="SPEC",
-              help="planes:z0=..,dz=..,nz=.. | planes:dz=..,zmax=.. | lines[:...] "
-                   "[default: the paper's grid for the scene]")
+              help="planes:z0=..,dz=..,nz=.. | planes:z0=..,dz=..,zmax=.. | lines[:y0=..,dy=..,"
+                   "ny=..,z0=..,dz=..,nz=..] [default: the paper's grid for the scene]")
 @click.option("--fields", default="phi,v,T,sigma", show_default=True,
               help="comma-separated subset of phi,v,T,sigma,sigma_a (sigma_a: antisymmetric "
                    "contact stress, from a trajectory with torques)")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
-              help="fields file [default: TRAJECTORY with suffix .fields.nc]")
+              help="fields file, not the trajectory itself [default: TRAJECTORY with suffix "
+                   ".fields.nc]")
 @click.option("--kinds", default=None, help="particle kinds that contribute, e.g. 0 or 0,1,2 [default: all]")
 @click.option("--frames", default=None, metavar="START:STOP", help="frame positions of the steady window")
 @click.option("--mirror", is_flag=True, help="average the chute with its y -> -y mirror image")
@@ -93,16 +154,12 @@ def coarse_grain(trajectory, grid, fields, out, kinds, frames, mirror, n_blocks,
     from granflow.coarse.grids import parse_grid
 
     out = out or str(Path(trajectory).with_suffix("")).removesuffix(".traj") + ".fields.nc"
-    try:
-        window = slice(*(int(x) if x else None for x in frames.split(":"))) if frames else None
-        path = coarse_grain_file(
-            trajectory, out, grid=parse_grid(grid) if grid else None,
-            fields=tuple(f for f in fields.split(",") if f),
-            kinds=[int(k) for k in kinds.split(",")] if kinds else None,
-            frames=window, mirror=mirror, n_blocks=n_blocks, per_frame=per_frame)
-    except (ValueError, KeyError, PermissionError) as exc:
-        click.echo(f"error: {exc}", err=True)
-        sys.exit(2)
+    window = _frame_window(frames) if frames else None
+    path = coarse_grain_file(
+        trajectory, out, grid=parse_grid(grid) if grid else None,
+        fields=tuple(f for f in fields.split(",") if f),
+        kinds=_integers(kinds, ",", "--kinds") if kinds else None,
+        frames=window, mirror=mirror, n_blocks=n_blocks, per_frame=per_frame)
     click.echo(str(path))
 
 
@@ -163,30 +220,21 @@ def calibrate(out, table, scale, n_boot, seed, register):
               help="solve every catalog angle and figure variant the catalog lacks, and register them")
 def solve(angle, solver, variant, ny, nz, gdot_reg, params, out, register, missing):
     """Solve the chute cross-section (Section 3.2) with DEM inputs from the catalog."""
-    from granflow.catalog import CatalogError
     from granflow.io import check_writable, write_netcdf
-    from granflow.solver import SolverDivergence
     from granflow.solver.campaign import entry_name, solve_case, solve_catalog
     from granflow.solver.campaign import register as register_entry
 
-    try:
-        if missing:
-            solve_catalog(log=click.echo)
-            return
-        if angle is None:
-            raise click.UsageError("give --angle (or --missing)")
-        name = entry_name(variant, angle)
-        out = check_writable(out or f"runs/{name}.nc")
-        ds = solve_case(angle, variant, solver, params, ny=ny, nz=nz, gdot_reg=gdot_reg)
-        write_netcdf(ds, out)
-        if register:
-            click.echo(f"registered {register_entry(ds, name).name}")
-    except SolverDivergence as exc:
-        click.echo(f"error: {exc}", err=True)
-        sys.exit(3)
-    except (CatalogError, ValueError, KeyError, PermissionError) as exc:
-        click.echo(f"error: {exc}", err=True)
-        sys.exit(2)
+    if missing:
+        solve_catalog(log=click.echo)
+        return
+    if angle is None:
+        raise click.UsageError("give --angle (or --missing)")
+    name = entry_name(variant, angle)
+    out = check_writable(out or f"runs/{name}.nc")
+    ds = solve_case(angle, variant, solver, params, ny=ny, nz=nz, gdot_reg=gdot_reg)
+    write_netcdf(ds, out)
+    if register:
+        click.echo(f"registered {register_entry(ds, name).name}")
     click.echo(str(out))
 
 

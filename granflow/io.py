@@ -199,15 +199,21 @@ def write_netcdf(ds: xr.Dataset, path, encoding: dict | None = None) -> Path:
     return path
 
 
-def check_writable(path) -> Path:
+def check_writable(path, inputs=()) -> Path:
     """Refuse an output path that cannot be written, before any work starts.
 
     Probes the nearest existing folder on the way to ``path`` with a temporary file, which is
-    removed again; nothing is left behind.
+    removed again; nothing is left behind.  ``path`` must not be one of ``inputs`` either (the
+    same file, also through a symbolic or hard link): the atomic write would replace the input.
     """
     path = Path(path)
     if path.exists() and path.is_dir():
         raise IsADirectoryError(f"output path is a directory: {path}")
+    if path.exists():
+        for source in inputs:
+            if os.path.exists(source) and os.path.samefile(path, source):
+                raise ValueError(f"output {path} is the input {source}; writing it would "
+                                 "replace the input: choose another output path")
     probe = path.parent
     while not probe.exists():
         probe = probe.parent

@@ -1,9 +1,13 @@
 """The ``granflow`` command against the library calls it wraps."""
 
+import hashlib
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
+import pytest
 import xarray as xr
 from coarse_fixtures import synthetic_trajectory
 
@@ -34,3 +38,78 @@ def test_coarse_grain_command_refuses_a_missing_variable(tmp_path):
     proc = granflow("coarse-grain", str(src), "--fields", "sigma", "--out", str(tmp_path / "f.nc"))
     assert proc.returncode != 0 and "stress_xz" in proc.stderr
     assert not (tmp_path / "f.nc").exists()
+
+
+def invoke(*args):
+    """The command in this process (faster than a subprocess), stderr kept apart."""
+    from click.testing import CliRunner
+
+    from granflow.cli import main
+
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def sha256(path):
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+@pytest.mark.parametrize("link", ["same", "symlink", "hardlink"])
+def test_coarse_grain_refuses_to_replace_its_input(tmp_path, link):
+    src = tmp_path / "run.traj.nc"
+    synthetic_trajectory(n_frames=2).to_netcdf(src)
+    before = sha256(src)
+    out = {"same": src, "symlink": tmp_path / "link.nc", "hardlink": tmp_path / "hard.nc"}[link]
+    if link == "symlink":
+        out.symlink_to(src)
+    elif link == "hardlink":
+        os.link(src, out)
+    result = invoke("coarse-grain", src, "--out", out)
+    assert result.exit_code == 2 and "is the input" in result.stderr, result.output
+    assert sha256(src) == before and sha256(out) == before
+
+
+def test_a_truncated_input_is_one_line_naming_it(tmp_path):
+    src = tmp_path / "run.traj.nc"
+    synthetic_trajectory(n_frames=8).to_netcdf(src)
+    cut = tmp_path / "cut.nc"
+    cut.write_bytes(src.read_bytes()[: src.stat().st_size // 2])
+    proc = granflow("coarse-grain", str(cut), "--out", str(tmp_path / "f.nc"))
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert str(cut) in proc.stderr and "truncated" in proc.stderr
+    assert not (tmp_path / "f.nc").exists()
+
+
+def test_a_file_that_is_not_netcdf_is_named(tmp_path):
+    text = tmp_path / "notes.nc"
+    text.write_text("not a netCDF file at all\n")
+    result = invoke("coarse-grain", text, "--out", tmp_path / "f.nc")
+    assert result.exit_code == 2
+    assert result.stderr == f"error: {text}: not a netCDF file\n"
+
+
+@pytest.mark.parametrize("spec, culprit", [
+    ("planes:dz=0.25,nz=10", "planes need z0"),        # once: a bare KeyError text
+    ("planes:z0=0,dz=abc,nz=10", "dz='abc'"),          # once: no spec named
+    ("planes:z0=0,nz=10.7", "nz"),                     # once: silently 10 planes
+    ("planes:z0=0,nz=10,dx=0.1", "'dx'"),              # once: ignored
+    ("planes:z0=0,nz=10,zmax=3", "zmax"),
+    ("lines:ny=nan", "ny"),
+    ("lines", "planes"),                               # once: lines on a planar run ran
+])
+def test_bad_grid_specs_are_refused_naming_the_key(tmp_path, spec, culprit):
+    src = tmp_path / "run.traj.nc"
+    synthetic_trajectory(n_frames=2).to_netcdf(src)   # a planar (simple shear) trajectory
+    result = invoke("coarse-grain", src, "--grid", spec, "--out", tmp_path / "f.nc")
+    assert result.exit_code == 2 and culprit in result.stderr, result.output
+    assert result.stderr.startswith("error: ") and result.stderr.count("\n") == 1
+    assert not (tmp_path / "f.nc").exists()
+
+
+@pytest.mark.parametrize("option, value", [("--frames", "2:x"), ("--frames", "1:2:3"),
+                                           ("--kinds", "0,mobile")])
+def test_bad_frame_windows_and_kinds_name_the_option(tmp_path, option, value):
+    src = tmp_path / "run.traj.nc"
+    synthetic_trajectory(n_frames=2).to_netcdf(src)
+    result = invoke("coarse-grain", src, option, value, "--out", tmp_path / "f.nc")
+    assert result.exit_code == 2 and option in result.stderr, result.output

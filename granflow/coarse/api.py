@@ -102,6 +102,10 @@ def _validate(traj: xr.Dataset, names, box: Box, grid: Grid) -> None:
         dims = expected.get(n, ("frame", "particle"))
         if traj[n].dims != dims:
             raise ValueError(f"trajectory: variable {n} has dims {traj[n].dims}, expected {dims}")
+    scene = traj.attrs.get("scene")
+    if isinstance(grid, LineGrid) and scene in PLANAR_SCENES:
+        raise ValueError(f"grid: lines (the chute's y-z grid) on the planar scene {scene!r}, whose "
+                         "fields depend on z alone: use planes")
     if grid.points_inside(box) == 0:
         raise ValueError(f"grid {grid.to_dict()} has no point inside the box "
                          f"lo={box.lo}, hi={box.hi}")
@@ -454,7 +458,9 @@ def open_trajectory(path, fields=GROUPS, grid: Grid | None = None,
     DEM writer's (:func:`granflow.io.trajectory_chunk_frames`), so that no stored chunk is
     decompressed twice.
     """
-    lazy = xr.open_dataset(path)   # one open: nothing is read until the variables are chunked
+    # one open: nothing is read until the variables are chunked; the netCDF4 engine, so that a
+    # file of another format fails with an OSError that names it
+    lazy = xr.open_dataset(path, engine="netcdf4")
     try:
         if frames_per_chunk is None:
             stored = (lazy["z"].encoding.get("chunksizes") or (1,))[0] if "z" in lazy else 1
@@ -505,7 +511,7 @@ def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, field
     Path
         ``out_path``.
     """
-    check_writable(out_path)
+    check_writable(out_path, inputs=(trajectory_path,))
     with open_trajectory(trajectory_path, fields, grid, frames_per_chunk) as traj:
         if frames is not None:
             traj = traj.isel(frame=frames)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -26,10 +27,15 @@ MAX_SPACING = 0.5
 
 
 def _check_spacing(name: str, step: float, count: int) -> None:
+    """Refuse a spacing ``d<name>`` outside (0, MAX_SPACING] or a count ``n<name>`` that is not
+    a positive whole number."""
     if not 0 < step <= MAX_SPACING:
-        raise ValueError(f"grid: {name} spacing must lie in (0, {MAX_SPACING}] d, got {step}")
+        raise ValueError(f"grid: d{name} (the {name} spacing) must lie in (0, {MAX_SPACING}] d, "
+                         f"got {step}")
+    if not isinstance(count, numbers.Integral) or isinstance(count, bool):
+        raise ValueError(f"grid: n{name} must be a whole number of points, got {count!r}")
     if count < 1:
-        raise ValueError(f"grid: need at least one point along {name}, got {count}")
+        raise ValueError(f"grid: need at least one point along {name} (n{name}), got {count}")
 
 
 @dataclass(frozen=True)
@@ -200,27 +206,67 @@ class LineGrid:
 Grid = PlaneGrid | LineGrid
 
 
+#: Keys a command-line grid spec may give, by kind.
+SPEC_KEYS = {"planes": ("z0", "dz", "nz", "zmax"), "lines": ("y0", "dy", "ny", "z0", "dz", "nz")}
+#: Spec keys that count points and must be whole numbers.
+COUNT_KEYS = ("ny", "nz")
+
+
+def _spec_value(spec: str, key: str, text: str) -> float | int:
+    """The number ``text`` given for ``key``: finite, and whole for a count."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"grid spec {spec!r}: {key}={text.strip()!r} is not a number") from None
+    if not math.isfinite(value):
+        raise ValueError(f"grid spec {spec!r}: {key} must be finite, got {text.strip()}")
+    if key in COUNT_KEYS:
+        if not value.is_integer():
+            raise ValueError(f"grid spec {spec!r}: {key} counts points and must be a whole "
+                             f"number, got {text.strip()}")
+        return int(value)
+    return value
+
+
 def parse_grid(spec: str) -> Grid:
     """A grid from a command-line spec, ``planes:z0=0,dz=0.25,nz=81`` or ``lines[:y0=-12,...]``.
 
-    ``planes`` needs ``z0`` and ``nz`` (or ``zmax``); ``lines`` without options is the paper's
-    chute grid.
+    ``planes`` needs ``z0`` and one of ``nz`` or ``zmax`` (``dz`` defaults to 0.25); ``lines``
+    without options is the paper's chute grid, and its keys override that grid's.
+
+    Raises
+    ------
+    ValueError
+        Naming the spec and the culprit: an unknown kind or key, a repeated key, a value that is
+        not a finite number (or not whole for ``nz``, ``ny``), a missing ``z0``, ``nz`` and
+        ``zmax`` together or neither, or a grid the spacing bounds refuse.
     """
     kind, _, rest = spec.partition(":")
+    if kind not in SPEC_KEYS:
+        raise ValueError(f"grid spec {spec!r}: kind must be 'planes' or 'lines', got {kind!r}")
+    allowed = SPEC_KEYS[kind]
     opts = {}
     for item in filter(None, rest.split(",")):
         key, eq, val = item.partition("=")
+        key = key.strip()
         if not eq:
             raise ValueError(f"grid spec {spec!r}: expected key=value, got {item!r}")
-        opts[key.strip()] = float(val)
-    ints = {"nz", "ny"}
+        if key not in allowed:
+            raise ValueError(f"grid spec {spec!r}: unknown key {key!r} for {kind}; "
+                             f"known: {', '.join(allowed)}")
+        if key in opts:
+            raise ValueError(f"grid spec {spec!r}: key {key!r} given twice")
+        opts[key] = _spec_value(spec, key, val)
     try:
         if kind == "lines":
-            return LineGrid(**{k: int(v) if k in ints else v for k, v in opts.items()})
-        if kind == "planes":
-            if "zmax" in opts:
-                return PlaneGrid.spanning(opts["z0"], opts["zmax"], opts.get("dz", 0.25))
-            return PlaneGrid(opts["z0"], opts.get("dz", 0.25), int(opts["nz"]))
-    except (TypeError, KeyError) as err:
-        raise ValueError(f"grid spec {spec!r}: {err}") from None
-    raise ValueError(f"grid spec {spec!r}: kind must be 'planes' or 'lines'")
+            return LineGrid(**opts)
+        if "z0" not in opts:
+            raise ValueError("planes need z0, the height of the lowest plane")
+        if ("nz" in opts) == ("zmax" in opts):
+            raise ValueError("planes need exactly one of nz (the number of planes) and zmax "
+                             "(the highest plane)")
+        if "zmax" in opts:
+            return PlaneGrid.spanning(opts["z0"], opts["zmax"], opts.get("dz", 0.25))
+        return PlaneGrid(opts["z0"], opts.get("dz", 0.25), opts["nz"])
+    except ValueError as err:
+        raise ValueError(f"grid spec {spec!r}: {str(err).removeprefix('grid: ')}") from None

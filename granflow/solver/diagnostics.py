@@ -12,6 +12,9 @@ FIELDS = ("x-momentum", "y-momentum", "z-momentum", "mass")
 class SolverDivergence(RuntimeError):
     """A solve that cannot reach its tolerance; ``info`` says which residual, where and when."""
 
+    #: Exit status of the ``granflow`` command that ends with this error (bad input gives 2).
+    exit_status = 3
+
     def __init__(self, message: str, info: dict):
         super().__init__(message)
         self.info = info
