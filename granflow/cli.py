@@ -213,12 +213,17 @@ def calibrate(out, table, scale, n_boot, seed, register):
               help="shear-rate regularisation gdot = sqrt(2 D':D' + reg^2)")
 @click.option("--params", type=click.Choice(["paper", "calibration"]), default="paper",
               show_default=True, help="f1, f2, f3 of the paper or of the catalog's calibration")
+@click.option("--max-wall-time", type=click.FloatRange(min=0, min_open=True), default=3600.0,
+              show_default=True, metavar="SECONDS",
+              help="wall-time limit of --solver projection; not steady by then: exit 3")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="solver netCDF [default: runs/solver_<variant>_t<angle>.nc]")
 @click.option("--register", is_flag=True, help="also add the result to the catalog")
 @click.option("--missing", is_flag=True,
               help="solve every catalog angle and figure variant the catalog lacks, and register them")
-def solve(angle, solver, variant, ny, nz, gdot_reg, params, out, register, missing):
+@click.pass_context
+def solve(ctx, angle, solver, variant, ny, nz, gdot_reg, params, max_wall_time, out, register,
+          missing):
     """Solve the chute cross-section (Section 3.2) with DEM inputs from the catalog."""
     from granflow.io import check_writable, write_netcdf
     from granflow.solver.campaign import entry_name, solve_case, solve_catalog
@@ -229,9 +234,12 @@ def solve(angle, solver, variant, ny, nz, gdot_reg, params, out, register, missi
         return
     if angle is None:
         raise click.UsageError("give --angle (or --missing)")
+    options = {"max_wall_time": max_wall_time} if solver == "projection" else {}
+    if not options and ctx.get_parameter_source("max_wall_time").name == "COMMANDLINE":
+        raise click.BadParameter("applies to --solver projection only", param_hint="--max-wall-time")
     name = entry_name(variant, angle)
     out = check_writable(out or f"runs/{name}.nc")
-    ds = solve_case(angle, variant, solver, params, ny=ny, nz=nz, gdot_reg=gdot_reg)
+    ds = solve_case(angle, variant, solver, params, ny=ny, nz=nz, gdot_reg=gdot_reg, **options)
     write_netcdf(ds, out)
     if register:
         click.echo(f"registered {register_entry(ds, name).name}")

@@ -1,6 +1,7 @@
 """The ``granflow`` command against the library calls it wraps."""
 
 import hashlib
+import json
 import os
 import subprocess
 import sys
@@ -12,6 +13,8 @@ import xarray as xr
 from coarse_fixtures import synthetic_trajectory
 
 from granflow.coarse import coarse_grain_file
+
+CATALOG = Path(__file__).resolve().parent.parent / "catalog"
 
 
 def granflow(*args):
@@ -104,6 +107,29 @@ def test_bad_grid_specs_are_refused_naming_the_key(tmp_path, spec, culprit):
     assert result.exit_code == 2 and culprit in result.stderr, result.output
     assert result.stderr.startswith("error: ") and result.stderr.count("\n") == 1
     assert not (tmp_path / "f.nc").exists()
+
+
+def test_solve_at_an_angle_the_catalog_lacks_lists_the_angles_it_has():
+    index = json.loads((CATALOG / "index.json").read_text())["entries"]
+    angles = sorted(e["params"]["tan_theta"] for e in index
+                    if e["kind"] == "dem_fields" and e["geometry"] == "inclined_chute")
+    assert angles, "the committed catalog holds chute runs"
+    result = invoke("solve", "--angle", 0.7)
+    assert result.exit_code == 2
+    assert f"it has {', '.join(f'{a:g}' for a in angles)}" in result.stderr, result.stderr
+
+
+def test_the_projection_wall_time_limit_is_shown_and_can_be_set(tmp_path):
+    help_text = " ".join(invoke("solve", "--help").output.split())
+    assert "--max-wall-time SECONDS" in help_text and "[default: 3600.0" in help_text
+    out = tmp_path / "sol.nc"
+    result = invoke("solve", "--angle", 0.6, "--solver", "projection", "--max-wall-time", 1e-6,
+                    "--out", out)
+    assert result.exit_code == 3, result.output           # the solver did not converge in time
+    assert "projection not steady after 50 steps" in result.stderr
+    assert not out.exists()
+    steady = invoke("solve", "--angle", 0.6, "--max-wall-time", 10, "--out", out)
+    assert steady.exit_code == 2 and "--max-wall-time" in steady.stderr
 
 
 @pytest.mark.parametrize("option, value", [("--frames", "2:x"), ("--frames", "1:2:3"),

@@ -130,3 +130,33 @@ def test_dem_metrics_interior_follows_the_inputs_wall_mask(inputs):
     none_cut = metrics(inputs.assign(mask_wall=xr.zeros_like(step)))
     assert none_cut["pressure_max_rel_bottom_interior"] == pytest.approx(
         none_cut["pressure_max_rel_bottom"], rel=1e-12)
+
+
+@pytest.mark.parametrize("kwargs, culprit", [
+    ({"angle_tan": 0.0}, "angle_tan"),                     # once: ZeroDivisionError after solving
+    ({"angle_tan": -0.6}, "angle_tan"),                    # once: a "converged" uphill flow
+    ({"angle_tan": 0.5}, r"inputs are for tan\(theta\) = 0.6"),
+    ({"gdot_reg": float("nan")}, "gdot_reg"),              # once: cannot convert float NaN
+    ({"gdot_reg": -1e-3}, "gdot_reg"),
+    ({"y_max": 15.0}, "y_max = 15.0"),                     # once: SciPy's out-of-bounds error
+    ({"z_max": 40.0}, "z_max = 40.0"),
+    ({"ny": 10.5}, "ny must be a whole number"),           # once: a TypeError
+    ({"variant": "newtonian", "law_options": {"eta": -1.0}}, "eta"),
+])
+def test_bad_solver_requests_are_refused_by_name(inputs, kwargs, culprit):
+    request = {"angle_tan": 0.6, "ny": 10, "nz": 20, **kwargs}
+    with pytest.raises(ValueError, match=culprit):
+        build_problem(inputs, **request)
+
+
+def test_the_inputs_angle_comes_from_the_catalog_coordinate_or_the_run(inputs):
+    from granflow.solver.api import inputs_angle
+
+    assert inputs_angle(inputs) == 0.6
+    run = inputs.drop_attrs().assign_attrs(scene_params=json.dumps({"tan_theta": 0.55}))
+    assert inputs_angle(run) == 0.55
+    assert inputs_angle(run.assign_coords(angle=0.5)) == 0.5
+    assert inputs_angle(inputs.drop_attrs()) is None
+    # inputs that do not say which angle they are for are solved at the angle asked for
+    assert build_problem(inputs.drop_attrs().assign_attrs(z_lowest_mobile=3.49), 0.5, ny=4,
+                         nz=6).gravity[0] == pytest.approx(0.5 / np.hypot(1.0, 0.5))

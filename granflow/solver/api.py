@@ -9,6 +9,9 @@ error metrics.  :func:`solve_angles` stacks several angles along ``angle``.
 
 from __future__ import annotations
 
+import json
+import math
+
 import numpy as np
 import xarray as xr
 from scipy.interpolate import RegularGridInterpolator
@@ -26,6 +29,54 @@ from granflow.solver.steady import solve_steady
 #: Parity of chute fields under the mirror y -> -y (odd fields change sign).
 ODD_IN_Y = ("v_y", "sigma_xy", "sigma_yz")
 REDUCED = "reduced units (d = rho_s = G = 1)"
+#: How far the requested tan(theta) may lie from the inputs' own (the catalog keys chute angles
+#: to four decimals).
+ANGLE_TOLERANCE = 5e-5
+
+
+def inputs_angle(inputs: xr.Dataset) -> float | None:
+    """tan(theta) the chute inputs were computed at: their scalar ``angle`` coordinate (a
+    catalog view), else the attribute ``angle_tan``, else ``tan_theta`` of the ``scene_params``
+    attribute; None when they do not say."""
+    if "angle" in inputs.coords and inputs["angle"].ndim == 0:
+        return float(inputs["angle"])
+    if "angle_tan" in inputs.attrs:
+        return float(inputs.attrs["angle_tan"])
+    params = inputs.attrs.get("scene_params")
+    if isinstance(params, str) and "tan_theta" in json.loads(params):
+        return float(json.loads(params)["tan_theta"])
+    return None
+
+
+def _check_request(inputs: xr.Dataset, angle_tan: float, gdot_reg: float) -> None:
+    """Refuse an angle that does not flow down-slope or differs from the inputs' own, and a
+    regularisation that is not positive and finite."""
+    if not (math.isfinite(angle_tan) and angle_tan > 0):
+        raise ValueError(f"angle_tan must be a positive, finite tan(theta) (the chute flows "
+                         f"down-slope along +x), got {angle_tan}")
+    known = inputs_angle(inputs)
+    if known is not None and abs(angle_tan - known) > ANGLE_TOLERANCE:
+        raise ValueError(f"angle_tan = {angle_tan} but the inputs are for tan(theta) = {known}: "
+                         "solve at the inputs' angle, or give inputs of that angle")
+    if not (math.isfinite(gdot_reg) and gdot_reg > 0):
+        raise ValueError(f"gdot_reg must be positive and finite, got {gdot_reg}")
+
+
+def _check_domain(inputs: xr.Dataset, grid: Grid, symmetrise: bool) -> None:
+    """Refuse a solver domain that reaches beyond the inputs' (y, z) grid, naming the bound.
+
+    The solver samples y in [0, y_max] and, where the inputs cover negative y and are
+    symmetrised, the mirror image [-y_max, 0] too."""
+    y, z = inputs["y"].values, inputs["z"].values
+    mirrored = symmetrise and y.min() < 0.0
+    if y.max() < grid.y_max or y.min() > (-grid.y_max if mirrored else 0.0):
+        span = f"[-{grid.y_max}, {grid.y_max}]" if mirrored else f"[0, {grid.y_max}]"
+        raise ValueError(f"y_max = {grid.y_max}: the solver samples y in {span}, beyond the "
+                         f"inputs' y in [{y.min()}, {y.max()}]")
+    for name, value in (("z_min", grid.z_min), ("z_max", grid.z_max)):
+        if not z.min() <= value <= z.max():
+            raise ValueError(f"{name} = {value} lies outside the inputs' z in "
+                             f"[{z.min()}, {z.max()}]")
 
 
 def chute_bounds(ds: xr.Dataset, y_side: float = 10.0, phi_threshold: float = 0.2,
@@ -74,12 +125,22 @@ def build_problem(inputs: xr.Dataset, angle_tan: float, variant: str = "second_o
                   z_max: float | None = None, y_max: float = 10.0, symmetrise: bool = True,
                   p_floor: float = 1e-3, stabilisation: float = 1e-2, theta_floor: float = 1e-10,
                   law_options: dict | None = None) -> Problem:
-    """Sample a chute Dataset onto the solver grid (see :func:`solve`)."""
+    """Sample a chute Dataset onto the solver grid (see :func:`solve`).
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter: ``angle_tan`` not positive or not the inputs' angle, ``gdot_reg``
+        not positive and finite, ``ny``/``nz`` not whole numbers of at least 3 cells, or a
+        domain (``y_max``, ``z_min``, ``z_max``) beyond the inputs.
+    """
+    _check_request(inputs, angle_tan, gdot_reg)
     if z_min is None or z_max is None:
         zb = chute_bounds(inputs, y_side=y_max)
         z_min = zb[0] if z_min is None else z_min
         z_max = zb[1] if z_max is None else z_max
     grid = Grid(ny, nz, y_max, z_min, z_max)
+    _check_domain(inputs, grid, symmetrise)
     phi = _sampler(inputs, "phi", symmetrise)
     theta = _sampler(inputs, "Theta", symmetrise)
     yt = grid.y
@@ -135,7 +196,8 @@ def solve(inputs: xr.Dataset, angle_tan: float, solver: str = "steady",
         DEM-vs-solver metrics are computed.  Any grid covering the solver domain; when it covers
         negative y the fields are averaged with their mirror image.
     angle_tan : float
-        tan(theta) of the chute.
+        tan(theta) of the chute: positive, and the inputs' own where they state it
+        (:func:`inputs_angle`).
     solver : {'steady', 'projection'}
     variant : str
         ``second_order``, ``mu2_zero``, ``mu3_zero``, ``first_order`` (or the verification laws

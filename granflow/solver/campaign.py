@@ -10,7 +10,7 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from granflow.catalog import CATALOG_DIR, add, chute_fields, load_index
+from granflow.catalog import CATALOG_DIR, CatalogError, add, chute_fields, load_index
 from granflow.io import write_netcdf
 from granflow.rheology.parameters import PAPER, from_calibration
 
@@ -35,11 +35,27 @@ def parameter_functions(source: str, root: Path = CATALOG_DIR):
     raise ValueError(f"unknown parameter source {source!r}; choose paper or calibration")
 
 
+def chute_angles(root: Path = CATALOG_DIR) -> list[float]:
+    """tan(theta) of every chute run in the catalog (four decimals), in increasing order."""
+    return sorted(round(float(e.params["tan_theta"]), 4) for e in load_index(root).values()
+                  if e.kind == "dem_fields" and e.geometry == "inclined_chute")
+
+
 def solve_case(angle_tan: float, variant: str = "second_order", solver: str = "steady",
                params: str = "paper", root: Path = CATALOG_DIR, **options):
-    """Solve one angle of the catalog's chute fields; returns the labelled solver Dataset."""
+    """Solve one angle of the catalog's chute fields; returns the labelled solver Dataset.
+
+    Raises
+    ------
+    CatalogError
+        If the catalog holds no chute run at ``angle_tan``; the message lists the angles it has.
+    """
     from granflow.solver import solve
 
+    angles = chute_angles(root)
+    if round(float(angle_tan), 4) not in angles:
+        raise CatalogError(f"the catalog at {root} has no chute run at tan(theta) = {angle_tan}; "
+                           f"it has {', '.join(f'{a:g}' for a in angles) or 'none'}")
     inputs = chute_fields(root, angles=[angle_tan]).isel(angle=0).load()
     out = solve(inputs, angle_tan, solver=solver, variant=variant,
                 params=parameter_functions(params, root), **options)
@@ -75,11 +91,8 @@ def solve_catalog(variants=FIGURE_VARIANTS, missing_only: bool = True, root: Pat
                   log=print) -> list[str]:
     """Solve and register every (angle, variant) the catalog lacks, or holds from DEM fields
     that have since been replaced; return the entry names."""
-    index = load_index(root)
-    angles = sorted(round(float(e.params["tan_theta"]), 4) for e in index.values()
-                    if e.kind == "dem_fields" and e.geometry == "inclined_chute")
     done = []
-    for angle in angles:
+    for angle in chute_angles(root):
         for variant in variants:
             name = entry_name(variant, angle)
             if missing_only and _up_to_date(name, angle, root):

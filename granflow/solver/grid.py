@@ -17,6 +17,7 @@ verification channel with a real side wall uses ``CHANNEL``.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,8 +51,15 @@ class Grid:
     z_max: float = 24.25
 
     def __post_init__(self):
+        for name in ("ny", "nz"):
+            count = getattr(self, name)
+            if not isinstance(count, numbers.Integral) or isinstance(count, bool):
+                raise ValueError(f"{name} must be a whole number of cells, got {count!r}")
         if self.ny < 3 or self.nz < 3:
             raise ValueError(f"need at least 3 x 3 cells, got {self.ny} x {self.nz}")
+        if not all(np.isfinite((self.y_max, self.z_min, self.z_max))):
+            raise ValueError(f"domain bounds must be finite: y_max={self.y_max}, "
+                             f"z in [{self.z_min}, {self.z_max}]")
         if not (self.y_max > 0 and self.z_max > self.z_min):
             raise ValueError(f"empty domain: y_max={self.y_max}, z in [{self.z_min}, {self.z_max}]")
 

@@ -96,6 +96,14 @@ class ConstantLaw:
     alpha2: float = 0.0
     alpha3: float = 0.0
 
+    def __post_init__(self):
+        if not (np.isfinite(self.eta) and self.eta > 0):
+            raise ValueError(f"{self.variant}: the viscosity eta must be positive and finite "
+                             f"(a negative one makes the flow unstable), got {self.eta}")
+        for name in ("alpha2", "alpha3"):
+            if not np.isfinite(getattr(self, name)):
+                raise ValueError(f"{self.variant}: {name} must be finite, got {getattr(self, name)}")
+
     def mu(self, gdot, P, theta):
         """Equivalent ``(mu1, mu2, mu3, I)`` of the constant law (for output only)."""
         Pp = np.maximum(P, 1e-12)
