@@ -2,11 +2,13 @@
 
 Usage::
 
-    python analysis/campaign.py --list                 # the runs and whether their trajectory exists
+    python analysis/campaign.py --list                 # each run: trajectory in runs/? in the catalog?
     python analysis/campaign.py [--only LABEL ...]     # run what is missing, one after another
 
 Each run writes ``runs/<label>.traj.nc`` through ``granflow run`` (checkpoints every 5 minutes;
-a killed campaign resumes the unfinished run).  Cost on one core at about 5e6 atom-steps/s:
+a killed campaign resumes the unfinished run).  "Missing" means no trajectory in ``runs/``
+(gitignored), whatever the catalog holds: on a fresh clone every run is missing and the whole
+campaign (hours) reruns unless ``--only`` picks runs.  Cost on one core at about 5e6 atom-steps/s:
 simple shear and concave 6-20 minutes each, gravity-driven planar flows about 20 minutes, each
 chute angle 50-70 minutes.
 
@@ -86,8 +88,13 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     todo = [r for r in RUNS if args.only is None or r[0] in args.only]
     if args.list:
+        from granflow.catalog import load_index
+
+        catalogued = load_index()
+        print(f"{'runs/':<7}{'catalog':<9}{'label':<24} scene overrides")
         for label, scene, overrides in todo:
-            print(f"{'done' if trajectory(label).exists() else '----'}  {label:<24} {scene} {overrides}")
+            print(f"{'yes' if trajectory(label).exists() else '--':<7}"
+                  f"{'yes' if label in catalogued else '--':<9}{label:<24} {scene} {overrides}")
         return 0
     RUNS_DIR.mkdir(exist_ok=True)
     failed = []
