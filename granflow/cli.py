@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 import click
+from click.core import ParameterSource
 
 from granflow.scenes import SCALES, SCENE_NAMES, SceneError, make_scene
 
@@ -235,7 +236,7 @@ def solve(ctx, angle, solver, variant, ny, nz, gdot_reg, params, max_wall_time, 
     if angle is None:
         raise click.UsageError("give --angle (or --missing)")
     options = {"max_wall_time": max_wall_time} if solver == "projection" else {}
-    if not options and ctx.get_parameter_source("max_wall_time").name == "COMMANDLINE":
+    if not options and ctx.get_parameter_source("max_wall_time") != ParameterSource.DEFAULT:
         raise click.BadParameter("applies to --solver projection only", param_hint="--max-wall-time")
     name = entry_name(variant, angle)
     out = check_writable(out or f"runs/{name}.nc")
