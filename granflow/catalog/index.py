@@ -13,6 +13,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from granflow.io import new_file_mode
+
 CATALOG_DIR = Path(__file__).resolve().parent.parent.parent / "catalog"
 INDEX_NAME = "index.json"
 KINDS = ("dem_fields", "dem_snapshot", "calibration", "solver")
@@ -94,6 +96,7 @@ def save_index(entries: dict[str, Entry], root: Path = CATALOG_DIR) -> None:
     doc = {"format": "granflow-catalog-1",
            "entries": [dataclasses.asdict(entries[k]) for k in sorted(entries)]}
     fd, tmp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{INDEX_NAME}.", dir=root)
+    os.fchmod(fd, new_file_mode())  # the umask's mode, not mkstemp's private 0600
     try:
         with os.fdopen(fd, "w") as fh:
             json.dump(doc, fh, indent=1, sort_keys=True, default=float)

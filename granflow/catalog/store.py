@@ -30,6 +30,7 @@ from granflow.catalog.index import (
 )
 from granflow.catalog.naming import check_name, entry_name, name_key
 from granflow.catalog.schema import check_dataset
+from granflow.io import new_file_mode
 
 #: Files of the catalog folder that are not entries.
 UNINDEXED = ("README.md", INDEX_NAME)
@@ -145,6 +146,7 @@ def _copy_in(path: Path, kind: str, name: str, digest: str, info: dict,
     dest.parent.mkdir(parents=True, exist_ok=True)
     existed = dest.exists()  # the same file already registered under this name
     fd, tmp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{dest.name}.", dir=dest.parent)
+    os.fchmod(fd, new_file_mode())  # the umask's mode, not mkstemp's private 0600
     os.close(fd)
     try:
         shutil.copyfile(path, tmp)
