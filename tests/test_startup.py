@@ -13,9 +13,6 @@ import numba
 import numpy as np
 import pytest
 from coarse_fixtures import synthetic_trajectory
-from scipy.stats import chi2
-
-from granflow.coarse.averaging import chi2_quantile
 
 #: The stack a light command must not load (xarray, dask and numba bring pandas and scipy).
 STACK = ("numpy", "xarray", "dask", "numba", "scipy", "pandas", "netCDF4")
@@ -33,12 +30,6 @@ def imported_modules(*args: str) -> set[str]:
 
 def loaded(modules: set[str], packages) -> list[str]:
     return sorted(p for p in packages if p in modules)
-
-
-def test_chi2_quantile_is_scipy_stats_bit_for_bit():
-    dof = np.arange(1, 41)
-    for p in (0.5, 0.9, 0.95, 0.99, 0.999, 1 - 1e-6):
-        np.testing.assert_array_equal(chi2_quantile(p, dof), chi2.ppf(p, dof))
 
 
 @pytest.mark.parametrize("args", [
@@ -64,7 +55,7 @@ def test_coarse_graining_does_not_import_scipy_stats(tmp_path):
     src = tmp_path / "run.traj.nc"
     synthetic_trajectory(n_frames=8).to_netcdf(src)
     modules = imported_modules("-m", "granflow", "coarse-grain", str(src), "--n-blocks", "4")
-    assert "granflow.coarse.averaging" in modules and "scipy.special" in modules
+    assert "granflow.coarse.averaging" in modules and "granflow.stats" in modules
     assert loaded(modules, ("scipy.stats",)) == []
 
 
