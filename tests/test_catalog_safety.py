@@ -99,6 +99,18 @@ def test_planar_views_refuse_two_entries_for_one_run(fields, root, tmp_path):
     assert list(catalog.planar_fields(root, V_wall=2.0)) == ["simple_shear_V2.0"]
 
 
+def test_another_seed_is_another_realisation_not_a_competitor(fields, root, tmp_path):
+    """Independent realisations (seeds) of one run are separate entries, named by their seed,
+    pooled as separate runs and chosen by ``seed=``; a seed-less entry is the default seed's."""
+    catalog.add(run_file(fields["planar"], tmp_path / "a.nc", V_wall=1.0), root=root)
+    catalog.add(run_file(fields["planar"], tmp_path / "b.nc", factor=1.001, V_wall=1.0, seed=2),
+                root=root)
+    assert list(catalog.pooled_planar(root)["run"].to_series().unique()) == [
+        "simple_shear_V1.0", "simple_shear_V1.0_seed2"]
+    assert list(catalog.planar_fields(root, seed=2)) == ["simple_shear_V1.0_seed2"]
+    assert int(catalog.open_entry("simple_shear_V1.0_seed2", root)["seed"]) == 2
+
+
 # ---------------------------------------------------------------------------------------------
 # add refuses duplicates
 
@@ -131,6 +143,9 @@ def test_one_naming_function_writes_every_number_one_way():
     assert entry_name("vertical_chute", {"P_wall": 8.0}) == "vertical_chute_P8"
     assert entry_name("inclined_chute", {"tan_theta": 0.6}, "dem_snapshot") == (
         "inclined_chute_t0.60_snapshot")
+    assert entry_name("shear_gravity", {"V_wall": 1.0, "seed": 12345}) == "shear_gravity_V1.0"
+    assert entry_name("shear_gravity", {"V_wall": 1.0, "seed": 2}, "dem_snapshot") == (
+        "shear_gravity_V1.0_seed2_snapshot")
     assert name_key("simple_shear_V1") == name_key("simple_shear_V1.0")
     assert name_key("concave_G0.01") == name_key("concave_G0.010")
     assert name_key("simple_shear_V0.2") != name_key("simple_shear_V0.25")

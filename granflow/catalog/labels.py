@@ -29,6 +29,7 @@ PARAM_ATTRS = {
                   "units": "degree"},
     "G_concave": {"long_name": "strength of the concave body force", "units": "1",
                   "comment": _REDUCED},
+    "seed": {"long_name": "seed of the particle insertion and diameters (the realisation)"},
 }
 
 
@@ -42,7 +43,7 @@ def run_labels(entry: Entry) -> dict[str, xr.Variable]:
             labels["angle"] = xr.Variable((), float(value), ANGLE_ATTRS)
         else:
             attrs = PARAM_ATTRS.get(key, {"long_name": f"run parameter {key}", "units": "1"})
-            labels[key] = xr.Variable((), float(value), attrs)
+            labels[key] = xr.Variable((), int(value) if key == "seed" else float(value), attrs)
     return labels
 
 

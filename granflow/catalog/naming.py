@@ -17,6 +17,9 @@ NAME_PARAMS = {
     "tilted_chute": (("P_wall", "P", 0),),
     "concave": (("G_concave", "G", 3),),
 }
+#: Seed of a scene's default realisation (:class:`granflow.scenes.base.Scene`); other seeds are
+#: named, so that independent realisations of one run are separate entries.
+DEFAULT_SEED = 12345
 #: Entry names are also file names and DataTree groups: no separators, no leading dot.
 VALID_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
 _NUMBER = re.compile(r"\d+(?:\.\d+)?")
@@ -35,14 +38,17 @@ def number_text(value: float, decimals: int) -> str:
 
 def entry_name(geometry: str, params: dict, kind: str = "dem_fields") -> str:
     """``<geometry>_<tag><value>...`` from the run parameters that name runs of ``geometry``
-    (:data:`NAME_PARAMS`), ``_snapshot`` appended for a snapshot of the run.
+    (:data:`NAME_PARAMS`), then ``_seed<N>`` for a realisation other than the default seed, and
+    ``_snapshot`` for a snapshot of the run.
 
     Examples: ``inclined_chute_t0.60``, ``simple_shear_V1.0``, ``concave_G0.010``,
-    ``vertical_chute_P8``.
+    ``vertical_chute_P8``, ``shear_gravity_V1.0_seed2``.
     """
     parts = [geometry or "entry"]
     parts += [f"{tag}{number_text(params[key], decimals)}"
               for key, tag, decimals in NAME_PARAMS.get(geometry, ()) if key in params]
+    if int(params.get("seed", DEFAULT_SEED)) != DEFAULT_SEED:
+        parts.append(f"seed{int(params['seed'])}")
     return "_".join(parts) + ("_snapshot" if kind == "dem_snapshot" else "")
 
 

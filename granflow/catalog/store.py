@@ -35,8 +35,8 @@ from granflow.io import new_file_mode
 #: Files of the catalog folder that are not entries.
 UNINDEXED = ("README.md", INDEX_NAME)
 
-#: Scene parameters that tell runs of one geometry apart.
-RUN_PARAMS = ("tan_theta", "V_wall", "P_wall", "G", "theta_deg", "G_concave")
+#: Scene parameters that tell runs of one geometry apart (the seed: independent realisations).
+RUN_PARAMS = ("tan_theta", "V_wall", "P_wall", "G", "theta_deg", "G_concave", "seed")
 
 
 def _json(value, default):
