@@ -10,7 +10,6 @@ import sys
 from pathlib import Path
 
 import numba
-import numpy as np
 import pytest
 from coarse_fixtures import synthetic_trajectory
 
@@ -92,10 +91,11 @@ def test_lazy_exports_resolve_and_match_the_type_checking_imports(package):
 CACHE_STATS = """
 import json, sys
 import numba
-from granflow.coarse import averaging, coarse_grain_file, kernels
+from granflow import stats as se_stats
+from granflow.coarse import coarse_grain_file, kernels
 coarse_grain_file(sys.argv[1], sys.argv[2], n_blocks=4)
 stats = {}
-for module in (kernels, averaging):
+for module in (kernels, se_stats):
     for name, obj in vars(module).items():
         if isinstance(obj, numba.core.registry.CPUDispatcher) and obj.stats.cache_path:
             s = obj.stats
@@ -138,9 +138,9 @@ def test_numba_kernels_load_from_the_disk_cache_after_the_first_run(tmp_path, lo
     env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
     env.update(CACHE_LOCATIONS[location](tmp_path / "cache"))
     first = cache_stats(src, tmp_path / "a.nc", env)
-    assert {"_field_sums", "_blocking_se"} <= set(first)
+    assert {"_field_sums", "_standard_error"} <= set(first)
     second = cache_stats(src, tmp_path / "b.nc", env)
-    assert {"_field_sums", "_blocking_se"} <= set(second)
+    assert {"_field_sums", "_standard_error"} <= set(second)
     assert all(hits > 0 and misses == 0 for hits, misses in second.values()), second
     if location != "in-tree":
         assert any((tmp_path / "cache").rglob("*.nbi"))
