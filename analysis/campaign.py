@@ -64,6 +64,16 @@ RUNS = [
     # neighbor bins" (the top wall flew off a gas-like layer); V = 6 already reaches I ~ 0.5
     ("inclined_chute_t0.50", "inclined_chute", {"tan_theta": 0.50}),
     ("inclined_chute_t0.55", "inclined_chute", {"tan_theta": 0.55}),
+    # Second realisations.  Shear under gravity with a window long enough for total shear >= 1
+    # down to I ~ 3e-4 in the creeping zone (the low-I panels of the p2 fit); planned for 400
+    # frames, cut to 260 (window 1950) when the first session's time ran short.  Two more seeds
+    # of simple shear V1.0 give run-to-run scatter to test the standard errors against.
+    ("shear_gravity_V1.0_seed2", "shear_gravity",
+     {"V_wall": 1.0, "seed": 2, "steady_window": 150.0, "frame_dt": 7.5, "n_frames": 260}),
+    ("simple_shear_V1.0_seed2", "simple_shear",
+     {"V_wall": 1.0, "t_steady_max": 600, "frame_dt": 1.5, "seed": 2}),
+    ("simple_shear_V1.0_seed3", "simple_shear",
+     {"V_wall": 1.0, "t_steady_max": 600, "frame_dt": 1.5, "seed": 3}),
 ]
 
 
