@@ -50,7 +50,9 @@ estimates (0.57 of the truth at a sixteenth), and an unresolved error may be too
 small by up to 2x.  A field whose errors are resolved at far fewer than 90 % of its points does
 not resolve its correlation time.
 
-A constant series has ``SE = 0`` and counts as resolved; a series with a NaN sample has
+Anticorrelated samples get the error of independent samples, an upper bound: a frame-interval
+average whose lags sum to about zero (lag-1 autocorrelation -0.5) has a much smaller error.  A
+constant series has ``SE = 0`` and counts as resolved; a series with a NaN sample has
 ``SE = NaN``; two samples give the error of independent samples, not resolved.
 """
 

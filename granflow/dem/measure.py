@@ -40,7 +40,8 @@ def wall_pressure_summary(ds) -> dict:
     """Mean top-wall pressure of a planar trajectory, its standard error over the frames
     (:func:`granflow.stats.standard_error`) and whether the frames resolve its correlation time
     (``wall_pressure_se_resolved``, 1 or 0: netCDF attributes hold no booleans); empty for scenes
-    without a top wall."""
+    without a top wall.  Where the frame-interval averages are anticorrelated (lag 1 near -0.5),
+    the error is that of independent frames, an upper bound."""
     if "wall_pressure" not in ds:
         return {}
     from granflow.stats import standard_error
