@@ -1,9 +1,9 @@
 """DEM stage: LAMMPS throughput per scene against LAMMPS's own granular chute benchmark, the
 zone-gravity formulations of the chute, the runner's overhead, and the 2-core speed-up.
 
-Run: ``python -m benchmarks dem`` (part of ``make bench``).  Cost: about 15 minutes on 2 cores,
-most of it building the quick-scale packings and the reference's data file once (cached in
-``benchmarks/out/dem/``).
+Run: ``python -m benchmarks dem`` (part of ``make bench``).  Cost: most of it building the
+quick-scale packings and the reference's data file once (cached in ``benchmarks/out/dem/``; the
+quick chute's and the data file each more than 8 cpu-minutes), then the measurements.
 
 - Throughput: every scene at ``quick`` scale, continued from its settled packing for a short
   window with the flow phase's fixes, one core; each measurement followed by one of LAMMPS's

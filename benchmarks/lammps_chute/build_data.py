@@ -14,8 +14,8 @@ published log fixes and how far this stand-in matches it.  Construction:
    depth (``zeta`` from the base's top to the free surface) with ``v_s`` set so the total kinetic
    energy is the log's step-0 value, and spins of half the local vorticity.
 
-Run: ``python -m benchmarks.lammps_chute.build_data OUT`` (about 3 cpu-minutes); the DEM
-benchmark builds it once into ``benchmarks/out/dem/``.
+Run: ``python -m benchmarks.lammps_chute.build_data OUT`` (more than 8 cpu-minutes: most of it
+the pour of 32,000 spheres); the DEM benchmark builds it once into ``benchmarks/out/dem/``.
 """
 
 from __future__ import annotations
