@@ -64,10 +64,22 @@ def test_gravity_directions():
     ("tilted_chute", {"theta_deg": "120"}, "theta_deg"),
     ("simple_shear", {"fields": "velocity,pressure"}, "pressure"),
     ("simple_shear", {"material.restitution": "2"}, "restitution"),
+    ("inclined_chute", {"tan_theta": "1.5"}, "tan_theta = 1.5 is steeper than any steady flow"),
+    ("inclined_chute", {"tan_theta": "1.0"}, "tan_theta"),
+    ("simple_shear", {"V_wall": "1e9"}, "V_wall = 1e\\+09 .* inertial number"),
+    ("concave", {"V_wall": "inf"}, "V_wall"),
+    ("simple_shear", {"seed": "-1"}, "seed must be .* positive"),
+    ("simple_shear", {"seed": "0"}, "seed"),
+    ("simple_shear", {"t_settle": "abc"}, "t_settle"),
 ])
 def test_bad_input_is_refused_naming_the_culprit(name, overrides, culprit):
     with pytest.raises(SceneError, match=culprit):
         make_scene(name, "tiny", **overrides)
+
+
+def test_optional_fields_read_numbers_and_none():
+    assert make_scene("simple_shear", "tiny", t_settle="30").t_settle == 30.0
+    assert make_scene("simple_shear", "tiny", t_settle="none").t_settle is None
 
 
 def test_cli_refuses_bad_input_before_lammps_and_writes_nothing(tmp_path):

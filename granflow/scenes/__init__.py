@@ -70,6 +70,11 @@ def _coerce(cls, key: str, value):
     if not isinstance(value, str):
         return value
     hint = typing.get_type_hints(cls).get(key, str)
+    optional = [a for a in typing.get_args(hint) if a is not type(None)]
+    if len(optional) == 1 and len(typing.get_args(hint)) == 2:  # ``X | None``
+        if value.lower() == "none":
+            return None
+        hint = optional[0]
     try:
         if hint is bool:
             if value.lower() not in ("true", "false", "1", "0", "yes", "no"):

@@ -43,7 +43,8 @@ class Scene:
         ``tiny``, ``quick`` or ``paper``; only recorded here, the scale's values are the
         defaults chosen by :func:`granflow.scenes.make_scene`.
     seed : int
-        Seed of particle insertion and diameters.
+        Seed of particle insertion and diameters, 1 to 2**31 - 2 (LAMMPS's Park-Miller
+        generators take a positive 32-bit seed; ``seed + 1`` seeds the diameters).
     stiffness_number : float
         Target ``k_n / (P_max d)`` at the largest pressure expected in the box; ``k_n`` follows
         from it.  Refused below 1e4 (the rigid-limit bound).
@@ -137,6 +138,10 @@ class Scene:
         """Refuse parameters that cannot give a valid run; returns ``self``."""
         if self.scale not in SCALES:
             raise SceneError(f"{self.name}: scale must be one of {SCALES}, got {self.scale!r}")
+        if not (isinstance(self.seed, int) and 1 <= self.seed <= 2**31 - 2):
+            raise SceneError(
+                f"{self.name}: seed must be a whole number from 1 to 2**31 - 2 (LAMMPS's random "
+                f"generators need a positive seed), got {self.seed!r}")
         if self.stiffness_number < 1e4:
             raise SceneError(
                 f"{self.name}: stiffness_number = {self.stiffness_number:g} is below 1e4 "

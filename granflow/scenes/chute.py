@@ -23,6 +23,8 @@ from granflow.scenes.base import Scene, SceneError
 MOBILE, BASE = 1, 2
 PAPER_PARTICLES_PER_AREA = 131566 / (120.0 * 40.0)
 ANGLES_TAN = (0.47, 0.50, 0.55, 0.60)
+#: Steepest slope accepted: dense flows of frictional spheres keep sigma_xz/P below about 0.7.
+MAX_TAN_THETA = 1.0
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,12 @@ class InclinedChute(Scene):
         if not self.tan_theta > 0 or not math.isfinite(self.tan_theta):
             raise SceneError(
                 f"inclined_chute: tan_theta = {self.tan_theta} gives an angle outside (0, 90) deg")
+        if self.tan_theta >= MAX_TAN_THETA:
+            raise SceneError(
+                f"inclined_chute: tan_theta = {self.tan_theta} is steeper than any steady flow: "
+                "a dense granular layer cannot mobilise an effective friction sigma_xz/P near "
+                f"{MAX_TAN_THETA:g}, so it accelerates without bound and never reaches a steady "
+                "state (the paper's flows are 0.47-0.60)")
         for key in ("G", "particles_per_area", "base_height", "zone_half_width", "phi_guess"):
             if not getattr(self, key) > 0:
                 raise SceneError(f"inclined_chute: {key} must be positive, got {getattr(self, key)!r}")

@@ -30,6 +30,8 @@ GEOMETRIES = {
 }
 
 MOBILE, BOTTOM, TOP = 1, 2, 3
+#: Largest inertial number of the wall's shear: dense flows (the paper's span I <= 0.5).
+MAX_INERTIAL_NUMBER = 1.0
 
 
 @dataclass(frozen=True)
@@ -92,6 +94,13 @@ class PlanarShear(Scene):
         g_normal = self.G * max(0.0, math.cos(math.radians(self.theta_deg)))
         return self.P_wall + self.phi_guess * g_normal * self.H
 
+    def wall_inertial_number(self) -> float:
+        """Inertial number of the wall's shear, ``(V_wall / H) d / sqrt(P / rho_s)``, at the
+        smallest pressure expected between the walls."""
+        p_min = self.p_mid_estimate() if self.geometry == "concave" else self.P_wall
+        mat = self.material
+        return self.V_wall / self.H * mat.d_mean / math.sqrt(p_min / mat.rho_s)
+
     def p_mid_estimate(self) -> float:
         """Pressure at mid-gap of the concave flow: ``P_wall - phi G_c (H/2)^2 / 2``."""
         return self.P_wall - self.phi_guess * self.G_concave * (0.5 * self.H) ** 2 / 2.0
@@ -124,6 +133,12 @@ class PlanarShear(Scene):
             raise SceneError(
                 f"concave: G_concave = {self.G_concave} pulls the mid-gap pressure down to "
                 f"{self.p_mid_estimate():.3g} (P_wall = {self.P_wall}); lower G_concave or raise P_wall")
+        if self.wall_inertial_number() > MAX_INERTIAL_NUMBER:
+            raise SceneError(
+                f"{self.name}: V_wall = {self.V_wall:g} shears the layer at an inertial number "
+                f"(V_wall/H) d / sqrt(P/rho_s) = {self.wall_inertial_number():.3g}, above "
+                f"{MAX_INERTIAL_NUMBER:g}: a granular gas, not the dense flow these scenes and "
+                "their contact stiffness (set at P_wall) are made for")
         return self
 
     # ---- phases (see granflow.dem.runner for the order) ---------------------------------
