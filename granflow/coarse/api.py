@@ -523,10 +523,10 @@ def coarse_grain_file(trajectory_path, out_path, grid: Grid | None = None, field
         attrs.update(cf_global_attrs(
             title=f"coarse-grained fields of {attrs.get('scene', 'a DEM run')}",
             source=f"granflow.coarse from {Path(trajectory_path).name}",
-            history=f"granflow coarse-grain {trajectory_path}"))
+            history=f"granflow coarse-grain {Path(trajectory_path).name}"))
         if old_history:
             attrs["history"] += "\n" + old_history
-        attrs["source_trajectory"] = str(trajectory_path)
+        attrs["source_trajectory"] = Path(trajectory_path).name  # no paths of this machine
         fields_ds.attrs = attrs
         # uncompressed: a fields file is small, and HDF5's per-variable zlib cost dominates
         return write_netcdf(fields_ds, out_path, default_encoding(fields_ds, zlib=False))

@@ -30,7 +30,7 @@ def snapshot(trajectory_path, out_path, frame: int = -1) -> Path:
     attrs.update(cf_global_attrs(
         title=f"particle snapshot of {attrs.get('scene', 'a DEM run')}",
         source=f"granflow.dem.snapshot from {Path(trajectory_path).name}",
-        history=f"granflow snapshot {trajectory_path} frame {frame}"))
+        history=f"granflow snapshot {Path(trajectory_path).name} frame {frame}"))
     attrs["snapshot_sim_time"] = float(snap["sim_time"]) if "sim_time" in snap else float("nan")
     snap.attrs = attrs
     return write_netcdf(snap, out_path, default_encoding(snap, float32=True, zlib=True))
