@@ -44,26 +44,44 @@ def scenes():
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="override a scene parameter")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="trajectory file [default: runs/SCENE_SCALE.traj.nc]")
-@click.option("--resume", is_flag=True, help="continue a killed run from its last checkpoint")
+@click.option("--resume", is_flag=True,
+              help="continue a killed run from its last checkpoint (a complete run: exit 0)")
+@click.option("--overwrite", is_flag=True,
+              help="replace an existing trajectory and clear an unfinished run's checkpoint")
 @click.option("--np", "n_ranks", type=int, default=1, show_default=True, help="MPI ranks (mpiexec)")
 @click.option("--omp", "omp_threads", type=int, default=1, show_default=True, help="OpenMP threads")
 @click.option("--checkpoint-every", type=float, default=300.0, show_default=True,
-              help="wall seconds between checkpoints")
+              help="wall seconds between checkpoints (0: every segment); they never change the "
+                   "trajectory")
 @click.option("--halt-after-checkpoint", type=int, default=None, hidden=True)
-def run(scene, scale, sets, out, resume, n_ranks, omp_threads, checkpoint_every, halt_after_checkpoint):
-    """Run SCENE in LAMMPS and write its particle trajectory (netCDF)."""
-    from granflow.dem import RunError, Runner
+def run(scene, scale, sets, out, resume, overwrite, n_ranks, omp_threads, checkpoint_every,
+        halt_after_checkpoint):
+    """Run SCENE in LAMMPS and write its particle trajectory (netCDF).
+
+    Exit status: 0 done (or, with --resume, already complete), 2 refused or failed, 130
+    interrupted (Ctrl-C; --resume continues).
+    """
+    from granflow.dem import RunComplete, RunError, RunInterrupted, Runner
     from granflow.dem.mpi import run_scene_mpi
+    from granflow.dem.runner import check_run_options
 
     try:
         sc = make_scene(scene, scale, **_parse_sets(sets))
         out = out or f"runs/{scene}_{scale}.traj.nc"
+        check_run_options(n_ranks, omp_threads, checkpoint_every)
         if n_ranks > 1:
-            path = run_scene_mpi(sc, out, n_ranks, resume=resume, checkpoint_every=checkpoint_every)
+            path = run_scene_mpi(sc, out, n_ranks, resume=resume, overwrite=overwrite,
+                                 checkpoint_every=checkpoint_every)
         else:
-            path = Runner(sc, out, resume=resume, omp_threads=omp_threads,
+            path = Runner(sc, out, resume=resume, overwrite=overwrite, omp_threads=omp_threads,
                           checkpoint_every=checkpoint_every,
                           halt_after_checkpoint=halt_after_checkpoint).run()
+    except RunComplete as exc:
+        click.echo(str(exc), err=True)
+        path = out
+    except RunInterrupted as exc:
+        click.echo(f"interrupted: {exc}", err=True)
+        sys.exit(130)
     except (SceneError, RunError, PermissionError, IsADirectoryError) as exc:
         click.echo(f"error: {exc}", err=True)
         sys.exit(2)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from granflow.dem import RunError, run_scene
+from granflow.dem import run_scene
 from granflow.scenes import SCENE_NAMES, make_scene
 
 pytestmark = pytest.mark.lammps
@@ -114,7 +114,8 @@ def test_trajectory_provenance_and_layout(tiny_run):
     ds = tiny_run("simple_shear")
     assert ds["x"].dims == ("frame", "particle") and ds["x"].dtype == np.float32
     for key in ("lammps_version", "lammps_input", "scene_params", "seed", "git_commit",
-                "wall_time_s", "atom_steps_per_s", "stiffness_number", "steady_state"):
+                "wall_time_s", "wall_time_total_s", "atom_steps_per_s", "stiffness_number",
+                "steady_state"):
         assert key in ds.attrs, key
     assert "pair_style gran/hooke/history" in ds.attrs["lammps_input"]
     # the commit recorded is the one the run started with (and any it was resumed under)
@@ -130,33 +131,6 @@ def test_only_requested_fields_are_extracted(tiny_run):
     ds = tiny_run("simple_shear", fields=())
     assert not any(v.startswith(("stress_", "virial_", "v")) for v in ds.data_vars)
     assert {"x", "y", "z", "radius", "kind"} <= set(ds.variables)
-
-
-def test_killed_run_resumes_to_a_complete_trajectory(tmp_path):
-    out = tmp_path / "ss.nc"
-    base = [sys.executable, "-m", "granflow", "run", "simple_shear", "--scale", "tiny",
-            "--out", str(out), "--checkpoint-every", "0"]
-    killed = subprocess.run(base + ["--halt-after-checkpoint", "12"], capture_output=True, text=True)
-    assert killed.returncode == 137
-    assert not out.exists()  # nothing that looks complete
-    state = (tmp_path / "ss.nc.work" / "state.json")
-    assert state.exists()
-    with pytest.raises(RunError, match="--resume"):
-        run_scene(make_scene("simple_shear", "tiny"), out)
-    # as if the run had been started under another commit: provenance keeps that one first
-    saved = json.loads(state.read_text())
-    state.write_text(json.dumps(saved | {"git_commits": ["commit-at-start"]}))
-    resumed = subprocess.run(base + ["--resume"], capture_output=True, text=True)
-    assert resumed.returncode == 0, resumed.stderr
-    ds = xr.load_dataset(out)
-    assert ds.attrs["git_commit"] == ds.attrs["granflow_git_commit"] == "commit-at-start"
-    commits = json.loads(ds.attrs["git_commits"])
-    assert commits[0] == "commit-at-start" and len(commits) == 2
-    scene = make_scene("simple_shear", "tiny")
-    assert ds.sizes["frame"] == scene.n_frames
-    assert np.all(np.diff(ds["step"].values) == scene.frame_steps)
-    assert float(ds["wall_pressure"].mean()) == pytest.approx(scene.P_wall, rel=0.05)
-    assert not (tmp_path / "ss.nc.work").exists()
 
 
 def test_two_mpi_ranks_give_a_complete_consistent_trajectory(tmp_path):

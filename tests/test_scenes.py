@@ -4,7 +4,9 @@ import subprocess
 import sys
 
 import pytest
+from click.testing import CliRunner
 
+from granflow.cli import main
 from granflow.scenes import SCALES, SCENE_NAMES, SceneError, make_scene, scene_from_spec, scene_spec
 
 
@@ -80,6 +82,30 @@ def test_bad_input_is_refused_naming_the_culprit(name, overrides, culprit):
 def test_optional_fields_read_numbers_and_none():
     assert make_scene("simple_shear", "tiny", t_settle="30").t_settle == 30.0
     assert make_scene("simple_shear", "tiny", t_settle="none").t_settle is None
+
+
+@pytest.mark.parametrize("args, culprit", [
+    (["simple_shear", "--np", "0"], "--np"),
+    (["simple_shear", "--np", "-3"], "--np"),
+    (["simple_shear", "--omp", "0"], "--omp"),
+    (["simple_shear", "--checkpoint-every", "-5"], "--checkpoint-every"),
+    (["simple_shear", "--checkpoint-every", "nan"], "--checkpoint-every"),
+    (["simple_shear", "--set", "V_wall=1e9"], "V_wall"),
+    (["simple_shear", "--set", "seed=-1"], "seed"),
+    (["inclined_chute", "--set", "tan_theta=1.5"], "tan_theta"),
+])
+def test_run_refuses_bad_options_before_lammps_starts(tmp_path, monkeypatch, args, culprit):
+    import granflow.dem.runner
+
+    def no_lammps():
+        raise AssertionError("LAMMPS started")
+
+    monkeypatch.setattr(granflow.dem.runner, "lammps_module", no_lammps)
+    out = tmp_path / "t.nc"
+    result = CliRunner().invoke(main, ["run", *args, "--scale", "tiny", "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert result.stderr.startswith("error:") and culprit in result.stderr
+    assert not out.exists() and not out.with_name(out.name + ".work").exists()
 
 
 def test_cli_refuses_bad_input_before_lammps_and_writes_nothing(tmp_path):

@@ -23,6 +23,7 @@ averaged contact stress is symmetric.
 from __future__ import annotations
 
 import math
+import shlex
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +36,7 @@ from granflow.io import (
     trajectory_chunk_frames,
     write_netcdf,
 )
+from granflow.scenes import make_scene, scene_spec
 
 STRESS_COMPONENTS = ("xx", "yy", "zz", "xy", "xz", "yz")
 #: ``(sigma_ab - sigma_ba)/2 = sign * tau_k / (2 V)``: component -> (torque axis k, sign).
@@ -166,13 +168,45 @@ def write_trajectory(ds: xr.Dataset, path: Path) -> Path:
     return write_netcdf(ds, path, encoding=enc)
 
 
-def provenance_attrs(scene, lammps_version: str, lammps_input: str, stats: dict) -> dict:
+def run_command(scene, out: Path, n_ranks: int = 1, omp_threads: int = 1,
+                resume: bool = False) -> str:
+    """The ``granflow run`` command line of ``scene``: every field that differs from its
+    scale's defaults as ``--set key=value`` (exact values), the output by its name only."""
+    spec, default = scene_spec(scene), scene_spec(make_scene(scene.name, scene.scale))
+    sets = [f"material.{k}={_cli_value(v)}" for k, v in sorted(spec.pop("material").items())
+            if v != default["material"][k]]
+    sets += [f"{k}={_cli_value(v)}" for k, v in sorted(spec.items()) if v != default[k]]
+    words = ["granflow", "run", scene.name, "--scale", scene.scale,
+             *(w for s in sets for w in ("--set", s)), "--out", Path(out).name]
+    if n_ranks > 1:
+        words += ["--np", str(n_ranks)]
+    if omp_threads > 1:
+        words += ["--omp", str(omp_threads)]
+    if resume:
+        words.append("--resume")
+    return shlex.join(words)
+
+
+def _cli_value(value) -> str:
+    """A scene value as ``--set`` reads it back (floats by their shortest exact repr)."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, (list, tuple)):
+        return ",".join(map(str, value))
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def provenance_attrs(scene, lammps_version: str, lammps_input: str, stats: dict,
+                     history: str) -> dict:
+    """Global attributes of a trajectory; ``history`` is one ``time command`` line per session
+    of the run."""
     attrs = cf_global_attrs(
         title=f"granflow DEM trajectory: {scene.name} ({scene.scale})",
         source=f"LAMMPS {lammps_version} (PyPI lammps wheel) driven by granflow",
-        history=f"granflow run {scene.name} --scale {scene.scale}",
+        history="",
     )
     attrs.update(
+        history=history,
         scene=scene.name,
         scale=scene.scale,
         scene_params=json_attr(scene.resolved()),

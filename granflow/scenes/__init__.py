@@ -55,8 +55,9 @@ GEOMETRY_PRESETS = {
 }
 
 #: The gravity chutes' wall friction mu = (weight per area / 2) / P_wall must stay above the
-#: yield value in the tiny box's 8 d gap too, so it holds a lower P_wall.
-TINY_DRIVING = {"vertical_chute": dict(P_wall=3.0), "tilted_chute": dict(P_wall=2.0)}
+#: yield value in the tiny box's 8 d gap too, so it holds a lower P_wall (at 2.0 the tilted
+#: chute's layer stays jammed in most seeds).
+TINY_DRIVING = {"vertical_chute": dict(P_wall=3.0), "tilted_chute": dict(P_wall=1.0)}
 
 
 def _coerce(cls, key: str, value):

@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass, field
 from typing import ClassVar
 
+import numpy as np
+
 from granflow.material import Material, sphere_volume
 
 SCALES = ("tiny", "quick", "paper")
@@ -31,6 +33,11 @@ def mean_sphere_volume(d_min: float, d_max: float) -> float:
         return sphere_volume(d_min)
     e_d3 = (d_max**4 - d_min**4) / (4.0 * (d_max - d_min))
     return math.pi / 6.0 * e_d3
+
+
+def pile_top(z, radius) -> float:
+    """Top surface of a settled pile: the 99th percentile of ``z + radius``."""
+    return float(np.percentile(np.asarray(z) + np.asarray(radius), 99.0))
 
 
 @dataclass(frozen=True)
@@ -185,9 +192,14 @@ class Scene:
 
     # ---- LAMMPS commands common to all scenes ------------------------------------------
     def commands_settings(self) -> list[str]:
-        """Settings that a restart file does not keep and every phase needs."""
+        """Settings that a restart file does not keep and every phase needs.
+
+        ``newton off`` is repeated from :meth:`commands_box`: ``read_restart`` keeps the input's
+        pair setting (LAMMPS's default is on), not the file's.
+        """
         mat = self.resolved_material
         return [
+            "newton off",
             f"timestep {mat.dt:.10g}",
             f"neighbor {0.25 * mat.d_max:.6g} bin",
             "neigh_modify delay 0 every 1 check yes",
@@ -202,7 +214,7 @@ class Scene:
             "atom_style sphere",
             "atom_modify map array",
             "dimension 3",
-            "boundary p p fs",
+            "boundary p p fm",
             "newton off",
             "processors * * 1",
             f"region box block 0 {self.Lx:.10g} {ylo:.10g} {ylo + self.Ly:.10g} "
@@ -278,6 +290,27 @@ class Scene:
             "compute settle_ke all ke",
             "variable settle_ke equal c_settle_ke/atoms",
         ]
+
+    def flow_headroom(self) -> float:
+        """Height of the flow phase's box above the settled pile (scene-specific)."""
+        raise NotImplementedError
+
+    def commands_flow_box(self, z, radius) -> list[str]:
+        """Lower the box top from the insertion height to the settled pile's top (99th
+        percentile of ``z + radius``) plus :meth:`flow_headroom`.
+
+        The top boundary is ``m``: shrink-wrapped, but never below the top set here, so the box
+        stays put unless a grain rises above it.  A shrink-wrapped (``s``) top follows the
+        grains with a margin that LAMMPS scales by the box height at its last change, which a
+        restart file resets: a resumed run would bin its atoms differently.
+        """
+        top = pile_top(z, radius) + self.flow_headroom()
+        return [f"change_box all z final 0.0 {top:.10g} units box"]
+
+    def commands_start_flow(self) -> list[str]:
+        """One-time commands at the flow's start, after :meth:`commands_flow`; a restart file
+        keeps their effect, so a resumed run does not repeat them."""
+        return []
 
     def commands_end_settle(self) -> list[str]:
         return ["unfix settle_g", "unfix settle_int", "unfix floor", "variable settle_ke delete",

@@ -109,7 +109,8 @@ class InclinedChute(Scene):
         return self.depth_estimate
 
     def commands_after_settle(self, z, radius) -> list[str]:
-        """Freeze every particle with centre below ``base_height``."""
+        """Freeze every particle with centre below ``base_height``; the box top comes down to
+        the flow's (:meth:`commands_flow_box`)."""
         return [
             *self.commands_end_settle(),
             f"region base_band block INF INF INF INF INF {self.base_height:.10g} units box",
@@ -117,7 +118,12 @@ class InclinedChute(Scene):
             "region base_band delete",
             "velocity all set 0.0 0.0 0.0 units box",
             "set group all omega 0.0 0.0 0.0",
+            *self.commands_flow_box(z, radius),
         ]
+
+    def flow_headroom(self) -> float:
+        """One depth of the pile: room for grains that leap off the free surface."""
+        return self.depth_estimate
 
     def commands_flow(self) -> list[str]:
         """Gravity zones and monitors (re-issued after a restart)."""

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from granflow.scenes.base import Scene, SceneError
+from granflow.scenes.base import Scene, SceneError, pile_top
 
 #: Wall inclination theta (deg) of each planar geometry; None: no gravity.
 GEOMETRIES = {
@@ -150,13 +150,12 @@ class PlanarShear(Scene):
         return self.H + 2.0 * self.wall_thickness
 
     def commands_after_settle(self, z, radius) -> list[str]:
-        """Freeze the settled pile's bottom and top layers into the two walls.
+        """Freeze the settled pile's bottom and top layers into the two walls; the box top
+        comes down to the flow's (:meth:`commands_flow_box`).
 
-        The pile's top surface is taken as the 99th percentile of ``z + radius``.
+        The pile's top surface is :func:`~granflow.scenes.base.pile_top`.
         """
-        import numpy as np
-
-        z_top = float(np.percentile(np.asarray(z) + np.asarray(radius), 99.0))
+        z_top = pile_top(z, radius)
         wt = self.wall_thickness
         return [
             *self.commands_end_settle(),
@@ -168,15 +167,21 @@ class PlanarShear(Scene):
             "region top_band delete",
             "velocity all set 0.0 0.0 0.0 units box",
             "set group all omega 0.0 0.0 0.0",
+            *self.commands_flow_box(z, radius),
         ]
+
+    def flow_headroom(self) -> float:
+        """Half the gap: room for the top wall to rise as the sheared layer dilates."""
+        return 0.5 * self.H
 
     def commands_flow(self) -> list[str]:
         """Groups, driving and monitors of the flow phase (re-issued after a restart).
 
         The top wall is one rigid body (``fix rigid``) free to translate in z only, pushed down
         with ``P_wall A`` in total (``fix addforce``, whose global vector is the contact force
-        on the wall before the push is added); its x velocity stays at ``V_wall``.  Monitors (``mon_*``) are read for the
-        steady-state test; frame globals (``frm_*``) are stored with every frame.
+        on the wall before the push is added); its x velocity stays at ``V_wall``
+        (:meth:`commands_start_flow`).  Monitors (``mon_*``) are read for the steady-state test;
+        frame globals (``frm_*``) are stored with every frame.
         """
         gx, gy, gz = self.gravity_vector
         fs = self.frame_steps
@@ -187,7 +192,6 @@ class PlanarShear(Scene):
             f"neigh_modify exclude type {BOTTOM} {BOTTOM} exclude type {TOP} {TOP} "
             f"exclude type {BOTTOM} {TOP}",
             "fix integ mobile nve/sphere",
-            f"velocity top set {self.V_wall:.10g} 0.0 NULL units box",
             f"variable top_fz equal {-self.P_wall * self.area:.10g}/count(top)",
             "fix top_force top addforce 0.0 0.0 v_top_fz",
             "fix top_rigid top rigid single force * off off on torque * off off off",
@@ -207,3 +211,7 @@ class PlanarShear(Scene):
                 "fix concave mobile addforce 0.0 0.0 v_f_concave",
             ]
         return cmds
+
+    def commands_start_flow(self) -> list[str]:
+        """The top wall starts at ``V_wall`` (its rigid body keeps that x velocity)."""
+        return [f"velocity top set {self.V_wall:.10g} 0.0 NULL units box"]
