@@ -105,35 +105,48 @@ def scenes():
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="override a scene parameter")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="trajectory file [default: runs/SCENE_SCALE.traj.nc]")
-@click.option("--resume", is_flag=True, help="continue a killed run from its last checkpoint")
+@click.option("--resume", is_flag=True,
+              help="continue a killed run from its last checkpoint (a complete run: exit 0)")
+@click.option("--overwrite", is_flag=True,
+              help="replace an existing trajectory and clear an unfinished run's checkpoint")
 @click.option("--np", "n_ranks", type=int, default=None,
               help="MPI ranks (mpiexec) [default: chosen from idle cores and particles]")
 @click.option("--omp", "omp_threads", type=int, default=None, help="OpenMP threads [default: 1]")
 @click.option("--checkpoint-every", type=float, default=300.0, show_default=True,
-              help="wall seconds between checkpoints")
+              help="wall seconds between checkpoints (0: every segment); they never change the "
+                   "trajectory")
 @click.option("--halt-after-checkpoint", type=int, default=None, hidden=True)
-def run(scene, scale, sets, out, resume, n_ranks, omp_threads, checkpoint_every, halt_after_checkpoint):
-    """Run SCENE in LAMMPS and write its particle trajectory (netCDF)."""
-    from granflow.dem import RunError, Runner
-    from granflow.dem.mpi import choose_layout, run_scene_mpi
+def run(scene, scale, sets, out, resume, overwrite, n_ranks, omp_threads, checkpoint_every,
+        halt_after_checkpoint):
+    """Run SCENE in LAMMPS and write its particle trajectory (netCDF).
 
+    Exit status: 0 done (or, with --resume, already complete), 2 refused or failed, 130
+    interrupted (Ctrl-C; --resume continues).
+    """
+    from granflow.dem import RunComplete, Runner
+    from granflow.dem.mpi import choose_layout, run_scene_mpi
+    from granflow.dem.runner import check_run_options
+
+    sc = make_scene(scene, scale, **_parse_sets(sets))
+    out = out or f"runs/{scene}_{scale}.traj.nc"
+    check_run_options(1 if n_ranks is None else n_ranks,
+                      1 if omp_threads is None else omp_threads, checkpoint_every)
+    if n_ranks is None and omp_threads is None:
+        layout = choose_layout(sc.n_particles())
+        click.echo(layout.describe(), err=True)
+        n_ranks, omp_threads = layout.mpi_ranks, layout.omp_threads
+    n_ranks, omp_threads = n_ranks or 1, omp_threads or 1
     try:
-        sc = make_scene(scene, scale, **_parse_sets(sets))
-        out = out or f"runs/{scene}_{scale}.traj.nc"
-        if n_ranks is None and omp_threads is None:
-            layout = choose_layout(sc.n_particles())
-            click.echo(layout.describe(), err=True)
-            n_ranks, omp_threads = layout.mpi_ranks, layout.omp_threads
-        n_ranks, omp_threads = n_ranks or 1, omp_threads or 1
         if n_ranks > 1:
-            path = run_scene_mpi(sc, out, n_ranks, resume=resume, checkpoint_every=checkpoint_every)
+            path = run_scene_mpi(sc, out, n_ranks, resume=resume, overwrite=overwrite,
+                                 checkpoint_every=checkpoint_every)
         else:
-            path = Runner(sc, out, resume=resume, omp_threads=omp_threads,
+            path = Runner(sc, out, resume=resume, overwrite=overwrite, omp_threads=omp_threads,
                           checkpoint_every=checkpoint_every,
                           halt_after_checkpoint=halt_after_checkpoint).run()
-    except (SceneError, RunError, PermissionError, IsADirectoryError) as exc:
-        click.echo(f"error: {exc}", err=True)
-        sys.exit(2)
+    except RunComplete as exc:  # --resume of a finished run: nothing to do, not an error
+        click.echo(str(exc), err=True)
+        path = out
     click.echo(str(path))
 
 

@@ -81,6 +81,24 @@ def test_grid_integral_of_contact_stress_converges_to_the_particle_sum(run):
     assert errors[-1] < 1e-3
 
 
+def slab_volume_cut_minus_by_centre(traj, lo, hi):
+    """Per frame: the particles' volume inside ``lo < z < hi`` (spheres cut by the two planes)
+    less the volume of the particles whose centre lies there (LAMMPS's binning), over the slab's
+    volume; plain numpy, from ``pi (r^2 u - u^3 / 3)``, the volume of a sphere below ``u``
+    from its centre, less its value at ``-r``."""
+    z = traj["z"].values.astype(float)
+    r = traj["radius"].values.astype(float)[None, :]
+
+    def below(u):  # volume of each sphere below height u relative to its centre
+        u = np.clip(u, -r, r)
+        return math.pi * (r**2 * (u + r) - (u**3 + r**3) / 3.0)
+
+    cut = below(hi - z) - below(lo - z)
+    whole = 4.0 / 3.0 * math.pi * r**3 * ((z > lo) & (z < hi))
+    volume = float(traj.attrs["Lx"]) * float(traj.attrs["Ly"]) * (hi - lo)
+    return (cut - whole).sum(axis=1) / volume
+
+
 def test_density_and_velocity_profiles_agree_with_lammps_binning(run):
     """phi and v_x of the bulk (LAMMPS's 2 d slabs at least 2 d from either wall) agree with
     fix ave/chunk within 3 standard errors of their frame-by-frame difference; the frames are
@@ -88,7 +106,9 @@ def test_density_and_velocity_profiles_agree_with_lammps_binning(run):
     (granflow.stats; the tiny run's frames do not resolve it, so that the error is if anything too
     small and the check stricter).  The box is larger than the tiny preset (16 d gap): in the 8 d gap
     the wall layering reaches the middle, where the two weightings (volume cut by a plane, whole
-    particles by their centre) then differ by about 2 %."""
+    particles by their centre) then differ by about 2 %.  The difference at the bounds lo and hi
+    is computed from the particles and added to LAMMPS's phi (see
+    :func:`slab_volume_cut_minus_by_centre`)."""
     traj, slabs, path = run
     lmp = np.stack([slabs[int(s)] for s in traj["step"].values])  # (frame, chunk, 4)
     dz = 0.05
@@ -107,6 +127,9 @@ def test_density_and_velocity_profiles_agree_with_lammps_binning(run):
     w = f["phi"].values[:, inside]
     phi_ours = w.mean(axis=1)
     vx_ours = (f["v_x"].values[:, inside] * w).sum(axis=1) / w.sum(axis=1)
+    # the two weightings of phi differ by the volume of the particles that straddle lo and hi,
+    # a real difference (0.3 % of phi in a run with layering near the bounds): taken out exactly
+    phi_lmp = phi_lmp + slab_volume_cut_minus_by_centre(traj, lo, hi)
     for ours, theirs in ((phi_ours, phi_lmp), (vx_ours, vx_lmp)):
         diff = ours - theirs
         se = float(standard_error(diff)[0])

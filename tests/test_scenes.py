@@ -4,7 +4,9 @@ import subprocess
 import sys
 
 import pytest
+from click.testing import CliRunner
 
+from granflow.cli import main
 from granflow.scenes import SCALES, SCENE_NAMES, SceneError, make_scene, scene_from_spec, scene_spec
 
 
@@ -64,10 +66,46 @@ def test_gravity_directions():
     ("tilted_chute", {"theta_deg": "120"}, "theta_deg"),
     ("simple_shear", {"fields": "velocity,pressure"}, "pressure"),
     ("simple_shear", {"material.restitution": "2"}, "restitution"),
+    ("inclined_chute", {"tan_theta": "1.5"}, "tan_theta = 1.5 is steeper than any steady flow"),
+    ("inclined_chute", {"tan_theta": "1.0"}, "tan_theta"),
+    ("simple_shear", {"V_wall": "1e9"}, "V_wall = 1e\\+09 .* inertial number"),
+    ("concave", {"V_wall": "inf"}, "V_wall"),
+    ("simple_shear", {"seed": "-1"}, "seed must be .* positive"),
+    ("simple_shear", {"seed": "0"}, "seed"),
+    ("simple_shear", {"t_settle": "abc"}, "t_settle"),
 ])
 def test_bad_input_is_refused_naming_the_culprit(name, overrides, culprit):
     with pytest.raises(SceneError, match=culprit):
         make_scene(name, "tiny", **overrides)
+
+
+def test_optional_fields_read_numbers_and_none():
+    assert make_scene("simple_shear", "tiny", t_settle="30").t_settle == 30.0
+    assert make_scene("simple_shear", "tiny", t_settle="none").t_settle is None
+
+
+@pytest.mark.parametrize("args, culprit", [
+    (["simple_shear", "--np", "0"], "--np"),
+    (["simple_shear", "--np", "-3"], "--np"),
+    (["simple_shear", "--omp", "0"], "--omp"),
+    (["simple_shear", "--checkpoint-every", "-5"], "--checkpoint-every"),
+    (["simple_shear", "--checkpoint-every", "nan"], "--checkpoint-every"),
+    (["simple_shear", "--set", "V_wall=1e9"], "V_wall"),
+    (["simple_shear", "--set", "seed=-1"], "seed"),
+    (["inclined_chute", "--set", "tan_theta=1.5"], "tan_theta"),
+])
+def test_run_refuses_bad_options_before_lammps_starts(tmp_path, monkeypatch, args, culprit):
+    import granflow.dem.runner
+
+    def no_lammps():
+        raise AssertionError("LAMMPS started")
+
+    monkeypatch.setattr(granflow.dem.runner, "lammps_module", no_lammps)
+    out = tmp_path / "t.nc"
+    result = CliRunner().invoke(main, ["run", *args, "--scale", "tiny", "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert result.stderr.startswith("error:") and culprit in result.stderr
+    assert not out.exists() and not out.with_name(out.name + ".work").exists()
 
 
 def test_cli_refuses_bad_input_before_lammps_and_writes_nothing(tmp_path):

@@ -99,12 +99,13 @@ def parse_runs(text: str) -> list[RunTiming]:
 def add_runs(totals: dict, runs: list[RunTiming]) -> dict:
     """``totals`` (as returned before, or empty) with ``runs`` added: loop seconds, CPU seconds
     of all ranks, steps, atom-steps, the number of runs and of those without a breakdown,
-    seconds per section."""
+    seconds per section.  Runs of zero steps (the ``run 0`` before each restart file) time no
+    loop and are left out."""
     out = {"loop_s": 0.0, "cpu_s": 0.0, "steps": 0, "atom_steps": 0.0, "runs": 0,
            "runs_without_table": 0, "sections_s": {}}
     out.update({k: v for k, v in totals.items() if k != "sections_s"})
     sections = dict(totals.get("sections_s", {}))
-    for run in runs:
+    for run in (r for r in runs if r.steps):
         out["loop_s"] += run.loop_s
         out["cpu_s"] += run.loop_s * (run.cpu_percent or 0.0) / 100.0 * run.procs
         out["steps"] += run.steps

@@ -55,8 +55,9 @@ GEOMETRY_PRESETS = {
 }
 
 #: The gravity chutes' wall friction mu = (weight per area / 2) / P_wall must stay above the
-#: yield value in the tiny box's 8 d gap too, so it holds a lower P_wall.
-TINY_DRIVING = {"vertical_chute": dict(P_wall=3.0), "tilted_chute": dict(P_wall=2.0)}
+#: yield value in the tiny box's 8 d gap too, so it holds a lower P_wall (at 2.0 the tilted
+#: chute's layer stays jammed in most seeds).
+TINY_DRIVING = {"vertical_chute": dict(P_wall=3.0), "tilted_chute": dict(P_wall=1.0)}
 
 
 def _coerce(cls, key: str, value):
@@ -70,6 +71,11 @@ def _coerce(cls, key: str, value):
     if not isinstance(value, str):
         return value
     hint = typing.get_type_hints(cls).get(key, str)
+    optional = [a for a in typing.get_args(hint) if a is not type(None)]
+    if len(optional) == 1 and len(typing.get_args(hint)) == 2:  # ``X | None``
+        if value.lower() == "none":
+            return None
+        hint = optional[0]
     try:
         if hint is bool:
             if value.lower() not in ("true", "false", "1", "0", "yes", "no"):

@@ -23,6 +23,8 @@ from granflow.scenes.base import Scene, SceneError
 MOBILE, BASE = 1, 2
 PAPER_PARTICLES_PER_AREA = 131566 / (120.0 * 40.0)
 ANGLES_TAN = (0.47, 0.50, 0.55, 0.60)
+#: Steepest slope accepted: dense flows of frictional spheres keep sigma_xz/P below about 0.7.
+MAX_TAN_THETA = 1.0
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,12 @@ class InclinedChute(Scene):
         if not self.tan_theta > 0 or not math.isfinite(self.tan_theta):
             raise SceneError(
                 f"inclined_chute: tan_theta = {self.tan_theta} gives an angle outside (0, 90) deg")
+        if self.tan_theta >= MAX_TAN_THETA:
+            raise SceneError(
+                f"inclined_chute: tan_theta = {self.tan_theta} is steeper than any steady flow: "
+                "a dense granular layer cannot mobilise an effective friction sigma_xz/P near "
+                f"{MAX_TAN_THETA:g}, so it accelerates without bound and never reaches a steady "
+                "state (the paper's flows are 0.47-0.60)")
         for key in ("G", "particles_per_area", "base_height", "zone_half_width", "phi_guess"):
             if not getattr(self, key) > 0:
                 raise SceneError(f"inclined_chute: {key} must be positive, got {getattr(self, key)!r}")
@@ -101,7 +109,8 @@ class InclinedChute(Scene):
         return self.depth_estimate
 
     def commands_after_settle(self, z, radius) -> list[str]:
-        """Freeze every particle with centre below ``base_height``."""
+        """Freeze every particle with centre below ``base_height``; the box top comes down to
+        the flow's (:meth:`commands_flow_box`)."""
         return [
             *self.commands_end_settle(),
             f"region base_band block INF INF INF INF INF {self.base_height:.10g} units box",
@@ -109,6 +118,7 @@ class InclinedChute(Scene):
             "region base_band delete",
             "velocity all set 0.0 0.0 0.0 units box",
             "set group all omega 0.0 0.0 0.0",
+            *self.commands_flow_box(z, radius),
         ]
 
     def commands_gravity(self) -> list[str]:
@@ -145,6 +155,10 @@ class InclinedChute(Scene):
 
     def _gravity_parts(self) -> tuple[float, float, float]:
         return self.G * math.sin(self.theta), self.G * math.cos(self.theta), self.zone_half_width
+
+    def flow_headroom(self) -> float:
+        """One depth of the pile: room for grains that leap off the free surface."""
+        return self.depth_estimate
 
     def commands_flow(self) -> list[str]:
         """Gravity zones and monitors (re-issued after a restart)."""

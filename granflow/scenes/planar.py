@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from granflow.scenes.base import Scene, SceneError
+from granflow.scenes.base import Scene, SceneError, pile_top
 
 #: Wall inclination theta (deg) of each planar geometry; None: no gravity.
 GEOMETRIES = {
@@ -30,6 +30,8 @@ GEOMETRIES = {
 }
 
 MOBILE, BOTTOM, TOP = 1, 2, 3
+#: Largest inertial number of the wall's shear: dense flows (the paper's span I <= 0.5).
+MAX_INERTIAL_NUMBER = 1.0
 
 
 @dataclass(frozen=True)
@@ -92,6 +94,13 @@ class PlanarShear(Scene):
         g_normal = self.G * max(0.0, math.cos(math.radians(self.theta_deg)))
         return self.P_wall + self.phi_guess * g_normal * self.H
 
+    def wall_inertial_number(self) -> float:
+        """Inertial number of the wall's shear, ``(V_wall / H) d / sqrt(P / rho_s)``, at the
+        smallest pressure expected between the walls."""
+        p_min = self.p_mid_estimate() if self.geometry == "concave" else self.P_wall
+        mat = self.material
+        return self.V_wall / self.H * mat.d_mean / math.sqrt(p_min / mat.rho_s)
+
     def p_mid_estimate(self) -> float:
         """Pressure at mid-gap of the concave flow: ``P_wall - phi G_c (H/2)^2 / 2``."""
         return self.P_wall - self.phi_guess * self.G_concave * (0.5 * self.H) ** 2 / 2.0
@@ -124,6 +133,12 @@ class PlanarShear(Scene):
             raise SceneError(
                 f"concave: G_concave = {self.G_concave} pulls the mid-gap pressure down to "
                 f"{self.p_mid_estimate():.3g} (P_wall = {self.P_wall}); lower G_concave or raise P_wall")
+        if self.wall_inertial_number() > MAX_INERTIAL_NUMBER:
+            raise SceneError(
+                f"{self.name}: V_wall = {self.V_wall:g} shears the layer at an inertial number "
+                f"(V_wall/H) d / sqrt(P/rho_s) = {self.wall_inertial_number():.3g}, above "
+                f"{MAX_INERTIAL_NUMBER:g}: a granular gas, not the dense flow these scenes and "
+                "their contact stiffness (set at P_wall) are made for")
         return self
 
     # ---- phases (see granflow.dem.runner for the order) ---------------------------------
@@ -135,13 +150,12 @@ class PlanarShear(Scene):
         return self.H + 2.0 * self.wall_thickness
 
     def commands_after_settle(self, z, radius) -> list[str]:
-        """Freeze the settled pile's bottom and top layers into the two walls.
+        """Freeze the settled pile's bottom and top layers into the two walls; the box top
+        comes down to the flow's (:meth:`commands_flow_box`).
 
-        The pile's top surface is taken as the 99th percentile of ``z + radius``.
+        The pile's top surface is :func:`~granflow.scenes.base.pile_top`.
         """
-        import numpy as np
-
-        z_top = float(np.percentile(np.asarray(z) + np.asarray(radius), 99.0))
+        z_top = pile_top(z, radius)
         wt = self.wall_thickness
         return [
             *self.commands_end_settle(),
@@ -153,15 +167,21 @@ class PlanarShear(Scene):
             "region top_band delete",
             "velocity all set 0.0 0.0 0.0 units box",
             "set group all omega 0.0 0.0 0.0",
+            *self.commands_flow_box(z, radius),
         ]
+
+    def flow_headroom(self) -> float:
+        """Half the gap: room for the top wall to rise as the sheared layer dilates."""
+        return 0.5 * self.H
 
     def commands_flow(self) -> list[str]:
         """Groups, driving and monitors of the flow phase (re-issued after a restart).
 
         The top wall is one rigid body (``fix rigid``) free to translate in z only, pushed down
         with ``P_wall A`` in total (``fix addforce``, whose global vector is the contact force
-        on the wall before the push is added); its x velocity stays at ``V_wall``.  Monitors (``mon_*``) are read for the
-        steady-state test; frame globals (``frm_*``) are stored with every frame.
+        on the wall before the push is added); its x velocity stays at ``V_wall``
+        (:meth:`commands_start_flow`).  Monitors (``mon_*``) are read for the steady-state test;
+        frame globals (``frm_*``) are stored with every frame.
         """
         gx, gy, gz = self.gravity_vector
         fs = self.frame_steps
@@ -172,7 +192,6 @@ class PlanarShear(Scene):
             f"neigh_modify exclude type {BOTTOM} {BOTTOM} exclude type {TOP} {TOP} "
             f"exclude type {BOTTOM} {TOP}",
             "fix integ mobile nve/sphere",
-            f"velocity top set {self.V_wall:.10g} 0.0 NULL units box",
             f"variable top_fz equal {-self.P_wall * self.area:.10g}/count(top)",
             "fix top_force top addforce 0.0 0.0 v_top_fz",
             "fix top_rigid top rigid single force * off off on torque * off off off",
@@ -192,3 +211,7 @@ class PlanarShear(Scene):
                 "fix concave mobile addforce 0.0 0.0 v_f_concave",
             ]
         return cmds
+
+    def commands_start_flow(self) -> list[str]:
+        """The top wall starts at ``V_wall`` (its rigid body keeps that x velocity)."""
+        return [f"velocity top set {self.V_wall:.10g} 0.0 NULL units box"]
