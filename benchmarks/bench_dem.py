@@ -32,7 +32,7 @@ import xarray as xr
 
 from benchmarks.lammps_chute.build_data import N_ATOMS, N_BASE, build
 from granflow._lammps import lmp_executable, load_libmpi, mpiexec_executable, new_lammps
-from granflow.dem.runner import Runner, work_dir_for
+from granflow.dem.runner import Runner
 from granflow.dem.timing import RunTiming, parse_runs
 from granflow.scenes import SCENE_NAMES, make_scene
 
@@ -54,10 +54,10 @@ def settled_restart(name: str) -> tuple[Path, Runner]:
     """The quick-scale packing of ``name`` after its build phase (built once, then cached)."""
     CACHE.mkdir(parents=True, exist_ok=True)
     restart = CACHE / f"{name}.restart"
-    runner = Runner(make_scene(name, "quick"), CACHE / f"{name}.traj.nc", checkpoint_every=1e9)
+    # overwrite: a killed build's work folder is cleared rather than refused
+    runner = Runner(make_scene(name, "quick"), CACHE / f"{name}.traj.nc", checkpoint_every=1e9,
+                    overwrite=True)
     if not restart.exists():
-        shutil.rmtree(work_dir_for(runner.out), ignore_errors=True)
-        runner = Runner(make_scene(name, "quick"), CACHE / f"{name}.traj.nc", checkpoint_every=1e9)
         built = runner.build_checkpoint()
         shutil.move(built, restart)
         shutil.rmtree(runner.work, ignore_errors=True)
