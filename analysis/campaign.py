@@ -74,6 +74,12 @@ RUNS = [
      {"V_wall": 1.0, "t_steady_max": 600, "frame_dt": 1.5, "seed": 2}),
     ("simple_shear_V1.0_seed3", "simple_shear",
      {"V_wall": 1.0, "t_steady_max": 600, "frame_dt": 1.5, "seed": 3}),
+    # chute scale study: second seeds at L_x = 10 d with a 300-time-unit window (the first
+    # seeds' 100 fail the stationarity check)
+    ("inclined_chute_t0.60_seed2", "inclined_chute",
+     {"tan_theta": 0.60, "fields": TORQUE, "seed": 2, "frame_dt": 1.5}),
+    ("inclined_chute_t0.47_seed2", "inclined_chute",
+     {"tan_theta": 0.47, "fields": TORQUE, "seed": 2, "frame_dt": 1.5}),
 ]
 
 
