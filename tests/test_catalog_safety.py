@@ -109,6 +109,17 @@ def test_another_seed_is_another_realisation_not_a_competitor(fields, root, tmp_
         "simple_shear_V1.0", "simple_shear_V1.0_seed2"]
     assert list(catalog.planar_fields(root, seed=2)) == ["simple_shear_V1.0_seed2"]
     assert int(catalog.open_entry("simple_shear_V1.0_seed2", root)["seed"]) == 2
+    assert list(catalog.planar_fields(root, seed=12345)) == ["simple_shear_V1.0"]
+    # the chute views read the default realisation unless told another; any seed: they compete
+    catalog.add(run_file(fields["chute"], tmp_path / "c.nc", tan_theta=0.6), root=root)
+    catalog.add(run_file(fields["chute"], tmp_path / "d.nc", factor=0.5, tan_theta=0.6, seed=2),
+                root=root)
+    assert [e.name for e in catalog.chute_entries(root).values()] == ["inclined_chute_t0.60"]
+    second = catalog.chute_fields(root, seed=2)
+    assert int(second["seed"]) == 2 and float(second["v_x"].max()) == pytest.approx(
+        0.5 * float(catalog.chute_fields(root)["v_x"].max()))
+    with pytest.raises(CatalogError, match="'inclined_chute_t0.60' and 'inclined_chute_t0.60_s"):
+        catalog.chute_entries(root, seed=None)
 
 
 # ---------------------------------------------------------------------------------------------

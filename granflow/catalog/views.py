@@ -5,7 +5,9 @@ Views choose their entries explicitly, by ``scale`` and by run parameters given 
 arguments (``planar_fields(scale="quick", P_wall=1.0)``).  What they select must be of one
 scale (pass ``scale=`` otherwise), and each slot -- a chute angle, a planar run's geometry and
 parameters -- must be held by one entry: two entries that compete for it are an error that
-names both, never a silent choice.
+names both, never a silent choice.  An entry without a ``seed`` is the default realisation
+(:data:`~granflow.catalog.naming.DEFAULT_SEED`); the chute views read that realisation unless
+``seed=`` says another, the planar views pool every realisation as a run of its own.
 
 Opening an entry checks that its file exists and has the size the index records (cheap) and,
 with ``verify=True``, its sha256; a failed check raises :class:`CatalogError` naming the entry.
@@ -20,6 +22,7 @@ import xarray as xr
 
 from granflow.catalog.index import CATALOG_DIR, CatalogError, Entry, load_index, sha256
 from granflow.catalog.labels import CHUTE, label, run_labels
+from granflow.catalog.naming import DEFAULT_SEED
 
 
 def open_entry(name: str, root: Path = CATALOG_DIR, verify: bool = False) -> xr.Dataset:
@@ -62,12 +65,20 @@ def _same(a, b) -> bool:
     return abs(float(a) - float(b)) <= 1e-9 * max(1.0, abs(float(b)))
 
 
+def _param(e: Entry, key: str):
+    """A run parameter of ``e``; a seed-less entry has the default seed; ``None`` if absent."""
+    return e.params.get(key, DEFAULT_SEED if key == "seed" else None)
+
+
 def _select(root: Path, keep: Callable[[Entry], bool], scale: str | None,
             params: dict) -> list[Entry]:
-    """Entries that ``keep`` accepts, of ``scale`` (any if ``None``) and with ``params``."""
+    """Entries that ``keep`` accepts, of ``scale`` (any if ``None``) and with ``params`` (a
+    parameter given as ``None`` selects nothing)."""
+    params = {k: v for k, v in params.items() if v is not None}
     return [e for e in load_index(root).values()
             if keep(e) and (scale is None or e.scale == scale)
-            and all(k in e.params and _same(e.params[k], v) for k, v in params.items())]
+            and all(_param(e, k) is not None and _same(_param(e, k), v)
+                    for k, v in params.items())]
 
 
 def _one_scale(entries: list[Entry], what: str, root: Path) -> None:
@@ -107,11 +118,13 @@ def planar_entries(root: Path = CATALOG_DIR, scale: str | None = None,
 
 
 def chute_entries(root: Path = CATALOG_DIR, angles=None, scale: str | None = None,
-                  **params) -> dict[float, Entry]:
+                  seed: int | None = DEFAULT_SEED, **params) -> dict[float, Entry]:
     """The chute DEM-fields entry of each angle (tan theta, rounded to 4 decimals), in the order
-    of ``angles`` (all the catalog's, ascending, if ``None``): one scale, one entry per angle."""
+    of ``angles`` (all the catalog's, ascending, if ``None``): one scale, one entry per angle,
+    of realisation ``seed`` (``None``: any, so that two seeds of one angle compete)."""
     root = Path(root)
-    found = _select(root, lambda e: e.kind == "dem_fields" and e.geometry == CHUTE, scale, params)
+    found = _select(root, lambda e: e.kind == "dem_fields" and e.geometry == CHUTE, scale,
+                    {**params, "seed": seed})
 
     def angle(e: Entry) -> float:
         return round(float(e.params["tan_theta"]), 4)
