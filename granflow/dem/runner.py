@@ -555,8 +555,8 @@ class Runner:
             return self._finish()
         except KeyboardInterrupt:
             self._save_wall_total()
-            raise RunInterrupted(f"interrupted: {self.scene.name} stopped at step {self.state.step}; "
-                                 f"{self._left_behind()}") from None
+            raise RunInterrupted(f"interrupted: {self.scene.name} stopped at step "
+                                 f"{self.state.step}; {self._left_behind()}") from None
         except RunError as exc:
             exc.args = (f"{exc}; {self._left_behind()}",)
             raise
