@@ -134,8 +134,7 @@ def test_field_sums_equal_deposit_finalize_accumulate(rng, geometry, fields):
     z[1, :] += 4.0                       # frame 1 leaves the lowest planes empty
     cols = rng.normal(size=(len(plan.columns), nf, n)).astype(np.float32)
     norm, rho_s = 3.0, 1.2
-    request = {"velocity": plan.velocity, "stress": plan.stress, "n_anti": plan.n_antisymmetric,
-               "norm": norm, "rho_s": rho_s}
+    request = {"layout": plan.layout, "norm": norm, "rho_s": rho_s}
     pieces = [(0, 2), (2, 2), (2, 5)]    # an empty piece too
     if geometry == "planes":
         grid = (0.5, 0.25, 48)

@@ -154,8 +154,7 @@ def _frame_block(frames, *arrays, names, particles, radius, plan, grid, norm, pe
         for f in range(len(frames)):
             plan.finalize(sums[:, f], norm, rho_s, out=out[f])
         return out
-    request = {"velocity": plan.velocity, "stress": plan.stress, "n_anti": plan.n_antisymmetric,
-               "norm": norm, "rho_s": rho_s, "pieces": pieces}
+    request = {"layout": plan.layout, "norm": norm, "rho_s": rho_s, "pieces": pieces}
     if lines:
         out = field_sums_lines(*positions, radius, columns, plan.pairs, grid.y0, grid.dy,
                                grid.ny, grid.z0, grid.dz, grid.nz, period, **request)

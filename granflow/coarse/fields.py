@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from granflow.coarse.kernels import finalize_fields, n_sums
+from granflow.coarse import kernels
 
 AXES = ("x", "y", "z")
 #: Symmetric-tensor components, in the trajectory's order (``stress_xx ... stress_yz``).
@@ -102,13 +102,33 @@ class FieldPlan:
         return tuple(out)
 
     @property
-    def n_antisymmetric(self) -> int:
-        """Number of antisymmetric stress components computed (the last columns)."""
-        return len(ANTISYMMETRIC) if self.antisymmetric else 0
+    def n_sums(self) -> int:
+        return kernels.n_sums(len(self.columns), len(self.pairs))
 
     @property
-    def n_sums(self) -> int:
-        return n_sums(len(self.columns), len(self.pairs))
+    def layout(self) -> tuple[int, ...]:
+        """Where each group starts in a grid point's kernel sums (weight, diameter, then
+        :attr:`columns`, then the :attr:`pairs` products) and in :attr:`outputs`, by the slots
+        of :mod:`granflow.coarse.kernels` (``V_SUM ... N_OUT``; -1 for a group not computed)."""
+        sums = ("w", "wd") + self.columns + tuple(f"pair_{c}" for c in TENSOR[:len(self.pairs)])
+
+        def start(names, first):
+            return names.index(first) if first in names else -1
+
+        slots = {
+            kernels.V_SUM: start(sums, "vx"),
+            kernels.STRESS_SUM: start(sums, "stress_xx"),
+            kernels.ANTI_SUM: start(sums, f"stress_antisym_{ANTISYMMETRIC[0]}"),
+            kernels.PAIR_SUM: start(sums, f"pair_{TENSOR[0]}"),
+            kernels.V_OUT: start(self.outputs, "v_x"),
+            kernels.T_OUT: start(self.outputs, "T_xx"),
+            kernels.SIGMA_C_OUT: start(self.outputs, "sigma_c_xx"),
+            kernels.SIGMA_K_OUT: start(self.outputs, "sigma_k_xx"),
+            kernels.SIGMA_OUT: start(self.outputs, "sigma_xx"),
+            kernels.ANTI_OUT: start(self.outputs, f"sigma_a_{ANTISYMMETRIC[0]}"),
+            kernels.N_OUT: len(self.outputs),
+        }
+        return tuple(slots[k] for k in sorted(slots))
 
     def finalize(self, sums: np.ndarray, norm: float, rho_s: float,
                  out: np.ndarray | None = None) -> np.ndarray:
@@ -134,5 +154,4 @@ class FieldPlan:
         """
         if out is None:
             out = np.empty((len(self.outputs),) + sums.shape[1:])
-        return finalize_fields(sums, len(self.columns), self.pairs, self.velocity, self.stress,
-                               self.n_antisymmetric, norm, rho_s, out)
+        return kernels.finalize_fields(sums, self.pairs, self.layout, norm, rho_s, out)

@@ -248,42 +248,55 @@ def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z
     return out
 
 
+#: Slots of a field layout (:attr:`granflow.coarse.fields.FieldPlan.layout`): where the velocity,
+#: stress and antisymmetric columns and the pair products start in a point's sums, where each
+#: field group starts in its fields (-1 for a group not computed), and the number of fields.
+(V_SUM, STRESS_SUM, ANTI_SUM, PAIR_SUM,
+ V_OUT, T_OUT, SIGMA_C_OUT, SIGMA_K_OUT, SIGMA_OUT, ANTI_OUT, N_OUT) = range(11)
+
+
 @numba.njit(cache=True, inline="always")
-def _point_fields(row, ncol, pairs, velocity, stress, n_anti, norm, rho_s, out):
+def _point_fields(row, pairs, layout, norm, rho_s, out):
     """The fields of one grid point (``out``, in :func:`finalize_fields`'s order) from its sums
-    ``row``."""
-    nout = out.shape[0]
+    ``row``, at the offsets ``layout`` gives."""
     w = row[0]
     out[0] = w / norm
     inv = 1.0 / w if w > 0 else math.nan
     out[1] = row[1] * inv
-    if velocity:
+    v = layout[V_OUT]
+    if v >= 0:
         for a in range(3):
-            out[2 + a] = row[2 + a] * inv
+            out[v + a] = row[layout[V_SUM] + a] * inv
+    t = layout[T_OUT]
     for q in range(pairs.shape[0]):
-        out[5 + q] = row[2 + ncol + q] * inv - out[2 + pairs[q, 0]] * out[2 + pairs[q, 1]]
-    if stress:
+        out[t + q] = row[layout[PAIR_SUM] + q] * inv - out[v + pairs[q, 0]] * out[v + pairs[q, 1]]
+    if layout[SIGMA_OUT] >= 0:
         kinetic = -rho_s * out[0]
+        contact, kin, total = layout[SIGMA_C_OUT], layout[SIGMA_K_OUT], layout[SIGMA_OUT]
         for c in range(6):
-            out[11 + c] = row[5 + c] / norm
-            out[17 + c] = kinetic * out[5 + c]
-            out[23 + c] = out[11 + c] + out[17 + c]
-    for c in range(n_anti):
-        out[nout - n_anti + c] = row[2 + ncol - n_anti + c] / norm
+            out[contact + c] = row[layout[STRESS_SUM] + c] / norm
+            out[kin + c] = kinetic * out[t + c]
+            out[total + c] = out[contact + c] + out[kin + c]
+    if layout[ANTI_OUT] >= 0:
+        for c in range(3):
+            out[layout[ANTI_OUT] + c] = row[layout[ANTI_SUM] + c] / norm
 
 
 @numba.njit(cache=True, nogil=True)
-def _finalize(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, out):
+def _finalize(sums, pairs, layout, norm, rho_s, out):
     for p in range(sums.shape[1]):
-        _point_fields(sums[:, p], ncol, pairs, velocity, stress, n_anti, norm, rho_s, out[:, p])
+        _point_fields(sums[:, p], pairs, layout, norm, rho_s, out[:, p])
 
 
-def n_fields(velocity: bool, n_pairs: int, stress: bool, n_anti: int) -> int:
-    """Number of instantaneous fields of a request (:func:`finalize_fields`)."""
-    return 2 + (3 if velocity else 0) + n_pairs + (18 if stress else 0) + n_anti
+def _layout(layout) -> tuple[int, ...]:
+    """``layout`` as the kernels' tuple of ints, checked for its length."""
+    layout = tuple(int(k) for k in layout)
+    if len(layout) != N_OUT + 1:
+        raise ValueError(f"layout must have {N_OUT + 1} entries, got {len(layout)}")
+    return layout
 
 
-def finalize_fields(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, out) -> np.ndarray:
+def finalize_fields(sums, pairs, layout, norm, rho_s, out) -> np.ndarray:
     """Instantaneous fields (Eqs. 6-9) of every grid point from the kernel's weighted sums, in
     one compiled pass (no GIL held).
 
@@ -296,10 +309,11 @@ def finalize_fields(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, ou
     ----------
     sums : ndarray, shape (n_sums, ...)
         One frame's sums (:func:`deposit_lines`, :func:`deposit_planes`).
-    ncol, pairs, velocity, stress, n_anti
-        The request: number of columns, pair indices of the second moments (none without
-        ``T``), whether ``v`` and ``sigma`` are computed, number of antisymmetric components
-        (the last columns).
+    pairs : ndarray of int, shape (n_pairs, 2)
+        Velocity column pairs of the second moments (none without ``T``).
+    layout : sequence of int
+        Where each group starts in the sums and in the fields, by the slots ``V_SUM ... N_OUT``
+        (:attr:`granflow.coarse.fields.FieldPlan.layout`).
     norm, rho_s : float
         ``A`` of Eq. 6 and the solid density.
     out : ndarray, shape (n_fields, ...)
@@ -307,13 +321,13 @@ def finalize_fields(sums, ncol, pairs, velocity, stress, n_anti, norm, rho_s, ou
     """
     sums = np.ascontiguousarray(sums, dtype=np.float64)
     npts = sums[0].size
-    nout = n_fields(velocity, len(pairs), stress, n_anti)
+    layout = _layout(layout)
+    nout = layout[N_OUT]
     if not (out.dtype == np.float64 and out.flags.c_contiguous and out.size == nout * npts):
         raise ValueError(f"finalize_fields: out must be a C-contiguous float64 array of {nout} x "
                          f"{npts} values")
-    _finalize(sums.reshape(-1, npts), int(ncol),
-              np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2), bool(velocity),
-              bool(stress), int(n_anti), float(norm), float(rho_s), out.reshape(nout, npts))
+    _finalize(sums.reshape(-1, npts), np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2),
+              layout, float(norm), float(rho_s), out.reshape(nout, npts))
     return out
 
 
@@ -345,13 +359,12 @@ def accumulate_finite(values: np.ndarray, total: np.ndarray, count: np.ndarray) 
 
 
 @numba.njit(cache=True, inline="always")
-def _add_point_fields(buf, ncol, pairs, velocity, stress, n_anti, norm, rho_s, vals, total,
-                      missing):
+def _add_point_fields(buf, pairs, layout, norm, rho_s, vals, total, missing):
     """Fields of every point of the point-major sums ``buf`` (n_points, nq) added to ``total``
     where finite; ``missing`` counts the others (both (n_points, n_fields))."""
     nout = vals.shape[0]
     for p in range(buf.shape[0]):
-        _point_fields(buf[p], ncol, pairs, velocity, stress, n_anti, norm, rho_s, vals)
+        _point_fields(buf[p], pairs, layout, norm, rho_s, vals)
         finite = True
         for c in range(nout):
             finite &= math.isfinite(vals[c])
@@ -392,8 +405,8 @@ def _stage(columns, nc, lo, hi, staged):
 
 
 @numba.njit(cache=True, nogil=True)
-def _field_sums(y, z, radius, columns, nc, pairs, grid, velocity, stress, n_anti, norm, rho_s,
-                pieces, staged, out):
+def _field_sums(y, z, radius, columns, nc, pairs, grid, layout, norm, rho_s, pieces, staged,
+                out):
     """For each piece k of frames, the finite fields' sums and counts into ``out[k]`` (2, nout,
     n_points); ``staged`` holds the piece's columns while it is deposited."""
     npts, nout = out.shape[3], out.shape[2]
@@ -409,13 +422,12 @@ def _field_sums(y, z, radius, columns, nc, pairs, grid, velocity, stress, n_anti
         for f in range(lo, hi):
             buf[:] = 0.0
             _deposit_frame(y[lo:hi], z[lo:hi], radius, piece, pairs, grid, f - lo, vals, buf)
-            _add_point_fields(buf, nc, pairs, velocity, stress, n_anti, norm, rho_s, fields,
-                              total, missing)
+            _add_point_fields(buf, pairs, layout, norm, rho_s, fields, total, missing)
         _store_sums(total, missing, hi - lo, out[k])
 
 
-def _fused(y, z, radius, columns, nc, pairs, grid, grid_shape, velocity, stress, n_anti, norm,
-           rho_s, pieces) -> np.ndarray:
+def _fused(y, z, radius, columns, nc, pairs, grid, grid_shape, layout, norm, rho_s,
+           pieces) -> np.ndarray:
     """Run :func:`_field_sums` on checked inputs: the frame ranges (all frames as one piece by
     default), the buffer a piece's columns are staged in, the output (n_pieces, 2, n_fields,
     *grid_shape)."""
@@ -426,16 +438,15 @@ def _fused(y, z, radius, columns, nc, pairs, grid, grid_shape, velocity, stress,
         raise ValueError(f"pieces {pieces.tolist()} are not frame ranges inside the {nf} frames")
     longest = int((pieces[:, 1] - pieces[:, 0]).max(initial=0))
     staged = np.empty((nc, longest, n), dtype=columns[0].dtype)
-    out = np.empty((len(pieces), 2, n_fields(velocity, len(pairs), stress, n_anti)) + grid_shape)
-    _field_sums(y, z, radius, columns, nc, pairs, grid, bool(velocity), bool(stress),
-                int(n_anti), float(norm), float(rho_s), pieces, staged,
-                out.reshape(out.shape[:3] + (-1,)))
+    layout = _layout(layout)
+    out = np.empty((len(pieces), 2, layout[N_OUT]) + grid_shape)
+    _field_sums(y, z, radius, columns, nc, pairs, grid, layout, float(norm), float(rho_s), pieces,
+                staged, out.reshape(out.shape[:3] + (-1,)))
     return out
 
 
-def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, velocity: bool,
-                      stress: bool, n_anti: int, norm: float, rho_s: float,
-                      pieces=None) -> np.ndarray:
+def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, layout,
+                      norm: float, rho_s: float, pieces=None) -> np.ndarray:
     """Sums over frames of the finite instantaneous fields on planes, and their counts.
 
     Equal to depositing every frame (:func:`deposit_planes`), computing its fields
@@ -447,9 +458,8 @@ def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, 
     ----------
     z, radius, columns, pairs, z0, dz, nz
         As :func:`deposit_planes`.
-    velocity, stress, n_anti, norm, rho_s
-        The request and normalisation, as :func:`finalize_fields` (whose ``ncol`` is the number
-        of columns given).
+    layout, norm, rho_s
+        The request's layout and the normalisation, as :func:`finalize_fields`.
     pieces : sequence of (int, int), optional
         Frame ranges ``[lo, hi)`` summed separately (default all frames as one).
 
@@ -460,13 +470,13 @@ def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, 
         those frames.
     """
     (z,), radius, columns, nc, pairs = _inputs([z], radius, columns, pairs, in_place=True)
-    return _fused(z, z, radius, columns, nc, pairs, _plane_grid(z0, dz, nz), (nz,), velocity,
-                  stress, n_anti, norm, rho_s, pieces)
+    return _fused(z, z, radius, columns, nc, pairs, _plane_grid(z0, dz, nz), (nz,), layout, norm,
+                  rho_s, pieces)
 
 
 def field_sums_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z0: float,
-                     dz: float, nz: int, period_y: float, velocity: bool, stress: bool,
-                     n_anti: int, norm: float, rho_s: float, pieces=None) -> np.ndarray:
+                     dz: float, nz: int, period_y: float, layout, norm: float, rho_s: float,
+                     pieces=None) -> np.ndarray:
     """:func:`field_sums_planes` on x-parallel lines (parameters of :func:`deposit_lines`).
 
     Returns
@@ -475,4 +485,4 @@ def field_sums_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int
     """
     (y, z), radius, columns, nc, pairs = _inputs([y, z], radius, columns, pairs, in_place=True)
     return _fused(y, z, radius, columns, nc, pairs, _line_grid(y0, dy, ny, z0, dz, nz, period_y),
-                  (ny, nz), velocity, stress, n_anti, norm, rho_s, pieces)
+                  (ny, nz), layout, norm, rho_s, pieces)
