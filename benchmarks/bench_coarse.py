@@ -24,8 +24,8 @@ import numpy as np
 import xarray as xr
 
 from granflow.coarse import LineGrid, coarse_grain_file, kernels, reference
-from granflow.coarse.api import default_grid, required_variables
 from granflow.coarse.fields import GROUPS, FieldPlan
+from granflow.coarse.request import default_grid, required_variables
 from granflow.dem.trajectory import write_trajectory
 from granflow.io import default_encoding, trajectory_chunk_frames, write_netcdf
 

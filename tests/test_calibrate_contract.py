@@ -5,7 +5,7 @@ import xarray as xr
 from coarse_fixtures import synthetic_trajectory
 
 from granflow.calibrate import apply_cuts, pool_planar
-from granflow.coarse.api import coarse_grain_file
+from granflow.coarse import coarse_grain_file
 
 
 def test_pool_reads_coarse_grained_planar_fields(tmp_path):

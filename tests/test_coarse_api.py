@@ -142,7 +142,6 @@ def test_coarse_grain_file_output_metadata(trajectory_file, tmp_path):
         assert "time" not in raw.variables
         for name, var in raw.variables.items():
             assert "long_name" in var.attrs and var.attrs["units"] == "1", name
-            assert var.attrs["units"] != "d"
         for name in ("z",):
             assert "_FillValue" not in raw[name].attrs
         params = json.loads(raw.attrs["coarse_graining"])
@@ -159,6 +158,29 @@ def test_coarse_grain_file_output_metadata(trajectory_file, tmp_path):
         bottom, top = float(ds.wall_surface_bottom), float(ds.wall_surface_top)
         kept = ds.z.values[~ds.mask_wall.values]
         assert kept.min() >= bottom + 3 and kept.max() <= top - 3
+
+
+def test_coarse_grain_file_takes_the_cut_options(trajectory_file, tmp_path):
+    """wall_distance and min_shear reach the file's masks: the wall cut keeps exactly the planes
+    at least wall_distance from each wall surface, the shear cut exactly the points whose total
+    shear reaches min_shear, as the in-memory time_average with the same options."""
+    out = coarse_grain_file(trajectory_file, tmp_path / "f.nc", grid=PLANES, n_blocks=4,
+                            wall_distance=4.0, min_shear=3.0)
+    with xr.open_dataset(trajectory_file) as traj:
+        expected = time_average(coarse_grain(traj.load(), PLANES), n_blocks=4,
+                                wall_distance=4.0, min_shear=3.0)
+    with xr.open_dataset(out) as ds:
+        bottom, top = float(ds.wall_surface_bottom), float(ds.wall_surface_top)
+        z = ds.z.values
+        np.testing.assert_array_equal(ds.mask_wall.values, (z - bottom < 4.0) | (top - z < 4.0))
+        averaging_time = float(traj.sim_time[-1] - traj.sim_time[0])
+        np.testing.assert_array_equal(ds.mask_shear.values,
+                                      ~(ds.gdot.values * averaging_time >= 3.0))
+        assert 0 < ds.mask_shear.values.sum() < ds.mask_shear.size   # the option matters here
+        for name in ("mask_wall", "mask_shear", "valid"):
+            np.testing.assert_array_equal(ds[name].values, expected[name].values, err_msg=name)
+        options = json.loads(ds.attrs["time_averaging"])
+        assert (options["wall_distance"], options["min_shear"]) == (4.0, 3.0)
 
 
 def test_mirror_symmetrises_with_sign_flips(tmp_path):
@@ -243,7 +265,7 @@ def test_grid_specs_and_bounds():
 
 def test_trajectory_without_wall_particles(tmp_path):
     """No kind 1 or 2 (a user's periodic box, say): no wall surfaces, no point cut by the wall
-    mask, and the same fields as the in-memory path (the file path once failed here)."""
+    mask, and the same fields as the in-memory path."""
     traj = synthetic_trajectory(n_particles=200, n_frames=8, seed=6)
     traj["kind"] = xr.zeros_like(traj.kind)
     path = tmp_path / "traj.nc"
@@ -296,10 +318,8 @@ def test_file_path_equals_in_memory_average_on_mirrored_lines(tmp_path, n_frames
 def test_file_path_memory_does_not_grow_with_frames(tmp_path):
     """Peak traced memory of coarse_grain_file with two long averaging blocks over many chunks:
     8x the frames (4 -> 32 chunks), at most 50 % more memory, since each chunk's sums are added
-    as they come.  Measured: 7.9 -> 10.1 MiB, the growth being dask's bookkeeping (a few kB per
-    task); one reduction over every chunk's task (for the wall surfaces) made dask hold all the
-    chunks' sums: 7.9 -> 21.9 MiB here, 88 -> 177 MiB from 256 to 1024 frames of the
-    benchmark's chute."""
+    as they come (dask's bookkeeping, a few kB per task, is the growth allowed); one reduction
+    over every chunk's task would hold all the chunks' sums."""
     grid = LineGrid(y0=-4.0, ny=33, z0=3.0, nz=33)
     peaks = []
     for n_frames in (128, 128, 1024):      # the first run compiles and imports

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from granflow.coarse import derived_fields, time_average
+from granflow.coarse import flow_state_fields, time_average
 from granflow.coarse.averaging import shear_mask, wall_mask
 
 
@@ -49,9 +49,8 @@ def test_time_average_standard_error_matches_ar1(rng):
 
 def test_time_average_error_with_correlation_longer_than_a_block(rng):
     """Frames correlated over 128 frames (rho = exp(-1/128)), 32 blocks of 128 frames: the mean
-    error is within 15 % of the exact one (the automated blocking this replaced gave 0.63 of it
-    on such series), most points are flagged resolved, and a drifting field (a random walk in
-    every point) is flagged unresolved; the estimator is recorded."""
+    error is within 15 % of the exact one, most points are flagged resolved, and a drifting field
+    (a random walk in every point) is flagged unresolved; the estimator is recorded."""
     n, nz, rho = 4096, 200, np.exp(-1 / 128)
     ds = _per_frame(rng, n_frames=n, nz=nz, rho=rho)
     walk = rng.normal(size=(n, nz)).cumsum(axis=0)
@@ -73,11 +72,11 @@ def _fields(v_x, v_y, v_z, coords, dims, P=2.0):
     return ds.assign(**{f"T_{c}": 0.01 * ones * (c[0] == c[1]) for c in ("xx", "yy", "zz", "xy", "xz", "yz")})
 
 
-def test_derived_fields_of_planar_shear():
+def test_flow_state_fields_of_planar_shear():
     z = np.linspace(0, 5, 21)
     ds = _fields(0.3 * z + 0.1 * z**2, 0 * z, 0 * z, {"z": z}, ("z",))
     ds.v_x.attrs["long_name"] = "velocity x"
-    d = derived_fields(ds, rho_s=1.0)
+    d = flow_state_fields(ds, rho_s=1.0)
     assert d.gdot.dims == ("z",) and (d.z == z).all()
     assert not d.gdot.attrs and not d.L_xz.attrs     # metadata is the labelling layer's
     np.testing.assert_allclose(d.L_xz, 0.3 + 0.2 * z, rtol=1e-12)
@@ -89,11 +88,11 @@ def test_derived_fields_of_planar_shear():
     assert {k for k in d if k.startswith("L_")} == {"L_xz", "L_yz", "L_zz"}
 
 
-def test_derived_fields_of_chute_cross_section():
+def test_flow_state_fields_of_chute_cross_section():
     y, z = np.linspace(-3, 3, 13), np.linspace(3, 9, 11)
     Y, Z = np.meshgrid(y, z, indexing="ij")
     ds = _fields(0.2 * Y + 0.5 * Z, 0.1 * Z, -0.1 * Y, {"y": y, "z": z}, ("y", "z"))
-    d = derived_fields(ds, rho_s=1.0)
+    d = flow_state_fields(ds, rho_s=1.0)
     np.testing.assert_allclose(d.L_xy, 0.2)
     np.testing.assert_allclose(d.L_yz, 0.1)
     np.testing.assert_allclose(d.L_zy, -0.1)

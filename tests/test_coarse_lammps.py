@@ -7,7 +7,7 @@ import pytest
 import xarray as xr
 
 from granflow.coarse import PlaneGrid, coarse_grain
-from granflow.coarse.api import open_trajectory
+from granflow.coarse.files import open_trajectory
 from granflow.dem.runner import Runner
 from granflow.scenes import make_scene
 from granflow.stats import standard_error

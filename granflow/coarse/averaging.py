@@ -1,21 +1,25 @@
-"""Time averaging in blocks, and the data cuts of Section 2.2.1.
+"""The last step of a time average (means, derived fields, standard errors) and the data cuts of
+Section 2.2.1.
 
-Plain arrays (numpy, or xarray objects through their operators).
-
-Memory stays bounded because the standard errors (:mod:`granflow.stats`) start from block means
-(see :func:`block_length` and :func:`block_sums`), computed in the same pass as the mean.
+Plain arrays (numpy, or xarray objects through their operators); the dask stages that produce
+the block sums are :mod:`granflow.coarse.graph`.  Memory stays bounded because the standard
+errors (:mod:`granflow.stats`) start from block means (see :func:`block_length`), computed in the
+same pass as the mean.
 """
 
 from __future__ import annotations
 
-from itertools import pairwise
-
-import dask
-import dask.array as da
 import numpy as np
 import xarray as xr
 
-from granflow.coarse.kernels import accumulate_finite
+from granflow.coarse.derived import flow_state_fields
+from granflow.stats import standard_error
+
+#: The wall cut of Section 2.2.1: points closer than this (in d) to a wall surface are cut.
+WALL_DISTANCE = 3.0
+#: The shear cut of Section 2.2.1: points whose total local shear ``gdot * averaging_time`` is
+#: below this are cut.
+MIN_SHEAR = 1.0
 
 
 def block_length(n_frames: int, n_blocks: int) -> int:
@@ -25,112 +29,47 @@ def block_length(n_frames: int, n_blocks: int) -> int:
     return max(n_frames // n_blocks, 1)
 
 
-def nansum_count(frames) -> np.ndarray:
-    """Sum over the leading (frame) axis of the finite values, and their count: shape (2, ...)."""
-    frames = np.asarray(frames)
-    out = np.zeros((2,) + frames.shape[1:])
-    flat = out.reshape(2, -1)           # rows stay arrays (views) even for a 1-D series
-    for frame in frames:
-        accumulate_finite(frame, flat[0], flat[1])
-    return out
-
-
-def add_arrays(*arrays) -> np.ndarray:
-    """Sum of arrays of one shape, in order, into a new array."""
-    total = arrays[0].copy()
-    for a in arrays[1:]:
-        total += a
-    return total
-
-
-def _add_into(total: np.ndarray, a) -> np.ndarray:
-    """``total += a`` in place (``total`` is a running sum no other task holds)."""
-    total += a
-    return total
-
-
-def chained_sum(items):
-    """Delayed sum, in order, of delayed arrays of one shape: a chain of additions whose first
-    link makes a new array and whose others add into it, so that memory holds one running total
-    and the items not yet added, however many there are (a tree of additions holds a partial sum
-    per level)."""
-    if len(items) == 1:
-        return items[0]
-    total = dask.delayed(add_arrays, pure=False)(items[0], items[1])
-    into = dask.delayed(_add_into, pure=False)
-    for a in items[2:]:
-        total = into(total, a)
-    return total
-
-
-def group_sums(partials, starts, sizes, b: int, nb: int) -> list:
-    """Per-block sums from per-chunk sums, each chunk lying inside one block.
+def means_and_errors(samples: xr.Dataset, rho_s: float) -> tuple[xr.Dataset, dict]:
+    """Time means and standard errors of the fields and of the fields derived from them.
 
     Parameters
     ----------
-    partials : sequence of dask.delayed
-        Per frame chunk, in frame order, an array (2, ...) of the sums of the finite values and
-        their counts (:func:`nansum_count`, or the coarse-graining's fused equivalent).
-    starts, sizes : sequence of int
-        First frame position and length of each chunk.
-    b, nb : int
-        As :func:`block_sums`.
+    samples : Dataset
+        Each field along ``sample``: its time mean first, then its block means.
+    rho_s : float
+        Solid density of the derived fields (:func:`granflow.coarse.derived.flow_state_fields`).
 
     Returns
     -------
-    list of dask.delayed
-        For each block (the full ones, then the partial one if any), an array (2, ...).
-
-    Raises
-    ------
-    ValueError
-        If a chunk straddles a block edge.
+    means : Dataset
+        The fields and the derived fields of the means.
+    errors : dict
+        ``<name>_se`` and ``<name>_se_resolved`` of each (:func:`granflow.stats.standard_error`
+        of the block values; the derived fields' blocks are the fields derived block by block).
     """
-    starts, sizes = np.asarray(starts), np.asarray(sizes)
-    group = np.minimum(starts // b, nb)
-    if np.any(np.minimum((starts + sizes - 1) // b, nb) != group):
-        raise ValueError("group_sums: a frame chunk straddles a block edge")
-    bounds = np.searchsorted(group, np.arange(group[-1] + 2))
-    # each block's chunks added one after the other (chained_sum): memory does not grow with
-    # the frames a block holds
-    return [chained_sum(list(partials[lo:hi])) for lo, hi in pairwise(bounds)]
+    fields = samples.assign(flow_state_fields(samples, rho_s))
+    blocks = fields.isel(sample=slice(1, None))
+    errors = {}
+    for n, v in blocks.data_vars.items():
+        dims = [d for d in v.dims if d != "sample"]
+        error, resolved = standard_error(v.values, axis=v.get_axis_num("sample"))
+        errors[f"{n}_se"], errors[f"{n}_se_resolved"] = (dims, error), (dims, resolved)
+    return fields.isel(sample=0, drop=True), errors
 
 
-def block_sums(data, b: int, nb: int) -> list:
-    """Per-block sums and counts of the finite samples of a series, lazily, in bounded memory.
-
-    Parameters
-    ----------
-    data : numpy or dask array, shape (n_frames, ...)
-        Per-frame values (NaN where undefined).
-    b, nb : int
-        Block length and number of full blocks; frames after ``nb * b`` form a last, partial
-        block that enters the mean but not the standard error.
-
-    Returns
-    -------
-    list of dask.delayed
-        For each block (the full ones, then the partial one if any), the sum of the finite values
-        and their count, shape (2, ...).  Frame chunks are split at block edges (a no-op when the
-        caller chunked along them), never merged (:func:`group_sums`).
-    """
-    data = da.asarray(data)
-    nf = data.shape[0]
-    starts = np.cumsum((0,) + data.chunks[0])
-    edges = np.unique(np.concatenate([starts, np.arange(0, nb * b + 1, b), [nf]]))
-    data = data.rechunk((tuple(np.diff(edges)),) + data.shape[1:])
-    task = dask.delayed(nansum_count, pure=False)
-    return group_sums([task(chunk) for chunk in data.to_delayed().ravel()], edges[:-1],
-                      np.diff(edges), b, nb)
+def wall_surface(side: str, z, r):
+    """A wall's surface in each frame (``z``: its particles' heights, particles on the last
+    axis): highest ``z + r`` of the bottom wall, lowest ``z - r`` of the top."""
+    return (z + r).max(axis=-1) if side == "bottom" else (z - r).min(axis=-1)
 
 
-def shear_mask(gdot, averaging_time: float, min_shear: float = 1.0):
+def shear_mask(gdot, averaging_time: float, min_shear: float = MIN_SHEAR):
     """True where the total local shear ``gdot * averaging_time`` is below ``min_shear`` (or
     unknown): the first cut of Section 2.2.1."""
     return ~(gdot * averaging_time >= min_shear)
 
 
-def wall_mask(z, bottom, top, distance: float = 3.0):
+def wall_mask(z, bottom, top, distance: float = WALL_DISTANCE):
     """True within ``distance`` of a wall surface at height ``bottom`` (below) or ``top`` (above):
     the second cut of Section 2.2.1.  A NaN surface means no such wall."""
     return ((z - bottom) < distance) | ((top - z) < distance)

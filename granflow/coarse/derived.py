@@ -77,7 +77,7 @@ def inertial_number(gdot, d_bar, P, rho_s: float):
     return gdot * d_bar / np.sqrt(P.where(P > 0) / rho_s)
 
 
-def derived_fields(ds: xr.Dataset, rho_s: float) -> xr.Dataset:
+def flow_state_fields(ds: xr.Dataset, rho_s: float) -> xr.Dataset:
     """Every derived field the inputs allow: ``P``, ``T``, ``Theta``, ``Theta_ij``, ``L_ij``,
     ``gdot`` and ``I``.
 

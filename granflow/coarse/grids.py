@@ -203,7 +203,8 @@ class LineGrid:
         return {"kind": self.kind, **asdict(self)}
 
 
-Grid = PlaneGrid | LineGrid
+#: Either grid: what a coarse-graining request takes.
+CoarseGrid = PlaneGrid | LineGrid
 
 
 #: Keys a command-line grid spec may give, by kind.
@@ -228,7 +229,7 @@ def _spec_value(spec: str, key: str, text: str) -> float | int:
     return value
 
 
-def parse_grid(spec: str) -> Grid:
+def parse_grid(spec: str) -> CoarseGrid:
     """A grid from a command-line spec, ``planes:z0=0,dz=0.25,nz=81`` or ``lines[:y0=-12,...]``.
 
     ``planes`` needs ``z0`` and one of ``nz`` or ``zmax`` (``dz`` defaults to 0.25); ``lines``

@@ -19,8 +19,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from granflow.coarse.api import coarse_grain, open_trajectory, time_average
+from granflow.coarse.api import coarse_grain, time_average
 from granflow.coarse.averaging import resolved_error
+from granflow.coarse.files import open_trajectory
 
 #: Fields compared by default (the fields the calibration and the solver comparison rest on).
 DRIFT_FIELDS = ("v_x", "P")
