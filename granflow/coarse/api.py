@@ -108,7 +108,7 @@ def coarse_grain_average(traj: xr.Dataset, grid: CoarseGrid | None = None, field
     """
     request = CoarseRequest.for_trajectory(traj, grid, fields, kinds)
     options = Averaging(n_blocks, mirror, wall_distance, min_shear)
-    window = Window.of(traj.frame.values, traj.sim_time.values, n_blocks)
+    window = Window.of(traj.frame.values, traj.sim_time.values, options.n_blocks)
     _check_mirror(options, request.grid.dims, request.grid.coords().get("y"))
     sums, walls = graph.trajectory_block_sums(traj, request, Particles.of(traj, request), window)
     template = xr.DataArray(np.zeros((len(request.plan.outputs),) + request.grid.shape),
@@ -154,7 +154,7 @@ def time_average(per_frame: xr.Dataset, n_blocks: int = 32, mirror: bool = False
     on_grid = [v for v in per_frame.data_vars if per_frame[v].dims == per_frame.phi.dims]
     stacked = per_frame[on_grid].to_dataarray("field").transpose("frame", "field", ...)
     options = Averaging(n_blocks, mirror, wall_distance, min_shear)
-    window = Window.of(stacked.frame.values, stacked.sim_time.values, n_blocks)
+    window = Window.of(stacked.frame.values, stacked.sim_time.values, options.n_blocks)
     template = stacked.isel(frame=0, drop=True).drop_vars("sim_time", errors="ignore")
     _check_mirror(options, template.dims, template.coords.get("y"))
     walls = {n: v.mean("frame").data for n, v in per_frame.data_vars.items()

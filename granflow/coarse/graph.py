@@ -96,14 +96,15 @@ def chunk_sums(frames, *arrays, request: CoarseRequest, particles: Particles,
     _check_finite(frames, arrays, request.inputs, particles.ids, first, last)
     grid, plan = request.grid, request.plan
     positions, columns = arrays[:len(grid.dims)], arrays[len(grid.dims):]
-    options = {"layout": plan.layout, "norm": request.normalisation, "rho_s": request.rho_s,
-               "pieces": pieces}
+    kernel_args = {"layout": plan.layout, "norm": request.normalisation,
+                   "rho_s": request.rho_s, "pieces": pieces}
     if isinstance(grid, LineGrid):
         out = field_sums_lines(*positions, particles.radius, columns, plan.pairs, grid.y0, grid.dy,
-                               grid.ny, grid.z0, grid.dz, grid.nz, request.period_y, **options)
+                               grid.ny, grid.z0, grid.dz, grid.nz, request.period_y,
+                               **kernel_args)
     else:
         out = field_sums_planes(*positions, particles.radius, columns, plan.pairs, grid.z0,
-                                grid.dz, grid.nz, **options)
+                                grid.dz, grid.nz, **kernel_args)
     z = positions[-1][first:last]
     walls = np.array([wall_surface(side, z[:, sel].astype(np.float64), r).sum()
                       for side, (sel, r) in particles.walls.items()])

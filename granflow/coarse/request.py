@@ -167,6 +167,7 @@ class Particles:
 
     @classmethod
     def of(cls, traj: xr.Dataset, request: CoarseRequest) -> Particles:
+        """The particles of ``traj``, with the radii of the kinds ``request`` leaves out 0."""
         kind = traj.kind.values
         radius = np.asarray(traj.radius.values, dtype=float)
         weights = radius if request.kinds is None else \
