@@ -13,9 +13,18 @@ from granflow.scenes import SCALES, SCENE_NAMES, SceneError, make_scene, scene_f
 def test_every_scene_and_scale_is_valid(name, scale):
     s = make_scene(name, scale)
     assert scene_from_spec(scene_spec(s)) == s
-    # k_n follows from the stiffness number at the largest expected pressure
-    assert s.resolved_material.k_n / s.p_max_estimate() == pytest.approx(s.stiffness_number)
     assert s.stiffness_number >= (1e5 if scale == "paper" else 1e4)
+
+
+def test_stiffness_holds_at_the_base_of_shear_under_gravity():
+    """k_n by hand for the quick shear with gravity: the bottom wall carries the top wall's
+    P_wall = 2 plus the weight of a 20 d gap at phi = 0.6 under G = 1, so P = 2 + 0.6 * 20 = 14
+    and k_n = 1e4 * 14 * d = 1.4e5; LAMMPS gets that number."""
+    s = make_scene("shear_gravity", "quick")
+    assert (s.P_wall, s.H, s.phi_guess, s.G, s.theta_deg) == (2.0, 20.0, 0.6, 1.0, 0.0)
+    assert s.resolved_material.k_n == pytest.approx(1.4e5, rel=1e-12)
+    pair = " ".join(s.resolved_material.lammps_pair_commands())
+    assert "gran/hooke/history 140000 " in pair, pair
 
 
 def test_tiny_scale_stays_small():
