@@ -1,4 +1,4 @@
-"""The quick-scale DEM campaign of issue 6: which runs, with which parameters, in which order.
+"""The quick-scale DEM campaign of the catalog: which runs, with which parameters, in which order.
 
 Usage::
 

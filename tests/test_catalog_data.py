@@ -1,4 +1,4 @@
-"""Checks on the real DEM data committed to the catalog (issue 6): they read catalog/ as it is
+"""Checks on the real DEM data committed to the catalog: they read catalog/ as it is
 and skip what it does not hold yet."""
 
 import json
@@ -68,7 +68,7 @@ def test_chute_creeping_zone_decays_exponentially(name):
 
 
 def test_secondary_flow_resolved_at_the_steepest_angle():
-    """Issue 6: at tan(theta) = 0.60 the transverse speed at the vortex is at least 3 standard
+    """At tan(theta) = 0.60 the transverse speed at the vortex is at least 3 standard
     errors (granflow.profiles.secondary_flow_resolution)."""
     from granflow import profiles
 

@@ -1,4 +1,4 @@
-"""Numerical-stability stress tests of the chute solver (issue 5).
+"""Numerical-stability stress tests of the chute solver.
 
 Every case must end converged (residual re-checked independently of the solver) or stopped with a
 diagnostic naming the residual, the place and the iteration; never a returned NaN or garbage
