@@ -23,6 +23,7 @@ from granflow.solver.api import build_problem, initial_state
 from granflow.solver.diagnostics import SolverDivergence
 from granflow.solver.problems.synthetic_chute import synthetic_chute
 from granflow.solver.projection import solve_projection
+from granflow.solver.settings import SolverSettings
 from granflow.solver.steady import solve_steady
 
 OUT = Path(__file__).resolve().parent / "out"
@@ -37,7 +38,7 @@ INPUTS = synthetic_chute(ANGLE)
 
 
 def _problem(grid, reg):
-    return build_problem(INPUTS, ANGLE, ny=grid[0], nz=grid[1], gdot_reg=reg)
+    return build_problem(INPUTS, ANGLE, SolverSettings(ny=grid[0], nz=grid[1], gdot_reg=reg))
 
 
 class _Reference:

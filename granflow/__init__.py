@@ -5,9 +5,10 @@ The pipeline, stage by stage (every stage hands the next a labelled xarray Datas
 
 1. :func:`make_scene` and :func:`run_scene`: LAMMPS runs of the paper's flows;
 2. :func:`coarse_grain_file` (:func:`coarse_grain`, :func:`time_average`): continuum fields;
-3. :func:`granflow.calibrate.calibrate` on :func:`granflow.catalog.pooled_planar`: mu1, mu2, mu3
-   against I and Theta;
-4. :func:`solve_chute` (:mod:`granflow.solver`): the chute cross-section, steady or projection;
+3. :func:`granflow.calibrate.calibrate` on :func:`granflow.workflow.pool_catalog_planar`: mu1,
+   mu2, mu3 against I and Theta;
+4. :func:`solve_chute` with :class:`SolverSettings` (:mod:`granflow.solver`): the chute
+   cross-section, steady or projection;
 5. :mod:`granflow.catalog`: the shared netCDF data the figures read.
 """
 
@@ -34,11 +35,11 @@ _EXPORTS = {
     "granflow.dem": ("run_scene",),
     "granflow.material": ("Material",),
     "granflow.rheology": (
-        "PAPER", "ParameterFunctions", "from_calibration", "invert_planar", "model_stress",
-        "project", "second_order_stress",
+        "PAPER", "ParameterFunctions", "from_calibration", "invert_general", "invert_planar",
+        "model_stress", "second_order_stress",
     ),
     "granflow.scenes": ("SCENE_NAMES", "make_scene"),
-    "granflow.solver": ("SolverDivergence", "solve_angles", "solve as solve_chute"),
+    "granflow.solver": ("SolverDivergence", "SolverSettings", "solve_angles", "solve_chute"),
 }
 
 if TYPE_CHECKING:
@@ -50,20 +51,20 @@ if TYPE_CHECKING:
         PAPER,
         ParameterFunctions,
         from_calibration,
+        invert_general,
         invert_planar,
         model_stress,
-        project,
         second_order_stress,
     )
     from granflow.scenes import SCENE_NAMES, make_scene
-    from granflow.solver import SolverDivergence, solve_angles
-    from granflow.solver import solve as solve_chute
+    from granflow.solver import SolverDivergence, SolverSettings, solve_angles, solve_chute
 
 __all__ = [
     "CalibrationSettings", "GranflowWarning", "LineGrid", "Material", "PAPER",
-    "ParameterFunctions", "PlaneGrid", "SCENE_NAMES", "SolverDivergence", "__version__",
+    "ParameterFunctions", "PlaneGrid", "SCENE_NAMES", "SolverDivergence", "SolverSettings",
+    "__version__",
     "coarse_grain", "coarse_grain_file", "comparison_table", "from_calibration",
-    "invert_planar", "make_scene", "model_stress", "pool_planar", "project", "run_scene",
+    "invert_general", "invert_planar", "make_scene", "model_stress", "pool_planar", "run_scene",
     "second_order_stress", "solve_angles", "solve_chute", "time_average",
 ]
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -7,7 +7,10 @@ import sys
 import click
 from click.core import ParameterSource
 
+from granflow.catalog.kinds import KINDS
 from granflow.scenes import SCALES, SCENE_NAMES, SceneError, make_scene
+from granflow.solver.settings import DEFAULTS
+from granflow.solver.variants import GRANULAR_VARIANTS
 
 #: The netCDF library's error code for a file of unknown format (NC_ENOTNC), as OSError.errno.
 NC_NOT_NETCDF = -51
@@ -191,43 +194,27 @@ def calibrate(out, table, scale, n_boot, seed, register):
     """Calibrate mu1, mu2, mu3 (Section 2.3) from every planar run in the catalog.
 
     Writes --out only; the catalog changes only with --register."""
-    import dataclasses
-    from pathlib import Path
+    from granflow.calibrate import CalibrationSettings
+    from granflow.workflow import calibrate_catalog, calibration_name
 
-    from granflow.calibrate import CalibrationSettings, comparison_table
-    from granflow.calibrate import calibrate as run_calibration
-    from granflow.catalog import CatalogError, add, pooled_planar
-    from granflow.io import check_writable, write_netcdf
-
-    try:
-        for path in (out, table):
-            if path:
-                check_writable(path)
-        settings = dataclasses.replace(CalibrationSettings(), n_boot=n_boot, seed=seed)
-        cal = run_calibration(pooled_planar(scale=scale), settings)
-        write_netcdf(cal, out)
-        if table:
-            Path(table).parent.mkdir(parents=True, exist_ok=True)
-            Path(table).write_text(comparison_table(cal))
-        if register:
-            entry = add(out, kind="calibration", name=f"calibration_{scale}", replace=True)
-            click.echo(f"registered {entry.name}: {entry.file}")
-        else:
-            click.echo(f"not registered (--register adds it as calibration_{scale})", err=True)
-    except (CatalogError, ValueError, PermissionError) as exc:
-        click.echo(f"error: {exc}", err=True)
-        sys.exit(2)
+    settings = CalibrationSettings(n_boot=n_boot, seed=seed)
+    entry = calibrate_catalog(out, table, scale, settings, register)
+    if entry is not None:
+        click.echo(f"registered {entry.name}: {entry.file}")
+    else:
+        click.echo(f"not registered (--register adds it as {calibration_name(scale)})", err=True)
     click.echo(out)
 
 
 @main.command()
 @click.option("--angle", type=float, default=None, help="tan(theta) of a catalog chute run")
-@click.option("--solver", type=click.Choice(["steady", "projection"]), default="steady", show_default=True)
-@click.option("--variant", type=click.Choice(["second_order", "mu2_zero", "mu3_zero", "first_order"]),
-              default="second_order", show_default=True)
-@click.option("--ny", type=int, default=20, show_default=True)
-@click.option("--nz", type=int, default=40, show_default=True)
-@click.option("--gdot-reg", type=float, default=1e-3, show_default=True,
+@click.option("--solver", type=click.Choice(["steady", "projection"]), default=DEFAULTS.solver,
+              show_default=True)
+@click.option("--variant", type=click.Choice(tuple(GRANULAR_VARIANTS)), default=DEFAULTS.variant,
+              show_default=True)
+@click.option("--ny", type=int, default=DEFAULTS.ny, show_default=True)
+@click.option("--nz", type=int, default=DEFAULTS.nz, show_default=True)
+@click.option("--gdot-reg", type=float, default=DEFAULTS.gdot_reg, show_default=True,
               help="shear-rate regularisation gdot = sqrt(2 D':D' + reg^2)")
 @click.option("--params", type=click.Choice(["paper", "calibration"]), default="paper",
               show_default=True, help="f1, f2, f3 of the paper or of the catalog's calibration")
@@ -243,9 +230,8 @@ def calibrate(out, table, scale, n_boot, seed, register):
 def solve(ctx, angle, solver, variant, ny, nz, gdot_reg, params, max_wall_time, out, register,
           missing):
     """Solve the chute cross-section (Section 3.2) with DEM inputs from the catalog."""
-    from granflow.io import check_writable, write_netcdf
-    from granflow.solver.campaign import entry_name, solve_case, solve_catalog
-    from granflow.solver.campaign import register as register_entry
+    from granflow.solver.settings import SolverSettings
+    from granflow.workflow import solve_catalog, solve_to_file
 
     if missing:
         solve_catalog(log=click.echo)
@@ -255,13 +241,12 @@ def solve(ctx, angle, solver, variant, ny, nz, gdot_reg, params, max_wall_time, 
     options = {"max_wall_time": max_wall_time} if solver == "projection" else {}
     if not options and ctx.get_parameter_source("max_wall_time") != ParameterSource.DEFAULT:
         raise click.BadParameter("applies to --solver projection only", param_hint="--max-wall-time")
-    name = entry_name(variant, angle)
-    out = check_writable(out or f"runs/{name}.nc")
-    ds = solve_case(angle, variant, solver, params, ny=ny, nz=nz, gdot_reg=gdot_reg, **options)
-    write_netcdf(ds, out)
-    if register:
-        click.echo(f"registered {register_entry(ds, name).name}")
-    click.echo(str(out))
+    settings = SolverSettings(solver=solver, variant=variant, ny=ny, nz=nz, gdot_reg=gdot_reg,
+                              solver_options=options)
+    path, entry = solve_to_file(angle, settings, params, out, register)
+    if entry is not None:
+        click.echo(f"registered {entry.name}")
+    click.echo(str(path))
 
 
 @main.group(name="catalog")
@@ -293,19 +278,14 @@ def catalog_verify():
 
 @catalog_group.command(name="add")
 @click.argument("path", type=click.Path(exists=True, dir_okay=False))
-@click.option("--kind", type=click.Choice(["dem_fields", "dem_snapshot", "calibration", "solver"]),
-              default="dem_fields", show_default=True)
+@click.option("--kind", type=click.Choice(KINDS), default="dem_fields", show_default=True)
 @click.option("--name", default=None, help="entry name [default: from geometry and parameters]")
 @click.option("--replace", is_flag=True, help="replace an entry of the same name")
 def catalog_add(path, kind, name, replace):
     """Register PATH in the catalog (atomically: a failed add changes nothing)."""
-    from granflow.catalog import CatalogError, add
+    from granflow.catalog import add
 
-    try:
-        entry = add(path, kind=kind, name=name, replace=replace)
-    except CatalogError as exc:
-        click.echo(f"error: {exc}", err=True)
-        sys.exit(2)
+    entry = add(path, kind=kind, name=name, replace=replace)
     click.echo(f"added {entry.name}: {entry.file}")
 
 

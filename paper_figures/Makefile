@@ -1,14 +1,14 @@
 # Paper figures from the catalog: one rule per figure, whose prerequisites are its script, the
-# shared paths.py, common.py and style file, and the catalog files that figure reads, so a second
-# `make` with nothing changed does nothing and `make -j2` is safe (each recipe writes its own
-# files).
+# shared paths.py, data.py, plotting.py and style file, and the catalog files that figure reads,
+# so a second `make` with nothing changed does nothing and `make -j2` is safe (each recipe writes
+# its own files).
 # Called by the top-level `make figures` with PYTHON set to the project's venv (absolute path).
 PYTHON  ?= ../.venv/bin/python
 CATALOG ?= ../catalog
 OUT     := out
 RUN      = SOURCE_DATE_EPOCH=0 $(PYTHON) $< --out $(OUT) --catalog $(CATALOG)
 
-COMMON   := paths.py common.py granflow.mplstyle
+COMMON   := paths.py data.py plotting.py granflow.mplstyle
 INDEX    := $(wildcard $(CATALOG)/index.json)
 FIELDS   := $(wildcard $(CATALOG)/dem_fields/*.nc)
 SNAPS    := $(wildcard $(CATALOG)/dem_snapshot/*.nc)

@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import sys
 
-import common
+import data
 import matplotlib.pyplot as plt
 import numpy as np
 import paths
+import plotting
 
 NAME = "fig01_chute_velocity"
 PHI_MIN = 0.2
@@ -25,15 +26,15 @@ DECADES = 5.0
 
 def draw(root):
     """The figure from the catalog at ``root``."""
-    ds, missing = paths.chute(root)
+    ds, missing = data.chute(root)
     fig, axes = plt.subplots(1, 2, figsize=(6.8, 2.9), width_ratios=(1.6, 1))
-    axes[0].set(xlabel=paths.LABEL_Y, ylabel=paths.LABEL_Z)
-    axes[1].set(yscale="log", xlabel=paths.LABEL_Z, ylabel=r"$v_x/\sqrt{Gd}$ at $y = 0$ (1)")
+    axes[0].set(xlabel=plotting.LABEL_Y, ylabel=plotting.LABEL_Z)
+    axes[1].set(yscale="log", xlabel=plotting.LABEL_Z, ylabel=r"$v_x/\sqrt{Gd}$ at $y = 0$ (1)")
     axes[0].set_title("(A)", loc="left")
     axes[1].set_title("(B) centre plane; bars: standard errors", loc="left")
     if ds is None:
         for ax in axes:
-            paths.note(ax, "no chute DEM fields in the catalog")
+            plotting.note(ax, "no chute DEM fields in the catalog")
         return fig
     angles = [round(float(a), 2) for a in ds["angle"].values]
     angle = 0.60 if 0.60 in angles else max(angles)
@@ -56,7 +57,7 @@ def draw(root):
     axes[0].set_aspect("equal")
     axes[0].set_xlim(y.min(), y.max())
     axes[0].set_ylim(z.min(), z.max())
-    axes[0].set_title("(A) DEM, " + paths.angle_text(angle) + r"; lines: $(v_y, v_z)$", loc="left")
+    axes[0].set_title("(A) DEM, " + plotting.angle_text(angle) + r"; lines: $(v_y, v_z)$", loc="left")
     centre = d.sel(y=0.0, method="nearest")
     ok = (centre["phi"] > PHI_MIN) & (centre["v_x"] > 0)
     zc, vc = centre["z"].values[ok.values], centre["v_x"].values[ok.values]
@@ -65,12 +66,12 @@ def draw(root):
                          color="k", mfc="none", elinewidth=0.5, capsize=0)
     else:
         axes[1].plot(zc, vc, "s", ms=2.5, color="k", mfc="none")
-    common.list_note(fig, "angles not in the catalog: ", [f"{a:.2f}" for a in missing])
+    plotting.list_note(fig, "angles not in the catalog: ", [f"{a:.2f}" for a in missing])
     return fig
 
 
 def main(argv=None) -> int:
-    return common.run_figure(__doc__, argv, NAME, draw)
+    return paths.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

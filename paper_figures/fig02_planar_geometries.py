@@ -17,10 +17,13 @@ import json
 import math
 import sys
 
-import common
+import data
 import matplotlib.pyplot as plt
 import numpy as np
 import paths
+import plotting
+
+from granflow.scenes.planar import GEOMETRIES
 
 NAME = "fig02_planar_geometries"
 WALL_COLOURS = {1: "0.35", 2: "0.6"}
@@ -34,20 +37,20 @@ def pick(snaps: dict, geometry: str):
 
 
 def draw_snapshot(ax, ds, norm, cmap) -> None:
-    s = paths.particle_slice(ds, "y")
+    s = data.particle_slice(ds, "y")
     mobile = ds["kind"].values == 0
     vmax = float(np.nanmax(np.abs(ds["vx"].values[mobile]))) if mobile.any() else 1.0
     vmax = vmax if vmax > 0 else 1.0
     colours = [WALL_COLOURS[k] if k in WALL_COLOURS else cmap(norm(v / vmax))
                for k, v in zip(s["kind"], s["vx"])]
-    paths.draw_circles(ax, s["x"], s["z"], s["r"], colours)
+    plotting.draw_circles(ax, s["x"], s["z"], s["r"], colours)
     box = json.loads(ds.attrs["box"])
     x0, x1 = box["xlo"], box["xhi"]
     z0, z1 = float(np.min(s["z"] - s["r"])), float(np.max(s["z"] + s["r"]))
     ax.set_xlim(x0, x1)
     ax.set_ylim(z0 - 0.5, z1 + 3.0)
     ax.set_aspect("equal")
-    p = paths.scene_params(ds)
+    p = data.scene_params(ds)
     top = s["kind"] == 2
     L = 0.25 * (x1 - x0)
     if top.any():
@@ -80,30 +83,30 @@ def draw_snapshot(ax, ds, norm, cmap) -> None:
 
 def draw(root):
     """The figure from the catalog at ``root``."""
-    snaps = paths.snapshots(root)
+    snaps = data.snapshots(root)
     fig, axes = plt.subplots(1, 5, figsize=(7.4, 3.0))
-    chosen = {g: pick(snaps, g) for g in paths.GEOMETRIES}
+    chosen = {g: pick(snaps, g) for g in GEOMETRIES}
     norm = plt.Normalize(-1.0, 1.0)
     cmap = plt.get_cmap("coolwarm")
     missing = []
-    for ax, g, tag in zip(axes, paths.GEOMETRIES, "ABCDE"):
+    for ax, g, tag in zip(axes, GEOMETRIES, "ABCDE"):
         _name, ds = chosen[g]
-        ax.set_title(f"({tag}) {paths.GEOMETRY_LABELS[g]}", loc="left", fontsize=7)
-        ax.set(xlabel=r"$x/d$", ylabel=paths.LABEL_Z)
+        ax.set_title(f"({tag}) {plotting.GEOMETRY_LABELS[g]}", loc="left", fontsize=7)
+        ax.set(xlabel=r"$x/d$", ylabel=plotting.LABEL_Z)
         if ds is None:
-            missing.append(paths.GEOMETRY_LABELS[g])
-            paths.note(ax, "no snapshot\nin the catalog")
+            missing.append(plotting.GEOMETRY_LABELS[g])
+            plotting.note(ax, "no snapshot\nin the catalog")
             ax.set_axis_off()
             continue
         draw_snapshot(ax, ds, norm, cmap)
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, ax=axes, shrink=0.7, label=r"particle $v_x / \max|v_x|$ of the run (1)")
-    common.list_note(fig, "no snapshot for: ", missing, "slice y = L_y/2; grey: walls")
+    plotting.list_note(fig, "no snapshot for: ", missing, "slice y = L_y/2; grey: walls")
     return fig
 
 
 def main(argv=None) -> int:
-    return common.run_figure(__doc__, argv, NAME, draw)
+    return paths.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

@@ -9,30 +9,31 @@ from __future__ import annotations
 
 import sys
 
-import common
+import data
 import matplotlib.pyplot as plt
 import paths
+import plotting
 
 NAME = "fig03_stress_ratios"
 
 
 def draw(root):
     """The figure from the catalog at ``root``."""
-    pts = paths.planar_points(root)
+    pts = data.planar_points(root)
     fig, axes = plt.subplots(1, 2, figsize=(6.4, 2.6))
     for ax, (var, label, tag) in zip(axes, (
             ("sigma_xx_over_sigma_zz", r"$\sigma_{xx}/\sigma_{zz}$ (1)", "A"),
             ("sigma_yy_over_sigma_zz", r"$\sigma_{yy}/\sigma_{zz}$ (1)", "B"))):
-        if common.scatter_panel(ax, pts, var, f"({tag})", label):
+        if plotting.scatter_panel(ax, pts, var, f"({tag})", label):
             ax.axhline(1.0, color="0.5", lw=0.6, ls=":")
     if pts is not None:
         axes[0].legend(loc="upper left", markerscale=2)
-    paths.missing_note(fig, paths.planar_figure_missing(pts))
+    plotting.missing_note(fig, plotting.planar_figure_missing(pts))
     return fig
 
 
 def main(argv=None) -> int:
-    return common.run_figure(__doc__, argv, NAME, draw)
+    return paths.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

@@ -9,34 +9,36 @@ from __future__ import annotations
 
 import sys
 
-import common
+import data
 import matplotlib.pyplot as plt
 import paths
+import plotting
 
 from granflow.calibrate import CHUTES
+from granflow.scenes.planar import GEOMETRIES
 
 NAME = "fig06_mu3"
 
 
 def draw(root):
     """The figure from the catalog at ``root``."""
-    pts, cal, origin = common.calibrated_points(root, NAME)
+    pts, cal, origin = data.calibrated_points(root, NAME)
     fig, axes = plt.subplots(1, 2, figsize=(6.4, 2.6), sharey=True)
-    no_chutes = tuple(g for g in paths.GEOMETRIES if g not in CHUTES)
-    for ax, geos, tag, title in ((axes[0], paths.GEOMETRIES, "A", "all planar flows"),
+    no_chutes = tuple(g for g in GEOMETRIES if g not in CHUTES)
+    for ax, geos, tag, title in ((axes[0], GEOMETRIES, "A", "all planar flows"),
                                  (axes[1], no_chutes, "B", "without the chute flows")):
-        if common.scatter_panel(ax, pts, "mu3", f"({tag}) {title}", geometries=geos):
+        if plotting.scatter_panel(ax, pts, "mu3", f"({tag}) {title}", geometries=geos):
             ax.axhline(0.0, color="0.5", lw=0.6, ls=":")
     axes[0].set_ylabel(r"$\mu_3 = (\sigma_{xx} - \sigma_{zz})/4P$ (1)")
     if pts is not None:
-        common.plot_master_curve(axes[1], pts, cal, "f3")
-        common.legends(axes[0], axes[1], "lower left", "lower left")
-    common.calibration_note(fig, pts, origin)
+        plotting.plot_master_curve(axes[1], pts, cal, "f3")
+        plotting.legends(axes[0], axes[1], "lower left", "lower left")
+    plotting.calibration_note(fig, pts, origin)
     return fig
 
 
 def main(argv=None) -> int:
-    return common.run_figure(__doc__, argv, NAME, draw)
+    return paths.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

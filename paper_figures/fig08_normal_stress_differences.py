@@ -9,32 +9,33 @@ from __future__ import annotations
 
 import sys
 
-import common
+import data
 import matplotlib.pyplot as plt
 import paths
+import plotting
 
 NAME = "fig08_normal_stress_differences"
 
 
 def draw(root):
     """The figure from the catalog at ``root``."""
-    pts = paths.planar_points(root)
+    pts = data.planar_points(root)
     fig, axes = plt.subplots(2, 2, figsize=(6.0, 4.6))
     rows = (("N1_over_P", r"$N_1/P = (\sigma_{xx} - \sigma_{zz})/P$ (1)"),
             ("N2_over_P", r"$N_2/P = (\sigma_{zz} - \sigma_{yy})/P$ (1)"))
     for r, (var, label) in enumerate(rows):
         for c, x in enumerate(("I", "stress_ratio")):
             ax = axes[r, c]
-            if common.scatter_panel(ax, pts, var, f"({'ABCD'[2 * r + c]})", label, x=x):
+            if plotting.scatter_panel(ax, pts, var, f"({'ABCD'[2 * r + c]})", label, x=x):
                 ax.axhline(0.0, color="0.5", lw=0.6, ls=":")
     if pts is not None:
         axes[0, 0].legend(loc="lower left", markerscale=2)
-    paths.missing_note(fig, paths.planar_figure_missing(pts))
+    plotting.missing_note(fig, plotting.planar_figure_missing(pts))
     return fig
 
 
 def main(argv=None) -> int:
-    return common.run_figure(__doc__, argv, NAME, draw)
+    return paths.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

@@ -10,17 +10,18 @@ from __future__ import annotations
 
 import sys
 
-import common
+import data
 import matplotlib.pyplot as plt
 import paths
+import plotting
 
 NAME = "fig09_n1_n2_combinations"
 
 
 def draw(root):
     """The figure from the catalog at ``root``."""
-    pts, cal, _origin = common.calibrated_points(root, NAME)
-    settings = common.calibration_settings(cal)
+    pts, cal, _origin = data.calibrated_points(root, NAME)
+    settings = data.calibration_settings(cal)
     w, q = settings.get("fig9e_weight", 1.6), settings.get("theta_power", 1.0 / 6.0)
     fig = plt.figure(figsize=(6.0, 6.6))
     grid = fig.add_gridspec(3, 2)
@@ -28,19 +29,19 @@ def draw(root):
     rows = (("N1_plus_N2_over_P", r"$(N_1 + N_2)/P$ (1)"), ("N1_minus_N2_over_P", r"$(N_1 - N_2)/P$ (1)"))
     panels = [(var, label, x) for var, label in rows for x in ("I", "stress_ratio")]
     panels.append(("N1_minus_N2_corrected",
-                   rf"$(N_1 - N_2)/P - {w:g}\,(\Theta_{{xx}} - \Theta_{{yy}})^{{{paths.exponent_text(q)}}}$ (1)",
+                   rf"$(N_1 - N_2)/P - {w:g}\,(\Theta_{{xx}} - \Theta_{{yy}})^{{{plotting.exponent_text(q)}}}$ (1)",
                    "I"))
     for k, (ax, (var, label, x)) in enumerate(zip(axes, panels)):
-        common.scatter_panel(ax, pts, var, f"({'ABCDE'[k]})", label, x=x)
+        plotting.scatter_panel(ax, pts, var, f"({'ABCDE'[k]})", label, x=x)
     if pts is not None:
         axes[0].legend(loc="lower left", markerscale=2)
-        common.note_dropped(axes[4], pts, "N1_minus_N2_corrected")
-    paths.missing_note(fig, paths.planar_figure_missing(pts))
+        plotting.note_dropped(axes[4], pts, "N1_minus_N2_corrected")
+    plotting.missing_note(fig, plotting.planar_figure_missing(pts))
     return fig
 
 
 def main(argv=None) -> int:
-    return common.run_figure(__doc__, argv, NAME, draw)
+    return paths.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

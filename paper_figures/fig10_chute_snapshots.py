@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import sys
 
-import common
+import data
 import matplotlib.pyplot as plt
 import numpy as np
 import paths
+import plotting
 
 NAME = "fig10_chute_snapshots"
 
@@ -38,11 +39,11 @@ def surface(ds, width: float = 1.0):
 def draw(root):
     """The figure from the catalog at ``root``."""
     snaps = {}
-    for (entry, ds) in paths.snapshots(root).values():
+    for (entry, ds) in data.snapshots(root).values():
         if (entry.geometry or ds.attrs.get("scene")) == "inclined_chute":
-            a = round(float(paths.scene_params(ds).get("tan_theta", entry.params.get("tan_theta", np.nan))), 2)
+            a = round(float(data.scene_params(ds).get("tan_theta", entry.params.get("tan_theta", np.nan))), 2)
             snaps.setdefault(a, ds)
-    angles = sorted(set(paths.PAPER_ANGLES) | set(snaps))
+    angles = sorted(set(data.PAPER_ANGLES) | set(snaps))
     ncol = 2
     nrow = -(-len(angles) // ncol)
     fig, axes = plt.subplots(nrow, ncol, figsize=(7.0, 2.6 * nrow), squeeze=False)
@@ -53,17 +54,17 @@ def draw(root):
     cmap = plt.get_cmap("viridis")
     missing = []
     for ax, a, tag in zip(axes.flat, angles, "ABCDEFGH"):
-        ax.set_title(f"({tag}) " + paths.angle_text(a), loc="left", fontsize=7)
-        ax.set(xlabel=paths.LABEL_Y, ylabel=paths.LABEL_Z)
+        ax.set_title(f"({tag}) " + plotting.angle_text(a), loc="left", fontsize=7)
+        ax.set(xlabel=plotting.LABEL_Y, ylabel=plotting.LABEL_Z)
         if a not in snaps:
             missing.append(f"{a:.2f}")
-            paths.note(ax, "no snapshot in the catalog")
+            plotting.note(ax, "no snapshot in the catalog")
             ax.set_axis_off()
             continue
         ds = snaps[a]
-        s = paths.particle_slice(ds, "x")
+        s = data.particle_slice(ds, "x")
         colours = ["0.55" if k != 0 else cmap(norm(abs(v))) for k, v in zip(s["kind"], s["vx"])]
-        paths.draw_circles(ax, s["y"], s["z"], s["r"], colours)
+        plotting.draw_circles(ax, s["y"], s["z"], s["r"], colours)
         ys, h = surface(ds)
         ax.plot(ys, h, color="k", lw=0.8)
         for edge in (-10.0, 10.0):
@@ -74,12 +75,12 @@ def draw(root):
         ax.set_xlim(lo, hi)
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes, shrink=0.6,
                  label=r"particle $|v_x|/\sqrt{Gd}$")
-    common.list_note(fig, "no snapshot for tan theta = ", missing)
+    plotting.list_note(fig, "no snapshot for tan theta = ", missing)
     return fig
 
 
 def main(argv=None) -> int:
-    return common.run_figure(__doc__, argv, NAME, draw)
+    return paths.run_figure(__doc__, argv, NAME, draw)
 
 
 if __name__ == "__main__":

@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import sys
 
-import common
+import data
 import matplotlib.pyplot as plt
 import numpy as np
 import paths
+import plotting
 
 NAME = "fig11_transverse_velocity"
 
@@ -28,7 +29,7 @@ def transverse_panels(fig, axes, sols: dict, dem, keys, tags="ABCDEFGHIJ") -> li
         angle = key_list[0][1]
         present = [sols.get(k) for k in key_list]
         ref = next((s for s in present if s is not None), None)
-        d = common.dem_for_solver(dem, angle, ref)
+        d = data.dem_for_solver(dem, angle, ref)
         # one arrow scale per column, set by the DEM (the reference) where present: its 95th
         # percentile speed is drawn 1 d long, so an outlier does not shrink every other arrow
         base = d if d is not None else ref
@@ -38,34 +39,34 @@ def transverse_panels(fig, axes, sols: dict, dem, keys, tags="ABCDEFGHIJ") -> li
         vref = vref if vref > 0 else 1.0
         scale = vref  # speed per d of arrow length
         ax = axes[0][col]
-        ax.set_title(f"({tags[col]}) DEM, " + paths.angle_text(angle), loc="left", fontsize=7)
+        ax.set_title(f"({tags[col]}) DEM, " + plotting.angle_text(angle), loc="left", fontsize=7)
         if d is None:
             missing.append(f"DEM at {angle:.2f}")
-            paths.note(ax, "no DEM fields at this angle")
+            plotting.note(ax, "no DEM fields at this angle")
             ax.set_axis_off()
         else:
             step = max(1, round(1.0 / float(np.diff(d["y"].values[:2])[0]))) if d.sizes["y"] > 1 else 1
-            q = paths.quiver(ax, d["y"].values, d["z"].values, d["v_y"].values, d["v_z"].values,
+            q = plotting.quiver(ax, d["y"].values, d["z"].values, d["v_y"].values, d["v_z"].values,
                              scale, "k", step)
             ax.quiverkey(q, 0.8, 1.03, vref, rf"${vref:.2g}\sqrt{{Gd}}$", labelpos="E",
                          fontproperties={"size": 6})
         for row, (k, s) in enumerate(zip(key_list, present), start=1):
             ax = axes[row][col]
-            label = paths.VARIANT_LABELS.get(k[0], k[0])
+            label = plotting.VARIANT_LABELS.get(k[0], k[0])
             if s is None:
                 missing.append(f"{k[0]} at {angle:.2f}")
-                paths.note(ax, "no solver entry")
+                plotting.note(ax, "no solver entry")
                 ax.set_axis_off()
                 ax.set_title(label, loc="left", fontsize=7)
                 continue
-            err = paths.metrics(s).get("transverse_rel_l2")
+            err = data.metrics(s).get("transverse_rel_l2")
             tail = f", L2 err {err:.2f}" if err is not None else ""
             ax.set_title(f"{label}{tail}", loc="left", fontsize=7)
-            paths.quiver(ax, s["y"].values, s["z"].values, s["v_y"].transpose("y", "z").values,
+            plotting.quiver(ax, s["y"].values, s["z"].values, s["v_y"].transpose("y", "z").values,
                          s["v_z"].transpose("y", "z").values, scale, "tab:red", 1)
         for row in range(len(axes)):
             ax = axes[row][col]
-            ax.set(xlabel=paths.LABEL_Y, ylabel=paths.LABEL_Z)
+            ax.set(xlabel=plotting.LABEL_Y, ylabel=plotting.LABEL_Z)
             lim = ref if ref is not None else d
             if lim is not None:
                 ax.set_xlim(float(lim["y"].min()) - 0.5, float(lim["y"].max()) + 0.5)
@@ -76,15 +77,15 @@ def transverse_panels(fig, axes, sols: dict, dem, keys, tags="ABCDEFGHIJ") -> li
 
 def draw(sols: dict, dem):
     """The figure from the solver entries ``sols`` and the DEM chute fields ``dem``."""
-    angles = paths.PAPER_ANGLES
+    angles = data.PAPER_ANGLES
     fig, axes = plt.subplots(2, len(angles), figsize=(7.4, 4.6), squeeze=False)
     missing = transverse_panels(fig, axes, sols, dem, [[("second_order", a)] for a in angles])
-    common.list_note(fig, "not in the catalog: ", missing, "black: DEM; red: second-order solver")
+    plotting.list_note(fig, "not in the catalog: ", missing, "black: DEM; red: second-order solver")
     return fig
 
 
 def main(argv=None) -> int:
-    return common.run_solver_figure(__doc__, argv, NAME, draw)
+    return paths.run_figure(__doc__, argv, NAME, draw, inputs=data.solver_inputs)
 
 
 if __name__ == "__main__":

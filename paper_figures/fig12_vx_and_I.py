@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import sys
 
-import common
+import data
 import matplotlib.pyplot as plt
 import numpy as np
 import paths
+import plotting
 
 NAME = "fig12_vx_and_I"
 
@@ -49,8 +50,8 @@ def contour_pair(ax, d, s, var: str) -> None:
 
 def draw(sols: dict, dem):
     """The figure from the solver entries ``sols`` and the DEM chute fields ``dem``."""
-    angles = paths.PAPER_ANGLES
-    colours = paths.angle_colours(angles)
+    angles = data.PAPER_ANGLES
+    colours = plotting.angle_colours(angles)
     fig = plt.figure(figsize=(7.4, 7.4))
     grid = fig.add_gridspec(3, 4)
     missing = []
@@ -58,7 +59,7 @@ def draw(sols: dict, dem):
     prof_i = fig.add_subplot(grid[2, 2:4])
     for col, a in enumerate(angles):
         s = sols.get(("second_order", a))
-        d = common.dem_for_solver(dem, a, s)
+        d = data.dem_for_solver(dem, a, s)
         if s is None:
             missing.append(f"solver at {a:.2f}")
         if d is None:
@@ -66,11 +67,11 @@ def draw(sols: dict, dem):
         for row, (var, text) in enumerate((("v_x", r"$\log_{10}(v_x/\sqrt{Gd})$"),
                                            ("I", r"$\log_{10} I$"))):
             ax = fig.add_subplot(grid[row, col])
-            ax.set_title(f"({'ABCDEFGH'[4 * row + col]}) {text}, " + paths.angle_text(a),
+            ax.set_title(f"({'ABCDEFGH'[4 * row + col]}) {text}, " + plotting.angle_text(a),
                          loc="left", fontsize=6)
-            ax.set(xlabel=paths.LABEL_Y, ylabel=paths.LABEL_Z)
+            ax.set(xlabel=plotting.LABEL_Y, ylabel=plotting.LABEL_Z)
             if s is None and d is None:
-                paths.note(ax, "no data at this angle")
+                plotting.note(ax, "no data at this angle")
                 ax.set_axis_off()
                 continue
             contour_pair(ax, d, s, var)
@@ -87,19 +88,19 @@ def draw(sols: dict, dem):
             if s is not None:
                 c = s.isel(y=int(np.argmin(np.abs(s["y"].values))))
                 ax.plot(c["z"].values, c[var].values, "-", color=colours[a],
-                        label=paths.angle_text(a))
-    prof_v.set(yscale="log", xlabel=paths.LABEL_Z, ylabel=r"$v_x/\sqrt{Gd}$ at $y = 0$ (1)")
-    prof_i.set(yscale="log", xlabel=paths.LABEL_Z, ylabel=r"inertial number $I$ at $y = 0$ (1)")
+                        label=plotting.angle_text(a))
+    prof_v.set(yscale="log", xlabel=plotting.LABEL_Z, ylabel=r"$v_x/\sqrt{Gd}$ at $y = 0$ (1)")
+    prof_i.set(yscale="log", xlabel=plotting.LABEL_Z, ylabel=r"inertial number $I$ at $y = 0$ (1)")
     prof_v.set_title("(I) squares: DEM; lines: solver", loc="left", fontsize=6)
     prof_i.set_title("(J)", loc="left", fontsize=6)
     prof_v.legend(loc="lower right")
-    common.list_note(fig, "not in the catalog: ", missing,
+    plotting.list_note(fig, "not in the catalog: ", missing,
                      "black dashed: DEM; red: second-order solver")
     return fig
 
 
 def main(argv=None) -> int:
-    return common.run_solver_figure(__doc__, argv, NAME, draw)
+    return paths.run_figure(__doc__, argv, NAME, draw, inputs=data.solver_inputs)
 
 
 if __name__ == "__main__":

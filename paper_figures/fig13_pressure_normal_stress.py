@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import sys
 
-import common
+import data
 import numpy as np
 import paths
+import plotting
 
 NAME = "fig13_pressure_normal_stress"
 ANGLE = 0.60
@@ -44,7 +45,7 @@ def magnitude(ds, name):
 
 def draw(sols: dict, dem):
     """The figure from the solver entries ``sols`` and the DEM chute fields ``dem``."""
-    fig, axes, pair = common.pair_figure(sols, dem, ANGLE, len(FIELDS), (4.6, 8.0))
+    fig, axes, pair = plotting.pair_figure(sols, dem, ANGLE, len(FIELDS), (4.6, 8.0))
     if pair is None:
         return fig
     d, s = pair
@@ -58,16 +59,16 @@ def draw(sols: dict, dem):
                 continue
             ref = rho_bar * gz * (H - ds["z"])
             parts.append((magnitude(ds, name) - ref).transpose("y", "z"))
-        common.dem_solver_row(fig, axes[row, :], name, parts,
+        plotting.dem_solver_row(fig, axes[row, :], name, parts,
                               f"({'ABCD'[row]}) {text}" + r"$ - \bar\rho G_z (H - z)$",
                               r"stress ($\rho_s G d$)")
-    paths.missing_note(fig, paths.angle_text(ANGLE) + rf"; reference fitted to DEM $|\sigma_{{yy}}|$: "
+    plotting.missing_note(fig, plotting.angle_text(ANGLE) + rf"; reference fitted to DEM $|\sigma_{{yy}}|$: "
                        rf"$\bar\rho = {rho_bar:.3f}\rho_s$, $H = {H:.2f}d$")
     return fig
 
 
 def main(argv=None) -> int:
-    return common.run_solver_figure(__doc__, argv, NAME, draw)
+    return paths.run_figure(__doc__, argv, NAME, draw, inputs=data.solver_inputs)
 
 
 if __name__ == "__main__":

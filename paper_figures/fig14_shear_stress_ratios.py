@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import sys
 
-import common
+import data
 import paths
+import plotting
 
 NAME = "fig14_shear_stress_ratios"
 ANGLE = 0.60
@@ -23,20 +24,20 @@ FIELDS = (("sigma_xy", r"$\sigma_{xy}/P$"), ("sigma_xz", r"$\sigma_{xz}/P$"),
 
 def draw(sols: dict, dem):
     """The figure from the solver entries ``sols`` and the DEM chute fields ``dem``."""
-    fig, axes, pair = common.pair_figure(sols, dem, ANGLE, len(FIELDS), (4.6, 6.2))
+    fig, axes, pair = plotting.pair_figure(sols, dem, ANGLE, len(FIELDS), (4.6, 6.2))
     if pair is None:
         return fig
     d, s = pair
     for row, (name, text) in enumerate(FIELDS):
         parts = [(ds[name] / ds["P"]).transpose("y", "z") if name in ds else None for ds in (d, s)]
-        common.dem_solver_row(fig, axes[row, :], name, parts, f"({'ABC'[row]}) {text}",
+        plotting.dem_solver_row(fig, axes[row, :], name, parts, f"({'ABC'[row]}) {text}",
                               text + " (1)")
-    paths.missing_note(fig, paths.angle_text(ANGLE))
+    plotting.missing_note(fig, plotting.angle_text(ANGLE))
     return fig
 
 
 def main(argv=None) -> int:
-    return common.run_solver_figure(__doc__, argv, NAME, draw)
+    return paths.run_figure(__doc__, argv, NAME, draw, inputs=data.solver_inputs)
 
 
 if __name__ == "__main__":

@@ -13,10 +13,13 @@ from __future__ import annotations
 
 import sys
 
-import common
+import data
 import matplotlib.pyplot as plt
 import paths
+import plotting
 from fig11_transverse_velocity import transverse_panels
+
+from granflow.solver.variants import GRANULAR_VARIANTS
 
 NAME = "figS1_transverse_variants"
 ANGLE = 0.60
@@ -24,16 +27,16 @@ ANGLE = 0.60
 
 def draw(sols: dict, dem):
     """The figure from the solver entries ``sols`` and the DEM chute fields ``dem``."""
-    n = len(paths.VARIANTS)
+    n = len(GRANULAR_VARIANTS)
     fig, axes = plt.subplots(1, n + 1, figsize=(8.4, 2.6), squeeze=False)
     rows = [[axes[0][0]]] + [[axes[0][k + 1]] for k in range(n)]
-    missing = transverse_panels(fig, rows, sols, dem, [[(v, ANGLE) for v in paths.VARIANTS]])
-    common.list_note(fig, "not in the catalog: ", missing, "black: DEM; red: solver variants")
+    missing = transverse_panels(fig, rows, sols, dem, [[(v, ANGLE) for v in GRANULAR_VARIANTS]])
+    plotting.list_note(fig, "not in the catalog: ", missing, "black: DEM; red: solver variants")
     return fig
 
 
 def main(argv=None) -> int:
-    return common.run_solver_figure(__doc__, argv, NAME, draw)
+    return paths.run_figure(__doc__, argv, NAME, draw, inputs=data.solver_inputs)
 
 
 if __name__ == "__main__":

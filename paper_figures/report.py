@@ -1,4 +1,4 @@
-"""Generate ``REPORT.md``: our results beside the paper's, from the catalog alone (issue 7).
+"""Generate ``REPORT.md``: our results beside the paper's, from the catalog alone.
 
 Sections: what the catalog holds (and lacks); p1, p2 with errors against the paper's 1/6 and
 0.154 +- 0.014; f1, f2, f3 against the paper's over the I range of our data (largest relative
@@ -10,22 +10,23 @@ centre distance) and wall time; each variant's transverse-velocity error.  Every
 or computed from the catalog (the solver's metrics are its entries' ``dem_metrics``); the paper's
 numbers are its published fits and its p2 estimate.  No timestamps, so the file is reproducible.
 
-Command: ``python report.py --out out [--catalog DIR]``.  Cost: a few seconds with a calibration
-entry in the catalog (about a minute more to calibrate without one).
+Command: ``python report.py --out out [--catalog DIR]``.  Cost: a few seconds; a catalog with
+planar fields but no calibration entry is an error (exit 2) that names the command making one.
 """
 
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
+import data
 import numpy as np
 import paths
-import xarray as xr
 
-from granflow.calibrate import CHUTES, GEOMETRIES, comparison_table
+from granflow.calibrate import CHUTES, comparison_table
 from granflow.calibrate.compare import PAPER_P2_PANEL
 from granflow.rheology.parameters import PAPER
+from granflow.scenes.planar import GEOMETRIES
+from granflow.solver.variants import GRANULAR_VARIANTS
 
 NAME = "REPORT"
 
@@ -54,7 +55,7 @@ def catalog_section(root) -> list[str]:
     lines += ["", "Planar geometries without fields: "
               + (", ".join(g for g in GEOMETRIES if g not in planar) or "none") + ".",
               "Chute angles with fields: " + (", ".join(f"{a:.2f}" for a in angles) or "none")
-              + "; missing: " + (", ".join(f"{a:.2f}" for a in paths.PAPER_ANGLES if a not in angles)
+              + "; missing: " + (", ".join(f"{a:.2f}" for a in data.PAPER_ANGLES if a not in angles)
                                  or "none") + ".", ""]
     steady = [e.name for e in kinds.get("dem_fields", []) if not e.summary.get("steady_state_reached", True)]
     if steady:
@@ -110,9 +111,8 @@ def steadiness_section(root) -> list[str]:
     import json
 
     rows = []
-    for name, e in paths.entries(root, "dem_fields").items():
-        with paths.open_entry(root, e) as ds:
-            drift = json.loads(ds.attrs.get("window_drift", "{}"))
+    for name in data.entries(root, "dem_fields"):
+        drift = json.loads(data.open_file(root, name).attrs.get("window_drift", "{}"))
         cells = []
         for field in ("v_x", "P"):
             d = drift.get(field)
@@ -131,14 +131,12 @@ def steadiness_section(root) -> list[str]:
 
 def symmetry_section(root) -> list[str]:
     """The antisymmetric part of the contact stress against its standard error, per run."""
-    from granflow import catalog
     from granflow.coarse.averaging import antisymmetry_summary
 
     rows = []
-    runs = {n: e for n, e in catalog.load_index(root).items() if e.kind == "dem_fields"}
-    for name, entry in sorted(runs.items()):
-        with xr.open_dataset(Path(root) / entry.file) as ds:
-            summary = antisymmetry_summary(ds.load()) if "sigma_a_xz" in ds else {}
+    for name in data.entries(root, "dem_fields"):
+        ds = data.open_file(root, name)
+        summary = antisymmetry_summary(ds) if "sigma_a_xz" in ds else {}
         for comp, s in summary.items():
             rows.append(f"| {name} | {comp} | {s['points']} | {fmt(s['rms_z'], '.3g')} | "
                         f"{fmt(100 * s['fraction_beyond_3se'], '.2g')} | "
@@ -158,7 +156,7 @@ def chute_section(root) -> list[str]:
     and how well the secondary flow is resolved."""
     from granflow import profiles
 
-    ds, _ = paths.chute(root)
+    ds, _ = data.chute(root)
     lines = ["## Chute profiles (centre plane, DEM)", ""]
     if ds is None:
         return lines + ["No chute fields in the catalog.", ""]
@@ -196,7 +194,7 @@ def curve_lines(cal, pts) -> list[str]:
     lines = ["| master curve | I range of our points | largest relative difference, ours vs paper | at I |",
              "|---|---|---|---|"]
     for k, f_paper in (("f1", PAPER.f1), ("f2", PAPER.f2), ("f3", PAPER.f3)):
-        ours = paths.curve(cal, k)
+        ours = data.curve(cal, k)
         if ours is None:
             lines.append(f"| {k} | - | not in the calibration | |")
             continue
@@ -206,7 +204,7 @@ def curve_lines(cal, pts) -> list[str]:
         if sub.sizes["point"] == 0:
             lines.append(f"| {k} | no points | | |")
             continue
-        I = paths.i_grid(sub, 400)
+        I = data.i_grid(sub, 400)
         rel = np.abs(ours(I) / f_paper(I) - 1.0)
         j = int(np.nanargmax(rel))
         lines.append(f"| {k} | {I.min():.3g} – {I.max():.3g} | {100 * rel[j]:.3g} % | {I[j]:.3g} |")
@@ -234,7 +232,7 @@ def stress_lines(pts) -> list[str]:
 
 
 def solver_section(root) -> list[str]:
-    sols = paths.solver_entries(root)
+    sols = data.solver_entries(root)
     lines = ["## Solver against DEM", ""]
     if not sols:
         return lines + ["The catalog has no solver entry yet: no DEM-vs-solver comparison.", ""]
@@ -249,7 +247,7 @@ def solver_section(root) -> list[str]:
         if s is None:
             lines.append(f"| {a:.2f} | no second-order entry | | | | | | | |")
             continue
-        m = paths.metrics(s)
+        m = data.metrics(s)
         lines.append(f"| {a:.2f} | {fmt(m.get('vx_rel_l2_flowing'), '.3g')} | "
                      f"{fmt(m.get('transverse_rel_l2'), '.3g')} | "
                      f"{fmt(m.get('pressure_max_rel_bottom'), '.3g')} | "
@@ -258,17 +256,17 @@ def solver_section(root) -> list[str]:
                      f"{fmt(m.get('pressure_rms_rel_bottom_interior'), '.3g')} | "
                      f"{fmt(m.get('vortex_centre_distance'), '.3g')} | "
                      f"{fmt(s.attrs.get('wall_time_s', np.nan), '.3g')} | {s.attrs.get('converged', '?')} |")
-    missing = [f"{a:.2f}" for a in paths.PAPER_ANGLES if ("second_order", a) not in sols]
+    missing = [f"{a:.2f}" for a in data.PAPER_ANGLES if ("second_order", a) not in sols]
     if missing:
         lines += ["", "No second-order solver entry for tan theta = " + ", ".join(missing) + "."]
     lines += ["", "Variants: relative L2 error of the transverse velocity (v_y, v_z) against DEM.", "",
-              "| variant | " + " | ".join(f"tan theta = {a:.2f}" for a in paths.PAPER_ANGLES) + " |",
-              "|---|" + "---|" * len(paths.PAPER_ANGLES)]
-    for v in paths.VARIANTS:
+              "| variant | " + " | ".join(f"tan theta = {a:.2f}" for a in data.PAPER_ANGLES) + " |",
+              "|---|" + "---|" * len(data.PAPER_ANGLES)]
+    for v in GRANULAR_VARIANTS:
         cells = []
-        for a in paths.PAPER_ANGLES:
+        for a in data.PAPER_ANGLES:
             s = sols.get((v, a))
-            cells.append("-" if s is None else fmt(paths.metrics(s).get("transverse_rel_l2"), ".3g"))
+            cells.append("-" if s is None else fmt(data.metrics(s).get("transverse_rel_l2"), ".3g"))
         lines.append(f"| {v} | " + " | ".join(cells) + " |")
     return lines + [""]
 
@@ -277,8 +275,8 @@ def report(root) -> str:
     lines = ["# granflow against Kim & Kamrin 2023", "",
              "Generated by `paper_figures/report.py` from the catalog alone; do not edit.", ""]
     lines += catalog_section(root)
-    cal, origin = paths.calibration(root, NAME)
-    pts = paths.planar_points(root, cal)
+    cal, origin = data.calibration(root, NAME)
+    pts = data.planar_points(root, cal)
     lines += ["## Calibration", "", f"Calibration: {origin}.", ""]
     if cal is None:
         lines += ["No calibration: nothing to compare with the paper's p1, p2, f1, f2, f3.", ""]
@@ -303,12 +301,15 @@ def report(root) -> str:
     return "\n".join(lines)
 
 
-def main(argv=None) -> int:
-    args = paths.parse_args(__doc__, argv)
+def write(args) -> None:
+    """``<out>/REPORT.md`` from the catalog at ``args.catalog``."""
     text = report(args.catalog)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "REPORT.md").write_text(text)
-    return 0
+
+
+def main(argv=None) -> int:
+    return paths.run_script(__doc__, argv, NAME, write)
 
 
 if __name__ == "__main__":

@@ -8,3 +8,23 @@ import pytest
 def rng():
     """A seeded random generator (tests are reproducible)."""
     return np.random.default_rng(20231092233 % 2**32)
+
+
+@pytest.fixture
+def root(tmp_path):
+    """An empty catalog folder."""
+    path = tmp_path / "catalog"
+    path.mkdir()
+    return path
+
+
+@pytest.fixture
+def catalog_at_root(monkeypatch, root):
+    """Every ``granflow.catalog.add`` of the test goes into :func:`root`, whatever root its
+    caller passes (the commands add to the project's catalog)."""
+    from granflow import catalog
+
+    add = catalog.add
+    monkeypatch.setattr(catalog, "add", lambda *args, **kwargs: add(*args, **{**kwargs,
+                                                                           "root": root}))
+    return root

@@ -142,17 +142,17 @@ def build_catalog(root: Path, tmp: Path, solver: bool = True, n_boot: int = 20) 
 
 
 def solver_contract_catalog(root: Path, tmp: Path, angle: float = 0.60) -> Path:
-    """A catalog whose solver entry is real :func:`granflow.solver.api.solve` output, on the
+    """A catalog whose solver entry is real :func:`granflow.solver.solve_chute` output, on the
     solver package's own SYNTHETIC chute fields (``granflow.solver.problems.synthetic_chute``),
     which also serve as the DEM entry: the contract between the solver's output and the figures."""
-    from granflow.solver.api import solve
+    from granflow.solver import SolverSettings, solve_chute
     from granflow.solver.problems.synthetic_chute import synthetic_chute as solver_synthetic_chute
 
     root, tmp = Path(root), Path(tmp)
     root.mkdir(parents=True, exist_ok=True)
     tmp.mkdir(parents=True, exist_ok=True)
     dem = solver_synthetic_chute(angle)
-    sol = solve(dem, angle, ny=10, nz=20, gdot_reg=1e-2)
+    sol = solve_chute(dem, angle, SolverSettings(ny=10, nz=20, gdot_reg=1e-2))
     catalog.add(write_netcdf(sol, tmp / "solver.nc"), kind="solver", name="synthetic_solver_run",
                 root=root)
     shape = (dem.sizes["y"], dem.sizes["z"])

@@ -25,13 +25,6 @@ def synthetic_fields(tmp_path, name, scene="simple_shear", **params):
     return coarse_grain_file(src, tmp_path / f"{name}.fields.nc")
 
 
-@pytest.fixture
-def root(tmp_path):
-    path = tmp_path / "catalog"
-    path.mkdir()
-    return path
-
-
 def test_add_then_verify(tmp_path, root):
     f = synthetic_fields(tmp_path, "a", V_wall=1.0, P_wall=1.0)
     entry = catalog.add(f, root=root)
@@ -99,7 +92,7 @@ def test_open_is_lazy_and_views_label_what_they_pool(tmp_path, root):
     catalog.add(synthetic_fields(tmp_path, "a", V_wall=1.0), root=root)
     catalog.add(synthetic_fields(tmp_path, "b", scene="inclined_chute", tan_theta=0.6), root=root)
     catalog.add(synthetic_fields(tmp_path, "c", scene="inclined_chute", tan_theta=0.47), root=root)
-    tree = catalog.open(root)
+    tree = catalog.open_tree(root)
     phi = tree["dem_fields/simple_shear_V1.0"]["phi"]
     assert isinstance(phi.data, da.Array)
     chute = catalog.chute_fields(root)

@@ -3,7 +3,6 @@ views refuse two entries for one slot, add refuses duplicates and near-duplicate
 updates survive concurrent adds, a killed add leaves nothing unreported, opening checks sizes
 (and checksums on request), and the schema checks dims."""
 
-import functools
 import json
 import multiprocessing
 import os
@@ -22,6 +21,7 @@ from granflow import catalog
 from granflow.catalog import CatalogError
 from granflow.coarse import coarse_grain_file
 from granflow.io import cf_global_attrs
+from granflow.workflow import pool_catalog_planar
 
 REPO = Path(__file__).resolve().parent.parent
 RUN_ATTRS = {"lammps_version": "synthetic", "wall_time_s": 1.0, "steps": 100,
@@ -53,13 +53,6 @@ def run_file(ds, path, scale="tiny", factor=1.0, **params) -> Path:
     return path
 
 
-@pytest.fixture
-def root(tmp_path):
-    path = tmp_path / "catalog"
-    path.mkdir()
-    return path
-
-
 # ---------------------------------------------------------------------------------------------
 # views choose explicitly
 
@@ -88,11 +81,11 @@ def test_chute_fields_never_mixes_in_another_scale_or_a_second_entry(fields, roo
 def test_planar_views_refuse_two_entries_for_one_run(fields, root, tmp_path):
     catalog.add(run_file(fields["planar"], tmp_path / "a.nc", V_wall=1.0), root=root)
     catalog.add(run_file(fields["planar"], tmp_path / "b.nc", V_wall=2.0), root=root)
-    assert list(catalog.pooled_planar(root)["run"].to_series().unique()) == [
+    assert list(pool_catalog_planar(root)["run"].to_series().unique()) == [
         "simple_shear_V1.0", "simple_shear_V2.0"]
     catalog.add(run_file(fields["planar"], tmp_path / "c.nc", factor=1.001, V_wall=1.0),
                 name="simple_shear_rerun", root=root)
-    for view in (catalog.planar_fields, catalog.pooled_planar):
+    for view in (catalog.planar_fields, pool_catalog_planar):
         with pytest.raises(CatalogError, match="'simple_shear_V1.0' and 'simple_shear_rerun'"):
             view(root)
     # a run parameter chooses
@@ -105,7 +98,7 @@ def test_another_seed_is_another_realisation_not_a_competitor(fields, root, tmp_
     catalog.add(run_file(fields["planar"], tmp_path / "a.nc", V_wall=1.0), root=root)
     catalog.add(run_file(fields["planar"], tmp_path / "b.nc", factor=1.001, V_wall=1.0, seed=2),
                 root=root)
-    assert list(catalog.pooled_planar(root)["run"].to_series().unique()) == [
+    assert list(pool_catalog_planar(root)["run"].to_series().unique()) == [
         "simple_shear_V1.0", "simple_shear_V1.0_seed2"]
     assert list(catalog.planar_fields(root, seed=2)) == ["simple_shear_V1.0_seed2"]
     assert int(catalog.open_entry("simple_shear_V1.0_seed2", root)["seed"]) == 2
@@ -122,7 +115,7 @@ def test_add_refuses_a_file_already_in_the_catalog(fields, root, tmp_path):
     with pytest.raises(CatalogError, match="already in the catalog as 'simple_shear_V1.0'"):
         catalog.add(path, name="simple_shear_copy", root=root)
     assert (root / "index.json").read_bytes() == before
-    assert catalog.pooled_planar(root).sizes["point"] == fields["planar"].sizes["z"]
+    assert pool_catalog_planar(root).sizes["point"] == fields["planar"].sizes["z"]
 
 
 def test_add_refuses_a_name_that_differs_only_in_number_formatting(fields, root, tmp_path):
@@ -176,8 +169,9 @@ def test_verify_reports_duplicates_an_edited_or_merged_index_holds(fields, root,
 # calibrate writes to the catalog only when asked
 
 
-def test_calibrate_registers_only_with_register(monkeypatch, tmp_path, root):
+def test_calibrate_registers_only_with_register(monkeypatch, tmp_path, root, catalog_at_root):
     import granflow.calibrate
+    import granflow.workflow
     from granflow.cli import main
 
     def fake_calibration(pooled, settings):
@@ -186,8 +180,7 @@ def test_calibrate_registers_only_with_register(monkeypatch, tmp_path, root):
         return ds.assign_attrs(cf_global_attrs("SYNTHETIC calibration", "tests", "synthetic"))
 
     monkeypatch.setattr(granflow.calibrate, "calibrate", fake_calibration)
-    monkeypatch.setattr(catalog, "pooled_planar", lambda scale: xr.Dataset())
-    monkeypatch.setattr(catalog, "add", functools.partial(catalog.add, root=root))
+    monkeypatch.setattr(granflow.workflow, "pool_catalog_planar", lambda root, scale: xr.Dataset())
     out = tmp_path / "cal.nc"
     result = CliRunner().invoke(main, ["calibrate", "--out", str(out)])
     assert result.exit_code == 0, result.output
@@ -298,11 +291,11 @@ def test_opening_checks_size_and_on_request_the_checksum(fields, root, tmp_path)
     with pytest.raises(CatalogError, match="'simple_shear_V1.0'.*sha256"):
         catalog.planar_fields(root, verify=True)
     with pytest.raises(CatalogError, match="'simple_shear_V1.0'.*sha256"):
-        catalog.open(root, verify=True)
+        catalog.open_tree(root, verify=True)
     with open(path, "ab") as fh:
         fh.write(b"\0")
     with pytest.raises(CatalogError, match="'simple_shear_V1.0'.*bytes"):
-        catalog.pooled_planar(root)
+        pool_catalog_planar(root)
     path.unlink()
     with pytest.raises(CatalogError, match="'simple_shear_V1.0'.*missing"):
         catalog.open_entry("simple_shear_V1.0", root)
@@ -367,7 +360,7 @@ def test_entries_stack_along_angle_with_plain_xarray(fields, root, tmp_path, new
             for a, z_min, n in ((0.47, 3.0, 6), (0.6, 3.5, 4))}
     for a in sols:
         catalog.add(tmp_path / f"s{a}.nc", kind="solver", name=f"solver_t{a:.2f}", root=root)
-    tree = catalog.open(root)
+    tree = catalog.open_tree(root)
     planar = tree["dem_fields/simple_shear_V2.0"]
     assert planar["geometry"].item() == "simple_shear" and float(planar["V_wall"]) == 2.0
     assert float(planar["P_wall"]) == 1.0

@@ -20,7 +20,7 @@ from granflow.coarse import coarse_grain_file
 from granflow.dem.snapshot import snapshot
 from granflow.dem.trajectory import assemble, save_block, write_trajectory
 from granflow.io import CF_CONVENTIONS, cf_global_attrs, write_netcdf
-from granflow.solver.api import solve
+from granflow.solver import SolverSettings, solve_chute
 from granflow.solver.problems.synthetic_chute import synthetic_chute
 
 SUITE = "cf:" + CF_CONVENTIONS.removeprefix("CF-")
@@ -93,7 +93,8 @@ def files(tmp_path_factory):
         "fields": coarse_grain_file(traj, tmp / "run.fields.nc", n_blocks=2),
         "snapshot": snapshot(traj, tmp / "run.snapshot.nc"),
         "calibration": write_netcdf(cal, tmp / "calibration.nc"),
-        "solver": write_netcdf(solve(synthetic_chute(0.6), 0.6, ny=6, nz=12, gdot_reg=0.1),
+        "solver": write_netcdf(solve_chute(synthetic_chute(0.6), 0.6,
+                                           SolverSettings(ny=6, nz=12, gdot_reg=0.1)),
                                tmp / "solver.nc"),
     }
 

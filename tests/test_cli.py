@@ -35,14 +35,6 @@ def test_coarse_grain_command_equals_the_library(tmp_path):
         np.testing.assert_array_equal(a[name].values, b[name].values)
 
 
-def test_coarse_grain_command_refuses_a_missing_variable(tmp_path):
-    src = tmp_path / "run.traj.nc"
-    synthetic_trajectory(n_frames=2).drop_vars("stress_xz").to_netcdf(src)
-    proc = granflow("coarse-grain", str(src), "--fields", "sigma", "--out", str(tmp_path / "f.nc"))
-    assert proc.returncode != 0 and "stress_xz" in proc.stderr
-    assert not (tmp_path / "f.nc").exists()
-
-
 def invoke(*args):
     """The command in this process (faster than a subprocess), stderr kept apart."""
     from click.testing import CliRunner
@@ -50,6 +42,35 @@ def invoke(*args):
     from granflow.cli import main
 
     return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def test_coarse_grain_command_refuses_a_missing_variable(tmp_path):
+    src = tmp_path / "run.traj.nc"
+    synthetic_trajectory(n_frames=2).drop_vars("stress_xz").to_netcdf(src)
+    result = invoke("coarse-grain", src, "--fields", "sigma", "--out", tmp_path / "f.nc")
+    assert result.exit_code == 2 and "stress_xz" in result.stderr, result.output
+    assert not (tmp_path / "f.nc").exists()
+
+
+def test_catalog_add_of_a_bad_file_is_one_line_naming_it(tmp_path, catalog_at_root):
+    from granflow import catalog
+
+    text = tmp_path / "notes.nc"
+    text.write_text("not a netCDF file at all\n")
+    result = invoke("catalog", "add", text, "--kind", "solver")
+    assert result.exit_code == 2, result.output
+    assert result.stderr.startswith("error: ") and result.stderr.count("\n") == 1
+    assert str(text) in result.stderr
+    assert catalog.load_index(catalog_at_root) == {}
+
+
+def test_calibrate_refuses_an_unwritable_output_before_reading_the_catalog(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    result = invoke("calibrate", "--out", blocker / "cal.nc")
+    assert result.exit_code == 2, result.output
+    assert result.stderr.startswith("error: ") and result.stderr.count("\n") == 1
+    assert str(blocker) in result.stderr
 
 
 def sha256(path):
@@ -123,10 +144,10 @@ def test_the_projection_wall_time_limit_is_shown_and_can_be_set(tmp_path):
     help_text = " ".join(invoke("solve", "--help").output.split())
     assert "--max-wall-time SECONDS" in help_text and "[default: 3600.0" in help_text
     out = tmp_path / "sol.nc"
-    result = invoke("solve", "--angle", 0.6, "--solver", "projection", "--max-wall-time", 1e-6,
-                    "--out", out)
-    assert result.exit_code == 3, result.output           # the solver did not converge in time
-    assert "projection not steady after 50 steps" in result.stderr
+    proc = granflow("solve", "--angle", "0.6", "--solver", "projection", "--max-wall-time",
+                    "1e-6", "--out", str(out))
+    assert proc.returncode == 3, proc.stderr              # the solver did not converge in time
+    assert "projection not steady after 50 steps" in proc.stderr
     assert not out.exists()
     steady = invoke("solve", "--angle", 0.6, "--max-wall-time", 10, "--out", out)
     assert steady.exit_code == 2 and "--max-wall-time" in steady.stderr

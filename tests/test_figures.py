@@ -142,9 +142,8 @@ def test_solver_figures_read_real_solver_output(tmp_path):
     assert all(c != "n/a" for c in cells[1:6]), row  # every metric read from dem_metrics
 
 
-def test_one_run_far_from_the_panels_leaves_the_panel_exponent_undetermined(tmp_path):
-    """One planar run far from every I* panel: the calibration fits the master curves and
-    reports the panel exponent as undetermined, with the (empty) panel counts."""
+def one_planar_run_catalog(tmp_path) -> Path:
+    """A catalog of one planar run, far from every I* panel, and no calibration."""
     from figure_fixtures import planar_run
     from rheology_fixtures import synthetic_run
 
@@ -155,6 +154,66 @@ def test_one_run_far_from_the_panels_leaves_the_panel_exponent_undetermined(tmp_
     root.mkdir()
     ds = planar_run("synthetic_simple_shear", synthetic_run("simple_shear", (-1.3, -1.0), 1.0), 0)
     catalog.add(write_netcdf(ds, tmp_path / "run.nc"), name="synthetic_simple_shear", root=root)
+    return root
+
+
+def test_planar_fields_without_a_calibration_fail_naming_the_command(tmp_path, capsys):
+    """The figures never calibrate on their own: planar fields without a calibration entry end
+    the figure and the report with exit status 2 and the command that makes one."""
+    root = one_planar_run_catalog(tmp_path)
+    out = tmp_path / "out"
+    for name in ("fig04_mu1", "report"):
+        assert script(name).main(["--out", str(out), "--catalog", str(root)]) == 2
+        assert "granflow calibrate --register" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_two_solver_entries_for_one_case_are_refused_naming_both(synthetic_catalog, tmp_path,
+                                                                capsys):
+    from figure_fixtures import solver_dataset
+
+    from granflow import catalog
+    from granflow.io import write_netcdf
+
+    root = tmp_path / "catalog"
+    shutil.copytree(synthetic_catalog, root)
+    twin = write_netcdf(solver_dataset("second_order", 0.60), tmp_path / "twin.nc")
+    catalog.add(twin, kind="solver", name="another_solver_second_order", root=root)
+    out = tmp_path / "out"
+    assert script("fig13_pressure_normal_stress").main(
+        ["--out", str(out), "--catalog", str(root)]) == 2
+    err = capsys.readouterr().err
+    assert "'another_solver_second_order'" in err and "'synthetic_solver_second_order_t0.60'" in err
+    assert not out.exists()
+
+
+def test_a_changed_entry_file_is_refused_naming_the_entry(synthetic_catalog, tmp_path, capsys):
+    """The readers check each file's size against the index (a truncated or replaced file)."""
+    from granflow import catalog
+
+    root = tmp_path / "catalog"
+    shutil.copytree(synthetic_catalog, root)
+    entry = catalog.load_index(root)["synthetic_solver_mu2_zero_t0.60"]
+    with open(root / entry.file, "ab") as fh:
+        fh.write(b"\0")
+    out = tmp_path / "out"
+    assert script("figS1_transverse_variants").main(
+        ["--out", str(out), "--catalog", str(root)]) == 2
+    assert "synthetic_solver_mu2_zero_t0.60" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_one_run_far_from_the_panels_leaves_the_panel_exponent_undetermined(tmp_path):
+    """One planar run far from every I* panel: the calibration fits the master curves and
+    reports the panel exponent as undetermined, with the (empty) panel counts."""
+    from granflow import catalog
+    from granflow.calibrate import calibrate
+    from granflow.io import write_netcdf
+    from granflow.workflow import pool_catalog_planar
+
+    root = one_planar_run_catalog(tmp_path)
+    cal = write_netcdf(calibrate(pool_catalog_planar(root)), tmp_path / "calibration.nc")
+    catalog.add(cal, kind="calibration", name="calibration_tiny", root=root)
     out = tmp_path / "out"
     assert script("fig04_mu1").main(["--out", str(out), "--catalog", str(root)]) == 0
     assert script("report").main(["--out", str(out), "--catalog", str(root)]) == 0

@@ -6,7 +6,7 @@ import xarray as xr
 from rheology_fixtures import PLANTED, synthetic_run
 
 from granflow.rheology.inversion import basis_tensors, planar_inversion, project_stress
-from granflow.rheology.labelled import invert_planar, normal_stresses, project
+from granflow.rheology.labelled import invert_general, invert_planar, normal_stresses
 from granflow.rheology.model import second_order_stress
 from granflow.rheology.parameters import from_calibration
 
@@ -102,7 +102,7 @@ def test_xarray_inversion_and_normal_stresses_recover_planted():
     for k, w in enumerate(want, start=1):
         np.testing.assert_allclose(mu[f"mu{k}"], w, rtol=1e-10, atol=1e-14)
         assert mu[f"mu{k}"].attrs["units"] == "1" and "long_name" in mu[f"mu{k}"].attrs
-    gen = project(ds)
+    gen = invert_general(ds)
     np.testing.assert_allclose(gen["mu2"], want[1], rtol=1e-9)
     ns = normal_stresses(ds)
     P = ds["P"]

@@ -1,5 +1,6 @@
 """The labelled layer: inputs from a chute Dataset, output Dataset, DEM metrics, angles."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -7,8 +8,12 @@ import pytest
 import xarray as xr
 
 from granflow.io import write_netcdf
-from granflow.solver.api import build_problem, chute_bounds, solve, solve_angles
+from granflow.solver.api import build_problem, chute_bounds, solve_angles, solve_chute
 from granflow.solver.problems.synthetic_chute import synthetic_chute
+from granflow.solver.settings import SolverSettings
+
+#: A 10 x 20 grid and a regularisation at which the synthetic chute converges in seconds.
+SETTINGS = SolverSettings(ny=10, nz=20, gdot_reg=1e-2)
 
 
 @pytest.fixture(scope="module")
@@ -18,7 +23,7 @@ def inputs():
 
 @pytest.fixture(scope="module")
 def result(inputs):
-    return solve(inputs, 0.6, ny=10, nz=20, gdot_reg=1e-2)
+    return solve_chute(inputs, 0.6, SETTINGS)
 
 
 def test_domain_as_in_the_paper(inputs):
@@ -65,7 +70,7 @@ def test_metrics_vanish_against_itself(result, inputs):
             for k in ("v_x", "v_y", "v_z", "P")}
     dem = inputs.interp(y=y, z=z).drop_vars(list(fake)).assign(fake)
     dem.attrs = inputs.attrs
-    ds = solve(dem, 0.6, ny=10, nz=20, gdot_reg=1e-2, z_min=5.49, z_max=24.25)
+    ds = solve_chute(dem, 0.6, dataclasses.replace(SETTINGS, z_min=5.49, z_max=24.25))
     m = json.loads(ds.attrs["dem_metrics"])
     assert m["vx_rel_l2_flowing"] < 0.05
     assert m["pressure_max_rel_bottom"] < 0.02
@@ -75,16 +80,17 @@ def test_metrics_vanish_against_itself(result, inputs):
 def test_inputs_on_any_grid(inputs, result):
     """Inputs on a coarser half-chute grid give the same solution to interpolation accuracy."""
     coarse = inputs.sel(y=slice(0, None)).isel(y=slice(None, None, 2))
-    ds = solve(coarse, 0.6, ny=10, nz=20, gdot_reg=1e-2)
+    ds = solve_chute(coarse, 0.6, SETTINGS)
     assert float(abs(ds.v_x - result.v_x).max() / result.v_x.max()) < 0.02
 
 
 def test_variants_and_angles(inputs):
-    first = build_problem(inputs, 0.6, "first_order", ny=10, nz=20)
+    first = build_problem(inputs, 0.6, SolverSettings(variant="first_order", ny=10, nz=20))
     assert first.law.variant == "first_order"
     with pytest.raises(ValueError, match="unknown variant"):
-        build_problem(inputs, 0.6, "third_order")
-    both = solve_angles({0.55: synthetic_chute(0.55), 0.6: inputs}, ny=6, nz=12, gdot_reg=0.1)
+        build_problem(inputs, 0.6, SolverSettings(variant="third_order"))
+    both = solve_angles({0.55: synthetic_chute(0.55), 0.6: inputs},
+                        SolverSettings(ny=6, nz=12, gdot_reg=0.1))
     assert both.sizes["angle"] == 2 and both.v_x.dims == ("angle", "y", "z")
     assert both.height.dims == ("angle", "z") or both.height.dims == ("z",)
     assert float(both.v_x.sel(angle=0.6).max()) > float(both.v_x.sel(angle=0.55).max())
@@ -116,11 +122,11 @@ def test_dem_metrics_interior_follows_the_inputs_wall_mask(inputs):
     from granflow.solver.api import _sampler
 
     def metrics(ds_in):
-        return json.loads(solve(ds_in, 0.6, ny=10, nz=20, gdot_reg=1e-2).attrs["dem_metrics"])
+        return json.loads(solve_chute(ds_in, 0.6, SETTINGS).attrs["dem_metrics"])
 
     step = (inputs["z"] < 8.0).broadcast_like(inputs["phi"])
     m = metrics(inputs.assign(mask_wall=step))
-    ds = solve(inputs, 0.6, ny=10, nz=20, gdot_reg=1e-2)
+    ds = solve_chute(inputs, 0.6, SETTINGS)
     Y, Z = np.meshgrid(ds.y.values, ds.z.values, indexing="ij")
     dp = np.abs(ds["P"].values - _sampler(inputs, "P", True)(Y, Z))
     p_bottom = m["bottom_pressure_dem"]
@@ -145,8 +151,9 @@ def test_dem_metrics_interior_follows_the_inputs_wall_mask(inputs):
 ])
 def test_bad_solver_requests_are_refused_by_name(inputs, kwargs, culprit):
     request = {"angle_tan": 0.6, "ny": 10, "nz": 20, **kwargs}
+    angle_tan = request.pop("angle_tan")
     with pytest.raises(ValueError, match=culprit):
-        build_problem(inputs, **request)
+        build_problem(inputs, angle_tan, SolverSettings(**request))
 
 
 def test_the_inputs_angle_comes_from_the_catalog_coordinate_or_the_run(inputs):
@@ -158,5 +165,5 @@ def test_the_inputs_angle_comes_from_the_catalog_coordinate_or_the_run(inputs):
     assert inputs_angle(run.assign_coords(angle=0.5)) == 0.5
     assert inputs_angle(inputs.drop_attrs()) is None
     # inputs that do not say which angle they are for are solved at the angle asked for
-    assert build_problem(inputs.drop_attrs().assign_attrs(z_lowest_mobile=3.49), 0.5, ny=4,
-                         nz=6).gravity[0] == pytest.approx(0.5 / np.hypot(1.0, 0.5))
+    assert build_problem(inputs.drop_attrs().assign_attrs(z_lowest_mobile=3.49), 0.5,
+                         SolverSettings(ny=4, nz=6)).gravity[0] == pytest.approx(0.5 / np.hypot(1.0, 0.5))

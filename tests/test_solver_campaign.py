@@ -3,14 +3,14 @@
 import json
 
 import numpy as np
-import pytest
 import xarray as xr
 from figure_fixtures import RUN_ATTRS, _label
 
 from granflow import catalog
 from granflow.io import cf_global_attrs, write_netcdf
-from granflow.solver.campaign import entry_name, solve_catalog
 from granflow.solver.problems.synthetic_chute import synthetic_chute
+from granflow.workflow import solve_catalog
+from granflow.workflow import solver_entry_name as entry_name
 
 
 def add_synthetic_chute(root, tmp, angle, scale=1.0):
@@ -24,13 +24,6 @@ def add_synthetic_chute(root, tmp, angle, scale=1.0):
                      scene="inclined_chute", scene_params=json.dumps({"tan_theta": angle}),
                      **RUN_ATTRS)
     return catalog.add(write_netcdf(_label(dem), tmp / f"dem{scale}.nc"), replace=True, root=root)
-
-
-@pytest.fixture
-def root(tmp_path):
-    path = tmp_path / "catalog"
-    path.mkdir()
-    return path
 
 
 def test_missing_solver_entries_are_computed_once_and_redone_when_dem_changes(root, tmp_path):

@@ -10,13 +10,14 @@ from granflow.solver.equations import residual, residual_scales
 from granflow.solver.problems import open_channel
 from granflow.solver.problems.synthetic_chute import synthetic_chute
 from granflow.solver.projection import solve_projection, stable_dt
+from granflow.solver.settings import SolverSettings
 from granflow.solver.steady import solve_steady
 
 
 @pytest.fixture(scope="module")
 def chute():
     """Second-order law on the synthetic chute, coarse grid, large regularisation (fast march)."""
-    return build_problem(synthetic_chute(), 0.6, ny=6, nz=12, gdot_reg=0.3)
+    return build_problem(synthetic_chute(), 0.6, SolverSettings(ny=6, nz=12, gdot_reg=0.3))
 
 
 def test_projection_agrees_with_steady(chute):

@@ -1,10 +1,5 @@
-"""Verification of the chute solver against analytic and manufactured solutions (issue 5).
-
-Measured orders (steady solver, grids 8-16-32): open channel v_x 1.85, 1.93 (max norm);
-manufactured solution v_x 1.93, 1.99; v_y 2.00, 2.00; v_z 1.92, 1.97; P 2.02, 2.01 (max norm);
-second-order fluid v_x 1.85, 1.93, transverse velocity 1.99, 2.05, P (rms) 1.75, 1.83 with N2 = 0
-and 1.95, 1.98 with the matched top traction.
-"""
+"""Verification of the chute solver against analytic and manufactured solutions: the observed
+order of convergence of the steady solver on grids 8-16-32 must be close to the scheme's 2."""
 
 import numpy as np
 import pytest
@@ -78,7 +73,7 @@ def test_second_order_fluid_with_n2_drives_secondary_flow():
 
 
 def _first_order_problem(variant, n=(12, 24)):
-    grid = Grid(*n)
+    grid = Grid(*n, *manufactured.PAPER_DOMAIN)
     return Problem(grid=grid, rho=Staggered.sample(grid, lambda Y, Z: 0.58),
                    theta=Staggered.sample(grid, lambda Y, Z: 1e-4 * np.exp((Z - 5.49) / 4.0)
                                           * (1.0 + 0.5 * np.cos(np.pi * Y / 10.0))),
@@ -99,8 +94,9 @@ def test_first_order_model_has_no_transverse_flow():
 def test_global_force_balance():
     from granflow.solver.api import build_problem, initial_state
     from granflow.solver.problems.synthetic_chute import synthetic_chute
+    from granflow.solver.settings import SolverSettings
 
-    prob = build_problem(synthetic_chute(), 0.6, ny=10, nz=20, gdot_reg=1e-2)
+    prob = build_problem(synthetic_chute(), 0.6, SolverSettings(ny=10, nz=20, gdot_reg=1e-2))
     u, _ = solve_steady(prob, initial_state(prob), tol=1e-10)
     fb = force_balance(u, prob)
     assert fb["relative_imbalance"] < 1e-8

@@ -15,8 +15,8 @@ from coarse_fixtures import synthetic_trajectory
 
 #: The stack a light command must not load (xarray, dask and numba bring pandas and scipy).
 STACK = ("numpy", "xarray", "dask", "numba", "scipy", "pandas", "netCDF4")
-LAZY_PACKAGES = ("granflow", "granflow.calibrate", "granflow.coarse", "granflow.rheology",
-                 "granflow.solver")
+LAZY_PACKAGES = ("granflow", "granflow.calibrate", "granflow.catalog", "granflow.coarse",
+                 "granflow.rheology", "granflow.solver")
 
 
 def imported_modules(*args: str) -> set[str]:
@@ -36,9 +36,10 @@ def loaded(modules: set[str], packages) -> list[str]:
     ("-m", "granflow", "scenes"),
     ("-m", "granflow", "coarse-grain", "--help"),
     ("-m", "granflow", "solve", "--help"),
-    ("-c", "import granflow, granflow.calibrate, granflow.coarse, granflow.rheology, "
-           "granflow.solver, granflow.scenes"),
-], ids=["help", "scenes", "coarse-grain-help", "solve-help", "packages"])
+    ("-m", "granflow", "catalog", "add", "--help"),
+    ("-c", "import granflow, granflow.calibrate, granflow.catalog, granflow.coarse, "
+           "granflow.rheology, granflow.solver, granflow.scenes"),
+], ids=["help", "scenes", "coarse-grain-help", "solve-help", "catalog-add-help", "packages"])
 def test_light_commands_do_not_load_the_stack(args):
     assert loaded(imported_modules(*args), STACK) == []
 

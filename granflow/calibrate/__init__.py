@@ -17,7 +17,7 @@ _EXPORTS = {
     "granflow.calibrate.exponents": ("PANEL_I_STAR", "global_exponent", "panel_exponent"),
     "granflow.calibrate.master": ("binned", "fit_master_curve", "power_sum_fit"),
     "granflow.calibrate.pipeline": ("CalibrationSettings", "calibrate"),
-    "granflow.calibrate.pool": ("CHUTES", "GEOMETRIES", "pool_planar"),
+    "granflow.calibrate.pool": ("CHUTES", "pool_planar"),
     "granflow.calibrate.regression": ("panel_regression", "weighted_lstsq"),
 }
 
@@ -27,11 +27,11 @@ if TYPE_CHECKING:
     from granflow.calibrate.exponents import PANEL_I_STAR, global_exponent, panel_exponent
     from granflow.calibrate.master import binned, fit_master_curve, power_sum_fit
     from granflow.calibrate.pipeline import CalibrationSettings, calibrate
-    from granflow.calibrate.pool import CHUTES, GEOMETRIES, pool_planar
+    from granflow.calibrate.pool import CHUTES, pool_planar
     from granflow.calibrate.regression import panel_regression, weighted_lstsq
 
 __all__ = [
-    "CHUTES", "GEOMETRIES", "PANEL_I_STAR", "CalibrationSettings", "apply_cuts", "binned",
+    "CHUTES", "PANEL_I_STAR", "CalibrationSettings", "apply_cuts", "binned",
     "calibrate", "comparison_table", "fit_master_curve", "global_exponent", "panel_exponent",
     "panel_regression", "pool_planar", "power_sum_fit", "weighted_lstsq",
 ]

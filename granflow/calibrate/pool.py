@@ -8,9 +8,8 @@ import numpy as np
 import xarray as xr
 
 from granflow.io import json_attr
+from granflow.scenes.planar import GEOMETRIES
 
-#: Planar geometries of Figure 2 (Section 2.1).
-GEOMETRIES = ("simple_shear", "shear_gravity", "vertical_chute", "tilted_chute", "concave")
 #: Chute geometries, left out of the f3 fit (Section 2.3.4).
 CHUTES = ("vertical_chute", "tilted_chute")
 #: Fields the calibration reads from every run.
@@ -21,7 +20,7 @@ REQUIRED = ("sigma_xx", "sigma_yy", "sigma_zz", "sigma_xz", "P", "I", "Theta",
 def _geometry(name: str, ds: xr.Dataset, geometry: Mapping[str, str] | None) -> str:
     geo = (geometry or {}).get(name) or ds.attrs.get("geometry") or ds.attrs.get("scene")
     if geo not in GEOMETRIES:
-        raise ValueError(f"run {name!r}: geometry {geo!r} is not one of {GEOMETRIES} "
+        raise ValueError(f"run {name!r}: geometry {geo!r} is not one of {tuple(GEOMETRIES)} "
                          "(give it in the run's `geometry` or `scene` attribute or in `geometry=`)")
     return geo
 

@@ -17,7 +17,6 @@ from granflow.io import new_file_mode
 
 CATALOG_DIR = Path(__file__).resolve().parent.parent.parent / "catalog"
 INDEX_NAME = "index.json"
-KINDS = ("dem_fields", "dem_snapshot", "calibration", "solver")
 #: Prefix of every temporary file the catalog writes (git ignores ``.tmp*``).
 TEMP_PREFIX = ".tmp-"
 
@@ -33,9 +32,9 @@ class Entry:
     Parameters
     ----------
     name : str
-        Unique key (also the group name in :func:`granflow.catalog.open`).
+        Unique key (also the group name in :func:`granflow.catalog.open_tree`).
     kind : str
-        ``dem_fields``, ``dem_snapshot``, ``calibration`` or ``solver``.
+        One of :data:`granflow.catalog.kinds.KINDS`.
     file : str
         Path relative to the catalog folder.
     sha256 : str

@@ -19,7 +19,6 @@ import xarray as xr
 from granflow.catalog.index import (
     CATALOG_DIR,
     INDEX_NAME,
-    KINDS,
     TEMP_PREFIX,
     CatalogError,
     Entry,
@@ -28,6 +27,7 @@ from granflow.catalog.index import (
     save_index,
     sha256,
 )
+from granflow.catalog.kinds import KINDS
 from granflow.catalog.naming import check_name, entry_name, name_key
 from granflow.catalog.schema import check_dataset
 from granflow.io import new_file_mode
@@ -84,7 +84,7 @@ def add(path, kind: str = "dem_fields", name: str | None = None, replace: bool =
     path : path
         netCDF file to add (it is copied; the original stays).
     kind : str
-        ``dem_fields``, ``dem_snapshot``, ``calibration`` or ``solver``.
+        One of :data:`granflow.catalog.kinds.KINDS`.
     name : str, optional
         Entry name; by default :func:`.naming.entry_name` of the geometry and run parameters.
     replace : bool
@@ -109,8 +109,8 @@ def add(path, kind: str = "dem_fields", name: str | None = None, replace: bool =
         with xr.open_dataset(path) as ds:
             problems = check_dataset(ds, kind)
             info = describe_run(ds)
-    except (OSError, ValueError) as exc:
-        raise CatalogError(f"cannot read {path}: {exc}") from None
+    except (OSError, ValueError) as exc:  # xarray's own message goes on for lines: its first
+        raise CatalogError(f"cannot read {path}: {str(exc).splitlines()[0]}") from None
     if problems:
         raise CatalogError(f"{path} does not fit the {kind} schema: " + "; ".join(problems))
     name = check_name(name or entry_name(info["geometry"], info["params"], kind))

@@ -1,4 +1,4 @@
-"""Labelled views of the catalog: one entry, the whole tree, pooled planar runs, the chute on
+"""Labelled views of the catalog: one entry, the whole tree, the planar runs, the chute on
 (angle, y, z).
 
 Views choose their entries explicitly, by ``scale`` and by run parameters given as keyword
@@ -19,19 +19,21 @@ from pathlib import Path
 import xarray as xr
 
 from granflow.catalog.index import CATALOG_DIR, CatalogError, Entry, load_index, sha256
-from granflow.catalog.labels import CHUTE, label, run_labels
+from granflow.catalog.labels import CHUTE, label
 
 
-def open_entry(name: str, root: Path = CATALOG_DIR, verify: bool = False) -> xr.Dataset:
-    """The labelled Dataset of entry ``name`` (lazy, dask-backed; see :mod:`.labels`)."""
+def open_entry(name: str, root: Path = CATALOG_DIR, verify: bool = False,
+               labelled: bool = True) -> xr.Dataset:
+    """The Dataset of entry ``name`` (lazy, dask-backed): labelled (see :mod:`.labels`), or as
+    its file stores it with ``labelled=False``; its file checked as the module doc says."""
     root = Path(root)
     entries = load_index(root)
     if name not in entries:
         raise CatalogError(f"no catalog entry {name!r} in {root}")
-    return _open(root, entries[name], verify)
+    return _open(root, entries[name], verify, labelled)
 
 
-def _open(root: Path, entry: Entry, verify: bool = False) -> xr.Dataset:
+def _open(root: Path, entry: Entry, verify: bool = False, labelled: bool = True) -> xr.Dataset:
     path = root / entry.file
     if not path.is_file():
         raise CatalogError(f"catalog entry {entry.name!r}: its file {entry.file} is missing "
@@ -48,10 +50,10 @@ def _open(root: Path, entry: Entry, verify: bool = False) -> xr.Dataset:
     except (OSError, ValueError) as exc:
         raise CatalogError(f"catalog entry {entry.name!r}: cannot read {entry.file}: "
                            f"{exc}") from None
-    return label(ds, entry)
+    return label(ds, entry) if labelled else ds
 
 
-def open(root: Path = CATALOG_DIR, verify: bool = False) -> xr.DataTree:  # noqa: A001
+def open_tree(root: Path = CATALOG_DIR, verify: bool = False) -> xr.DataTree:
     """The whole catalog as a DataTree ``/<kind>/<name>`` of labelled, dask-backed entries."""
     root = Path(root)
     tree = {f"{e.kind}/{name}": _open(root, e, verify) for name, e in load_index(root).items()}
@@ -136,21 +138,6 @@ def planar_fields(root: Path = CATALOG_DIR, scale: str | None = None, verify: bo
     root = Path(root)
     return {name: _open(root, e, verify)
             for name, e in planar_entries(root, scale, **params).items()}
-
-
-def pooled_planar(root: Path = CATALOG_DIR, scale: str | None = None, verify: bool = False,
-                  **params) -> xr.Dataset:
-    """Every planar run of :func:`planar_entries` pooled along ``point`` with ``geometry`` and
-    ``run`` coordinates (:func:`granflow.calibrate.pool_planar`)."""
-    from granflow.calibrate import pool_planar
-
-    root = Path(root)
-    runs = planar_entries(root, scale, **params)
-    if not runs:
-        raise CatalogError(f"the catalog at {root} has no planar DEM fields")
-    # the pool labels points itself: the entries' scalar labels stay out of it
-    return pool_planar({name: _open(root, e, verify).drop_vars(list(run_labels(e))).load()
-                        for name, e in runs.items()})
 
 
 def chute_fields(root: Path = CATALOG_DIR, angles=None, scale: str | None = None,

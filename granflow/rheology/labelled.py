@@ -97,7 +97,7 @@ def invert_planar(ds: xr.Dataset) -> xr.Dataset:
                        for n, m in zip(("mu1", "mu2", "mu3"), mus)})
 
 
-def project(ds: xr.Dataset, rtol: float = 1e-9) -> xr.Dataset:
+def invert_general(ds: xr.Dataset, rtol: float = 1e-9) -> xr.Dataset:
     """mu1, mu2, mu3 of a general flow (``sigma_ij``, ``L_ij``) by :func:`project_stress`."""
     out = xr.apply_ufunc(
         lambda s, L: project_stress(s, L, rtol), tensor(ds, "sigma", symmetric=True),

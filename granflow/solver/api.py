@@ -1,6 +1,6 @@
 """The labelled layer of the chute solver: DEM Dataset in, solution Dataset out.
 
-Only this module knows about xarray.  :func:`solve` samples the DEM inputs (rho = rho_s phi,
+Only this module knows about xarray.  :func:`solve_chute` samples the DEM inputs (rho = rho_s phi,
 Theta, top traction sigma . z_hat) onto the solver grid, runs the steady or projection solver and
 returns a Dataset on ``(y, z)`` with the solution, stresses, I, gdot, the resolved parameters,
 the residual history and, when the input holds DEM velocities and pressure, the DEM-vs-solver
@@ -24,6 +24,7 @@ from granflow.solver.metrics import error_metrics
 from granflow.solver.model import make_law
 from granflow.solver.problem import Problem, Staggered, gravity
 from granflow.solver.projection import solve_projection
+from granflow.solver.settings import SolverSettings
 from granflow.solver.steady import solve_steady
 
 #: Parity of chute fields under the mirror y -> -y (odd fields change sign).
@@ -119,13 +120,9 @@ def _sampler(ds: xr.Dataset, name: str, symmetrise: bool):
     return fn
 
 
-def build_problem(inputs: xr.Dataset, angle_tan: float, variant: str = "second_order",
-                  ny: int = 20, nz: int = 40, gdot_reg: float = 1e-3,
-                  params: ParameterFunctions = PAPER, z_min: float | None = None,
-                  z_max: float | None = None, y_max: float = 10.0, symmetrise: bool = True,
-                  p_floor: float = 1e-3, stabilisation: float = 1e-2, theta_floor: float = 1e-10,
-                  law_options: dict | None = None) -> Problem:
-    """Sample a chute Dataset onto the solver grid (see :func:`solve`).
+def build_problem(inputs: xr.Dataset, angle_tan: float, settings: SolverSettings | None = None,
+                  params: ParameterFunctions = PAPER) -> Problem:
+    """Sample a chute Dataset onto the solver grid of ``settings`` (see :func:`solve_chute`).
 
     Raises
     ------
@@ -134,24 +131,27 @@ def build_problem(inputs: xr.Dataset, angle_tan: float, variant: str = "second_o
         not positive and finite, ``ny``/``nz`` not whole numbers of at least 3 cells, or a
         domain (``y_max``, ``z_min``, ``z_max``) beyond the inputs.
     """
-    _check_request(inputs, angle_tan, gdot_reg)
+    s = settings or SolverSettings()
+    _check_request(inputs, angle_tan, s.gdot_reg)
+    z_min, z_max = s.z_min, s.z_max
     if z_min is None or z_max is None:
-        zb = chute_bounds(inputs, y_side=y_max)
+        zb = chute_bounds(inputs, y_side=s.y_max)
         z_min = zb[0] if z_min is None else z_min
         z_max = zb[1] if z_max is None else z_max
-    grid = Grid(ny, nz, y_max, z_min, z_max)
-    _check_domain(inputs, grid, symmetrise)
-    phi = _sampler(inputs, "phi", symmetrise)
-    theta = _sampler(inputs, "Theta", symmetrise)
+    grid = Grid(s.ny, s.nz, s.y_max, z_min, z_max)
+    _check_domain(inputs, grid, s.symmetrise)
+    phi = _sampler(inputs, "phi", s.symmetrise)
+    theta = _sampler(inputs, "Theta", s.symmetrise)
     yt = grid.y
     zt = np.full_like(yt, grid.z_max)
-    traction = np.array([_sampler(inputs, f"sigma_{c}z" if c != "z" else "sigma_zz", symmetrise)(yt, zt)
-                         for c in ("x", "y", "z")])
+    traction = np.array([_sampler(inputs, f"sigma_{c}z" if c != "z" else "sigma_zz",
+                                  s.symmetrise)(yt, zt) for c in ("x", "y", "z")])
+    floor = s.theta_floor
     return Problem(grid=grid, rho=Staggered.sample(grid, phi),  # rho = rho_s phi, rho_s = 1
-                   theta=Staggered.sample(grid, lambda Y, Z: np.maximum(theta(Y, Z), theta_floor)),
+                   theta=Staggered.sample(grid, lambda Y, Z: np.maximum(theta(Y, Z), floor)),
                    traction=traction, gravity=gravity(angle_tan),
-                   law=make_law(variant, params, p_floor, **(law_options or {})),
-                   gdot_reg=gdot_reg, stabilisation=stabilisation)
+                   law=make_law(s.variant, params, s.p_floor, **s.law_options),
+                   gdot_reg=s.gdot_reg, stabilisation=s.stabilisation)
 
 
 def initial_state(prob: Problem, kind="hydrostatic") -> np.ndarray:
@@ -180,12 +180,8 @@ def run(prob: Problem, solver: str = "steady", initial="hydrostatic", **options)
     raise ValueError(f"solver must be 'steady' or 'projection', got {solver!r}")
 
 
-def solve(inputs: xr.Dataset, angle_tan: float, solver: str = "steady",
-          variant: str = "second_order", ny: int = 20, nz: int = 40, gdot_reg: float = 1e-3,
-          params: ParameterFunctions = PAPER, z_min: float | None = None,
-          z_max: float | None = None, y_max: float = 10.0, initial="hydrostatic",
-          symmetrise: bool = True, p_floor: float = 1e-3, stabilisation: float = 1e-2,
-          flow_fraction: float = 1e-2, **options) -> xr.Dataset:
+def solve_chute(inputs: xr.Dataset, angle_tan: float, settings: SolverSettings | None = None,
+                params: ParameterFunctions = PAPER) -> xr.Dataset:
     """Solve the chute cross-section (Section 3.2, Eqs. 21-24) for DEM inputs.
 
     Parameters
@@ -198,39 +194,24 @@ def solve(inputs: xr.Dataset, angle_tan: float, solver: str = "steady",
     angle_tan : float
         tan(theta) of the chute: positive, and the inputs' own where they state it
         (:func:`inputs_angle`).
-    solver : {'steady', 'projection'}
-    variant : str
-        ``second_order``, ``mu2_zero``, ``mu3_zero``, ``first_order`` (or the verification laws
-        ``newtonian``, ``second_order_fluid`` with ``law_options``).
-    ny, nz : int
-        Solver grid (the paper's 20 x 40).
-    gdot_reg : float
-        Regularisation ``gdot = sqrt(2 D':D' + gdot_reg^2)`` (units sqrt(G/d)).
+    settings : SolverSettings, optional
+        Solver, variant, grid, regularisation and the rest (default: :class:`SolverSettings`'s
+        defaults, the paper's 20 x 40 grid); written whole into the ``settings`` attribute.
     params : ParameterFunctions
         mu1, mu2, mu3 master curves (default the paper's).
-    z_min, z_max : float, optional
-        Domain; default :func:`chute_bounds`.
-    initial : {'hydrostatic', 'zero'} or ndarray
-    p_floor, stabilisation : float
-        See :class:`.model.GranularLaw` and :class:`.problem.Problem`.
-    flow_fraction : float
-        Threshold of the flowing zone of the metrics.
-    **options
-        Passed to :func:`.steady.solve_steady` or :func:`.projection.solve_projection`
-        (``tol``, ``reg_start``, ``dt``, ``dt_policy``, ...), or ``law_options`` to
-        :func:`.model.make_law`.
 
     Returns
     -------
     xr.Dataset
     """
-    law_options = options.pop("law_options", None)
-    prob = build_problem(inputs, angle_tan, variant, ny, nz, gdot_reg, params, z_min, z_max, y_max,
-                         symmetrise, p_floor, stabilisation, law_options=law_options)
-    u, info = run(prob, solver, initial, **options)
-    ds = to_dataset(u, prob, info, solver, angle_tan)
+    s = settings or SolverSettings()
+    prob = build_problem(inputs, angle_tan, s, params)
+    u, info = run(prob, s.solver, s.initial, **s.solver_options)
+    ds = to_dataset(u, prob, info, s.solver, angle_tan)
+    ds.attrs["settings"] = json_attr(s.as_dict())
     if all(k in inputs for k in ("v_x", "v_y", "v_z", "P")):
-        ds.attrs["dem_metrics"] = json_attr(dem_metrics(ds, inputs, prob, symmetrise, flow_fraction))
+        ds.attrs["dem_metrics"] = json_attr(dem_metrics(ds, inputs, prob, s.symmetrise,
+                                                        s.flow_fraction))
     return ds
 
 
@@ -285,7 +266,7 @@ def to_dataset(u: np.ndarray, prob: Problem, info: dict, solver: str, angle_tan:
         "z": ("z", g.z, {"long_name": "height of cell centres", "units": "1",
                          "comment": f"{REDUCED}: d"})})
     ds.attrs.update(cf_global_attrs("granflow chute cross-section solution", f"granflow.solver ({solver})",
-                                    "granflow.solver.api.solve"))
+                                    "granflow.solver.api.solve_chute"))
     ds.attrs.update(variant=prob.law.variant, solver=solver, angle_tan=float(angle_tan),
                     gdot_reg=prob.gdot_reg, grid=json_attr(g.as_dict()),
                     iterations=int(info["iterations"]), wall_time_s=float(info["wall_time"]),
@@ -295,15 +276,16 @@ def to_dataset(u: np.ndarray, prob: Problem, info: dict, solver: str, angle_tan:
     return ds
 
 
-def solve_angles(inputs: dict, **kwargs) -> xr.Dataset:
-    """:func:`solve` for several angles, stacked along ``angle`` (tan theta).
+def solve_angles(inputs: dict, settings: SolverSettings | None = None,
+                 params: ParameterFunctions = PAPER) -> xr.Dataset:
+    """:func:`solve_chute` for several angles, stacked along ``angle`` (tan theta).
 
     ``inputs`` maps tan(theta) to its chute Dataset.  Domains differ between angles, so ``z``
     becomes a cell index and ``height (angle, z)`` holds the cell heights.
     """
     out = []
     for angle_tan, ds_in in sorted(inputs.items()):
-        ds = solve(ds_in, angle_tan, **kwargs)
+        ds = solve_chute(ds_in, angle_tan, settings, params)
         attrs = {k: ds.attrs[k] for k in ("parameters", "force_balance", "iterations", "wall_time_s",
                                           "converged", "dem_metrics") if k in ds.attrs}
         ds = ds.assign_coords(height=("z", ds["z"].values, ds["z"].attrs)).drop_vars("z")

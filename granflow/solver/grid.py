@@ -42,13 +42,15 @@ class Grid:
         Side boundary (10 d in the paper).
     z_min, z_max : float
         Bottom and top of the domain (5.49 d and 24.25 d in the paper).
+
+    The chute's defaults are :class:`granflow.solver.settings.SolverSettings`'s; a grid has none.
     """
 
-    ny: int = 20
-    nz: int = 40
-    y_max: float = 10.0
-    z_min: float = 5.49
-    z_max: float = 24.25
+    ny: int
+    nz: int
+    y_max: float
+    z_min: float
+    z_max: float
 
     def __post_init__(self):
         for name in ("ny", "nz"):

@@ -23,14 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from granflow.rheology.parameters import PAPER, ParameterFunctions
-
-GRANULAR_VARIANTS = {
-    "second_order": (True, True),
-    "mu2_zero": (False, True),
-    "mu3_zero": (True, False),
-    "first_order": (False, False),
-}
-VARIANTS = (*GRANULAR_VARIANTS, "newtonian", "second_order_fluid")
+from granflow.solver.variants import GRANULAR_VARIANTS, VARIANTS
 
 
 @dataclass(frozen=True)

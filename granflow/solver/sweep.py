@@ -1,4 +1,4 @@
-"""Numerical-stability sweep of the chute solver (issue 5): every case must end converged, with
+"""Numerical-stability sweep of the chute solver: every case must end converged, with
 its residual re-checked independently, or stopped with a diagnostic; never a silent NaN."""
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from granflow.solver.diagnostics import SolverDivergence
 from granflow.solver.equations import residual, residual_scales
 from granflow.solver.problems.synthetic_chute import synthetic_chute
 from granflow.solver.projection import solve_projection, stable_dt
+from granflow.solver.settings import SolverSettings
 from granflow.solver.steady import solve_steady
 
 
@@ -21,8 +22,8 @@ def steady_case(angle_tan: float, grid: tuple[int, int], gdot_reg: float, noise:
     """One steady solve of the synthetic chute; the outcome and its evidence as a row."""
     row = {"solver": "steady", "angle_tan": angle_tan, "grid": f"{grid[0]}x{grid[1]}",
            "gdot_reg": gdot_reg, "noise": noise, "initial": initial}
-    prob = build_problem(synthetic_chute(angle_tan, noise=noise, seed=7), angle_tan, ny=grid[0],
-                         nz=grid[1], gdot_reg=gdot_reg)
+    prob = build_problem(synthetic_chute(angle_tan, noise=noise, seed=7), angle_tan,
+                         SolverSettings(ny=grid[0], nz=grid[1], gdot_reg=gdot_reg))
     t0 = time.perf_counter()
     try:
         u, info = solve_steady(prob, initial_state(prob, initial), tol=tol)
@@ -41,8 +42,8 @@ def steady_case(angle_tan: float, grid: tuple[int, int], gdot_reg: float, noise:
 def projection_dt_cases(angle_tan: float = 0.6, grid=(10, 20), gdot_reg: float = 0.1,
                         factor: float = 100.0) -> list[dict]:
     """A user time step ``factor`` times the stable limit: refused, or reduced and marched."""
-    prob = build_problem(synthetic_chute(angle_tan), angle_tan, ny=grid[0], nz=grid[1],
-                         gdot_reg=gdot_reg)
+    prob = build_problem(synthetic_chute(angle_tan), angle_tan,
+                         SolverSettings(ny=grid[0], nz=grid[1], gdot_reg=gdot_reg))
     u0 = initial_state(prob)
     dt = factor * stable_dt(u0, prob)
     rows = []
@@ -74,7 +75,7 @@ SWEEP_ANGLES = (0.40, 0.47, 0.55, 0.60, 0.70)
 
 
 def full_sweep_cases() -> list[tuple]:
-    """``(angle_tan, grid, gdot_reg, noise, initial)`` of the full stability sweep (issue 5).
+    """``(angle_tan, grid, gdot_reg, noise, initial)`` of the full stability sweep.
 
     One continuation down to gdot_reg = 1e-6 per case: on its way it solves at 1e-2 and 1e-4
     exactly as a case stopping there would (the levels 0.1, 0.01, ... do not depend on the

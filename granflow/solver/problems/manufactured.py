@@ -21,6 +21,9 @@ from granflow.solver.grid import Grid
 from granflow.solver.model import make_law
 from granflow.solver.problem import Problem, Staggered, gravity
 
+#: The paper's chute domain ``(y_max, z_min, z_max)`` in d (Section 3.2).
+PAPER_DOMAIN = (10.0, 5.49, 24.25)
+
 U, V, W, P0, P1 = 1.0, 0.05, 0.05, 10.0, 0.5
 
 
@@ -66,7 +69,7 @@ def _d4(fn, Y, Z, axis: int, h: float = 1e-3):
 def problem(ny: int, nz: int, variant: str = "second_order", gdot_reg: float = 0.05,
             angle_tan: float = 0.6, grid: Grid | None = None) -> Problem:
     """The manufactured problem on an ``ny x nz`` grid of the paper's domain."""
-    grid = grid or Grid(ny, nz)
+    grid = grid or Grid(ny, nz, *PAPER_DOMAIN)
     law = make_law(variant)
     G = gravity(angle_tan)
     Y, Z = grid.points("c")

@@ -1,0 +1,184 @@
+"""The stages wired to the catalog: what ``granflow calibrate`` and ``granflow solve`` do.
+
+The stage packages (:mod:`granflow.calibrate`, :mod:`granflow.solver`) take Datasets and return
+Datasets; only this module reads their inputs from the catalog, names their entries and
+registers what they make:
+
+- :func:`pool_catalog_planar` pools the catalog's planar runs, :func:`calibrate_catalog` fits
+  them and writes (and with ``register``, adds) the calibration ``calibration_<scale>``;
+- :func:`solve_case` solves one catalog angle, :func:`solve_to_file` writes (and registers) it,
+  :func:`solve_catalog` solves every (angle, granular variant) the catalog lacks (what ``make
+  figures`` runs first).  Solver entries are named ``solver_<variant>_t<tan theta>``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tempfile
+from pathlib import Path
+
+from granflow import catalog
+from granflow.catalog import CATALOG_DIR, CatalogError
+from granflow.catalog.labels import CHUTE
+from granflow.catalog.naming import number_text
+from granflow.solver.settings import SolverSettings
+from granflow.solver.variants import GRANULAR_VARIANTS
+
+
+def pool_catalog_planar(root: Path = CATALOG_DIR, scale: str | None = None, verify: bool = False,
+                        **params):
+    """The catalog's planar runs (:func:`granflow.catalog.planar_entries`) pooled along
+    ``point`` by :func:`granflow.calibrate.pool_planar`.
+
+    Raises
+    ------
+    CatalogError
+        When the catalog has no planar DEM fields (of ``scale``, with ``params``).
+    """
+    from granflow.calibrate import pool_planar
+
+    root = Path(root)
+    runs = catalog.planar_entries(root, scale, **params)
+    if not runs:
+        raise CatalogError(f"the catalog at {root} has no planar DEM fields")
+    # the pool labels points itself: the files as stored, without the entries' scalar labels
+    return pool_planar({name: catalog.open_entry(name, root, verify, labelled=False).load()
+                        for name in runs})
+
+
+def calibration_name(scale: str) -> str:
+    """The catalog name of the calibration of the planar runs of ``scale``."""
+    return f"calibration_{scale}"
+
+
+def calibrate_catalog(out, table=None, scale: str = "quick", settings=None,
+                      register: bool = False, root: Path = CATALOG_DIR):
+    """Calibrate the catalog's planar runs of ``scale``; write ``out`` (and the Markdown
+    comparison with the paper to ``table``), and add ``out`` to the catalog when ``register``.
+
+    Returns
+    -------
+    granflow.catalog.Entry or None
+        The entry added (``None`` without ``register``).
+    """
+    from granflow import calibrate
+    from granflow.io import check_writable, write_netcdf
+
+    for path in (out, table):
+        if path:
+            check_writable(path)
+    cal = calibrate.calibrate(pool_catalog_planar(root, scale=scale),
+                              settings or calibrate.CalibrationSettings())
+    write_netcdf(cal, out)
+    if table:
+        Path(table).parent.mkdir(parents=True, exist_ok=True)
+        Path(table).write_text(calibrate.comparison_table(cal))
+    if not register:
+        return None
+    return catalog.add(out, kind="calibration", name=calibration_name(scale), replace=True,
+                       root=root)
+
+
+def solver_entry_name(variant: str, angle_tan: float) -> str:
+    """The catalog name of the solution of ``variant`` at tan(theta) = ``angle_tan``."""
+    return f"solver_{variant}_t{number_text(angle_tan, 2)}"
+
+
+def parameter_functions(source: str, root: Path = CATALOG_DIR, scale: str = "quick"):
+    """``paper``: the paper's f1, f2, f3 (Section 2.3); ``calibration``: those of the catalog's
+    calibration of the planar runs of ``scale``."""
+    from granflow.rheology.parameters import PAPER, from_calibration
+
+    if source == "paper":
+        return PAPER
+    if source == "calibration":
+        name = calibration_name(scale)
+        return from_calibration(catalog.open_entry(name, root, labelled=False).load())
+    raise ValueError(f"unknown parameter source {source!r}; choose paper or calibration")
+
+
+def chute_angles(root: Path = CATALOG_DIR) -> list[float]:
+    """tan(theta) of every chute run in the catalog (four decimals), in increasing order."""
+    return sorted(round(float(e.params["tan_theta"]), 4) for e in catalog.load_index(root).values()
+                  if e.kind == "dem_fields" and e.geometry == CHUTE)
+
+
+def dem_entry(angle_tan: float, root: Path = CATALOG_DIR):
+    """The chute entry the solver reads at ``angle_tan`` (the one the chute view stacks)."""
+    return next(iter(catalog.chute_entries(root, angles=[angle_tan]).values()))
+
+
+def solve_case(angle_tan: float, settings: SolverSettings | None = None, params: str = "paper",
+               root: Path = CATALOG_DIR):
+    """Solve one angle of the catalog's chute fields; returns the labelled solver Dataset,
+    with the DEM entry it read (``dem_entry``, ``dem_sha256``) and ``parameter_source``.
+
+    Raises
+    ------
+    CatalogError
+        If the catalog holds no chute run at ``angle_tan``; the message lists the angles it has.
+    """
+    from granflow.solver import solve_chute
+
+    angles = chute_angles(root)
+    if round(float(angle_tan), 4) not in angles:
+        raise CatalogError(f"the catalog at {root} has no chute run at tan(theta) = {angle_tan}; "
+                           f"it has {', '.join(f'{a:g}' for a in angles) or 'none'}")
+    inputs = catalog.chute_fields(root, angles=[angle_tan]).isel(angle=0).load()
+    out = solve_chute(inputs, angle_tan, settings or SolverSettings(),
+                      parameter_functions(params, root))
+    dem = dem_entry(angle_tan, root)
+    out.attrs.update(parameter_source=params, dem_entry=dem.name, dem_sha256=dem.sha256)
+    return out
+
+
+def register_solution(ds, name: str, root: Path = CATALOG_DIR):
+    """Add the solver Dataset ``ds`` to the catalog as ``name`` (replacing it)."""
+    from granflow.io import write_netcdf
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = write_netcdf(ds, Path(tmp) / f"{name}.nc")
+        return catalog.add(path, kind="solver", name=name, replace=True, root=root)
+
+
+def solve_to_file(angle_tan: float, settings: SolverSettings | None = None,
+                  params: str = "paper", out=None, register: bool = False,
+                  root: Path = CATALOG_DIR):
+    """:func:`solve_case`, written to ``out`` (default ``runs/<entry name>.nc``) and, with
+    ``register``, added to the catalog; returns ``(path, entry or None)``."""
+    from granflow.io import check_writable, write_netcdf
+
+    settings = settings or SolverSettings()
+    name = solver_entry_name(settings.variant, angle_tan)
+    out = check_writable(out or f"runs/{name}.nc")
+    ds = solve_case(angle_tan, settings, params, root)
+    write_netcdf(ds, out)
+    return out, (register_solution(ds, name, root) if register else None)
+
+
+def _up_to_date(name: str, angle_tan: float, root: Path) -> bool:
+    """A solver entry exists and was computed from the catalog's current DEM fields."""
+    if name not in catalog.load_index(root):
+        return False
+    with catalog.open_entry(name, root, labelled=False) as ds:
+        return ds.attrs.get("dem_sha256") == dem_entry(angle_tan, root).sha256
+
+
+def solve_catalog(variants=tuple(GRANULAR_VARIANTS), missing_only: bool = True,
+                  root: Path = CATALOG_DIR, log=print,
+                  settings: SolverSettings | None = None) -> list[str]:
+    """Solve and register every (angle, variant) the catalog lacks, or holds from DEM fields
+    that have since been replaced, with ``settings`` (the variant replaced by each of
+    ``variants``); return the entry names."""
+    settings, done = settings or SolverSettings(), []
+    for angle in chute_angles(root):
+        for variant in variants:
+            name = solver_entry_name(variant, angle)
+            if missing_only and _up_to_date(name, angle, root):
+                continue
+            ds = solve_case(angle, dataclasses.replace(settings, variant=variant), root=root)
+            register_solution(ds, name, root)
+            log(f"[solve] {name}: {float(ds.attrs['wall_time_s']):.1f} s, "
+                f"converged {ds.attrs['converged']}")
+            done.append(name)
+    return done
