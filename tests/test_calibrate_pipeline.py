@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 import xarray as xr
-from rheology_fixtures import PLANTED, synthetic_run, synthetic_runs
+from datasets import PLANTED, synthetic_run, synthetic_runs
 
 from granflow.calibrate import (
     CalibrationSettings,

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from rheology_fixtures import PLANTED, synthetic_runs
+from datasets import PLANTED, synthetic_runs
 
 from granflow.io import write_netcdf
 

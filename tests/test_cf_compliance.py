@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from coarse_fixtures import synthetic_trajectory
-from rheology_fixtures import synthetic_runs
+from datasets import synthetic_runs
 
 from granflow.calibrate import CalibrationSettings, calibrate, pool_planar
 from granflow.coarse import coarse_grain_file

@@ -1,4 +1,4 @@
-"""The figure scripts of paper_figures/ against a small SYNTHETIC catalog (tests/figure_fixtures).
+"""The figure scripts of paper_figures/ against a small SYNTHETIC catalog (tests/datasets).
 
 Every script runs and writes its PNG and PDF; the solver figures skip cleanly (exit 0, no file)
 on a catalog without solver entries and the others draw placeholders on an empty catalog; one
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from figure_fixtures import build_catalog
+from datasets import build_catalog
 
 ROOT = Path(__file__).resolve().parent.parent
 FIGDIR = ROOT / "paper_figures"
@@ -128,7 +128,7 @@ def test_baseline_image(rendered, name):
 def test_solver_figures_read_real_solver_output(tmp_path):
     """The solver figures and the report on an entry written by granflow.solver.api.solve."""
     pytest.importorskip("granflow.solver.problems.synthetic_chute")
-    from figure_fixtures import solver_contract_catalog
+    from datasets import solver_contract_catalog
 
     root = solver_contract_catalog(tmp_path / "catalog", tmp_path / "scratch")
     out = tmp_path / "out"
@@ -144,8 +144,7 @@ def test_solver_figures_read_real_solver_output(tmp_path):
 
 def one_planar_run_catalog(tmp_path) -> Path:
     """A catalog of one planar run, far from every I* panel, and no calibration."""
-    from figure_fixtures import planar_run
-    from rheology_fixtures import synthetic_run
+    from datasets import planar_run, synthetic_run
 
     from granflow import catalog
     from granflow.io import write_netcdf
@@ -170,7 +169,7 @@ def test_planar_fields_without_a_calibration_fail_naming_the_command(tmp_path, c
 
 def test_two_solver_entries_for_one_case_are_refused_naming_both(synthetic_catalog, tmp_path,
                                                                 capsys):
-    from figure_fixtures import solver_dataset
+    from datasets import solver_dataset
 
     from granflow import catalog
     from granflow.io import write_netcdf

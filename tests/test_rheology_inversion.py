@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 import xarray as xr
-from rheology_fixtures import PLANTED, synthetic_run
+from datasets import PLANTED, synthetic_run
 
 from granflow.rheology.inversion import basis_tensors, planar_inversion, project_stress
 from granflow.rheology.labelled import invert_general, invert_planar, normal_stresses

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 import xarray as xr
-from rheology_fixtures import PLANTED, synthetic_run
+from datasets import PLANTED, synthetic_run
 
 from granflow.rheology.labelled import model_stress
 from granflow.rheology.model import second_order_stress, shear_rate, strain_rate_parts

@@ -1,8 +1,14 @@
-"""A small SYNTHETIC catalog for the figure tests (no DEM data: every file is made here).
+"""SYNTHETIC datasets shared by the tests (none of them is DEM data).
 
-- planar ``dem_fields``: the rheology fixtures' planted runs (``rheology_fixtures.synthetic_runs``,
-  stresses built with Eq. 5 from known parameter functions), given the catalog schema's remaining
-  variables, labels and provenance;
+Planted planar runs for the rheology and calibration tests: each is a steady planar shear profile
+``v_x(z)`` whose stresses are built with Eq. 5 from planted parameter functions, so every
+calibration step has a known answer.  I and Theta vary independently between runs (a run's Theta
+sits on its own curve of I), which is what lets the exponent p be told apart from the shape of f.
+
+A small catalog for the figure tests (:func:`build_catalog`):
+
+- planar ``dem_fields``: the planted runs, given the catalog schema's remaining variables, labels
+  and provenance;
 - ``calibration``: :func:`granflow.calibrate.calibrate` on those runs;
 - chute ``dem_fields`` at two of the four angles (0.47, 0.60): the real coarse-graining
   (:func:`granflow.coarse.coarse_grain_file`) of ``coarse_fixtures.synthetic_chute`` trajectories,
@@ -12,6 +18,7 @@
 - ``solver`` (optional): analytic fields on the solver grid for a few (variant, angle) pairs.
 
 Missing geometries, angles and variants are deliberate: the figures must draw what exists.
+Particle trajectories are in ``coarse_fixtures``.
 """
 
 from __future__ import annotations
@@ -22,12 +29,80 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 from coarse_fixtures import synthetic_chute, synthetic_trajectory
-from rheology_fixtures import synthetic_runs
 
 from granflow import catalog
 from granflow.calibrate import CalibrationSettings, calibrate, pool_planar
 from granflow.coarse import coarse_grain_file
 from granflow.io import cf_global_attrs, json_attr, write_netcdf
+from granflow.rheology.model import second_order_stress
+from granflow.rheology.parameters import ParameterFunctions, PowerSum
+
+#: Planted parameter functions: the paper's exponents, round coefficients, p1 != p2.
+PLANTED = ParameterFunctions(
+    f1=PowerSum((0.15, 0.12, 0.3, -0.05), (0.21, 0.4, 0.8, 1.6)),
+    f2=PowerSum((0.1, 0.2, -0.04), (0.29, 1.2, 2.0)),
+    f3=PowerSum((-0.05,), (1.0,)),
+    p1=0.17, p2=0.15, name="synthetic_planted",
+)
+
+#: Geometry and (log10 I range, Theta prefactor) of the synthetic runs.
+RUN_LAYOUT = (
+    ("simple_shear", (-3.8, -0.5), 1.0),
+    ("shear_gravity", (-4.0, -1.0), 3.0),
+    ("vertical_chute", (-3.7, -1.5), 0.3),
+    ("tilted_chute", (-3.9, -1.2), 6.0),
+    ("concave", (-3.6, -0.8), 0.1),
+)
+
+
+def synthetic_run(geometry: str, log_I: tuple, theta_scale: float, params=PLANTED, n_z: int = 60,
+                  noise: float = 0.0, rng=None, P0: float = 2.0) -> xr.Dataset:
+    """A synthetic planar run (docs/DATA_MODEL.md section 2) built from ``params`` with Eq. 5.
+
+    ``I`` is log-spaced over ``log_I`` along z; ``Theta = theta_scale I^0.8`` (the near-linear rise of
+    Theta with I); relative Gaussian noise of size ``noise`` is added to the stresses.  Cut masks as
+    :func:`granflow.coarse.time_average` writes them (``mask_*`` true = cut, ``valid`` true = keep):
+    the lowest and highest three points are near a wall, no point fails the shear cut.
+    """
+    z = np.linspace(0.5, 0.5 * n_z, n_z)
+    I = np.logspace(*log_I, n_z)
+    P = P0 + 0.05 * z
+    theta = theta_scale * I**0.8
+    gdot = I * np.sqrt(P)
+    L = np.zeros((n_z, 3, 3))
+    L[:, 0, 2] = gdot
+    mu1, mu2, mu3 = params.mu(I, theta)
+    sigma = second_order_stress(L, P, mu1, mu2, mu3)
+    if noise:
+        sigma = sigma * (1.0 + noise * rng.standard_normal(sigma.shape))
+        sigma = 0.5 * (sigma + np.swapaxes(sigma, -1, -2))
+    P_meas = -np.trace(sigma, axis1=-2, axis2=-1) / 3.0
+    comp = {c: sigma[:, "xyz".index(c[0]), "xyz".index(c[1])] for c in
+            ("xx", "yy", "zz", "xy", "xz", "yz")}
+    dtheta = 0.5 * theta  # Theta_xx - Theta_yy
+    near_wall = np.ones(n_z, bool)
+    near_wall[3:-3] = False
+    data = {f"sigma_{c}": ("z", v) for c, v in comp.items()}
+    data.update(
+        P=("z", P_meas), I=("z", I), Theta=("z", theta), gdot=("z", gdot), L_xz=("z", gdot),
+        d_bar=("z", np.ones(n_z)), Theta_xx=("z", theta + dtheta / 2),
+        Theta_yy=("z", theta - dtheta / 2), Theta_zz=("z", theta + 0.1 * theta),
+        mask_shear=("z", np.zeros(n_z, bool)), mask_wall=("z", near_wall), valid=("z", ~near_wall),
+    )
+    return xr.Dataset(data, coords={"z": z}, attrs={"scene": geometry})
+
+
+def synthetic_runs(params=PLANTED, copies: int = 2, noise: float = 0.0, seed: int = 0,
+                   n_z: int = 60) -> dict[str, xr.Dataset]:
+    """Runs of every geometry of :data:`RUN_LAYOUT`, ``copies`` of each with shifted Theta."""
+    rng = np.random.default_rng(seed)
+    runs = {}
+    for geometry, log_I, scale in RUN_LAYOUT:
+        for c in range(copies):
+            runs[f"synthetic_{geometry}_{c}"] = synthetic_run(
+                geometry, log_I, scale * 1.7**c, params, n_z=n_z, noise=noise, rng=rng)
+    return runs
+
 
 CHUTE_ANGLES = (0.47, 0.60)
 SNAPSHOT_GEOMETRIES = ("simple_shear", "shear_gravity", "concave")
@@ -54,7 +129,7 @@ def planar_run(name: str, ds: xr.Dataset, index: int) -> xr.Dataset:
     extra = {"phi": 0.58 + 0.0 * z, "v_x": v_x, "v_y": 0.0 * z, "v_z": 0.0 * z,
              "phi_se": 1e-3 + 0.0 * z, "v_x_se": 1e-3 + 0.0 * z, "P_se": 1e-3 + 0.0 * z}
     ds = ds.assign({k: ("z", v) for k, v in extra.items()})
-    ds.attrs.update(cf_global_attrs(f"SYNTHETIC planar fields {name}", "tests/figure_fixtures",
+    ds.attrs.update(cf_global_attrs(f"SYNTHETIC planar fields {name}", "tests/datasets",
                                     "synthetic"), scene=geometry, **RUN_ATTRS,
                     scene_params=json.dumps({"V_wall": float(index + 1), "P_wall": 1.0}))
     return _label(ds)
@@ -108,7 +183,7 @@ def solver_dataset(variant: str, tan_theta: float) -> xr.Dataset:
                "pressure_max_rel_bottom": 0.04, "pressure_rms_rel_bottom": 0.02,
                "vortex_centre_distance": 1.5, "vortex_centre_solver": [5.0, 12.0],
                "vortex_centre_dem": [6.0, 13.0], "bottom_pressure_dem": 9.0}
-    ds.attrs.update(cf_global_attrs("SYNTHETIC solver output", "tests/figure_fixtures", "synthetic"),
+    ds.attrs.update(cf_global_attrs("SYNTHETIC solver output", "tests/datasets", "synthetic"),
                     variant=variant, solver="steady", angle_tan=float(tan_theta), wall_time_s=2.5,
                     converged=1, dem_metrics=json_attr(metrics))
     return _label(ds)
@@ -155,12 +230,24 @@ def solver_contract_catalog(root: Path, tmp: Path, angle: float = 0.60) -> Path:
     sol = solve_chute(dem, angle, SolverSettings(ny=10, nz=20, gdot_reg=1e-2))
     catalog.add(write_netcdf(sol, tmp / "solver.nc"), kind="solver", name="synthetic_solver_run",
                 root=root)
+    catalog.add(write_netcdf(solver_chute_entry(angle), tmp / "dem.nc"),
+                name="synthetic_solver_chute", root=root)
+    return root
+
+
+def solver_chute_entry(angle: float, v_x_scale: float = 1.0) -> xr.Dataset:
+    """The solver package's SYNTHETIC chute fields (``granflow.solver.problems.synthetic_chute``)
+    with the dem_fields schema's other variables and provenance: a chute entry for the catalog,
+    its ``v_x`` times ``v_x_scale`` (another realisation of the same angle)."""
+    from granflow.solver.problems.synthetic_chute import synthetic_chute as solver_synthetic_chute
+
+    dem = solver_synthetic_chute(angle)
+    dem["v_x"] = dem["v_x"] * v_x_scale
     shape = (dem.sizes["y"], dem.sizes["z"])
     extra = {"valid": np.ones(shape, bool), "phi_se": np.zeros(shape), "v_x_se": np.zeros(shape),
              "P_se": np.zeros(shape), "I": np.full(shape, np.nan)}
     dem = dem.assign({k: (("y", "z"), v) for k, v in extra.items() if k not in dem})
     dem.attrs.update(cf_global_attrs("SYNTHETIC chute fields (granflow.solver.problems)",
-                                     "tests/figure_fixtures", "synthetic"), scene="inclined_chute",
+                                     "tests/datasets", "synthetic"), scene="inclined_chute",
                      scene_params=json.dumps({"tan_theta": angle}), **RUN_ATTRS)
-    catalog.add(write_netcdf(_label(dem), tmp / "dem.nc"), name="synthetic_solver_chute", root=root)
-    return root
+    return _label(dem)
