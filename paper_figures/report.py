@@ -3,7 +3,8 @@
 Sections: what the catalog holds (and lacks); p1, p2 with errors against the paper's 1/6 and
 0.154 +- 0.014; f1, f2, f3 against the paper's over the I range of our data (largest relative
 difference); how much Eq. 16's Theta scaling collapses mu1; the sigma_yy/sigma_zz range for
-I < 0.1; the sign of N2; whether the contact stress is symmetric within its errors; per chute angle the creeping zone's decay length and the flowing layer's
+I < 0.1; the sign of N2; the standard errors against seed-to-seed scatter; whether the contact stress is symmetric
+within its errors; per chute angle the creeping zone's decay length and the flowing layer's
 thickness; per angle the solver's
 DEM-vs-solver errors (v_x, transverse velocity, pressure relative to the bottom pressure, vortex
 centre distance) and wall time; each variant's transverse-velocity error.  Every number is read
@@ -29,6 +30,11 @@ from granflow.scenes.planar import GEOMETRIES
 from granflow.solver.variants import GRANULAR_VARIANTS
 
 NAME = "REPORT"
+#: p2 counts as not determined where our error exceeds the paper's by more than this factor.
+UNDETERMINED_FACTOR = 3.0
+#: Fields of the seed-to-seed check of the standard errors.
+SCATTER_FIELDS = ("phi", "v_x", "v_y", "v_z", "P", "sigma_xz", "sigma_xx", "sigma_zz", "T",
+                  "Theta", "I")
 
 
 def fmt(x, spec=".4g") -> str:
@@ -82,10 +88,17 @@ def exponent_lines(cal) -> list[str]:
     if "p2_panel" in cal and np.isfinite(float(cal["p2_panel"])):
         v, se = float(cal["p2_panel"]), float(cal["p2_panel_se"])
         b = float(cal["p2_panel_boot_se"]) if "p2_panel_boot_se" in cal else np.nan
-        err = np.hypot(max(se, b) if np.isfinite(b) else se, PAPER_P2_PANEL[1])
-        lines += ["", (f"p2 (panel) differs from the paper's {PAPER_P2_PANEL[0]} by "
-                  f"{fmt(v - PAPER_P2_PANEL[0], '+.3g')}, {fmt(abs(v - PAPER_P2_PANEL[0]) / err, '.2g')} "
-                  "combined standard errors (ours: the larger of OLS and bootstrap).")]
+        ours = max(se, b) if np.isfinite(b) else se
+        err = np.hypot(ours, PAPER_P2_PANEL[1])
+        if ours > UNDETERMINED_FACTOR * PAPER_P2_PANEL[1]:
+            lines += ["", (f"p2 is not determined by these data: the panel fit's error "
+                      f"({fmt(ours, '.2g')}, the larger of OLS and bootstrap) is more than "
+                      f"{UNDETERMINED_FACTOR:g} times the paper's ({PAPER_P2_PANEL[1]}).")]
+        else:
+            lines += ["", (f"p2 (panel) differs from the paper's {PAPER_P2_PANEL[0]} by "
+                      f"{fmt(v - PAPER_P2_PANEL[0], '+.3g')}, "
+                      f"{fmt(abs(v - PAPER_P2_PANEL[0]) / err, '.2g')} combined standard errors "
+                      "(ours: the larger of OLS and bootstrap).")]
     elif "p2_panel" in cal:
         lines += ["", "p2 (panel) is not determined: no I* panel holds 3 points yet."]
     return lines
@@ -127,6 +140,46 @@ def steadiness_section(root) -> list[str]:
          "steady flow); largest change relative to the field's largest magnitude."), "",
         "| run | v_x rms z | v_x % beyond 3 SE | v_x max change (%) | P rms z | P % beyond 3 SE "
         "| P max change (%) |", "|---|---|---|---|---|---|---|"] + rows + [""]
+
+
+def _realisation_groups(root) -> list[list[str]]:
+    """DEM-fields entries that differ only in their seed (two or more), with honest errors."""
+    import json
+
+    groups: dict = {}
+    for name, e in data.entries(root, "dem_fields").items():
+        averaging = json.loads(data.open_file(root, name).attrs.get("time_averaging", "{}"))
+        if "se_method" not in averaging:  # the blocking errors of older files
+            continue
+        key = (e.geometry, e.scale, tuple(sorted((k, float(v)) for k, v in e.params.items()
+                                                 if k != "seed")))
+        groups.setdefault(key, []).append(name)
+    return [sorted(g) for _, g in sorted(groups.items()) if len(g) > 1]
+
+
+def seed_scatter_section(root) -> list[str]:
+    """Seed-to-seed differences over their combined standard error, per pair of realisations."""
+    from itertools import combinations
+
+    from granflow.seed_scatter import seed_scatter
+
+    lines = ["## Standard errors against seed-to-seed scatter (DEM)", "",
+             ("Pairs of runs that differ only in their seed, both with the autocorrelation-time "
+              "errors (granflow.stats): rms of z = difference / combined standard error over "
+              "the points both runs keep (`valid`); 1 for honest errors, above 1 errors too "
+              "small (or a slow mode the window does not resolve), below 1 too large (upper "
+              "bounds where frame averages anticorrelate).  Neighbouring points are "
+              "correlated, so an rms of n points scatters by more than 1/sqrt(2n)."), ""]
+    rows = []
+    for group in _realisation_groups(root):
+        for a, b in combinations(group, 2):
+            got = seed_scatter(data.open_file(root, a), data.open_file(root, b), SCATTER_FIELDS)
+            cells = " | ".join(fmt(float(r), ".2f") for r in got["rms_z"].values)
+            rows.append(f"| {a} / {b} | {int(got['n_points'].max())} | {cells} |")
+    if not rows:
+        return lines + ["No pair of realisations with autocorrelation-time errors yet.", ""]
+    return lines + ["| pair | points | " + " | ".join(SCATTER_FIELDS) + " |",
+                    "|---|---|" + "---|" * len(SCATTER_FIELDS)] + rows + [""]
 
 
 def symmetry_section(root) -> list[str]:
@@ -295,6 +348,7 @@ def report(root) -> str:
     lines += ["## Normal stresses", ""]
     lines += (stress_lines(pts) if pts is not None else ["No planar points passed the cuts."]) + [""]
     lines += steadiness_section(root)
+    lines += seed_scatter_section(root)
     lines += symmetry_section(root)
     lines += chute_section(root)
     lines += solver_section(root)

@@ -221,3 +221,15 @@ def test_one_run_far_from_the_panels_leaves_the_panel_exponent_undetermined(tmp_
     assert "Points in the p2 panels (a panel enters with 3 or more): I* = 0.0003: 0," in text
     row = next(line for line in text.splitlines() if line.startswith("| f1 |"))
     assert row.endswith("|") and "%" in row, row  # largest relative difference from the paper
+
+
+@pytest.mark.parametrize("boot_se, says", [(0.02, "differs from the paper's 0.154 by"),
+                                           (0.05, "p2 is not determined by these data")])
+def test_p2_is_reported_as_undetermined_when_its_error_dwarfs_the_papers(boot_se, says):
+    """An error more than 3 times the paper's 0.014 (0.05 > 0.042): no comparison is quoted."""
+    import xarray as xr
+
+    cal = xr.Dataset({"p2_panel": 0.10, "p2_panel_se": 0.01, "p2_panel_boot_se": boot_se})
+    text = "\n".join(script("report").exponent_lines(cal))
+    assert says in text
+    assert ("combined standard errors" in text) == (boot_se < 0.042)

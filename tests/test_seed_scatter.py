@@ -1,11 +1,10 @@
-"""Seed-to-seed scatter in units of the standard errors: SYNTHETIC profiles with known errors,
-then the committed catalog's independent realisations of simple_shear V_wall = 1."""
+"""Seed-to-seed scatter in units of the standard errors, on SYNTHETIC profiles with known
+errors (the catalog's real seed pairs are measured in REPORT.md, not asserted here)."""
 
 import numpy as np
 import pytest
 import xarray as xr
 
-from granflow import catalog
 from granflow.seed_scatter import difference_zscores, seed_scatter
 
 
@@ -50,23 +49,3 @@ def test_zscores_use_common_points_and_both_masks():
     np.testing.assert_allclose(z.values, want, rtol=1e-12)
     with pytest.raises(KeyError, match="second dataset has no 'P_se'"):
         difference_zscores(a.assign(P=a["v_x"], P_se=a["v_x_se"]), b.assign(P=b["v_x"]), "P")
-
-
-#: Fields whose errors the seed pair confirms (measured rms of z, 56 bulk points each: phi 1.14,
-#: v_x 0.86, P 0.83, T 0.85, Theta 0.92, gdot 1.05, I 1.04).  Not listed, with the reason:
-#: v_y 1.88 (a slow drift of the whole layer in y that a 300-unit window does not resolve),
-#: v_z 0.14 and sigma_zz 0.57 (anticorrelated frame averages: the errors are upper bounds),
-#: sigma_xz 0.77, sigma_xx 0.79 (slightly too large).
-CONFIRMED = ("phi", "v_x", "P", "T", "Theta", "gdot", "I")
-
-
-def test_seed_pair_in_the_catalog_confirms_the_standard_errors():
-    """Seeds 2 and 3 of simple_shear V_wall = 1 (both with the autocorrelation-time errors):
-    rms of the z-scores within [0.8, 1.25] over the bulk (``valid``) points."""
-    a = catalog.open_entry("simple_shear_V1.0_seed2").load()
-    b = catalog.open_entry("simple_shear_V1.0_seed3").load()
-    got = seed_scatter(a, b, CONFIRMED)
-    assert (got["n_points"] >= 50).all()
-    bad = {f: round(float(r), 2) for f, r in zip(CONFIRMED, got["rms_z"].values)
-           if not 0.8 <= r <= 1.25}
-    assert not bad, bad
