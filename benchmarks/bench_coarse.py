@@ -1,4 +1,4 @@
-"""Coarse-graining benchmarks (issue 3, Performance).
+"""Coarse-graining benchmarks.
 
 1. The fused numba deposit kernel against a per-field ``np.bincount`` loop
    (:mod:`granflow.coarse.reference`) on 1e5 particles, the paper's 97 x 97 chute grid, all fields.
@@ -279,4 +279,4 @@ def run() -> str:
     note = (f"Load average at the start: {load:.1f} on {os.cpu_count()} cores (shared with other "
             "jobs); under load, absolute times vary by up to 2x between runs.  Compared methods run "
             "alternately, so their ratios see the same load.\n\n")
-    return "## coarse: coarse-graining (issue 3)\n\n" + note + "\n".join(parts)
+    return "## coarse: coarse-graining\n\n" + note + "\n".join(parts)

@@ -1,5 +1,5 @@
 """Chute solver: run time against error for the steady and projection solvers, cost growth and
-the regularisation study (issue 5); the numerical-stability sweep is ``bench_stability``.
+the regularisation study; the numerical-stability sweep is ``bench_stability``.
 
 Run: ``python -m benchmarks solver`` (about 75 cpu-minutes on one core, mostly the projection
 march: on 40 x 80 and 80 x 160 it runs within a wall-time budget, whose end gives a lower bound
@@ -136,7 +136,7 @@ def run() -> str:
     _plot(rows)
     study = _regularisation_study()
     return "\n".join([
-        "## Chute cross-section solver (issue 5)",
+        "## Chute cross-section solver",
         "",
         (f"SYNTHETIC chute inputs (`granflow.solver.problems.synthetic_chute`), tan(theta) = {ANGLE}, "
         "second-order variant with the paper's parameter functions.  Errors against the 80x160 "

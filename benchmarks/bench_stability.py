@@ -1,4 +1,4 @@
-"""Numerical-stability sweep of the chute solver (issue 5): the cases of
+"""Numerical-stability sweep of the chute solver: the cases of
 :func:`granflow.solver.sweep.full_sweep_cases` (the slow test's), plus a projection time step far
 above its stable limit.  Every case must end converged (residual re-checked independently) or
 stopped with a diagnostic naming the residual, the place and the iteration.
@@ -47,7 +47,7 @@ def run() -> str:
         done = dict(zip(order, pool.map(_case, [cases[k] for k in order])))
     rows = [done[k] for k in range(len(cases))] + projection_dt_cases()
     return "\n".join([
-        "## Chute solver: numerical-stability sweep (issue 5)", "",
+        "## Chute solver: numerical-stability sweep", "",
         (f"{len(cases)} steady cases (`granflow.solver.sweep.full_sweep_cases`, the slow test's; "
          "each continuation runs down to gdot_reg = 1e-6 and so passes 1e-2 and 1e-4), SYNTHETIC "
          "chute inputs, paper's parameter functions; then the projection solver given a time "

@@ -165,7 +165,7 @@ def run() -> str:
     c_wall, c_cpu, c_saved, c_loaded = first["cached"]
     cache_ok = c_saved == 0 and c_loaded > 0
     return (
-        "## startup: whole-process start-up cost (issue 20)\n\n"
+        "## startup: whole-process start-up cost\n\n"
         "Machine of this section:\n\n" + machine_facts() + "\n"
         f"Trajectory: `simple_shear` quick, {n:,} particles x {frames} frames, made by granflow's "
         f"LAMMPS runner ({', '.join(f'{k}={v}' for k, v in SCENE.items())}); coarse-grained on "

@@ -127,9 +127,8 @@ def with_cf_flags(ds: xr.Dataset) -> xr.Dataset:
 
 class _DeferredWrites:
     """Array writer for :meth:`xarray.Dataset.dump_to_store` that holds the (in-memory) arrays
-    until :meth:`flush`: netCDF-4 leaves define mode at each write, which costs ~0.5 ms per
-    variable when definitions and writes alternate (a 92-variable fields file: 64 ms, against
-    27 ms with every variable defined first, measured in one process)."""
+    until :meth:`flush`: netCDF-4 leaves define mode at each write, which is slow when
+    definitions and writes alternate, so every variable is defined first."""
 
     def __init__(self):
         self.pending = []

@@ -38,9 +38,11 @@ _SCALAR = {
                             "reduced: length in units of d"),
     "wall_surface_top": ("lowest point z_i - r_i of the top wall particles",
                          "reduced: length in units of d"),
-    "mask_shear": ("cut: total local shear gdot * averaging_time below 1 (Section 2.2.1)",
+    "mask_shear": ("cut: total local shear gdot * averaging_time below min_shear (time_averaging "
+                   "attribute; Section 2.2.1)",
                    "true = cut"),
-    "mask_wall": ("cut: within 3 d of a wall surface (Section 2.2.1)", "true = cut"),
+    "mask_wall": ("cut: within wall_distance of a wall surface (time_averaging attribute; "
+                  "Section 2.2.1)", "true = cut"),
     "valid": ("kept by the cuts of Section 2.2.1 and reached by particles", "true = keep"),
     "y": ("transverse coordinate of the coarse-graining lines", "reduced: length in units of d"),
     "z": ("height of the coarse-graining planes or lines", "reduced: length in units of d"),

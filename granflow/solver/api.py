@@ -216,7 +216,7 @@ def solve_chute(inputs: xr.Dataset, angle_tan: float, settings: SolverSettings |
 
 
 def dem_metrics(ds: xr.Dataset, inputs: xr.Dataset, prob: Problem, symmetrise: bool = True,
-                flow_fraction: float = 1e-2) -> dict:
+                flow_fraction: float = SolverSettings.flow_fraction) -> dict:
     """DEM-vs-solver metrics (:func:`.metrics.error_metrics`) with DEM interpolated on the cells."""
     Y, Z = prob.grid.points("c")
     dem = {k: _sampler(inputs, k, symmetrise)(Y, Z) for k in ("v_x", "v_y", "v_z", "P")}

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from granflow.solver.settings import SolverSettings
+
 
 def streamfunction(rho, vz, hy: float) -> np.ndarray:
     """Streamfunction of the transverse mass flux, ``d psi/dy = rho v_z``, ``psi = 0`` on the mirror
@@ -18,8 +20,8 @@ def vortex_centre(psi, y, z) -> tuple[float, float]:
     return float(y[j]), float(z[k])
 
 
-def error_metrics(sol: dict, dem: dict, y, z, hy: float, flow_fraction: float = 1e-2,
-                  interior=None) -> dict:
+def error_metrics(sol: dict, dem: dict, y, z, hy: float,
+                  flow_fraction: float = SolverSettings.flow_fraction, interior=None) -> dict:
     """Errors of a solution against DEM fields sampled on the same cells.
 
     Parameters

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from granflow.rheology.parameters import PAPER, ParameterFunctions
+from granflow.solver.settings import SolverSettings
 from granflow.solver.variants import GRANULAR_VARIANTS, VARIANTS
 
 
@@ -48,7 +49,7 @@ class GranularLaw:
 
     variant: str = "second_order"
     params: ParameterFunctions = field(default=PAPER)
-    p_floor: float = 1e-3
+    p_floor: float = SolverSettings.p_floor
     I_max: float = 3.0
 
     def __post_init__(self):
@@ -110,7 +111,7 @@ class ConstantLaw:
         return {"variant": self.variant, "eta": self.eta, "alpha2": self.alpha2, "alpha3": self.alpha3}
 
 
-def make_law(variant: str = "second_order", params: ParameterFunctions = PAPER, p_floor: float = 1e-3,
+def make_law(variant: str = "second_order", params: ParameterFunctions = PAPER, p_floor: float = SolverSettings.p_floor,
              eta: float = 1.0, alpha2: float = 0.0, alpha3: float = 0.0):
     """The law of a variant by name (see the module table)."""
     if variant in GRANULAR_VARIANTS:

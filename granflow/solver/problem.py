@@ -7,6 +7,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from granflow.solver.grid import Grid
+from granflow.solver.settings import SolverSettings
 
 
 @dataclass(frozen=True)
@@ -58,8 +59,8 @@ class Problem:
     traction: np.ndarray
     gravity: np.ndarray
     law: object
-    gdot_reg: float = 1e-3
-    stabilisation: float = 1e-2
+    gdot_reg: float = SolverSettings.gdot_reg
+    stabilisation: float = SolverSettings.stabilisation
     source: np.ndarray | None = field(default=None)
     side: str = "mirror"
 
