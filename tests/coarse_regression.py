@@ -2,7 +2,7 @@
 recipe that makes it (run ``.venv/bin/python tests/coarse_regression.py`` to rewrite the stored
 file, after a change of the results that is meant).
 
-The trajectory is :func:`coarse_fixtures.synthetic_chute` (seeded), with antisymmetric stress
+The trajectory is :func:`datasets.synthetic_chute` (seeded), with antisymmetric stress
 columns, coarse-grained on a small symmetric line grid with every field group, the y mirror and
 four blocks, so that the stored file covers the line weights with the minimum image, the fused
 kernel, the mirror, the derived fields and the standard errors.
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from coarse_fixtures import synthetic_chute
+from datasets import synthetic_chute
 
 from granflow.coarse import ALL_GROUPS, LineGrid, coarse_grain_file
 from granflow.io import default_encoding, write_netcdf

@@ -2,7 +2,7 @@
 
 import numpy as np
 import xarray as xr
-from coarse_fixtures import synthetic_trajectory
+from datasets import synthetic_trajectory
 
 from granflow.calibrate import apply_cuts, pool_planar
 from granflow.coarse import coarse_grain_file

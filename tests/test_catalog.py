@@ -5,7 +5,7 @@ import json
 import dask.array as da
 import pytest
 import xarray as xr
-from coarse_fixtures import synthetic_chute, synthetic_trajectory
+from datasets import synthetic_chute, synthetic_trajectory
 
 from granflow import catalog
 from granflow.catalog import CatalogError

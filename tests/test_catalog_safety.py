@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from click.testing import CliRunner
-from coarse_fixtures import synthetic_chute, synthetic_trajectory
+from datasets import synthetic_chute, synthetic_trajectory
 
 from granflow import catalog
 from granflow.catalog import CatalogError

@@ -12,8 +12,7 @@ import warnings
 import numpy as np
 import pytest
 import xarray as xr
-from coarse_fixtures import synthetic_trajectory
-from datasets import synthetic_runs
+from datasets import synthetic_runs, synthetic_trajectory
 
 from granflow.calibrate import CalibrationSettings, calibrate, pool_planar
 from granflow.coarse import coarse_grain_file

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-from coarse_fixtures import synthetic_trajectory
+from datasets import synthetic_trajectory
 
 from granflow.coarse import coarse_grain_file
 

@@ -7,7 +7,7 @@ import tracemalloc
 import numpy as np
 import pytest
 import xarray as xr
-from coarse_fixtures import (
+from datasets import (
     STRESS,
     hand_trajectory,
     raising_like,

@@ -4,7 +4,7 @@ from itertools import pairwise
 
 import numpy as np
 import pytest
-from coarse_fixtures import synthetic_chute, synthetic_trajectory
+from datasets import synthetic_chute, synthetic_trajectory
 
 from granflow.coarse import ALL_GROUPS, LineGrid, PlaneGrid, coarse_grain
 

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 import xarray as xr
-from coarse_fixtures import synthetic_chute, synthetic_trajectory
+from datasets import synthetic_chute, synthetic_trajectory
 
 from granflow.coarse import coarse_grain_file
 from granflow.coarse.scheduler import open_scheduler

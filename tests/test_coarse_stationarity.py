@@ -4,7 +4,7 @@ answers (not DEM): noise only, and a velocity that grows linearly in time."""
 import numpy as np
 import pytest
 import xarray as xr
-from coarse_fixtures import synthetic_trajectory
+from datasets import synthetic_trajectory
 
 from granflow.coarse.stationarity import compare_halves, window_drift
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numba
 import pytest
-from coarse_fixtures import synthetic_trajectory
+from datasets import synthetic_trajectory
 
 #: The stack a light command must not load (xarray, dask and numba bring pandas and scipy).
 STACK = ("numpy", "xarray", "dask", "numba", "scipy", "pandas", "netCDF4")
