@@ -8,7 +8,7 @@ import click
 from click.core import ParameterSource
 
 from granflow.catalog.kinds import KINDS
-from granflow.scenes import SCALES, SCENE_NAMES, SceneError, make_scene
+from granflow.scenes import SCALES, SCENE_NAMES, make_scene
 from granflow.solver.settings import DEFAULTS
 from granflow.solver.variants import GRANULAR_VARIANTS
 
@@ -229,16 +229,17 @@ def calibrate(out, table, scale, n_boot, seed, register):
 @click.option("--nz", type=int, default=DEFAULTS.nz, show_default=True)
 @click.option("--gdot-reg", type=float, default=DEFAULTS.gdot_reg, show_default=True,
               help="shear-rate regularisation gdot = sqrt(2 D':D' + reg^2)")
-@click.option("--params", type=click.Choice(["paper", "calibration"]), default="paper",
-              show_default=True, help="f1, f2, f3 of the paper or of the catalog's calibration")
+@click.option("--params", type=click.Choice(["calibration", "paper"]), default="calibration",
+              show_default=True, help="f1, f2, f3 of the catalog's calibration or of the paper")
 @click.option("--max-wall-time", type=click.FloatRange(min=0, min_open=True), default=3600.0,
               show_default=True, metavar="SECONDS",
               help="wall-time limit of --solver projection; not steady by then: exit 3")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
-              help="solver netCDF [default: runs/solver_<variant>_t<angle>.nc]")
+              help="solver netCDF [default: runs/<its catalog entry name>.nc]")
 @click.option("--register", is_flag=True, help="also add the result to the catalog")
 @click.option("--missing", is_flag=True,
-              help="solve every catalog angle and figure variant the catalog lacks, and register them")
+              help="solve every catalog angle, figure variant and parameter source the catalog "
+                   "lacks or holds stale, and register them")
 @click.pass_context
 def solve(ctx, angle, solver, variant, ny, nz, gdot_reg, params, max_wall_time, out, register,
           missing):

@@ -7,8 +7,12 @@ registers what they make:
 - :func:`pool_catalog_planar` pools the catalog's planar runs, :func:`calibrate_catalog` fits
   them and writes (and with ``register``, adds) the calibration ``calibration_<scale>``;
 - :func:`solve_case` solves one catalog angle, :func:`solve_to_file` writes (and registers) it,
-  :func:`solve_catalog` solves every (angle, granular variant) the catalog lacks (what ``make
-  figures`` runs first).  Solver entries are named ``solver_<variant>_t<tan theta>``.
+  :func:`solve_catalog` solves every (angle, granular variant, parameter source) the catalog
+  lacks or holds stale (what ``make figures`` runs first).
+
+The solver's f1, f2, f3 come from the catalog's calibration (``calibration``, the result:
+entries ``solver_<variant>_t<tan theta>``, recording the calibration's entry and sha256) or
+from the paper (``paper``, the reference: ``solver_paper_<variant>_t<tan theta>``).
 """
 
 from __future__ import annotations
@@ -79,22 +83,49 @@ def calibrate_catalog(out, table=None, scale: str = "quick", settings=None,
                        root=root)
 
 
-def solver_entry_name(variant: str, angle_tan: float) -> str:
-    """The catalog name of the solution of ``variant`` at tan(theta) = ``angle_tan``."""
-    return f"solver_{variant}_t{number_text(angle_tan, 2)}"
+#: Where the solver's parameter functions come from: the catalog's calibration (the result) or
+#: the paper's published fits (the reference).
+PARAMETER_SOURCES = ("calibration", "paper")
+
+
+def solver_entry_name(variant: str, angle_tan: float, source: str = "calibration") -> str:
+    """The catalog name of the solution of ``variant`` at tan(theta) = ``angle_tan`` with the
+    parameters of ``source``."""
+    prefix = "solver_" if source == "calibration" else f"solver_{_source(source)}_"
+    return f"{prefix}{variant}_t{number_text(angle_tan, 2)}"
+
+
+def _source(source: str) -> str:
+    if source not in PARAMETER_SOURCES:
+        raise ValueError(f"unknown parameter source {source!r}; choose from {PARAMETER_SOURCES}")
+    return source
+
+
+def calibration_entry(root: Path = CATALOG_DIR, scale: str = "quick"):
+    """The catalog's calibration entry of ``scale``.
+
+    Raises
+    ------
+    CatalogError
+        If there is none, naming the command that makes it.
+    """
+    name = calibration_name(scale)
+    entry = catalog.load_index(root).get(name)
+    if entry is None:
+        raise CatalogError(f"the catalog at {root} has no {name}: make it with `granflow "
+                           "calibrate --register`, or solve with the paper's parameters")
+    return entry
 
 
 def parameter_functions(source: str, root: Path = CATALOG_DIR, scale: str = "quick"):
     """``paper``: the paper's f1, f2, f3 (Section 2.3); ``calibration``: those of the catalog's
-    calibration of the planar runs of ``scale``."""
+    calibration of the planar runs of ``scale`` (:func:`calibration_entry`)."""
     from granflow.rheology.parameters import PAPER, from_calibration
 
-    if source == "paper":
+    if _source(source) == "paper":
         return PAPER
-    if source == "calibration":
-        name = calibration_name(scale)
-        return from_calibration(catalog.open_entry(name, root, labelled=False).load())
-    raise ValueError(f"unknown parameter source {source!r}; choose paper or calibration")
+    entry = calibration_entry(root, scale)
+    return from_calibration(catalog.open_entry(entry.name, root, labelled=False).load())
 
 
 def chute_angles(root: Path = CATALOG_DIR) -> list[float]:
@@ -108,10 +139,11 @@ def dem_entry(angle_tan: float, root: Path = CATALOG_DIR):
     return next(iter(catalog.chute_entries(root, angles=[angle_tan]).values()))
 
 
-def solve_case(angle_tan: float, settings: SolverSettings | None = None, params: str = "paper",
-               root: Path = CATALOG_DIR):
+def solve_case(angle_tan: float, settings: SolverSettings | None = None,
+               params: str = "calibration", root: Path = CATALOG_DIR):
     """Solve one angle of the catalog's chute fields; returns the labelled solver Dataset,
-    with the DEM entry it read (``dem_entry``, ``dem_sha256``) and ``parameter_source``.
+    with the DEM entry it read (``dem_entry``, ``dem_sha256``), ``parameter_source`` and, for
+    ``calibration``, the calibration it used (``calibration_entry``, ``calibration_sha256``).
 
     Raises
     ------
@@ -129,6 +161,9 @@ def solve_case(angle_tan: float, settings: SolverSettings | None = None, params:
                       parameter_functions(params, root))
     dem = dem_entry(angle_tan, root)
     out.attrs.update(parameter_source=params, dem_entry=dem.name, dem_sha256=dem.sha256)
+    if params == "calibration":
+        cal = calibration_entry(root)
+        out.attrs.update(calibration_entry=cal.name, calibration_sha256=cal.sha256)
     return out
 
 
@@ -142,43 +177,65 @@ def register_solution(ds, name: str, root: Path = CATALOG_DIR):
 
 
 def solve_to_file(angle_tan: float, settings: SolverSettings | None = None,
-                  params: str = "paper", out=None, register: bool = False,
+                  params: str = "calibration", out=None, register: bool = False,
                   root: Path = CATALOG_DIR):
     """:func:`solve_case`, written to ``out`` (default ``runs/<entry name>.nc``) and, with
     ``register``, added to the catalog; returns ``(path, entry or None)``."""
     from granflow.io import check_writable, write_netcdf
 
     settings = settings or SolverSettings()
-    name = solver_entry_name(settings.variant, angle_tan)
+    name = solver_entry_name(settings.variant, angle_tan, params)
     out = check_writable(out or f"runs/{name}.nc")
     ds = solve_case(angle_tan, settings, params, root)
     write_netcdf(ds, out)
     return out, (register_solution(ds, name, root) if register else None)
 
 
-def _up_to_date(name: str, angle_tan: float, root: Path) -> bool:
-    """A solver entry exists and was computed from the catalog's current DEM fields."""
+def _up_to_date(name: str, angle_tan: float, source: str, root: Path) -> bool:
+    """A solver entry exists and was computed with ``source``'s parameters from the catalog's
+    current DEM fields and, for ``calibration``, from its current calibration."""
     if name not in catalog.load_index(root):
         return False
     with catalog.open_entry(name, root, labelled=False) as ds:
-        return ds.attrs.get("dem_sha256") == dem_entry(angle_tan, root).sha256
+        attrs = dict(ds.attrs)
+    current = (attrs.get("dem_sha256") == dem_entry(angle_tan, root).sha256
+               and attrs.get("parameter_source") == source)
+    if source == "calibration":
+        current = current and attrs.get("calibration_sha256") == calibration_entry(root).sha256
+    return current
 
 
 def solve_catalog(variants=tuple(GRANULAR_VARIANTS), missing_only: bool = True,
-                  root: Path = CATALOG_DIR, log=print,
-                  settings: SolverSettings | None = None) -> list[str]:
-    """Solve and register every (angle, variant) the catalog lacks, or holds from DEM fields
-    that have since been replaced, with ``settings`` (the variant replaced by each of
-    ``variants``); return the entry names."""
+                  root: Path = CATALOG_DIR, log=print, settings: SolverSettings | None = None,
+                  sources=PARAMETER_SOURCES) -> list[str]:
+    """Solve and register every (angle, variant, parameter source) the catalog lacks, or holds
+    from DEM fields or a calibration that have since been replaced, with ``settings`` (the
+    variant replaced by each of ``variants``); return the entry names.
+
+    A case whose solver diverges is logged with its diagnostic and left out, its out-of-date
+    entry (if any) removed, so that no view reads a solution of other inputs; it is tried again
+    next time, and the other cases go on.
+    """
+    from granflow.solver.diagnostics import SolverDivergence
+
     settings, done = settings or SolverSettings(), []
-    for angle in chute_angles(root):
-        for variant in variants:
-            name = solver_entry_name(variant, angle)
-            if missing_only and _up_to_date(name, angle, root):
-                continue
-            ds = solve_case(angle, dataclasses.replace(settings, variant=variant), root=root)
-            register_solution(ds, name, root)
-            log(f"[solve] {name}: {float(ds.attrs['wall_time_s']):.1f} s, "
-                f"converged {ds.attrs['converged']}")
-            done.append(name)
+    for source in sources:
+        for angle in chute_angles(root):
+            for variant in variants:
+                name = solver_entry_name(variant, angle, source)
+                if missing_only and _up_to_date(name, angle, source, root):
+                    continue
+                try:
+                    ds = solve_case(angle, dataclasses.replace(settings, variant=variant),
+                                    source, root)
+                except SolverDivergence as exc:
+                    log(f"[solve] {name}: not solved, the solver diverged: {exc}")
+                    if name in catalog.load_index(root):  # stale: not what the case now is
+                        catalog.remove(name, root)
+                        log(f"[solve] {name}: its out-of-date entry removed")
+                    continue
+                register_solution(ds, name, root)
+                log(f"[solve] {name}: {float(ds.attrs['wall_time_s']):.1f} s, "
+                    f"converged {ds.attrs['converged']}")
+                done.append(name)
     return done

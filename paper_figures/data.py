@@ -191,8 +191,10 @@ def particle_slice(ds, axis: str, at: float | None = None):
     return out
 
 
-def solver_entries(root: Path) -> dict[tuple[str, float], xr.Dataset]:
-    """Solver outputs by ``(variant, tan theta)``.
+def solver_entries(root: Path, source: str = "calibration") -> dict[tuple[str, float], xr.Dataset]:
+    """Solver outputs with the parameters of ``source`` (``calibration``: the catalog's own, the
+    result; ``paper``: the reference; the entry's ``parameter_source``) by ``(variant, tan
+    theta)``.
 
     Raises
     ------
@@ -202,12 +204,15 @@ def solver_entries(root: Path) -> dict[tuple[str, float], xr.Dataset]:
     out, names = {}, {}
     for name, e in entries(root, "solver").items():
         ds = open_file(root, name)
+        if ds.attrs.get("parameter_source") != source:
+            continue
         key = (str(ds.attrs.get("variant", "second_order")),
                round(float(ds.attrs.get("angle_tan", e.params.get("tan_theta", np.nan))), 2))
         if key in out:
             raise catalog.CatalogError(
                 f"catalog entries {names[key]!r} and {name!r} in {root} are both the "
-                f"{key[0]} solver at tan(theta) = {key[1]:.2f}; remove one")
+                f"{key[0]} solver at tan(theta) = {key[1]:.2f} with the {source} parameters; "
+                "remove one")
         out[key], names[key] = ds, name
     return out
 

@@ -285,8 +285,21 @@ def stress_lines(pts) -> list[str]:
 
 
 def solver_section(root) -> list[str]:
-    sols = data.solver_entries(root)
+    """Solver against DEM, with the catalog's own calibration (the result) and with the paper's
+    parameter functions (the reference)."""
+    from granflow.workflow import PARAMETER_SOURCES
+
     lines = ["## Solver against DEM", ""]
+    titles = {"calibration": "f1, f2, f3 of granflow's own calibration (the result)",
+              "paper": "f1, f2, f3 of the paper (the reference)"}
+    for source in PARAMETER_SOURCES:
+        lines += [f"### {titles[source]}", ""] + _solver_tables(data.solver_entries(root, source))
+    return lines
+
+
+def _solver_tables(sols) -> list[str]:
+    """The per-angle metrics of the second-order entries and the variants' transverse errors."""
+    lines = []
     if not sols:
         return lines + ["The catalog has no solver entry yet: no DEM-vs-solver comparison.", ""]
     lines += [("Second-order model, per angle (metrics from each entry's `dem_metrics`; pressure "

@@ -278,7 +278,7 @@ def solver_dataset(variant: str, tan_theta: float) -> xr.Dataset:
                "vortex_centre_dem": [6.0, 13.0], "bottom_pressure_dem": 9.0}
     ds.attrs.update(cf_global_attrs("SYNTHETIC solver output", "tests/datasets", "synthetic"),
                     variant=variant, solver="steady", angle_tan=float(tan_theta), wall_time_s=2.5,
-                    converged=1, dem_metrics=json_attr(metrics))
+                    converged=1, dem_metrics=json_attr(metrics), parameter_source="calibration")
     return _label(ds)
 
 
@@ -321,6 +321,8 @@ def solver_contract_catalog(root: Path, tmp: Path, angle: float = 0.60) -> Path:
     tmp.mkdir(parents=True, exist_ok=True)
     dem = solver_synthetic_chute(angle)
     sol = solve_chute(dem, angle, SolverSettings(ny=10, nz=20, gdot_reg=1e-2))
+    # the label granflow.workflow gives a solution; the figures show the "calibration" ones
+    sol.attrs["parameter_source"] = "calibration"
     catalog.add(write_netcdf(sol, tmp / "solver.nc"), kind="solver", name="synthetic_solver_run",
                 root=root)
     catalog.add(write_netcdf(solver_chute_entry(angle), tmp / "dem.nc"),

@@ -154,13 +154,14 @@ def test_campaign_labels_are_the_canonical_names():
 
 
 def test_committed_chute_entries_stack_with_plain_xarray():
-    if len(CHUTE) < 2:
+    default = catalog.chute_entries()  # one realisation per angle: the default seed's
+    if len(default) < 2:
         pytest.skip("fewer than two chute angles in the catalog")
-    parts = [catalog.open_entry(n) for n in sorted(CHUTE)]
+    parts = [catalog.open_entry(e.name) for e in default.values()]
     stacked = xr.concat(parts, dim="angle")
-    angles = sorted(float(e.params["tan_theta"]) for e in CHUTE.values())
+    angles = sorted(float(e.params["tan_theta"]) for e in default.values())
     assert list(stacked["angle"].values) == angles
-    for e in CHUTE.values():
+    for e in default.values():
         own = load(e)
         np.testing.assert_array_equal(stacked["v_x"].sel(angle=e.params["tan_theta"]), own["v_x"])
     xr.testing.assert_equal(stacked[["v_x", "P"]], catalog.chute_fields()[["v_x", "P"]])

@@ -397,3 +397,14 @@ def test_entries_stack_along_angle_with_plain_xarray(fields, root, tmp_path, new
         np.testing.assert_array_equal(one["history_residual_max"].values[:n],
                                       ref["history_residual_max"].values)
         assert np.isnan(one["history_residual_max"].values[n:]).all()
+
+
+def test_remove_takes_an_entry_and_its_file_out(fields, root, tmp_path):
+    entry = catalog.add(run_file(fields["planar"], tmp_path / "a.nc", V_wall=1.0), root=root)
+    catalog.add(run_file(fields["planar"], tmp_path / "b.nc", factor=1.001, V_wall=2.0), root=root)
+    assert catalog.remove("simple_shear_V1.0", root) == entry
+    assert list(catalog.load_index(root)) == ["simple_shear_V2.0"]
+    assert not (root / entry.file).exists()
+    assert catalog.verify(root) == []
+    with pytest.raises(CatalogError, match="no entry 'simple_shear_V1.0'"):
+        catalog.remove("simple_shear_V1.0", root)

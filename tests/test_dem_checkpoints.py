@@ -118,8 +118,11 @@ def test_interrupt_stops_within_a_second_and_lost_work_is_counted(tmp_path):
     :func:`test_killed_run_resumes_to_the_uninterrupted_trajectory`'s)."""
     out = tmp_path / "interrupted.nc"
     scene = [*SCENE, "--set", "t_settle=300"]
+    # SIGINT at its default in the child even where the suite runs in a background job, whose
+    # SIGINT is ignored and would stay ignored in the child (Python then sets no handler)
     proc = subprocess.Popen([sys.executable, "-m", "granflow", "run", *scene, "--out", str(out),
-                             "--checkpoint-every", "inf"], stderr=subprocess.PIPE, text=True)
+                             "--checkpoint-every", "inf"], stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     state_path = out.with_name(out.name + ".work") / "state.json"
     deadline = time.monotonic() + 60
     while not state_path.exists() and time.monotonic() < deadline:

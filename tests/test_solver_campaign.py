@@ -1,11 +1,16 @@
 """Solver entries for the catalog (what ``make figures`` computes), on SYNTHETIC chute fields."""
 
+import dataclasses
 
+import pytest
 import xarray as xr
-from datasets import solver_chute_entry
+from datasets import solver_chute_entry, synthetic_runs
 
 from granflow import catalog
+from granflow.calibrate import CalibrationSettings, calibrate, pool_planar
+from granflow.catalog import CatalogError
 from granflow.io import write_netcdf
+from granflow.rheology.parameters import PAPER, from_calibration
 from granflow.workflow import solve_catalog
 from granflow.workflow import solver_entry_name as entry_name
 
@@ -15,17 +20,78 @@ def add_synthetic_chute(root, tmp, angle, scale=1.0):
     return catalog.add(path, replace=True, root=root)
 
 
+def add_calibration(root, tmp, n_boot=4):
+    """A calibration of the SYNTHETIC planted runs, registered as the catalog's own."""
+    cal = calibrate(pool_planar(synthetic_runs()),
+                    dataclasses.replace(CalibrationSettings(), n_boot=n_boot))
+    path = write_netcdf(cal, tmp / f"calibration{n_boot}.nc")
+    return catalog.add(path, kind="calibration", name="calibration_quick", replace=True,
+                       root=root)
+
+
+def quiet(*_):
+    pass
+
+
 def test_missing_solver_entries_are_computed_once_and_redone_when_dem_changes(root, tmp_path):
     add_synthetic_chute(root, tmp_path, 0.60)
     variants = ("second_order", "first_order")
-    done = solve_catalog(variants, root=root, log=lambda *_: None)
-    assert done == [entry_name(v, 0.60) for v in variants]
+    done = solve_catalog(variants, root=root, log=quiet, sources=("paper",))
+    assert done == [entry_name(v, 0.60, "paper") for v in variants]
+    assert done == ["solver_paper_second_order_t0.60", "solver_paper_first_order_t0.60"]
     assert catalog.verify(root) == []
     dem = catalog.load_index(root)["inclined_chute_t0.60"]
     for v in variants:
-        ds = xr.load_dataset(root / catalog.load_index(root)[entry_name(v, 0.60)].file)
+        ds = xr.load_dataset(root / catalog.load_index(root)[entry_name(v, 0.60, "paper")].file)
         assert ds.attrs["variant"] == v and ds.attrs["dem_sha256"] == dem.sha256
-        assert ds.attrs["converged"] == 1
-    assert solve_catalog(variants, root=root, log=lambda *_: None) == []  # nothing to do
+        assert ds.attrs["converged"] == 1 and ds.attrs["parameter_source"] == "paper"
+    assert solve_catalog(variants, root=root, log=quiet, sources=("paper",)) == []
     add_synthetic_chute(root, tmp_path, 0.60, scale=1.01)  # new DEM fields for that angle
-    assert solve_catalog(variants, root=root, log=lambda *_: None) == done
+    assert solve_catalog(variants, root=root, log=quiet, sources=("paper",)) == done
+
+
+def test_own_calibration_is_the_default_and_a_new_calibration_makes_entries_stale(root, tmp_path):
+    add_synthetic_chute(root, tmp_path, 0.60)
+    with pytest.raises(CatalogError, match="no calibration_quick.*granflow calibrate --register"):
+        solve_catalog(("second_order",), root=root, log=quiet)
+    cal = add_calibration(root, tmp_path)
+    done = solve_catalog(("second_order",), root=root, log=quiet)
+    assert done == ["solver_second_order_t0.60", "solver_paper_second_order_t0.60"]
+    own = xr.load_dataset(root / catalog.load_index(root)["solver_second_order_t0.60"].file)
+    ref = xr.load_dataset(root / catalog.load_index(root)["solver_paper_second_order_t0.60"].file)
+    assert own.attrs["parameter_source"] == "calibration"
+    assert own.attrs["calibration_entry"] == "calibration_quick"
+    assert own.attrs["calibration_sha256"] == cal.sha256
+    # the calibration's functions, not the paper's, made the result
+    planted = from_calibration(xr.load_dataset(root / cal.file))
+    assert planted.f1.coefficients != PAPER.f1.coefficients
+    assert float(abs(own["v_x"] - ref["v_x"]).max()) > 1e-3 * float(abs(ref["v_x"]).max())
+    assert solve_catalog(("second_order",), root=root, log=quiet) == []
+    add_calibration(root, tmp_path, n_boot=5)  # another calibration: only its solutions redone
+    assert solve_catalog(("second_order",), root=root, log=quiet) == ["solver_second_order_t0.60"]
+
+
+def test_a_diverging_case_is_reported_its_stale_entry_removed_and_the_rest_solved(
+        root, tmp_path, monkeypatch):
+    import granflow.workflow as workflow
+    from granflow.solver.diagnostics import SolverDivergence
+
+    add_synthetic_chute(root, tmp_path, 0.60)
+    variants = ("second_order", "first_order")
+    solve_catalog(variants, root=root, log=quiet, sources=("paper",))
+    add_synthetic_chute(root, tmp_path, 0.60, scale=1.01)  # both entries now out of date
+    real = workflow.solve_case
+
+    def diverges_for_first_order(angle, settings, source, root):
+        if settings.variant == "first_order":
+            raise SolverDivergence("Newton stopped (planted)", {})
+        return real(angle, settings, source, root)
+
+    monkeypatch.setattr(workflow, "solve_case", diverges_for_first_order)
+    logged = []
+    done = solve_catalog(variants, root=root, log=logged.append, sources=("paper",))
+    assert done == ["solver_paper_second_order_t0.60"]
+    assert any("solver_paper_first_order_t0.60: not solved" in m and "planted" in m
+               for m in logged)
+    assert "solver_paper_first_order_t0.60" not in catalog.load_index(root)
+    assert catalog.verify(root) == []

@@ -8,7 +8,8 @@ and their plain-text index ``catalog/index.json``.
   figures read, choosing entries by scale and run parameters and refusing two entries for one
   slot (:func:`planar_entries`, :func:`chute_entries`);
 - :func:`add` registers a file atomically under the catalog's lock, named by
-  :func:`entry_name`; :func:`verify` checks sizes, checksums, schemas and unlisted files.
+  :func:`entry_name`; :func:`remove` takes an entry out; :func:`verify` checks sizes,
+  checksums, schemas and unlisted files.
 """
 
 from typing import TYPE_CHECKING
@@ -20,7 +21,7 @@ _EXPORTS = {
     "granflow.catalog.index": ("CATALOG_DIR", "CatalogError", "Entry", "load_index"),
     "granflow.catalog.kinds": ("KINDS",),
     "granflow.catalog.naming": ("entry_name",),
-    "granflow.catalog.store": ("add", "verify"),
+    "granflow.catalog.store": ("add", "remove", "verify"),
     "granflow.catalog.views": ("chute_entries", "chute_fields", "open_entry", "open_tree",
                                "planar_entries", "planar_fields"),
 }
@@ -29,7 +30,7 @@ if TYPE_CHECKING:
     from granflow.catalog.index import CATALOG_DIR, CatalogError, Entry, load_index
     from granflow.catalog.kinds import KINDS
     from granflow.catalog.naming import entry_name
-    from granflow.catalog.store import add, verify
+    from granflow.catalog.store import add, remove, verify
     from granflow.catalog.views import (
         chute_entries,
         chute_fields,

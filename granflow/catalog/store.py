@@ -123,6 +123,26 @@ def add(path, kind: str = "dem_fields", name: str | None = None, replace: bool =
         return _copy_in(path, kind, name, digest, info, entries, root)
 
 
+def remove(name: str, root: Path = CATALOG_DIR) -> Entry:
+    """Take entry ``name`` out of the catalog at ``root``: the index first (under the catalog's
+    lock, atomically), then its file; returns the entry removed.
+
+    Raises
+    ------
+    CatalogError
+        If the catalog has no entry ``name``.
+    """
+    root = Path(root)
+    with locked(root):
+        entries = load_index(root)
+        if name not in entries:
+            raise CatalogError(f"the catalog at {root} has no entry {name!r}")
+        entry = entries.pop(name)
+        save_index(entries, root)
+        (root / entry.file).unlink(missing_ok=True)
+    return entry
+
+
 def _refuse_conflicts(entries: dict[str, Entry], name: str, digest: str, replace: bool,
                       path: Path) -> None:
     if name in entries and not replace:
