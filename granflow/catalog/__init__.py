@@ -42,5 +42,5 @@ if TYPE_CHECKING:
 
 __all__ = ["CATALOG_DIR", "CatalogError", "Entry", "KINDS", "add", "chute_entries",
            "chute_fields", "entry_name", "load_index", "open_entry", "open_tree",
-           "planar_entries", "planar_fields", "verify"]
+           "planar_entries", "planar_fields", "remove", "verify"]
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
