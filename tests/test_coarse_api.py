@@ -319,7 +319,11 @@ def test_file_path_memory_does_not_grow_with_frames(tmp_path):
     """Peak traced memory of coarse_grain_file with two long averaging blocks over many chunks:
     8x the frames (4 -> 32 chunks), at most 50 % more memory, since each chunk's sums are added
     as they come (dask's bookkeeping, a few kB per task, is the growth allowed); one reduction
-    over every chunk's task would hold all the chunks' sums."""
+    over every chunk's task would hold all the chunks' sums.  On dask's synchronous scheduler:
+    with threads the peak also counts the chunks that happen to be in flight at once (15 MiB
+    against 8 once, on a loaded machine), which is timing, not the graph."""
+    import dask
+
     grid = LineGrid(y0=-4.0, ny=33, z0=3.0, nz=33)
     peaks = []
     for n_frames in (128, 128, 1024):      # the first run compiles and imports
@@ -327,7 +331,9 @@ def test_file_path_memory_does_not_grow_with_frames(tmp_path):
         traj = synthetic_chute(n_particles=2000, n_frames=n_frames, seed=4)
         write_netcdf(traj, path, default_encoding(traj, chunks={"frame": 32, "particle": 2000}))
         tracemalloc.start()
-        coarse_grain_file(path, tmp_path / "f.nc", grid=grid, n_blocks=2, frames_per_chunk=32)
+        with dask.config.set(scheduler="synchronous"):
+            coarse_grain_file(path, tmp_path / "f.nc", grid=grid, n_blocks=2,
+                              frames_per_chunk=32)
         peaks.append(tracemalloc.get_traced_memory()[1])
         tracemalloc.stop()
     assert peaks[2] < 1.5 * peaks[1], [p / 2**20 for p in peaks]
