@@ -28,12 +28,12 @@ def difference_zscores(a: xr.Dataset, b: xr.Dataset, name: str,
     KeyError
         If a dataset lacks ``name``, ``name_se`` or the mask, naming it.
     """
+    needed = [name, f"{name}_se", *([where] if where else [])]
     for label, ds in (("first", a), ("second", b)):
-        for var in (name, f"{name}_se", *([where] if where else [])):
+        for var in needed:
             if var not in ds:
                 raise KeyError(f"difference_zscores: the {label} dataset has no {var!r}")
-    a, b = xr.align(a[[name, f"{name}_se", *([where] if where else [])]],
-                    b[[name, f"{name}_se", *([where] if where else [])]], join="inner")
+    a, b = xr.align(a[needed], b[needed], join="inner")
     se = np.sqrt(a[f"{name}_se"] ** 2 + b[f"{name}_se"] ** 2)
     keep = se > 0
     if where:
@@ -48,16 +48,18 @@ def seed_scatter(a: xr.Dataset, b: xr.Dataset, names, where: str | None = "valid
     """Per field of ``names``: the rms of :func:`difference_zscores`, the number of points it
     covers and the fraction within 2 (0.954 for honest Gaussian errors), on a ``field``
     dimension."""
-    rows = []
-    for name in names:
+    names = list(names)
+    rms, within = np.full(len(names), np.nan), np.full(len(names), np.nan)
+    n = np.zeros(len(names), np.int32)
+    for k, name in enumerate(names):
         z = difference_zscores(a, b, name, where).values.ravel()
         z = z[np.isfinite(z)]
-        rows.append((np.sqrt(np.mean(z**2)) if z.size else np.nan, z.size,
-                     np.mean(np.abs(z) <= 2.0) if z.size else np.nan))
-    rms, n, within = (np.array(col) for col in zip(*rows)) if rows else ([], [], [])
+        n[k] = z.size
+        if z.size:
+            rms[k], within[k] = np.sqrt(np.mean(z**2)), np.mean(np.abs(z) <= 2.0)
     return xr.Dataset(
-        {"rms_z": ("field", np.asarray(rms, float), {"long_name": "rms of the z-scores"}),
-         "n_points": ("field", np.asarray(n, np.int32), {"long_name": "points compared"}),
-         "within_2": ("field", np.asarray(within, float),
+        {"rms_z": ("field", rms, {"long_name": "rms of the z-scores"}),
+         "n_points": ("field", n, {"long_name": "points compared"}),
+         "within_2": ("field", within,
                       {"long_name": "fraction of points with |z| <= 2"})},
-        coords={"field": list(names)})
+        coords={"field": names})

@@ -146,9 +146,12 @@ def _realisation_groups(root) -> list[list[str]]:
     """DEM-fields entries that differ only in their seed (two or more), with honest errors."""
     import json
 
+    from granflow import catalog
+
     groups: dict = {}
     for name, e in data.entries(root, "dem_fields").items():
-        averaging = json.loads(data.open_file(root, name).attrs.get("time_averaging", "{}"))
+        with catalog.open_entry(name, root, labelled=False) as ds:  # attributes only: lazy
+            averaging = json.loads(ds.attrs.get("time_averaging", "{}"))
         if "se_method" not in averaging:  # the blocking errors of older files
             continue
         key = (e.geometry, e.scale, tuple(sorted((k, float(v)) for k, v in e.params.items()

@@ -75,7 +75,7 @@ def _param(e: Entry, key: str):
 def _select(root: Path, keep: Callable[[Entry], bool], scale: str | None,
             params: dict) -> list[Entry]:
     """Entries that ``keep`` accepts, of ``scale`` (any if ``None``) and with ``params`` (a
-    parameter given as ``None`` selects nothing)."""
+    parameter given as ``None`` is no constraint)."""
     params = {k: v for k, v in params.items() if v is not None}
     return [e for e in load_index(root).values()
             if keep(e) and (scale is None or e.scale == scale)
