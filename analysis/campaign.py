@@ -80,6 +80,10 @@ RUNS = [
      {"tan_theta": 0.60, "fields": TORQUE, "seed": 2, "frame_dt": 1.5}),
     ("inclined_chute_t0.47_seed2", "inclined_chute",
      {"tan_theta": 0.47, "fields": TORQUE, "seed": 2, "frame_dt": 1.5}),
+    ("inclined_chute_t0.55_seed2", "inclined_chute",
+     {"tan_theta": 0.55, "fields": TORQUE, "seed": 2, "frame_dt": 1.5}),
+    ("inclined_chute_t0.50_seed2", "inclined_chute",
+     {"tan_theta": 0.50, "fields": TORQUE, "seed": 2, "frame_dt": 1.5}),
 ]
 
 
