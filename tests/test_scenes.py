@@ -82,6 +82,7 @@ def test_gravity_directions():
     ("simple_shear", {"seed": "-1"}, "seed must be .* positive"),
     ("simple_shear", {"seed": "0"}, "seed"),
     ("simple_shear", {"t_settle": "abc"}, "t_settle"),
+    ("simple_shear", {"insertion": "grid"}, "insertion must be one of"),
 ])
 def test_bad_input_is_refused_naming_the_culprit(name, overrides, culprit):
     with pytest.raises(SceneError, match=culprit):

@@ -4,8 +4,8 @@ The original data file (a flowing state of 32,000 spheres) is not among the stor
 LAMMPS repository this project can reach; ``README.md`` beside this file lists what its
 published log fixes and how far this stand-in matches it.  Construction:
 
-1. 32,000 spheres (diameter 1, density 1) inserted at random into the periodic 40 x 20 box,
-   poured onto a flat frictional floor with soft contacts (k_n = 2000, dt = 1e-3, LAMMPS's
+1. 32,000 spheres (diameter 1, density 1) placed at random points of a jittered lattice in the
+   periodic 40 x 20 box (granflow's insertion of its paper-scale scenes), poured onto a flat frictional floor with soft contacts (k_n = 2000, dt = 1e-3, LAMMPS's
    ``examples/pour`` values) until at rest;
 2. the 912 lowest become the frozen base (type 2, the count of ``bench/in.chute``'s log);
 3. the benchmark's own contact model and step (k_n = 2e5, dt = 1e-4) for 5,000 steps of
@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from granflow._lammps import new_lammps
+from granflow.scenes.base import lattice_insertion_commands
 
 N_ATOMS, N_BASE = 32000, 912
 LX, LY = 40.0, 20.0
@@ -33,7 +34,7 @@ LX, LY = 40.0, 20.0
 REFERENCE_KE = 784139.13
 SOFT = "hooke/history 2000.0 NULL 50.0 NULL 0.5 0"
 STIFF = "hooke/history 200000.0 NULL 50.0 NULL 0.5 0"
-#: Insertion height: a random packing with an overlap check jams near a fill of 0.2.
+#: Insertion height: a fill of 0.2.
 Z_INSERT = N_ATOMS * np.pi / 6.0 / (0.2 * LX * LY)
 
 
@@ -57,7 +58,7 @@ def build(path, seed: int = 28361, at_rest: float = 1e-5, max_steps: int = 200_0
             f"pair_style gran/{SOFT}", "pair_coeff * *",
             "neighbor 0.2 bin", "neigh_modify delay 0", "timestep 0.001",
             f"region insert block 0 {LX} 0 {LY} 0.5 {Z_INSERT:.4f} units box",
-            f"create_atoms 1 random {N_ATOMS} {seed} insert overlap 1.0 maxtry 1000",
+            *lattice_insertion_commands(N_ATOMS, (LX, LY), (0.0, 0.5, Z_INSERT), 1.0, seed),
             f"fix floor all wall/gran {SOFT} zplane 0.0 NULL",
             "fix fall all gravity 1.0 vector 0 0 -1",
             "fix move all nve/sphere",

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -27,12 +29,16 @@ def bottom_pressure(ds, slab: float = 2.0) -> float | None:
 
 def stiffness_number_reached(ds, scene) -> float:
     """``k_n / (P_max d)`` with ``P_max`` the largest of the bottom-slab pressure and the
-    measured top-wall pressure (the scene's estimate when neither was extracted)."""
+    measured top-wall pressure (the scene's estimate when neither was extracted); ``inf`` where
+    no particle is pressed (a packing still falling, as in a run cut short in its first
+    steps)."""
     bottom = bottom_pressure(ds)
     candidates = [] if bottom is None else [bottom]
     if "wall_pressure" in ds:
         candidates.append(float(ds["wall_pressure"].mean()))
     p_max = max(candidates) if candidates else scene.p_max_estimate()
+    if not p_max > 0.0:
+        return math.inf
     return float(scene.resolved_material.k_n / (p_max * scene.material.d_mean))
 
 

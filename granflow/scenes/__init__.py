@@ -35,13 +35,13 @@ SCALE_PRESETS = {
     ("planar", "quick"): dict(Lx=10.0, Ly=10.0, H=20.0, wall_thickness=2.0, t_steady_max=400.0,
                               steady_window=60.0, n_frames=200, frame_dt=1.5, monitor_dt=1.0),
     ("planar", "paper"): dict(Lx=20.0, Ly=16.0, H=30.0, wall_thickness=2.0, stiffness_number=1e5,
-                              t_steady_max=800.0, steady_window=100.0, n_frames=400, frame_dt=1.0,
+                              insertion="lattice", t_steady_max=800.0, steady_window=100.0, n_frames=400, frame_dt=1.0,
                               monitor_dt=1.0),
     ("chute", "tiny"): dict(Lx=3.0, particles_per_area=12.0, t_steady_max=6.0, steady_window=3.0,
                             require_steady=False, n_frames=8, frame_dt=0.5, monitor_dt=0.5),
     ("chute", "quick"): dict(Lx=10.0, t_steady_max=300.0, steady_window=40.0, n_frames=200,
                              frame_dt=0.5, monitor_dt=1.0),
-    ("chute", "paper"): dict(Lx=120.0, stiffness_number=1e5, t_steady_max=400.0,
+    ("chute", "paper"): dict(Lx=120.0, stiffness_number=1e5, insertion="lattice", t_steady_max=400.0,
                              steady_window=40.0, n_frames=400, frame_dt=0.5, monitor_dt=1.0),
 }
 

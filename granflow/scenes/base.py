@@ -15,6 +15,8 @@ from typing import ClassVar
 from granflow.material import Material, sphere_volume
 
 SCALES = ("tiny", "quick", "paper")
+#: Ways of placing the spheres before settling (:attr:`Scene.insertion`).
+INSERTIONS = ("random", "lattice")
 #: Per-particle fields a scene can extract (positions and radii always are); the default leaves
 #: out ``torque``, which only the stress-symmetry check needs.
 FIELDS = ("velocity", "stress", "torque")
@@ -39,6 +41,57 @@ def pile_top(z, radius) -> float:
 
     return float(np.percentile(np.asarray(z) + np.asarray(radius), 99.0))
 
+
+
+def insertion_lattice(n: int, lx: float, ly: float, height: float, d_max: float) -> dict:
+    """Spacings ``(ax, ay, az)``, cell counts and jitter of a lattice with at least ``n`` points
+    in an ``lx`` x ``ly`` x ``height`` block (about 1.1 ``n``): whole numbers of cells across the
+    periodic ``lx`` and ``ly``, so that no pair is closer across a boundary, and a jitter that
+    keeps every two centres at least ``d_max`` apart."""
+    a = (lx * ly * height / (1.1 * n)) ** (1.0 / 3.0)
+    while True:
+        counts = [max(1, math.floor(length / a)) for length in (lx, ly, height)]
+        spacing = (lx / counts[0], ly / counts[1], a)
+        jitter = 0.5 * (min(spacing) - d_max) * (1.0 - 1e-9)
+        if jitter <= 0.0:
+            raise SceneError(f"no room to insert {n} spheres of diameter up to {d_max} on a "
+                             f"lattice in {lx} x {ly} x {height:.3g}")
+        if math.prod(counts) >= n:
+            return dict(spacing=spacing, counts=counts, jitter=jitter)
+        a *= 0.98
+
+
+def lattice_insertion_commands(n: int, box: tuple, extent: tuple, d_max: float,
+                               seed: int) -> list[str]:
+    """LAMMPS commands placing ``n`` spheres on a random subset of the points of a jittered
+    lattice (:func:`insertion_lattice`) in the existing region ``insert``.
+
+    LAMMPS's ``create_atoms random ... overlap`` tests every trial position against every atom
+    placed so far, a cost that grows as ``n**2`` (hours at the paper's 131,566 particles);
+    lattice points apart by more than ``d_max`` plus twice the jitter cannot overlap, at a cost
+    linear in ``n``.  Settling from the dilute lattice randomises the packing.
+
+    Parameters
+    ----------
+    box : (float, float)
+        Periodic lengths ``(Lx, Ly)``; the region spans ``[0, Lx]`` in x.
+    extent : (float, float, float)
+        ``(ylo, zlo, zhi)`` of the region.
+    seed : int
+        Seeds the subset (``seed``) and the jitter (``seed + 2``).
+    """
+    (lx, ly), (ylo, zlo, zhi) = box, extent
+    lat = insertion_lattice(n, lx, ly, zhi - zlo, d_max)
+    (ax, ay, az), j = lat["spacing"], lat["jitter"]
+    # cell corners on the region's lower faces, points at the cell centres; in LJ units the
+    # scale is a number density, which leaves the cell as given when it is 1/volume
+    oy, oz = (ylo / ay) % 1.0, (zlo / az) % 1.0
+    return [
+        f"lattice custom {1.0 / (ax * ay * az)!r} a1 {ax!r} 0 0 a2 0 {ay!r} 0 a3 0 0 {az!r} "
+        f"basis 0.5 0.5 0.5 origin 0 {oy!r} {oz!r}",
+        f"create_atoms 1 region insert subset {n} {seed}",
+        f"displace_atoms all random {j!r} {j!r} {j!r} {seed + 2} units box",
+    ]
 
 @dataclass(frozen=True)
 class Scene:
@@ -72,6 +125,10 @@ class Scene:
         Frames sampled once steady, and the simulated time between them.
     monitor_dt : float
         Interval at which kinetic energy and wall height are read for the steady-state test.
+    insertion : {"random", "lattice"}
+        How the spheres are placed before settling: LAMMPS's random insertion with an overlap
+        test (cost growing as the square of the particle count), or a random subset of a
+        jittered lattice (linear; :func:`lattice_insertion_commands`).
     fields : tuple of str
         Per-particle fields to extract besides position and radius: any of ``velocity``,
         ``stress``, ``torque`` (the antisymmetric part of the contact stress; default
@@ -98,6 +155,7 @@ class Scene:
     n_frames: int = 100
     frame_dt: float = 1.0
     monitor_dt: float = 0.5
+    insertion: str = "random"
     fields: tuple = DEFAULT_FIELDS
     material: Material = field(default_factory=Material)
 
@@ -162,6 +220,9 @@ class Scene:
                 raise SceneError(f"{self.name}: {key} must be positive, got {value!r}")
         if not (isinstance(self.n_frames, int) and self.n_frames >= 1):
             raise SceneError(f"{self.name}: n_frames must be a positive integer, got {self.n_frames!r}")
+        if self.insertion not in INSERTIONS:
+            raise SceneError(
+                f"{self.name}: insertion must be one of {INSERTIONS}, got {self.insertion!r}")
         bad = set(self.fields) - set(FIELDS)
         if bad:
             raise SceneError(f"{self.name}: unknown field(s) {sorted(bad)}; choose from {FIELDS}")
@@ -224,12 +285,18 @@ class Scene:
         ]
 
     def commands_insert(self, n: int, zlo: float, zhi: float, ylo: float = 0.0) -> list[str]:
-        """Random insertion of ``n`` non-overlapping spheres with uniform diameters."""
+        """Insertion of ``n`` non-overlapping spheres with uniform diameters (:attr:`insertion`)."""
         mat = self.resolved_material
+        if self.insertion == "random":
+            place = [f"create_atoms 1 random {n} {self.seed} insert overlap {mat.d_max:.6g} "
+                     "maxtry 1000"]
+        else:
+            place = lattice_insertion_commands(n, (self.Lx, self.Ly), (ylo, zlo, zhi),
+                                               mat.d_max, self.seed)
         return [
             f"region insert block 0 {self.Lx:.10g} {ylo:.10g} {ylo + self.Ly:.10g} "
             f"{zlo:.10g} {zhi:.10g} units box",
-            f"create_atoms 1 random {n} {self.seed} insert overlap {mat.d_max:.6g} maxtry 1000",
+            *place,
             f"variable dinit atom {mat.d_min:.10g}+{mat.d_max - mat.d_min:.10g}*random(0,1,{self.seed + 1})",
             "set group all diameter v_dinit",
             f"set group all density {mat.rho_s:.10g}",
