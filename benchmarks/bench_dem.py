@@ -33,13 +33,12 @@ import xarray as xr
 from benchmarks.lammps_chute.build_data import N_ATOMS, N_BASE, build
 from granflow._lammps import lmp_executable, load_libmpi, mpiexec_executable, new_lammps
 from granflow.dem.runner import Runner
-from granflow.dem.timing import RunTiming, parse_runs
+from granflow.dem.timing import SECTIONS, RunTiming, parse_runs
 from granflow.scenes import SCENE_NAMES, make_scene
 
 CACHE = Path(__file__).resolve().parent / "out" / "dem"
 REFERENCE = Path(__file__).resolve().parent / "lammps_chute"
 REPEATS = 3
-SECTIONS = ("Pair", "Neigh", "Comm", "Modify", "Output", "Other")
 
 
 def _env(threads: int = 1) -> dict:

@@ -29,6 +29,8 @@ _LOOP = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d
                    re.MULTILINE)
 _CPU = re.compile(r"^(\S+)% CPU use with", re.MULTILINE)
 _TABLE = "MPI task timing breakdown:"
+#: The sections of LAMMPS's timing table, in its order.
+SECTIONS = ("Pair", "Neigh", "Comm", "Output", "Modify", "Other")
 
 
 @dataclass(frozen=True)
