@@ -13,7 +13,6 @@ the box length).
 from __future__ import annotations
 
 import json
-import resource
 import subprocess
 import sys
 import tempfile
@@ -32,16 +31,20 @@ BUDGET = ["t_settle=0.05", "settle_ke=1e6", "t_steady_max=0.05", "steady_window=
 FRAMES = (12, 24)
 
 
+#: Runs a command and prints the largest resident set (KiB) of any process of its tree.
+_PEAK = ("import resource, subprocess, sys; rc = subprocess.run(sys.argv[1:]).returncode; "
+         "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, file=sys.stderr); "
+         "sys.exit(rc)")
+
+
 def timed(cmd: list[str]) -> tuple[float, float]:
     """Wall seconds and the largest resident set (MiB) of any process of ``cmd``."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-c", _PEAK, *cmd], capture_output=True, text=True)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return wall, max(peak, before) / 1024.0
+    return wall, int(proc.stderr.split()[-1]) / 1024.0
 
 
 def dem_run(out: Path, n_frames: int) -> tuple[float, float]:
@@ -55,8 +58,9 @@ def bytes_per_frame(ds: xr.Dataset) -> dict[str, float]:
     """Uncompressed bytes per frame of each field set (positions always), from the variables'
     sizes."""
     per_particle = {"velocity": ("vx", "vy", "vz"),
-                    "stress": tuple(v for v in ds if v.startswith("stress_")),
-                    "torque": tuple(v for v in ds if v.startswith("torque_"))}
+                    "stress": tuple(v for v in ds if v.startswith("stress_")
+                                    and not v.startswith("stress_antisym_")),
+                    "torque": tuple(v for v in ds if v.startswith("stress_antisym_"))}
     base = sum(ds[v].nbytes for v in ("x", "y", "z")) / ds.sizes["frame"]
     out = {"positions": base}
     for k, names in per_particle.items():

@@ -64,3 +64,39 @@ def test_writer_chunks_whole_frames_of_a_fixed_size(tmp_path, n_particles, n_fra
         assert enc["chunksizes"] == (frames_per_chunk, n_particles)
         assert enc["zlib"] and back.z.dtype == np.float32
         np.testing.assert_array_equal(back.z.values, z)
+
+
+def test_blocks_are_written_without_holding_every_frame(tmp_path):
+    """A trajectory of 8 blocks: the written file holds each block's frames in order (against
+    plain numpy concatenation), and assembling and writing it allocate less than a third of its
+    per-particle data (numpy's allocations, traced by tracemalloc), where concatenating the
+    blocks in memory took all of it twice."""
+    import tracemalloc
+
+    from granflow.dem.trajectory import assemble, save_block
+
+    rng = np.random.default_rng(3)
+    n, per_block, names = 40_000, 4, ("x", "y", "z", "vx")
+    blocks, expected = [], {k: [] for k in names}
+    for b in range(8):
+        frames = [{k: rng.random(n, dtype=np.float32) for k in names} for _ in range(per_block)]
+        for k in names:
+            expected[k] += [f[k] for f in frames]
+        path = tmp_path / f"block_{b}.npz"
+        save_block(path, frames, steps=list(range(b * per_block, (b + 1) * per_block)),
+                   times=[0.5 * s for s in range(b * per_block, (b + 1) * per_block)])
+        blocks.append(path)
+    static = {"particle": np.arange(1, n + 1), "kind": np.zeros(n, np.int8),
+              "radius": np.full(n, 0.5, np.float32)}
+    total = sum(np.stack(v).nbytes for v in expected.values())
+    # once untraced: the first write imports the netCDF and dask machinery (megabytes of objects)
+    write_trajectory(assemble(blocks, static, {"scene": "simple_shear"}), tmp_path / "warm.nc")
+    tracemalloc.start()
+    write_trajectory(assemble(blocks, static, {"scene": "simple_shear"}), tmp_path / "t.nc")
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < total / 3, (peak, total)
+    with xr.open_dataset(tmp_path / "t.nc") as ds:
+        for k in names:
+            assert np.array_equal(ds[k].values, np.stack(expected[k])), k
+        assert np.array_equal(ds["step"].values, np.arange(32))

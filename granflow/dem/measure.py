@@ -11,19 +11,18 @@ def bottom_pressure(ds, slab: float = 2.0) -> float | None:
     """Mean pressure ``-tr(sigma)/3`` of the mobile particles within ``slab`` of the bottom.
 
     The bottom is the top of the frozen wall or base (kind 1).  Contact stress only (the
-    kinetic part is small in dense flow); ``None`` if the trajectory has no stress.
+    kinetic part is small in dense flow); ``None`` if the trajectory has no stress.  Lazy
+    over dask-backed frames (a trajectory about to be written).
     """
     if "stress_xx" not in ds:
         return None
-    kind = ds["kind"].values
-    z = ds["z"].values
-    z_base = z[:, kind == 1].max()
-    r = ds["radius"].values
-    volume = 4.0 / 3.0 * np.pi * r**3
-    trace = (ds["stress_xx"].values + ds["stress_yy"].values + ds["stress_zz"].values) / 3.0
-    sel = (kind == 0)[None, :] & (z > z_base) & (z < z_base + slab)
+    kind, z = ds["kind"], ds["z"]
+    z_base = float(z.where(kind == 1).max())
+    volume = 4.0 / 3.0 * np.pi * ds["radius"] ** 3
+    trace = (ds["stress_xx"] + ds["stress_yy"] + ds["stress_zz"]) / 3.0
+    sel = (kind == 0) & (z > z_base) & (z < z_base + slab)
     area = float(ds.attrs["Lx"]) * float(ds.attrs["Ly"])
-    per_frame = -(np.where(sel, trace * volume, 0.0)).sum(axis=1) / (area * slab)
+    per_frame = -(trace * volume).where(sel, 0.0).sum("particle") / (area * slab)
     return float(per_frame.mean())
 
 

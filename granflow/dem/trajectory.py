@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import shlex
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -137,17 +138,48 @@ def save_block(path: Path, frames: list[dict], steps: list[int], times: list[flo
     tmp.replace(path)
 
 
+def _member(path: Path, name: str) -> np.ndarray:
+    with np.load(path) as block:
+        return block[name]
+
+
+def _members(path: Path) -> dict[str, tuple[tuple, np.dtype]]:
+    """Name -> (shape, dtype) of each array of a block, read from the ``.npy`` headers only."""
+    out = {}
+    with zipfile.ZipFile(path) as archive:
+        for member in archive.namelist():
+            with archive.open(member) as f:
+                version = np.lib.format.read_magic(f)
+                read = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                        else np.lib.format.read_array_header_2_0)
+                shape, _, dtype = read(f)
+            out[member.removesuffix(".npy")] = (shape, dtype)
+    return out
+
+
 def assemble(blocks: list[Path], static: dict, attrs: dict) -> xr.Dataset:
-    """Concatenate frame blocks into the trajectory Dataset."""
-    parts = [dict(np.load(b)) for b in blocks]
-    data = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
-    n_frames = data["step"].size
+    """Concatenate frame blocks into the trajectory Dataset.
+
+    The per-frame arrays stay in their block files until written (dask arrays of one block's
+    array each): a paper-scale run's frames (7.5 MiB each with stresses) are never all in
+    memory at once.
+    """
+    import dask
+    import dask.array as da
+
+    headers = [_members(b) for b in blocks]
+    data = {name: da.concatenate([da.from_delayed(dask.delayed(_member)(b, name), *h[name])
+                                  for b, h in zip(blocks, headers)])
+            for name in headers[0]}
+    steps = np.concatenate([_member(b, "step") for b in blocks])
+    times = np.concatenate([_member(b, "sim_time") for b in blocks])
+    del data["step"], data["sim_time"]
     ds = xr.Dataset(coords={
-        "frame": ("frame", np.arange(n_frames), {"long_name": "frame index", "units": "1"}),
+        "frame": ("frame", np.arange(steps.size), {"long_name": "frame index", "units": "1"}),
         "particle": ("particle", static["particle"], {"long_name": "LAMMPS atom id", "units": "1"}),
     })
-    ds["step"] = ("frame", data.pop("step"), _label("step"))
-    ds["sim_time"] = ("frame", data.pop("sim_time"), _label("sim_time"))
+    ds["step"] = ("frame", steps, _label("step"))
+    ds["sim_time"] = ("frame", times, _label("sim_time"))
     ds = ds.set_coords(["step", "sim_time"])
     ds["radius"] = ("particle", static["radius"], _label("radius"))
     ds["kind"] = ("particle", static["kind"], _label("kind"))
@@ -162,9 +194,11 @@ def write_trajectory(ds: xr.Dataset, path: Path) -> Path:
     """netCDF4, float32 per-particle data, compressed in chunks of whole frames
     (:func:`granflow.io.trajectory_chunk_frames`); atomic."""
     n_particle = ds.sizes["particle"]
-    frames = min(trajectory_chunk_frames(n_particle), ds.sizes["frame"])
-    chunk = {"frame": max(1, frames), "particle": n_particle}
+    frames = max(1, min(trajectory_chunk_frames(n_particle), ds.sizes["frame"]))
+    chunk = {"frame": frames, "particle": n_particle}
     enc = default_encoding(ds, zlib=True, chunks=chunk)
+    if ds.chunks:  # dask chunks on the file's, so that each compressed chunk is written once
+        ds = ds.chunk({"frame": frames})
     return write_netcdf(ds, path, encoding=enc)
 
 
