@@ -1,6 +1,7 @@
 """The paper-scale chute (120 d x 40 d, 131,566 spheres, k_n/(P d) >= 1e5) on two MPI ranks for a
 bounded budget of steps: built, run, killed after a checkpoint, resumed, and written as a valid
-trajectory equal bit for bit to the same budget run without interruption."""
+trajectory equal bit for bit to the same budget run without interruption; then coarse-grained on
+the paper's 97 x 97 grid, whose solid fraction integrates to the spheres' volume."""
 
 import json
 import os
@@ -13,6 +14,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from granflow.coarse import coarse_grain, open_trajectory
 from granflow.scenes import make_scene
 
 pytestmark = [pytest.mark.slow, pytest.mark.lammps]
@@ -48,10 +50,17 @@ def kill_after_flow_checkpoint(out, timeout=900.0):
     pytest.fail("no flow checkpoint within the timeout")
 
 
-def test_paper_chute_runs_resumes_and_writes_a_valid_trajectory(tmp_path):
-    ref = tmp_path / "ref.traj.nc"
+@pytest.fixture(scope="module")
+def paper_trajectory(tmp_path_factory):
+    """The budget run straight through, with no checkpoint but the phase starts."""
+    ref = tmp_path_factory.mktemp("paper") / "ref.traj.nc"
     done = subprocess.run(command(ref, "--checkpoint-every", "inf"), capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+    return ref
+
+
+def test_paper_chute_runs_resumes_and_writes_a_valid_trajectory(paper_trajectory, tmp_path):
+    ref = paper_trajectory
 
     killed = tmp_path / "killed.traj.nc"
     state = kill_after_flow_checkpoint(killed)
@@ -72,3 +81,38 @@ def test_paper_chute_runs_resumes_and_writes_a_valid_trajectory(tmp_path):
     base = a["kind"].values == 1
     assert base.any() and np.all(a["z"].values[0, base] < scene.base_height + 1e-6)
     assert np.array_equal(a["z"].values[0, base], a["z"].values[-1, base])
+
+
+def trapezoid_weights(x):
+    w = np.full(x.size, x[1] - x[0])
+    w[[0, -1]] *= 0.5
+    return w
+
+
+def fraction_between(u, lo, hi, r):
+    """Fraction of the volume of spheres (centres ``u``, radii ``r``) between the planes ``lo``
+    and ``hi``: from ``pi (r^2 (s + r) - (s^3 + r^3) / 3)``, the volume below ``s`` from the
+    centre."""
+    def below(s):
+        s = np.clip(s, -r, r)
+        return np.pi * (r**2 * (s + r) - (s**3 + r**3) / 3.0)
+    return (below(hi - u) - below(lo - u)) / (4.0 / 3.0 * np.pi * r**3)
+
+
+def test_paper_chute_coarse_grains_to_the_spheres_volume(paper_trajectory):
+    """Integral of phi over the 97 x 97 lines (trapezoidal) times L_x, frame by frame, against
+    the spheres' volume inside the grid's rectangle (plain numpy: each sphere cut by the planes
+    of y and of z, their fractions multiplied, exact but for the few spheres in a corner), within
+    1 % for the quadrature of chords sampled every 0.25 d."""
+    with open_trajectory(paper_trajectory, fields="phi") as traj:
+        phi = coarse_grain(traj, fields="phi")["phi"].load()
+        y, z = traj["y"].values.astype(float), traj["z"].values.astype(float)
+        r, lx = traj["radius"].values.astype(float), float(traj.attrs["Lx"])
+    yg, zg = phi["y"].values, phi["z"].values
+    wy, wz = trapezoid_weights(yg), trapezoid_weights(zg)
+    volume = 4.0 / 3.0 * np.pi * r**3
+    for k in range(phi.sizes["frame"]):
+        integral = lx * float(np.einsum("jk,j,k->", phi.isel(frame=k).values, wy, wz))
+        inside = volume * (fraction_between(y[k], yg[0], yg[-1], r)
+                           * fraction_between(z[k], zg[0], zg[-1], r))
+        assert integral == pytest.approx(inside.sum(), rel=0.01)
