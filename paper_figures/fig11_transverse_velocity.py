@@ -3,8 +3,10 @@ the second-order solver (bottom row), for the four angles.
 
 Reads the catalog's chute ``dem_fields`` and its ``solver`` entries of variant ``second_order``
 (attributes ``variant`` and ``angle_tan``); the DEM field is cut to the solver's domain
-(0 <= y <= 10 d, z_min <= z <= z_max).  Arrows of one column share a scale, set by the DEM: its
-95th-percentile speed is 1 d long (the arrow key, in sqrt(G d)); the title gives the solver's relative L2 error of (v_y, v_z) from its ``dem_metrics``.
+(0 <= y <= 10 d, z_min <= z <= z_max).  Arrows 1 d apart in DEM and solver alike; those of
+one column share a scale, set by the DEM: its 95th-percentile speed is 1 d long (the arrow key,
+in sqrt(G d)); the title gives the solver's relative L2 error of (v_y, v_z) from its
+``dem_metrics``.
 Skipped (no file, exit 0) when the catalog has no solver entry.  Command:
 ``python fig11_transverse_velocity.py --out out [--catalog DIR]``.  Cost: a few seconds.
 """
@@ -22,9 +24,26 @@ import plotting
 NAME = "fig11_transverse_velocity"
 
 
-def transverse_panels(fig, axes, sols: dict, dem, keys, tags="ABCDEFGHIJ") -> list[str]:
-    """DEM on ``axes[0]``, the solutions of ``keys`` (variant, angle) on ``axes[1:]`` per column."""
+#: Spacing of the arrows, DEM and solver alike (d).
+ARROW_SPACING = 1.0
+
+
+def arrow_step(ds) -> int:
+    """Every how many grid points an arrow is drawn, so that arrows are ARROW_SPACING apart."""
+    if ds.sizes["y"] < 2:
+        return 1
+    return max(1, round(ARROW_SPACING / float(np.diff(ds["y"].values[:2])[0])))
+
+
+def transverse_panels(fig, axes, sols: dict, dem, keys) -> list[str]:
+    """DEM on ``axes[0]``, the solutions of ``keys`` (variant, angle) on ``axes[1:]`` per column;
+    panels lettered row by row."""
     missing = []
+    ncol = len(keys)
+
+    def tag(row, col):
+        return "(" + chr(ord("A") + row * ncol + col) + ")"
+
     for col, key_list in enumerate(keys):
         angle = key_list[0][1]
         present = [sols.get(k) for k in key_list]
@@ -39,20 +58,20 @@ def transverse_panels(fig, axes, sols: dict, dem, keys, tags="ABCDEFGHIJ") -> li
         vref = vref if vref > 0 else 1.0
         scale = vref  # speed per d of arrow length
         ax = axes[0][col]
-        ax.set_title(f"({tags[col]}) DEM, " + plotting.angle_text(angle), loc="left", fontsize=7)
+        ax.set_title(f"{tag(0, col)} DEM, " + plotting.angle_text(angle), loc="left", fontsize=7)
         if d is None:
             missing.append(f"DEM at {angle:.2f}")
             plotting.note(ax, "no DEM fields at this angle")
             ax.set_axis_off()
         else:
-            step = max(1, round(1.0 / float(np.diff(d["y"].values[:2])[0]))) if d.sizes["y"] > 1 else 1
             q = plotting.quiver(ax, d["y"].values, d["z"].values, d["v_y"].values, d["v_z"].values,
-                             scale, "k", step)
-            ax.quiverkey(q, 0.8, 1.03, vref, rf"${vref:.2g}\sqrt{{Gd}}$", labelpos="E",
-                         fontproperties={"size": 6})
+                                scale, "k", arrow_step(d))
+            # inside the panel, over the slow creeping zone, clear of the title
+            ax.quiverkey(q, 0.55, 0.06, vref, rf"${vref:.2g}\sqrt{{Gd}}$", labelpos="E",
+                         coordinates="axes", fontproperties={"size": 6})
         for row, (k, s) in enumerate(zip(key_list, present), start=1):
             ax = axes[row][col]
-            label = plotting.VARIANT_LABELS.get(k[0], k[0])
+            label = f"{tag(row, col)} " + plotting.VARIANT_LABELS.get(k[0], k[0])
             if s is None:
                 missing.append(f"{k[0]} at {angle:.2f}")
                 plotting.note(ax, "no solver entry")
@@ -60,10 +79,10 @@ def transverse_panels(fig, axes, sols: dict, dem, keys, tags="ABCDEFGHIJ") -> li
                 ax.set_title(label, loc="left", fontsize=7)
                 continue
             err = data.metrics(s).get("transverse_rel_l2")
-            tail = f", L2 err {err:.2f}" if err is not None else ""
-            ax.set_title(f"{label}{tail}", loc="left", fontsize=7)
+            tail = f"\nrel. L2 error {err:.2f}" if err is not None else ""
+            ax.set_title(f"{label}{tail}", loc="left", fontsize=6)
             plotting.quiver(ax, s["y"].values, s["z"].values, s["v_y"].transpose("y", "z").values,
-                         s["v_z"].transpose("y", "z").values, scale, "tab:red", 1)
+                            s["v_z"].transpose("y", "z").values, scale, "tab:red", arrow_step(s))
         for row in range(len(axes)):
             ax = axes[row][col]
             ax.set(xlabel=plotting.LABEL_Y, ylabel=plotting.LABEL_Z)

@@ -1,9 +1,9 @@
-"""Supplementary figure S1 (not one of the paper's 14): transverse velocity (v_y, v_z) at
-tan theta = 0.60 in DEM and in the solver's variants: the second-order model, mu2 = 0, mu3 = 0
-and the first-order model (mu2 = mu3 = 0), the comparison the paper defers to its Supplementary
-Material.
+"""Supplementary figure S1 (not one of the paper's 14): transverse velocity (v_y, v_z) at the
+four angles (columns) in DEM (top row) and in the solver's variants (rows): the second-order
+model, mu2 = 0, mu3 = 0 and the first-order model (mu2 = mu3 = 0), the comparison the paper
+defers to its Supplementary Material.
 
-Reads the catalog's chute ``dem_fields`` at 0.60 and its ``solver`` entries (attributes
+Reads the catalog's chute ``dem_fields`` and its ``solver`` entries (attributes
 ``variant``, ``angle_tan``); each title gives the variant's relative L2 error of (v_y, v_z) from
 its ``dem_metrics``.  Skipped (no file, exit 0) when the catalog has no solver entry.  Command:
 ``python figS1_transverse_variants.py --out out [--catalog DIR]``.  Cost: a few seconds.
@@ -22,15 +22,15 @@ from fig11_transverse_velocity import transverse_panels
 from granflow.solver.variants import GRANULAR_VARIANTS
 
 NAME = "figS1_transverse_variants"
-ANGLE = 0.60
 
 
 def draw(sols: dict, dem):
     """The figure from the solver entries ``sols`` and the DEM chute fields ``dem``."""
-    n = len(GRANULAR_VARIANTS)
-    fig, axes = plt.subplots(1, n + 1, figsize=(8.4, 2.6), squeeze=False)
-    rows = [[axes[0][0]]] + [[axes[0][k + 1]] for k in range(n)]
-    missing = transverse_panels(fig, rows, sols, dem, [[(v, ANGLE) for v in GRANULAR_VARIANTS]])
+    angles = data.PAPER_ANGLES
+    fig, axes = plt.subplots(len(GRANULAR_VARIANTS) + 1, len(angles), figsize=(7.4, 10.4),
+                             squeeze=False)
+    missing = transverse_panels(fig, axes, sols, dem,
+                                [[(v, a) for v in GRANULAR_VARIANTS] for a in angles])
     plotting.list_note(fig, "not in the catalog: ", missing, "black: DEM; red: solver variants")
     return fig
 
