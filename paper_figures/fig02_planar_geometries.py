@@ -22,11 +22,16 @@ import matplotlib.pyplot as plt
 import numpy as np
 import paths
 import plotting
+from matplotlib import patheffects
 
 from granflow.scenes.planar import GEOMETRIES
 
 NAME = "fig02_planar_geometries"
 WALL_COLOURS = {1: "0.35", 2: "0.6"}
+#: Body-force arrows: a colour the v_x map does not use, with a white outline, readable over
+#: particles of any colour.
+FORCE_COLOUR = "darkgreen"
+HALO = [patheffects.withStroke(linewidth=3.0, foreground="white")]
 
 
 def pick(snaps: dict, geometry: str):
@@ -68,17 +73,21 @@ def draw_snapshot(ax, ds, norm, cmap) -> None:
         gx, gz = math.sin(th), -math.cos(th)
         xc, zc = x0 + 0.12 * (x1 - x0), 0.5 * (z0 + z1)
         ax.annotate("", (xc + L * gx, zc + L * gz), (xc, zc), annotation_clip=False,
-                    arrowprops={"arrowstyle": "-|>", "color": "tab:red", "lw": 1.2})
-        ax.text(xc, zc, r"$\mathbf{G}$ ", color="tab:red", ha="right", va="center", fontsize=7)
+                    arrowprops={"arrowstyle": "-|>", "color": FORCE_COLOUR, "lw": 1.4,
+                                "path_effects": HALO})
+        ax.text(xc, zc, r"$\mathbf{G}$ ", color=FORCE_COLOUR, ha="right", va="center", fontsize=7,
+                path_effects=HALO)
     Gc = float(p.get("G_concave", 0.0) or 0.0)
     if Gc > 0:
         zm = 0.5 * (z0 + z1)
-        for zk in np.linspace(z0 + 1.0, z1 - 1.0, 5):
-            ax.annotate("", (x1 - 0.08 * (x1 - x0), zk + 0.3 * (zk - zm)),
+        for zk in np.linspace(z0 + 3.0, z1 - 3.0, 5):
+            ax.annotate("", (x1 - 0.08 * (x1 - x0), zk + 0.2 * (zk - zm)),
                         (x1 - 0.08 * (x1 - x0), zk), annotation_clip=False,
-                        arrowprops={"arrowstyle": "-|>", "color": "tab:red", "lw": 0.8})
-        ax.text(x1, z1, r"$F_z \propto (z - z_0)$", color="tab:red", ha="right", va="bottom",
-                fontsize=6)
+                        arrowprops={"arrowstyle": "-|>", "color": FORCE_COLOUR, "lw": 1.0,
+                                    "path_effects": HALO})
+        # beside the panel, clear of the wall-velocity label above it
+        ax.text(x1 + 0.3, zm, r"$F_z \propto (z - z_0)$", color=FORCE_COLOUR, ha="left",
+                va="center", rotation=90, fontsize=6)
 
 
 def draw(root):

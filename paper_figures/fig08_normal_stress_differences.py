@@ -28,8 +28,10 @@ def draw(root):
             ax = axes[r, c]
             if plotting.scatter_panel(ax, pts, var, f"({'ABCD'[2 * r + c]})", label, x=x):
                 ax.axhline(0.0, color="0.5", lw=0.6, ls=":")
-    if pts is not None:
-        axes[0, 0].legend(loc="lower left", markerscale=2)
+    if pts is not None:  # above the panels: inside (A) it covered the low-I points
+        handles, labels = axes[0, 0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=5,
+                   markerscale=2, frameon=False)
     plotting.missing_note(fig, plotting.planar_figure_missing(pts))
     return fig
 
