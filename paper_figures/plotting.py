@@ -299,9 +299,17 @@ def pair_figure(sols: dict, dem, angle: float, nrows: int, figsize):
     return fig, axes, None
 
 
+def rms_difference(dem, sol) -> float:
+    """Root mean square of the solver field less the DEM's interpolated (linearly) to the
+    solver's cells, over the cells where both are finite."""
+    diff = (sol - dem.interp(y=sol["y"], z=sol["z"])).values
+    return float(np.sqrt(np.nanmean(diff**2)))
+
+
 def dem_solver_row(fig, axes_row, name: str, parts, title: str, colour_label: str) -> None:
     """One row of a DEM (left) against solver (right) figure: two (y, z) fields on one
-    symmetric colour scale up to the larger 98th percentile of |value|, and its colour bar.
+    symmetric colour scale up to the larger 98th percentile of |value|, and its colour bar; the
+    solver panel's title gives their root-mean-square difference (:func:`rms_difference`).
 
     Parameters
     ----------
@@ -320,8 +328,10 @@ def dem_solver_row(fig, axes_row, name: str, parts, title: str, colour_label: st
     vmax = max([v for v in finite if np.isfinite(v)] or [1.0]) or 1.0
     norm = TwoSlopeNorm(0.0, -vmax, vmax)
     m = None
-    for ax, p, who in zip(axes_row, parts, ("DEM", "second-order solver")):
-        ax.set_title(f"{title}, {who}", loc="left", fontsize=6)
+    error = ("" if any(p is None for p in parts)
+             else f"\nrms solver - DEM {rms_difference(*parts):.2g}")
+    for ax, p, who, tail in zip(axes_row, parts, ("DEM", "second-order solver"), ("", error)):
+        ax.set_title(f"{title}, {who}{tail}", loc="left", fontsize=6)
         ax.set(xlabel=LABEL_Y, ylabel=LABEL_Z)
         if p is None:
             note(ax, f"{name} not in the {who} data")
