@@ -18,6 +18,7 @@ import dask
 import numpy as np
 import xarray as xr
 from xarray.backends import NetCDF4DataStore
+from xarray.backends.netCDF4_ import NETCDF4_PYTHON_LOCK
 
 PAPER_DOI = "doi:10.3389/fphy.2023.1092233"
 REFERENCES = (
@@ -144,8 +145,12 @@ class _DeferredWrites:
 
 def _write_defined_first(ds: xr.Dataset, path, encoding: dict) -> None:
     """What ``ds.to_netcdf(path, encoding=encoding, engine="netcdf4")`` writes, for in-memory
-    data, with every variable defined before any is written."""
-    store = NetCDF4DataStore.open(path, mode="w", format="NETCDF4")
+    data, with every variable defined before any is written.
+
+    The store gets the netCDF library's lock alone: xarray's default adds a per-file lock for
+    dask's scheduler, whose lookup imports dask.distributed, but the arrays here are written by
+    this thread only."""
+    store = NetCDF4DataStore.open(path, mode="w", format="NETCDF4", lock=NETCDF4_PYTHON_LOCK)
     writes = _DeferredWrites()
     try:
         ds.dump_to_store(store, writer=writes, encoding=encoding,

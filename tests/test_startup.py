@@ -49,14 +49,16 @@ def test_grids_come_without_xarray_dask_numba():
     assert loaded(modules, ("xarray", "dask", "numba", "scipy")) == []
 
 
-def test_coarse_graining_does_not_import_scipy_stats(tmp_path):
+def test_coarse_graining_leaves_out_what_it_does_not_use(tmp_path):
     """The whole coarse-graining path (API import, a file coarse-grained with every field and
-    the time average's standard errors) leaves out scipy.stats."""
+    the time average's standard errors, the fields written) leaves out scipy.stats and
+    dask.distributed (which dask and xarray import to look for a Client that a command on
+    dask's default scheduler cannot have)."""
     src = tmp_path / "run.traj.nc"
     synthetic_trajectory(n_frames=8).to_netcdf(src)
     modules = imported_modules("-m", "granflow", "coarse-grain", str(src), "--n-blocks", "4")
     assert "granflow.coarse.averaging" in modules and "granflow.stats" in modules
-    assert loaded(modules, ("scipy.stats",)) == []
+    assert loaded(modules, ("scipy.stats", "distributed")) == []
 
 
 def type_checking_imports(package: str) -> set[tuple[str, str, str]]:

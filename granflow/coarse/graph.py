@@ -36,6 +36,7 @@ from granflow.coarse.kernels import (
     field_sums_planes,
 )
 from granflow.coarse.request import CoarseRequest, Particles, Window
+from granflow.coarse.scheduler import resolve
 
 #: Upper bound on the per-frame fields (or kernel sums) of one dask chunk (below glibc's largest
 #: mmap threshold, so that malloc reuses the buffers).
@@ -305,7 +306,8 @@ def finalize(sums: list, walls: dict, names, n_blocks: int,
     n_blocks : int
         Number of full blocks (the first ``n_blocks`` of ``sums``).
     scheduler : optional
-        Where to compute (:func:`granflow.coarse.scheduler.open_scheduler`).
+        Where to compute (:func:`granflow.coarse.scheduler.open_scheduler`; ``None``: dask's
+        configured scheduler, :func:`granflow.coarse.scheduler.resolve`).
 
     Returns
     -------
@@ -316,7 +318,8 @@ def finalize(sums: list, walls: dict, names, n_blocks: int,
         The wall means, computed.
     """
     # the total in the same computation, added block by block as the blocks complete
-    groups, total, walls = dask.compute(sums, chained_sum(sums), walls, scheduler=scheduler)
+    groups, total, walls = dask.compute(sums, chained_sum(sums), walls,
+                                         scheduler=resolve(scheduler))
     samples = {}
     with np.errstate(invalid="ignore", divide="ignore"):
         for f, name in enumerate(names):

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 
 import dask
+import dask.threaded
 
 
 @contextlib.contextmanager
@@ -54,3 +56,18 @@ def open_scheduler(spec: str | None = None):
         return
     with Client(spec) as client:
         yield client
+
+
+def resolve(scheduler=None):
+    """What to hand ``dask.compute`` for ``scheduler``: itself, or for ``None`` dask's local
+    threads where they are what dask would choose.
+
+    They are when dask's configuration names no scheduler and ``dask.distributed`` is not
+    imported (so no Client exists); dask's own choice imports ``dask.distributed`` on every
+    computation to look for a Client, the larger part of a small command's start-up.
+    """
+    if (scheduler is None and "distributed" not in sys.modules
+            and not dask.config.get("scheduler", None)
+            and not dask.config.get("scheduler-address", None)):
+        return dask.threaded.get
+    return scheduler
