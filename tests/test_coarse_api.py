@@ -4,6 +4,7 @@ files and bad input."""
 import json
 import tracemalloc
 
+import dask.array as da
 import numpy as np
 import pytest
 import xarray as xr
@@ -21,7 +22,9 @@ from granflow.coarse import (
     LineGrid,
     PlaneGrid,
     coarse_grain,
+    coarse_grain_average,
     coarse_grain_file,
+    files,
     open_trajectory,
     parse_grid,
     reference,
@@ -313,6 +316,51 @@ def test_file_path_equals_in_memory_average_on_mirrored_lines(tmp_path, n_frames
         assert set(expected.data_vars) <= set(got.data_vars)
         for name in expected.data_vars:
             xr.testing.assert_allclose(got[name], expected[name], rtol=1e-10, atol=1e-13)
+
+
+@pytest.mark.parametrize("n_frames, frames_per_chunk, frames", [
+    (12, 50, None), (23, 5, slice(3, 21)), (23, 4, slice(2, None, 3)), (23, 3, slice(20, 2, -2)),
+])
+def test_window_chunks_are_those_of_dask_slicing(n_frames, frames_per_chunk, frames):
+    sliced = da.zeros(n_frames, chunks=frames_per_chunk)[slice(None) if frames is None else frames]
+    assert files.window_chunks(n_frames, frames_per_chunk, frames) == sliced.chunks[0]
+
+
+@pytest.mark.parametrize("chute", [False, True], ids=["planes", "mirrored-lines"])
+def test_eager_file_path_is_bit_identical_to_the_dask_path(tmp_path, monkeypatch, chute):
+    """A small trajectory read at once, its chunks' tasks run in this thread, against the same
+    file on dask's threads: every variable of the fields file equal to the bit.  5-frame chunks,
+    a window that cuts the first and last, 4-frame blocks that split chunks."""
+    if chute:
+        traj, grid = synthetic_chute(n_particles=400, n_frames=23, seed=3), LineGrid(
+            y0=-4.0, ny=33, z0=3.0, nz=17)
+    else:
+        traj, grid = synthetic_trajectory(n_particles=200, n_frames=23, seed=3), PLANES
+    path = tmp_path / "traj.nc"
+    traj.to_netcdf(path)
+    chunks, average = [], files.coarse_grain_average
+
+    def recording(*args, frame_chunks, **kwargs):
+        chunks.append(frame_chunks)
+        return average(*args, frame_chunks=frame_chunks, **kwargs)
+
+    monkeypatch.setattr(files, "coarse_grain_average", recording)
+    options = dict(grid=grid, frames=slice(3, 21), n_blocks=4, frames_per_chunk=5, mirror=chute)
+    eager = coarse_grain_file(path, tmp_path / "eager.nc", **options)
+    monkeypatch.setattr(files, "EAGER_BYTES", -1)
+    lazy = coarse_grain_file(path, tmp_path / "lazy.nc", **options)
+    assert chunks == [(2, 5, 5, 5, 1), None]
+    with xr.open_dataset(eager) as a, xr.open_dataset(lazy) as b:
+        assert set(a.variables) == set(b.variables) and len(a.data_vars) > 100
+        for name in a.variables:
+            assert a[name].dtype == b[name].dtype, name
+            assert a[name].values.tobytes() == b[name].values.tobytes(), name
+
+
+def test_frame_chunks_must_split_the_frames():
+    traj = synthetic_trajectory(n_particles=50, n_frames=6)
+    with pytest.raises(ValueError, match=r"frame_chunks \(2, 2\) do not split the 6 frames"):
+        coarse_grain_average(traj, PLANES, n_blocks=2, frame_chunks=(2, 2))
 
 
 def test_file_path_memory_does_not_grow_with_frames(tmp_path):

@@ -4,13 +4,14 @@ fields of dask's local threads."""
 import subprocess
 import sys
 
+import dask
 import numpy as np
 import pytest
 import xarray as xr
 from datasets import synthetic_chute, synthetic_trajectory
 
 from granflow.coarse import coarse_grain_file
-from granflow.coarse.scheduler import open_scheduler
+from granflow.coarse.scheduler import default_threads, open_scheduler, resolve
 
 distributed = pytest.importorskip("distributed")
 
@@ -30,6 +31,11 @@ def test_two_trajectories_on_two_worker_processes_equal_the_threaded_result(tmp_
                     for n, p in paths.items()}
     with open_scheduler("local:2") as client:
         assert len(client.scheduler_info()["workers"]) == 2
+        # the Client is dask's default now: dask chooses, and a small file is computed there too
+        assert not default_threads() and resolve() is None
+        with distributed.get_task_stream(client) as stream:
+            coarse_grain_file(paths["planar"], tmp_path / "default.nc", n_blocks=4)
+        assert stream.data
         with distributed.get_task_stream(client) as stream:
             got = {n: xr.load_dataset(coarse_grain_file(p, tmp_path / f"{n}.cluster.nc",
                                                         n_blocks=4, scheduler=client,
@@ -37,6 +43,10 @@ def test_two_trajectories_on_two_worker_processes_equal_the_threaded_result(tmp_
                    for n, p in paths.items()}
         workers = {task["worker"] for task in stream.data}
     assert len(workers) == 2  # the kernels ran in both worker processes
+    assert default_threads() and resolve() is dask.threaded.get  # the Client is closed
+    with dask.config.set(scheduler="synchronous"):
+        assert not default_threads() and resolve() is None
+    assert not default_threads("threads") and resolve("threads") == "threads"
     for name in paths:
         a, b = expected[name], got[name]
         assert set(a.variables) == set(b.variables) and len(a.data_vars) > 20

@@ -98,19 +98,24 @@ def coarse_grain(traj: xr.Dataset, grid: CoarseGrid | None = None, fields=GROUPS
 def coarse_grain_average(traj: xr.Dataset, grid: CoarseGrid | None = None, fields=GROUPS,
                          kinds=None, n_blocks: int = 32, mirror: bool = False,
                          wall_distance: float = WALL_DISTANCE, min_shear: float = MIN_SHEAR,
-                         scheduler=None) -> xr.Dataset:
+                         scheduler=None, frame_chunks=None) -> xr.Dataset:
     """``time_average(coarse_grain(traj, ...), ...)`` in one pass over the trajectory: each
     chunk's task sums its frames' fields, so that no per-frame field leaves it.
 
     Parameters are those of :func:`coarse_grain` and :func:`time_average`; ``scheduler`` is what
     :func:`granflow.coarse.scheduler.open_scheduler` yields (default: dask's configured
-    scheduler).  The result depends on neither the chunking nor the scheduler.
+    scheduler).  ``frame_chunks`` (frames per chunk, in order) computes an in-memory
+    trajectory at once in this thread, task by task as ``traj.chunk(frame=frame_chunks)``
+    would be computed (:func:`granflow.coarse.graph.trajectory_block_sums`), with the same
+    result to the bit and without dask's arrays.  The result depends on neither the chunking
+    nor the scheduler.
     """
     request = CoarseRequest.for_trajectory(traj, grid, fields, kinds)
     options = Averaging(n_blocks, mirror, wall_distance, min_shear)
     window = Window.of(traj.frame.values, traj.sim_time.values, options.n_blocks)
     _check_mirror(options, request.grid.dims, request.grid.coords().get("y"))
-    sums, walls = graph.trajectory_block_sums(traj, request, Particles.of(traj, request), window)
+    sums, walls = graph.trajectory_block_sums(traj, request, Particles.of(traj, request), window,
+                                              frame_chunks)
     template = xr.DataArray(np.zeros((len(request.plan.outputs),) + request.grid.shape),
                             dims=("field",) + tuple(request.grid.dims),
                             coords={"field": list(request.plan.outputs), **request.grid.coords()})

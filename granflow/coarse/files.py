@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import xarray as xr
 
 from granflow.coarse.api import coarse_grain, coarse_grain_average
@@ -12,6 +13,7 @@ from granflow.coarse.averaging import MIN_SHEAR, WALL_DISTANCE
 from granflow.coarse.fields import GROUPS, FieldPlan
 from granflow.coarse.grids import CoarseGrid
 from granflow.coarse.request import default_grid, required_variables
+from granflow.coarse.scheduler import default_threads
 from granflow.io import (
     cf_global_attrs,
     check_writable,
@@ -20,18 +22,18 @@ from granflow.io import (
     write_netcdf,
 )
 
+#: Largest time average computed eagerly (:func:`coarse_grain_file`), in bytes of the values it
+#: reads: below it, dask's graph, scheduler and chunked reads cost more than overlapping the
+#: reads with the kernels saves.
+EAGER_BYTES = 2**25
 
-def open_trajectory(path, fields=GROUPS, grid: CoarseGrid | None = None,
-                    frames_per_chunk: int | None = None) -> xr.Dataset:
-    """Open a trajectory lazily with only the variables ``fields`` need (the others are dropped
-    before anything is read), chunked along frames; ``radius``, ``kind`` and ``sim_time`` are
-    read at once.
 
-    ``frames_per_chunk`` defaults to the multiple of the file's own frame chunking closest to the
-    DEM writer's (:func:`granflow.io.trajectory_chunk_frames`), so that no stored chunk is
-    decompressed twice.
-    """
-    # one open: nothing is read until the variables are chunked; the netCDF4 engine, so that a
+def _open_needed(path, fields, grid: CoarseGrid | None,
+                 frames_per_chunk: int | None) -> tuple[xr.Dataset, int]:
+    """The trajectory with only the variables ``fields`` need (the others dropped before
+    anything is read), unread but for ``radius``, ``kind`` and ``sim_time``, and its frames
+    per chunk (:func:`open_trajectory`)."""
+    # one open: nothing is read until the variables are loaded; the netCDF4 engine, so that a
     # file of another format fails with an OSError that names it
     lazy = xr.open_dataset(path, engine="netcdf4")
     try:
@@ -44,17 +46,55 @@ def open_trajectory(path, fields=GROUPS, grid: CoarseGrid | None = None,
                                                                                 "particle"}
         traj = lazy.drop_vars(sorted(set(lazy.variables) - keep))
         # the small one-dimensional variables in memory at once (rather than one dask
-        # computation for each later use), the others chunked along frames
-        small = {n: traj.variables[n].load().data for n in ("radius", "kind", "sim_time")
-                 if n in traj.variables}
-        traj = traj.chunk({"frame": frames_per_chunk, "particle": -1})
-        for n, values in small.items():
-            traj.variables[n].data = values
+        # computation for each later use)
+        for n in ("radius", "kind", "sim_time"):
+            if n in traj.variables:
+                traj.variables[n].load()
     except Exception:
         lazy.close()
         raise
     traj.set_close(lazy.close)
-    return traj
+    return traj, frames_per_chunk
+
+
+def window_chunks(n_frames: int, frames_per_chunk: int, frames: slice | None = None) -> tuple:
+    """Frames per chunk of the window ``frames`` of ``n_frames`` frames chunked every
+    ``frames_per_chunk``: each chunk's frames in the window stay one chunk, as when dask slices
+    the chunked frames."""
+    chunk = np.arange(n_frames) // frames_per_chunk
+    if frames is not None:
+        chunk = chunk[frames]
+    edges = np.flatnonzero(np.diff(chunk)) + 1
+    return tuple(int(c) for c in np.diff(np.concatenate([[0], edges, [chunk.size]])))
+
+
+def _chunk_frames(traj: xr.Dataset, chunks: tuple) -> xr.Dataset:
+    """``traj`` chunked along frames, the small variables left in memory."""
+    small = {n: traj.variables[n].data for n in ("radius", "kind", "sim_time")
+             if n in traj.variables}
+    out = traj.chunk({"frame": chunks, "particle": -1})
+    for n, values in small.items():
+        out.variables[n].data = values
+    out.set_close(traj.close)
+    return out
+
+
+def open_trajectory(path, fields=GROUPS, grid: CoarseGrid | None = None,
+                    frames_per_chunk: int | None = None) -> xr.Dataset:
+    """Open a trajectory lazily with only the variables ``fields`` need (the others are dropped
+    before anything is read), chunked along frames; ``radius``, ``kind`` and ``sim_time`` are
+    read at once.
+
+    ``frames_per_chunk`` defaults to the multiple of the file's own frame chunking closest to the
+    DEM writer's (:func:`granflow.io.trajectory_chunk_frames`), so that no stored chunk is
+    decompressed twice.
+    """
+    traj, frames_per_chunk = _open_needed(path, fields, grid, frames_per_chunk)
+    try:
+        return _chunk_frames(traj, window_chunks(traj.sizes["frame"], frames_per_chunk))
+    except Exception:
+        traj.close()
+        raise
 
 
 def coarse_grain_file(trajectory_path, out_path, grid: CoarseGrid | None = None, fields=GROUPS,
@@ -82,7 +122,11 @@ def coarse_grain_file(trajectory_path, out_path, grid: CoarseGrid | None = None,
     scheduler : optional
         Where the time average is computed: what
         :func:`granflow.coarse.scheduler.open_scheduler` yields (default: dask's configured
-        scheduler).  The result does not depend on it.
+        scheduler).  The result does not depend on it.  Where it is dask's local threads by
+        default (:func:`granflow.coarse.scheduler.default_threads`) and the values the average
+        reads take at most :data:`EAGER_BYTES`, the trajectory is read at once and its chunks'
+        tasks run in this thread without dask (``frame_chunks`` of
+        :func:`granflow.coarse.coarse_grain_average`): the same result to the bit.
 
     Returns
     -------
@@ -90,14 +134,19 @@ def coarse_grain_file(trajectory_path, out_path, grid: CoarseGrid | None = None,
         ``out_path``.
     """
     check_writable(out_path, inputs=(trajectory_path,))
-    with open_trajectory(trajectory_path, fields, grid, frames_per_chunk) as traj:
-        if frames is not None:
-            traj = traj.isel(frame=frames)
+    traj, frames_per_chunk = _open_needed(trajectory_path, fields, grid, frames_per_chunk)
+    with traj:
+        chunks = window_chunks(traj.sizes["frame"], frames_per_chunk, frames)
+        steady = traj if frames is None else traj.isel(frame=frames)
         if per_frame:
-            fields_ds = coarse_grain(traj, grid, fields, kinds)
+            fields_ds = coarse_grain(_chunk_frames(steady, chunks), grid, fields, kinds)
         else:
-            fields_ds = coarse_grain_average(traj, grid, fields, kinds, n_blocks, mirror,
-                                             wall_distance, min_shear, scheduler)
+            # a small trajectory at once, in this thread: the same tasks, without dask
+            eager = default_threads(scheduler) and steady.nbytes <= EAGER_BYTES
+            fields_ds = coarse_grain_average(
+                steady.load() if eager else _chunk_frames(steady, chunks), grid, fields, kinds,
+                n_blocks, mirror, wall_distance, min_shear, scheduler,
+                frame_chunks=chunks if eager else None)
         attrs = dict(traj.attrs)
         old_history = attrs.pop("history", "")
         attrs.update(fields_ds.attrs)

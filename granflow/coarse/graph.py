@@ -13,7 +13,10 @@
 
 :func:`per_frame_fields` and :func:`trajectory_block_sums` build the graphs of a trajectory.  The
 results depend on neither the chunking nor the scheduler: every task is the same computation on
-the same frames, and the sums are added in a fixed order.
+the same frames, and the sums are added in a fixed order.  The chunk and combine stages also run
+eagerly (``eager``, :func:`trajectory_block_sums` with ``frame_chunks``): each task is then
+called at once, in graph order, on the arrays a dask computation would hand it, with the same
+result to the bit and without dask's arrays or scheduler.
 """
 
 from __future__ import annotations
@@ -154,10 +157,15 @@ def per_frame_fields(traj: xr.Dataset, request: CoarseRequest,
 
 
 def trajectory_block_sums(traj: xr.Dataset, request: CoarseRequest, particles: Particles,
-                          window: Window) -> tuple[list, dict]:
+                          window: Window, frame_chunks=None) -> tuple[list, dict]:
     """Per-block sums and counts of the instantaneous fields (as :func:`block_sums` of
     :func:`per_frame_fields`), reduced inside each chunk's task so the per-frame fields never
-    leave it, and the time means of the wall surfaces (both delayed).
+    leave it, and the time means of the wall surfaces (both delayed, or computed with
+    ``frame_chunks``).
+
+    ``frame_chunks`` (frames per chunk, in order) computes an in-memory trajectory at once: each
+    task of the graph of the trajectory chunked so is called in graph order, on the same frames
+    (slices of the arrays rather than dask chunks), with the same result to the bit.
 
     One task per frame chunk returns the sums of each piece of the chunk that lies in one block
     (chunks are not split at block edges).  One task rather than several per chunk keeps the
@@ -165,16 +173,26 @@ def trajectory_block_sums(traj: xr.Dataset, request: CoarseRequest, particles: P
     behind the HDF5 lock, a chunk's kernels in one task let the next chunk's reads proceed.  The
     last chunk, read when nothing else is, is shared by two tasks.
     """
-    traj = _chunked(traj, request, reduce=True)
+    eager = frame_chunks is not None
+    if eager:
+        chunks = tuple(int(c) for c in frame_chunks)
+        if sum(chunks) != traj.sizes["frame"] or min(chunks) < 1:
+            raise ValueError(f"frame_chunks {chunks} do not split the {traj.sizes['frame']} "
+                             "frames")
+    else:
+        traj = _chunked(traj, request, reduce=True)
+        chunks = traj.chunks["frame"]
     b, nb = window.block_frames, window.n_blocks
-    chunks = traj.chunks["frame"]
     starts = np.cumsum((0,) + chunks)[:-1]
     frames = traj.frame.values
     edges = np.arange(0, nb * b + 1, b)
-    delayed = [traj[n].data.to_delayed(optimize_graph=False)[:, 0] for n in request.inputs]
-    # the constant arguments bound once (dask would otherwise traverse them for every task);
-    # not pure, which would hash the particle arrays per task
-    task = dask.delayed(partial(chunk_sums, request=request, particles=particles), pure=False)
+    if eager:
+        blocks = [[a[s:s + c] for s, c in zip(starts, chunks)]
+                  for a in (traj[n].values for n in request.inputs)]
+    else:
+        blocks = [traj[n].data.to_delayed(optimize_graph=False)[:, 0] for n in request.inputs]
+    # the constant arguments bound once (dask would otherwise traverse them for every task)
+    task = _task(partial(chunk_sums, request=request, particles=particles), eager)
     partials, piece_starts, piece_sizes, wall_sums = [], [], [], []
     for k, (s, c) in enumerate(zip(starts, chunks)):
         cuts = np.unique(np.concatenate([[s, s + c], edges[(edges > s) & (edges < s + c)]]))
@@ -182,15 +200,15 @@ def trajectory_block_sums(traj: xr.Dataset, request: CoarseRequest, particles: P
         # the last chunk's pieces in two tasks: nothing is left to read, both threads finish it
         h = len(pieces) // 2 if k == len(chunks) - 1 else 0
         for part in (pieces[:h], pieces[h:]) if h else (pieces,):
-            out = task(frames[s:s + c], *(d[k] for d in delayed), pieces=part)
+            out = task(frames[s:s + c], *(d[k] for d in blocks), pieces=part)
             partials += [out[i] for i in range(len(part))]
             wall_sums.append(out[len(part)])
             piece_starts += [int(s) + lo for lo, _ in part]
             piece_sizes += [hi - lo for lo, hi in part]
     # a chain, not one task over every chunk's result: dask would then hold all of them
-    wall_means = chained_sum(wall_sums) / sum(piece_sizes)
+    wall_means = chained_sum(wall_sums, eager) / sum(piece_sizes)
     walls = {f"wall_surface_{side}": wall_means[k] for k, side in enumerate(particles.walls)}
-    return group_sums(partials, piece_starts, piece_sizes, b, nb), walls
+    return group_sums(partials, piece_starts, piece_sizes, b, nb, eager), walls
 
 
 def nansum_count(frames) -> np.ndarray:
@@ -201,6 +219,12 @@ def nansum_count(frames) -> np.ndarray:
     for frame in frames:
         accumulate_finite(frame, flat[0], flat[1])
     return out
+
+
+def _task(func, eager: bool = False):
+    """``func`` as a task of the graph: ``dask.delayed`` (not pure, which would hash the
+    arguments of every call), or with ``eager`` ``func`` itself, called at once."""
+    return func if eager else dask.delayed(func, pure=False)
 
 
 def add_arrays(*arrays) -> np.ndarray:
@@ -217,21 +241,21 @@ def _add_into(total: np.ndarray, a) -> np.ndarray:
     return total
 
 
-def chained_sum(items):
+def chained_sum(items, eager: bool = False):
     """Delayed sum, in order, of delayed arrays of one shape: a chain of additions whose first
     link makes a new array and whose others add into it, so that memory holds one running total
     and the items not yet added, however many there are (a tree of additions holds a partial sum
-    per level)."""
+    per level).  With ``eager``, the same additions of arrays, done at once."""
     if len(items) == 1:
         return items[0]
-    total = dask.delayed(add_arrays, pure=False)(items[0], items[1])
-    into = dask.delayed(_add_into, pure=False)
+    total = _task(add_arrays, eager)(items[0], items[1])
+    into = _task(_add_into, eager)
     for a in items[2:]:
         total = into(total, a)
     return total
 
 
-def group_sums(partials, starts, sizes, b: int, nb: int) -> list:
+def group_sums(partials, starts, sizes, b: int, nb: int, eager: bool = False) -> list:
     """Per-block sums from per-chunk sums, each chunk lying inside one block.
 
     Parameters
@@ -243,11 +267,14 @@ def group_sums(partials, starts, sizes, b: int, nb: int) -> list:
         First frame position and length of each chunk.
     b, nb : int
         As :func:`block_sums`.
+    eager : bool
+        ``partials`` are arrays, added at once (:func:`chained_sum`).
 
     Returns
     -------
     list of dask.delayed
-        For each block (the full ones, then the partial one if any), an array (2, ...).
+        For each block (the full ones, then the partial one if any), an array (2, ...)
+        (computed, with ``eager``).
 
     Raises
     ------
@@ -261,7 +288,7 @@ def group_sums(partials, starts, sizes, b: int, nb: int) -> list:
     bounds = np.searchsorted(group, np.arange(group[-1] + 2))
     # each block's chunks added one after the other (chained_sum): memory does not grow with
     # the frames a block holds
-    return [chained_sum(list(partials[lo:hi])) for lo, hi in pairwise(bounds)]
+    return [chained_sum(list(partials[lo:hi]), eager) for lo, hi in pairwise(bounds)]
 
 
 def block_sums(data, b: int, nb: int) -> list:
@@ -287,7 +314,7 @@ def block_sums(data, b: int, nb: int) -> list:
     starts = np.cumsum((0,) + data.chunks[0])
     edges = np.unique(np.concatenate([starts, np.arange(0, nb * b + 1, b), [nf]]))
     data = data.rechunk((tuple(np.diff(edges)),) + data.shape[1:])
-    task = dask.delayed(nansum_count, pure=False)
+    task = _task(nansum_count)
     return group_sums([task(chunk) for chunk in data.to_delayed().ravel()], edges[:-1],
                       np.diff(edges), b, nb)
 
@@ -298,9 +325,10 @@ def finalize(sums: list, walls: dict, names, n_blocks: int,
 
     Parameters
     ----------
-    sums : list of dask.delayed
+    sums : list of dask.delayed or of ndarray
         Per-block sums and counts (2, n_fields, *grid) of the fields ``names``
-        (:func:`block_sums`, :func:`trajectory_block_sums`).
+        (:func:`block_sums`, :func:`trajectory_block_sums`); arrays (computed eagerly) are
+        added here without dask.
     walls : dict
         Delayed (or plain) time means of the wall surfaces.
     n_blocks : int
@@ -317,9 +345,12 @@ def finalize(sums: list, walls: dict, names, n_blocks: int,
     walls : dict
         The wall means, computed.
     """
-    # the total in the same computation, added block by block as the blocks complete
-    groups, total, walls = dask.compute(sums, chained_sum(sums), walls,
-                                         scheduler=resolve(scheduler))
+    if all(isinstance(s, np.ndarray) for s in sums):
+        groups, total = sums, chained_sum(sums, eager=True)
+    else:
+        # the total in the same computation, added block by block as the blocks complete
+        groups, total, walls = dask.compute(sums, chained_sum(sums), walls,
+                                             scheduler=resolve(scheduler))
     samples = {}
     with np.errstate(invalid="ignore", divide="ignore"):
         for f, name in enumerate(names):

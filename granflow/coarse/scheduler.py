@@ -58,16 +58,29 @@ def open_scheduler(spec: str | None = None):
         yield client
 
 
-def resolve(scheduler=None):
-    """What to hand ``dask.compute`` for ``scheduler``: itself, or for ``None`` dask's local
-    threads where they are what dask would choose.
+def default_threads(scheduler=None) -> bool:
+    """Whether ``scheduler`` leaves the computation to dask's local threads, as dask decides for
+    ``None``: its configuration names no scheduler (a default Client names itself there) and no
+    Client exists (none can while ``dask.distributed`` is not imported)."""
+    if (scheduler is not None or dask.config.get("scheduler", None)
+            or dask.config.get("scheduler-address", None)):
+        return False
+    if "distributed" not in sys.modules:
+        return True
+    from distributed import get_client
 
-    They are when dask's configuration names no scheduler and ``dask.distributed`` is not
-    imported (so no Client exists); dask's own choice imports ``dask.distributed`` on every
-    computation to look for a Client, the larger part of a small command's start-up.
+    try:
+        get_client()
+    except ValueError:
+        return True
+    return False
+
+
+def resolve(scheduler=None):
+    """What to hand ``dask.compute`` for ``scheduler``: dask's local threads by name where
+    :func:`default_threads` says they are dask's choice, else ``scheduler`` itself.
+
+    dask's own choice for ``None`` imports ``dask.distributed`` on every computation to look for
+    a Client, the larger part of a small command's start-up.
     """
-    if (scheduler is None and "distributed" not in sys.modules
-            and not dask.config.get("scheduler", None)
-            and not dask.config.get("scheduler-address", None)):
-        return dask.threaded.get
-    return scheduler
+    return dask.threaded.get if default_threads(scheduler) else scheduler
