@@ -1,8 +1,8 @@
 """Start-up cost: a whole ``granflow coarse-grain`` process on a small trajectory, the coarse
 package's import, against importing xarray and dask.array alone (the floor of the stack).
 
-Run: ``python -m benchmarks startup`` (part of ``make bench``).  Cost: about 10 minutes on 2 shared
-cores (load average 9-13); the first time also a short LAMMPS run (2 minutes) that makes the
+Run: ``python -m benchmarks startup`` (part of ``make bench``).  Cost: about 15 minutes on 2 shared
+cores (load average 4-13); the first time also a short LAMMPS run (2 minutes) that makes the
 trajectory, cached in ``benchmarks/out/startup/``.
 
 - Trajectory: granflow's own ``simple_shear`` run at quick scale in an 8 d x 8 d x 11 d box
@@ -10,11 +10,14 @@ trajectory, cached in ``benchmarks/out/startup/``.
 - First run against cached run: ``granflow coarse-grain`` with ``NUMBA_CACHE_DIR`` set to an
   empty folder (numba compiles and writes its cache), then again on that cache; numba's cache log
   (``NUMBA_DEBUG_CACHE``) says what each run saved and loaded.
-- Whole processes, alternating (the order rotates every round), median of ``REPEATS``: the
-  coarse-graining (numba cache where it lives by default, warmed first), ``import
-  granflow.coarse``, the coarse-graining API's import and the floor.  Wall and CPU (user +
-  system, from the children's resource usage) times: the machine is shared, and CPU time is the
-  less load-sensitive of the two.
+- Whole processes, alternating (the order rotates every round), median of ``REPEATS``, with
+  Python's default bytecode cache: the coarse-graining (numba cache where it lives by default,
+  warmed first), ``import granflow.coarse``, the coarse-graining API's import, the floor, the
+  floor with numba imported and the floor with numba's start-up (one cached kernel's first call:
+  numba initialises its compiler's typing and target contexts, which import scipy.linalg, before
+  it loads a kernel from the cache), the part of a coarse-graining that neither granflow nor the
+  floor decides.  Wall and CPU (user + system, from the children's resource usage) times: the
+  machine is shared, and CPU time is the less load-sensitive of the two.
 """
 
 from __future__ import annotations
@@ -43,6 +46,9 @@ FIRST_RUN_REPEATS = 3
 #: process under this many seconds.
 IMPORT_RATIO_GOAL = 1.3
 PROCESS_GOAL_S = 2.0
+#: The floor and numba's start-up: one kernel of granflow's loaded from numba's cache and run.
+NUMBA_START_UP = ("import xarray, dask.array; from granflow.stats import standard_error; "
+                  "standard_error([[0.0], [1.0], [2.0]])")
 
 
 def trajectory() -> Path:
@@ -60,9 +66,12 @@ def _granflow() -> list[str]:
 
 
 def _clean_env(**extra) -> dict:
-    """This process's environment without numba cache settings, plus ``extra``."""
+    """This process's environment without numba cache settings and with Python's default
+    bytecode caching (a ``PYTHONDONTWRITEBYTECODE`` here would have every process compile
+    granflow's modules again), plus ``extra``."""
     env = {k: v for k, v in os.environ.items()
-           if k not in ("NUMBA_CACHE_DIR", "NUMBA_CACHE_LOCATOR_CLASSES", "NUMBA_DEBUG_CACHE")}
+           if k not in ("NUMBA_CACHE_DIR", "NUMBA_CACHE_LOCATOR_CLASSES", "NUMBA_DEBUG_CACHE",
+                        "PYTHONDONTWRITEBYTECODE")}
     return dict(env, **extra)
 
 
@@ -145,22 +154,28 @@ def run() -> str:
         load_before = other_load()
         first = first_and_cached(cg, tmp)
         commands = {
-            "`granflow coarse-grain` (phi, v, T, sigma)": cg,
-            "`python -c \"import granflow.coarse\"`": [python, "-c", "import granflow.coarse"],
-            "`python -c \"from granflow.coarse import coarse_grain_file\"`":
-                [python, "-c", "from granflow.coarse import coarse_grain_file"],
-            "`python -c \"import xarray, dask.array\"` (floor)":
-                [python, "-c", "import xarray, dask.array"],
+            "cg": ("`granflow coarse-grain` (phi, v, T, sigma)", cg),
+            "pkg": ("`python -c \"import granflow.coarse\"`",
+                    [python, "-c", "import granflow.coarse"]),
+            "api": ("`python -c \"from granflow.coarse import coarse_grain_file\"`",
+                    [python, "-c", "from granflow.coarse import coarse_grain_file"]),
+            "floor": ("`python -c \"import xarray, dask.array\"` (floor)",
+                      [python, "-c", "import xarray, dask.array"]),
+            "numba": ("floor and `import numba`",
+                      [python, "-c", "import xarray, dask.array, numba"]),
+            "kernel": ("floor and numba's start-up (a cached kernel's first call, "
+                       "`granflow.stats.standard_error`)", [python, "-c", NUMBA_START_UP]),
         }
-        times = alternating(commands, tmp)
+        times = alternating({key: cmd for key, (_, cmd) in commands.items()}, tmp)
         load_after = other_load()
-    (cg_wall, cg_cpu), (pkg_wall, pkg_cpu), (api_wall, api_cpu), (floor_wall, floor_cpu) = (
-        times[name] for name in commands)
+    floor_wall, floor_cpu = times["floor"]
     rows = ["| command | wall (s) | CPU (s) | wall / floor | CPU / floor |",
             "|---|---:|---:|---:|---:|"]
-    for name, (wall, cpu) in times.items():
-        rows.append(f"| {name} | {wall:.2f} | {cpu:.2f} | {wall / floor_wall:.2f}x | "
+    for key, (label, _) in commands.items():
+        wall, cpu = times[key]
+        rows.append(f"| {label} | {wall:.2f} | {cpu:.2f} | {wall / floor_wall:.2f}x | "
                     f"{cpu / floor_cpu:.2f}x |")
+    (cg_wall, cg_cpu), (pkg_wall, _), (api_wall, api_cpu) = (times[k] for k in ("cg", "pkg", "api"))
     f_wall, f_cpu, f_saved, f_loaded = first["first"]
     c_wall, c_cpu, c_saved, c_loaded = first["cached"]
     cache_ok = c_saved == 0 and c_loaded > 0
@@ -177,7 +192,8 @@ def run() -> str:
         f"({f_saved:.0f} cache entries saved, {f_loaded:.0f} loaded), cached {c_wall:.2f} s wall "
         f"/ {c_cpu:.2f} s CPU ({c_saved:.0f} saved, {c_loaded:.0f} loaded): compiled kernels from "
         f"the disk cache after the first run {_verdict(cache_ok)}.\n\n"
-        f"Whole processes, numba cache warm, median of {REPEATS} alternating rounds:\n\n"
+        f"Whole processes, numba cache warm, Python's bytecode cache on, median of {REPEATS} "
+        "alternating rounds:\n\n"
         + "\n".join(rows) + "\n\n"
         f"Goals: import within {IMPORT_RATIO_GOAL}x of the floor: `import granflow.coarse` "
         f"{pkg_wall / floor_wall:.2f}x wall {_verdict(pkg_wall / floor_wall <= IMPORT_RATIO_GOAL)} "
@@ -187,5 +203,8 @@ def run() -> str:
         f"{_verdict(api_cpu / floor_cpu <= IMPORT_RATIO_GOAL)}.  Whole-process coarse-graining "
         f"under {PROCESS_GOAL_S} s: {cg_wall:.2f} s wall {_verdict(cg_wall < PROCESS_GOAL_S)}, "
         f"{cg_cpu:.2f} s CPU {_verdict(cg_cpu < PROCESS_GOAL_S)} (the floor alone: "
-        f"{floor_wall:.2f} s wall, {floor_cpu:.2f} s CPU).\n"
+        f"{floor_wall:.2f} s wall, {floor_cpu:.2f} s CPU; with numba's start-up "
+        f"{times['kernel'][0]:.2f} s wall, {times['kernel'][1]:.2f} s CPU, which leaves "
+        f"{cg_cpu - times['kernel'][1]:.2f} s CPU of the coarse-graining to granflow's modules, "
+        "netCDF4, the read, the kernels, the averages and the write).\n"
     )
