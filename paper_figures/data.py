@@ -258,3 +258,22 @@ def metrics(sol) -> dict:
         return json.loads(raw) if isinstance(raw, str) else {}
     except ValueError:
         return {}
+
+
+def dem_on_cells(d, sol, names) -> dict:
+    """DEM fields ``names`` of ``d`` (one angle, on (y, z)) at the cell centres of the solver
+    entry ``sol``, sampled as the solver samples its inputs
+    (:func:`granflow.solver.api.sample_inputs`, with the entry's ``symmetrise`` setting); NaN
+    where a DEM value next to the centre is not finite."""
+    from granflow.solver.api import sample_inputs
+
+    settings = json.loads(sol.attrs.get("settings", "{}"))
+    Y, Z = np.meshgrid(sol["y"].values, sol["z"].values, indexing="ij")
+    return sample_inputs(d, names, Y, Z, settings.get("symmetrise", True), finite=False)
+
+
+def se_method(root: Path, name: str) -> str:
+    """How the DEM entry ``name`` computed its standard errors (its ``time_averaging``)."""
+    with catalog.open_entry(name, root, labelled=False) as ds:  # attributes only: lazy
+        averaging = json.loads(ds.attrs.get("time_averaging", "{}"))
+    return averaging.get("se_method") or averaging.get("standard_error") or "not stated"

@@ -346,3 +346,22 @@ def solver_chute_entry(angle: float, v_x_scale: float = 1.0) -> xr.Dataset:
                                      "tests/datasets", "synthetic"), scene="inclined_chute",
                      scene_params=json.dumps({"tan_theta": angle}), **RUN_ATTRS)
     return _label(dem)
+
+
+#: Planted ``z = (solver - DEM) / SE`` of :func:`uncertainty_arrays`: where the DEM resolves
+#: the field (|DEM| = 2, SE = 0.2) and where it is noise-dominated (SE = 0.05 >= |DEM| / 2).
+PLANTED_Z_RESOLVED = (0.5, -1.0, 1.5, -2.0, 2.5, -3.0, 0.0, 1.0)
+PLANTED_Z_NOISY = (1.0, -4.0, 0.5, 3.0)
+
+
+def uncertainty_arrays():
+    """SYNTHETIC ``(sol, dem, se)`` on a 2 x 7 grid with the planted z values above (signs of
+    DEM mixed, two noisy points at DEM = 0) and two unusable points: a NaN DEM value and a zero
+    SE."""
+    dem = np.array([2.0, -2.0] * 4 + [0.1, -0.1, 0.0, 0.0] + [np.nan, 1.0])
+    se = np.array([0.2] * 8 + [0.05] * 4 + [0.1, 0.0])
+    z = np.array(PLANTED_Z_RESOLVED + PLANTED_Z_NOISY + (0.0, 0.0))
+    sol = dem + z * np.where(se > 0, se, 1.0)
+    sol[-1] = 7.0
+    order = np.random.default_rng(5).permutation(dem.size)  # no layout the metric could lean on
+    return tuple(a[order].reshape(2, 7) for a in (sol, dem, se))

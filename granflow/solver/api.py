@@ -100,9 +100,9 @@ def chute_bounds(ds: xr.Dataset, y_side: float = 10.0, phi_threshold: float = 0.
     return float(z_lowest + bottom_gap), float(full.max())
 
 
-def _sampler(ds: xr.Dataset, name: str, symmetrise: bool):
+def _sampler(ds: xr.Dataset, name: str, symmetrise: bool, finite: bool = True):
     """``fn(Y, Z)`` interpolating ``ds[name]`` linearly, averaged with its mirror image when the
-    data cover negative y."""
+    data cover negative y; with ``finite``, a value that is not finite is an error."""
     da = ds[name].transpose("y", "z")
     interp = RegularGridInterpolator((da["y"].values, da["z"].values), da.values)
     sign = -1.0 if name in ODD_IN_Y else 1.0
@@ -113,11 +113,20 @@ def _sampler(ds: xr.Dataset, name: str, symmetrise: bool):
         out = interp(pts)
         if mirror:
             out = 0.5 * (out + sign * interp(np.stack([-Y, Z], axis=-1)))
-        if not np.all(np.isfinite(out)):
+        if finite and not np.all(np.isfinite(out)):
             raise ValueError(f"input {name!r} is not finite on the solver domain")
         return out
 
     return fn
+
+
+def sample_inputs(inputs: xr.Dataset, names, Y, Z, symmetrise: bool = True,
+                  finite: bool = True) -> dict:
+    """``inputs[name]`` for each of ``names`` interpolated linearly at the points ``(Y, Z)``, as
+    the solver samples its inputs (averaged with the mirror image where the inputs cover negative
+    y and ``symmetrise``; standard errors ``<name>_se`` count as even in y).  With ``finite``, a
+    value that is not finite is an error naming the input; without, it is NaN."""
+    return {k: _sampler(inputs, k, symmetrise, finite)(Y, Z) for k in names}
 
 
 def build_problem(inputs: xr.Dataset, angle_tan: float, settings: SolverSettings | None = None,
@@ -219,7 +228,7 @@ def dem_metrics(ds: xr.Dataset, inputs: xr.Dataset, prob: Problem, symmetrise: b
                 flow_fraction: float = SolverSettings.flow_fraction) -> dict:
     """DEM-vs-solver metrics (:func:`.metrics.error_metrics`) with DEM interpolated on the cells."""
     Y, Z = prob.grid.points("c")
-    dem = {k: _sampler(inputs, k, symmetrise)(Y, Z) for k in ("v_x", "v_y", "v_z", "P")}
+    dem = sample_inputs(inputs, ("v_x", "v_y", "v_z", "P"), Y, Z, symmetrise)
     dem["rho"] = prob.rho.c
     sol = {k: ds[k].values for k in ("v_x", "v_y", "v_z", "P")}
     interior = None

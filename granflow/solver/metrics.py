@@ -69,3 +69,49 @@ def error_metrics(sol: dict, dem: dict, y, z, hy: float,
         "vortex_centre_dem": cd,
         "vortex_centre_distance": float(np.hypot(cs[0] - cd[0], cs[1] - cd[1])),
     }
+
+
+#: The DEM is noise-dominated where its standard error exceeds this fraction of its magnitude.
+NOISE_RATIO = 0.3
+
+
+def _region_stats(diff, ref, z) -> dict:
+    """Point count, mean and rms of ``z``, fraction with ``|z| <= 2`` and relative L2 error."""
+    n = int(z.size)
+    if n == 0:
+        return {"points": 0, "mean_z": np.nan, "rms_z": np.nan, "within_2se": np.nan,
+                "rel_l2": np.nan}
+    norm = np.sum(ref**2)
+    return {"points": n, "mean_z": float(np.mean(z)), "rms_z": float(np.sqrt(np.mean(z**2))),
+            "within_2se": float(np.mean(np.abs(z) <= 2.0)),
+            "rel_l2": float(np.sqrt(np.sum(diff**2) / norm)) if norm > 0 else np.nan}
+
+
+def uncertainty_comparison(sol, dem, se, noise_ratio: float = NOISE_RATIO) -> dict:
+    """Solver minus DEM in units of the DEM's standard error, where the DEM resolves the field
+    and where it is noise-dominated.
+
+    Parameters
+    ----------
+    sol, dem, se : array_like
+        Solver values, DEM values and the DEM's standard errors on the same points (any shape).
+        Points where any of them is not finite, or ``se <= 0``, are left out (``excluded``).
+    noise_ratio : float
+        A point is noise-dominated where ``se > noise_ratio |dem|``.
+
+    Returns
+    -------
+    dict
+        ``resolved`` and ``noise_dominated``, each with ``points``, ``mean_z`` and ``rms_z`` of
+        ``z = (sol - dem) / se``, ``within_2se`` (fraction of points with ``|z| <= 2``) and
+        ``rel_l2`` (``||sol - dem|| / ||dem||`` over the region); ``excluded`` and
+        ``noise_ratio``.
+    """
+    sol, dem, se = (np.asarray(a, dtype=float).ravel() for a in (sol, dem, se))
+    usable = np.isfinite(sol) & np.isfinite(dem) & np.isfinite(se) & (se > 0)
+    noisy = se > noise_ratio * np.abs(dem)
+    diff = sol - dem
+    out = {"excluded": int(np.sum(~usable)), "noise_ratio": float(noise_ratio)}
+    for name, region in (("resolved", usable & ~noisy), ("noise_dominated", usable & noisy)):
+        out[name] = _region_stats(diff[region], dem[region], diff[region] / se[region])
+    return out
