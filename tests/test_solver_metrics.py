@@ -48,3 +48,70 @@ def test_uncertainty_comparison_of_an_empty_region_is_nan():
     assert got["noise_dominated"]["points"] == 0
     assert np.isnan(got["noise_dominated"]["rms_z"])
     assert got["resolved"]["within_2se"] == 1.0
+
+
+def test_gaussian_smooth_leaves_a_plane_unchanged_away_from_the_edges():
+    """A polynomial of degree one is unchanged wherever the kernel (4 widths) fits the grid;
+    a constant is unchanged everywhere, at the truncated edges and beside missing points too."""
+    from granflow.solver.metrics import gaussian_smooth
+
+    y, z = np.arange(0.0, 12.01, 0.25), np.arange(3.0, 15.01, 0.5)
+    Y, Z = np.meshgrid(y, z, indexing="ij")
+    plane = 2.0 - 0.7 * Y + 1.3 * Z
+    got = gaussian_smooth(plane, (0.25, 0.5), width=1.0)
+    inner = (Y >= y[0] + 4) & (Y <= y[-1] - 4) & (Z >= z[0] + 4) & (Z <= z[-1] - 4)
+    assert inner.sum() > 50
+    np.testing.assert_allclose(got[inner], plane[inner], rtol=0, atol=1e-10)
+    assert np.max(np.abs(got[~inner] - plane[~inner])) > 0.1  # the truncated kernel is biased
+    const = np.full(Y.shape, 3.5)
+    const[10:13, 5] = np.nan
+    smooth = gaussian_smooth(const, (0.25, 0.5), width=1.0)
+    assert np.all(np.isnan(smooth[10:13, 5]))
+    np.testing.assert_allclose(smooth[np.isfinite(const)], 3.5, rtol=1e-12)
+
+
+def test_gaussian_smooth_widens_a_gaussian_blob_in_quadrature():
+    """A Gaussian of widths (s_y, s_z) smoothed with width s has widths sqrt(s_y^2 + s^2) and
+    sqrt(s_z^2 + s^2) (second moments about its centre), on a grid of unequal spacings."""
+    from granflow.solver.metrics import gaussian_smooth
+
+    y, z = np.arange(-10.0, 10.001, 0.1), np.arange(-12.0, 12.001, 0.2)
+    Y, Z = np.meshgrid(y, z, indexing="ij")
+    sy, sz, s = 1.5, 0.8, 1.0
+    blob = np.exp(-0.5 * ((Y - 0.3) / sy) ** 2 - 0.5 * ((Z + 1.0) / sz) ** 2)
+    got = gaussian_smooth(blob, (0.1, 0.2), width=s)
+    w = got / got.sum()
+    my, mz = (w * Y).sum(), (w * Z).sum()
+    assert my == pytest.approx(0.3, abs=1e-4) and mz == pytest.approx(-1.0, abs=1e-4)
+    assert np.sqrt((w * (Y - my) ** 2).sum()) == pytest.approx(np.hypot(sy, s), rel=2e-3)
+    assert np.sqrt((w * (Z - mz) ** 2).sum()) == pytest.approx(np.hypot(sz, s), rel=2e-3)
+
+
+def _vortex_fields(y, z):
+    """rho and v_z of the analytic streamfunction psi = 0.02 sin(pi y / 10) sin(pi (z - 4) / 16)
+    (extremum 0.02 at y = 5, z = 12), with rho v_z = d psi / dy and a density growing with z."""
+    Y, Z = np.meshgrid(y, z, indexing="ij")
+    rho = 0.5 + 0.01 * Z
+    flux = 0.02 * np.pi / 10.0 * np.cos(np.pi * Y / 10.0) * np.sin(np.pi * (Z - 4.0) / 16.0)
+    return rho, flux / rho
+
+
+@pytest.mark.parametrize("layout", ["cells", "points"])
+def test_vortex_measure_converges_to_the_analytic_extremum(layout):
+    """Against the analytic streamfunction: the extremum converges at second order (the error
+    falls about 4 times per halving of the spacing) on cell centres (midpoint rule) and on grid
+    points from y = 0 (trapezoidal rule); the centre lies within half a spacing of (5, 12)."""
+    from granflow.solver.metrics import vortex_measure
+
+    errors = []
+    for n in (10, 20, 40):
+        h = 10.0 / n
+        y = (np.arange(n) + 0.5) * h if layout == "cells" else np.arange(n + 1) * h
+        z = 4.0 + (np.arange(2 * n) + 0.5) * (16.0 / (2 * n))
+        got = vortex_measure(*_vortex_fields(y, z), y, z)
+        assert abs(got["y"] - 5.0) <= h / 2 + 1e-12
+        assert abs(got["z"] - 12.0) <= 8.0 / (2 * n) + 1e-12
+        errors.append(abs(got["psi_extremum"] - 0.02 * np.sin(np.pi * got["y"] / 10.0)
+                          * np.sin(np.pi * (got["z"] - 4.0) / 16.0)))
+    assert errors[-1] < 1e-3 * 0.02
+    assert errors[0] / errors[1] > 3.5 and errors[1] / errors[2] > 3.5

@@ -7,17 +7,45 @@ import numpy as np
 from granflow.solver.settings import SolverSettings
 
 
-def streamfunction(rho, vz, hy: float) -> np.ndarray:
+def streamfunction(rho, vz, hy: float, y_first: float | None = None) -> np.ndarray:
     """Streamfunction of the transverse mass flux, ``d psi/dy = rho v_z``, ``psi = 0`` on the mirror
-    plane y = 0 (cell centres, midpoint integration from y = 0)."""
+    plane y = 0, for fields at ``y_j = y_first + j hy`` (default ``hy / 2``: cell centres,
+    midpoint integration from y = 0; ``y_first = 0``: grid points from the mirror plane on,
+    the trapezoidal rule; between y = 0 and the first point the flux counts as constant)."""
     q = rho * vz * hy
-    return np.cumsum(q, axis=0) - 0.5 * q
+    psi = np.cumsum(q, axis=0) - 0.5 * q
+    if y_first is not None:
+        psi = psi + (y_first / hy - 0.5) * q[:1]
+    return psi
 
 
 def vortex_centre(psi, y, z) -> tuple[float, float]:
     """``(y, z)`` of the extremum of ``|psi|`` (the centre of the dominant vortex)."""
     j, k = np.unravel_index(int(np.argmax(np.abs(psi))), psi.shape)
     return float(y[j]), float(z[k])
+
+
+def vortex_measure(rho, vz, y, z) -> dict:
+    """The extremum of the streamfunction of the transverse mass flux and where it is.
+
+    Parameters
+    ----------
+    rho, vz : array_like, shape (ny, nz)
+        Density and vertical velocity at evenly spaced ``y >= 0`` (from the mirror plane or the
+        first cell centre) and heights ``z``.
+
+    Returns
+    -------
+    dict
+        ``psi_extremum`` (the value of largest magnitude, signed: positive for a vortex that
+        rises at larger y), its centre ``y``, ``z``, and ``psi_abs_max`` (its magnitude).
+    """
+    y = np.asarray(y, dtype=float)
+    psi = streamfunction(np.asarray(rho, dtype=float), np.asarray(vz, dtype=float),
+                         float(y[1] - y[0]), float(y[0]))
+    j, k = np.unravel_index(int(np.nanargmax(np.abs(psi))), psi.shape)
+    return {"psi_extremum": float(psi[j, k]), "psi_abs_max": float(abs(psi[j, k])),
+            "y": float(y[j]), "z": float(np.asarray(z)[k])}
 
 
 def error_metrics(sol: dict, dem: dict, y, z, hy: float,
@@ -115,3 +143,33 @@ def uncertainty_comparison(sol, dem, se, noise_ratio: float = NOISE_RATIO) -> di
     for name, region in (("resolved", usable & ~noisy), ("noise_dominated", usable & noisy)):
         out[name] = _region_stats(diff[region], dem[region], diff[region] / se[region])
     return out
+
+
+def gaussian_smooth(values, spacing, width: float = 1.0, truncate: float = 4.0) -> np.ndarray:
+    """``values`` on a regular grid smoothed with a Gaussian of standard deviation ``width``
+    along every axis, normalised over the points that exist.
+
+    The sampled kernel is cut at ``truncate`` widths.  Near the grid's edges and next to
+    non-finite values it is truncated and renormalised (the weights of the points present sum
+    to one), so a constant is left unchanged everywhere and a polynomial of degree one wherever
+    the whole kernel lies inside the grid; non-finite points stay NaN.
+
+    Parameters
+    ----------
+    values : array_like
+        Field on the grid (any number of axes).
+    spacing : sequence of float
+        Grid spacing along each axis, in the units of ``width``.
+    width, truncate : float
+        Standard deviation of the kernel and where it is cut (in standard deviations).
+    """
+    from scipy.ndimage import gaussian_filter
+
+    v = np.asarray(values, dtype=float)
+    present = np.isfinite(v)
+    sigma = tuple(width / h for h in spacing)
+    kw = {"mode": "constant", "cval": 0.0, "truncate": truncate}
+    total = gaussian_filter(np.where(present, v, 0.0), sigma, **kw)
+    weight = gaussian_filter(present.astype(float), sigma, **kw)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(present, total / weight, np.nan)
