@@ -365,3 +365,24 @@ def uncertainty_arrays():
     sol[-1] = 7.0
     order = np.random.default_rng(5).permutation(dem.size)  # no layout the metric could lean on
     return tuple(a[order].reshape(2, 7) for a in (sol, dem, se))
+
+
+#: Planted two-term master curve and Theta exponent of :func:`free_fit_points`.
+FREE_PLANTED = {"coefficients": (0.12, 0.35), "exponents": (0.3, 1.1), "p": 0.2}
+
+
+def free_fit_points(noise: float = 0.01, n_runs: int = 8, n: int = 60, seed: int = 3):
+    """SYNTHETIC points ``mu = Theta^(-p) sum_k c_k I^(e_k)`` of :data:`FREE_PLANTED` along
+    ``point``, ``n`` per run over log-spaced I, each run's Theta on its own curve of I (so that
+    p and the exponents of I can be told apart), with relative Gaussian noise ``noise``."""
+    rng = np.random.default_rng(seed)
+    parts = []
+    for r in range(n_runs):
+        I = np.logspace(-3.5 + 0.2 * r, -0.5, n)
+        theta = (0.05 * 2.0**r) * I**0.8
+        mu = theta ** -FREE_PLANTED["p"] * sum(
+            c * I**e for c, e in zip(FREE_PLANTED["coefficients"], FREE_PLANTED["exponents"]))
+        mu = mu * (1.0 + noise * rng.standard_normal(n))
+        parts.append(xr.Dataset({"I": ("point", I), "Theta": ("point", theta),
+                                 "mu": ("point", mu), "run": ("point", [f"run{r}"] * n)}))
+    return xr.concat(parts, dim="point")

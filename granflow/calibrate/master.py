@@ -17,7 +17,7 @@ import numpy as np
 import xarray as xr
 from xarray.groupers import BinGrouper, UniqueGrouper
 
-from granflow.calibrate.regression import run_multiplicities, weighted_lstsq
+from granflow.calibrate.regression import bin_balanced_weights, run_multiplicities, weighted_lstsq
 
 
 def log_bins(I, per_decade: int = 5) -> np.ndarray:
@@ -51,13 +51,9 @@ def power_sum_fit(I, y, exponents, bin_index, run_index, n_boot: int, rng):
     """
     I, y = np.asarray(I, dtype=float), np.asarray(y, dtype=float)
     bin_index, run_index = np.asarray(bin_index), np.asarray(run_index)
-    n_bins = bin_index.max() + 1
     multiplicity = np.where((bin_index >= 0) & np.isfinite(y),
                             run_multiplicities(run_index, n_boot, rng), 0.0)
-    onehot = (bin_index[:, None] == np.arange(n_bins)).astype(float)
-    per_bin = multiplicity @ onehot
-    with np.errstate(divide="ignore", invalid="ignore"):
-        w = np.nan_to_num(multiplicity / (per_bin @ onehot.T))
+    w = bin_balanced_weights(bin_index, multiplicity)
     X = I[:, None] ** np.asarray(exponents, dtype=float)
     beta, _ = weighted_lstsq(X, y, w)
     return beta[0], beta[1:]

@@ -21,6 +21,21 @@ def run_multiplicities(run_index, n_boot: int, rng) -> np.ndarray:
     return np.vstack([np.ones(n_runs), draws])[:, run_index]
 
 
+def bin_balanced_weights(bin_index, multiplicity) -> np.ndarray:
+    """Point weights under which every bin counts the same: a point's multiplicity over the
+    summed multiplicity of its bin.
+
+    ``bin_index`` (shape (n,)) numbers the bins 0 ... B - 1; ``multiplicity`` (shape (..., n),
+    e.g. from :func:`run_multiplicities`) must be zero for the points of no bin (``-1``) and for
+    any other point to be left out, whose weights are then zero too.
+    """
+    bin_index = np.asarray(bin_index)
+    onehot = (bin_index[:, None] == np.arange(bin_index.max() + 1)).astype(float)
+    per_bin = multiplicity @ onehot
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.nan_to_num(multiplicity / (per_bin @ onehot.T))
+
+
 def panel_regression(x, y, panel, n_panels: int, weights=None, min_points: int = 3, names=None,
                      strict: bool = True):
     """Least squares with one shared slope and one intercept per panel.
