@@ -49,7 +49,12 @@ $(foreach f,$(CAL_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(C
 $(foreach f,$(SOLVER_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(SOLVERS)
 $(OUT)/figS1_transverse_variants.png $(OUT)/figS1_transverse_variants.pdf: fig11_transverse_velocity.py
 
-$(OUT)/REPORT.md: report.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) | $(OUT)
+$(OUT)/REPORT.md: report.py grid_study.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) \
+                  $(OUT)/grid_study.json | $(OUT)
+	$(RUN)
+
+# The solver's vortex on finer grids (minutes: it solves), for REPORT.md.
+$(OUT)/grid_study.json: grid_study.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) | $(OUT)
 	$(RUN)
 
 $(OUT):

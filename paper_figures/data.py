@@ -277,3 +277,34 @@ def se_method(root: Path, name: str) -> str:
     with catalog.open_entry(name, root, labelled=False) as ds:  # attributes only: lazy
         averaging = json.loads(ds.attrs.get("time_averaging", "{}"))
     return averaging.get("se_method") or averaging.get("standard_error") or "not stated"
+
+
+#: Standard deviation (d) of the Gaussian the DEM fields are smoothed with for the comparisons.
+SMOOTHING_WIDTH = 1.0
+
+
+def grid_spacing(d) -> tuple[float, float]:
+    """``(dy, dz)`` of the regular grid of ``d``.
+
+    Raises
+    ------
+    ValueError
+        If ``y`` or ``z`` is not evenly spaced (naming the coordinate).
+    """
+    out = []
+    for c in ("y", "z"):
+        steps = np.diff(d[c].values)
+        if steps.size == 0 or not np.allclose(steps, steps[0], rtol=1e-6):
+            raise ValueError(f"coordinate {c!r} is not evenly spaced: no Gaussian smoothing")
+        out.append(float(steps[0]))
+    return out[0], out[1]
+
+
+def smoothed(d, names, width: float = SMOOTHING_WIDTH):
+    """``d`` with the fields ``names`` smoothed over (y, z) on its own grid by a Gaussian of
+    standard deviation ``width`` (:func:`granflow.solver.metrics.gaussian_smooth`)."""
+    from granflow.solver.metrics import gaussian_smooth
+
+    spacing = grid_spacing(d)
+    return d.assign({n: (("y", "z"), gaussian_smooth(d[n].transpose("y", "z").values, spacing,
+                                                      width)) for n in names})

@@ -7,19 +7,29 @@ I < 0.1; the sign of N2; the standard errors against seed-to-seed scatter; wheth
 within its errors; per chute angle the creeping zone's decay length and the flowing layer's
 thickness; per angle the solver's
 DEM-vs-solver errors (v_x, transverse velocity, pressure relative to the bottom pressure, vortex
-centre distance) and wall time; each variant's transverse-velocity error.  Every number is read
-or computed from the catalog (the solver's metrics are its entries' ``dem_metrics``); the paper's
-numbers are its published fits and its p2 estimate.  No timestamps, so the file is reproducible.
+centre distance) and wall time; each variant's transverse-velocity error; the master curves
+fitted with free exponents beside the fixed ones; per angle and field the solver minus DEM in
+units of the DEM's standard error, where the DEM resolves the field and where it is
+noise-dominated; the pressure metric and the normal stresses against raw and Gaussian-smoothed
+DEM; the extremum of the streamfunction of the transverse mass flux per grid (the finer grids
+from ``<out>/grid_study.json`` of :mod:`grid_study`, where it is there and current).  Every
+number is read or computed from the catalog (the solver's metrics are its entries'
+``dem_metrics``); the paper's numbers are its published fits and its p2 estimate.  No
+timestamps, so the file is reproducible.
 
-Command: ``python report.py --out out [--catalog DIR]``.  Cost: a few seconds; a catalog with
+Command: ``python report.py --out out [--catalog DIR]``.  Cost: about a minute of cpu (the
+free fits' bootstrap and the DEM smoothing are most of it); a catalog with
 planar fields but no calibration entry is an error (exit 2) that names the command making one.
 """
 
 from __future__ import annotations
 
+import json
 import sys
+from pathlib import Path
 
 import data
+import grid_study
 import numpy as np
 import paths
 
@@ -126,8 +136,6 @@ def collapse_lines(cal) -> list[str]:
 
 def steadiness_section(root) -> list[str]:
     """Per run, the drift between the two halves of the averaging window (``window_drift``)."""
-    import json
-
     rows = []
     for name in data.entries(root, "dem_fields"):
         drift = json.loads(data.open_file(root, name).attrs.get("window_drift", "{}"))
@@ -149,8 +157,6 @@ def steadiness_section(root) -> list[str]:
 
 def _realisation_groups(root) -> list[list[str]]:
     """DEM-fields entries that differ only in their seed (two or more), with honest errors."""
-    import json
-
     from granflow import catalog
 
     groups: dict = {}
@@ -270,6 +276,116 @@ def curve_lines(cal, pts) -> list[str]:
         j = int(np.nanargmax(rel))
         lines.append(f"| {k} | {I.min():.3g} – {I.max():.3g} | {100 * rel[j]:.3g} % | {I[j]:.3g} |")
     return lines
+
+
+#: Bootstrap replicates of the free fits (each a nonlinear fit: a few seconds in all).
+FREE_FIT_BOOT = 30
+#: Inertial numbers at which the master curves are compared as values.
+CURVE_VALUES_AT = (1e-3, 1e-2, 1e-1)
+
+
+def free_fit_cases(cal, pts):
+    """``(label, curve, subset, fixed p, free-fit Dataset, p fitted)`` per free fit: f1 and f2
+    with p free and with p held at the calibration's, f3 (no Theta); each on the calibration's
+    points (f3: without the geometries it leaves out), bins and seed, started from its fixed
+    exponents (:func:`granflow.calibrate.free.free_fit`); and the bins' edges."""
+    from granflow.calibrate.free import free_fit
+    from granflow.calibrate.master import log_bins
+
+    settings = data.calibration_settings(cal)
+    edges = log_bins(pts["I"].values, settings.get("bins_per_decade", 5))
+    rng = np.random.default_rng(settings.get("seed", 0))
+    kept = pts.isel(point=np.flatnonzero(~pts["geometry"].isin(
+        list(settings.get("f3_excluded", CHUTES))).values))
+    cases = []
+    for k, sub in (("f1", pts), ("f2", pts), ("f3", kept)):
+        p = float(cal[f"p{k[1]}"]) if k != "f3" else None
+        exps = cal[f"{k}_exponent"].values
+        for fit_p in ((True, False) if p is not None else (False,)):
+            label = k + (", p free" if fit_p else f", p = {p:.3g}" if p is not None else "")
+            cases.append((label, k, sub, p, free_fit(sub, f"mu{k[1]}", exps, edges, p,
+                                                     FREE_FIT_BOOT, rng, k, fit_p), fit_p))
+    return cases, edges
+
+
+def free_fit_lines(cal, pts) -> list[str]:
+    """The master curves with every exponent free beside the fixed-exponent fit the solver uses
+    and the paper's."""
+    from granflow.calibrate.free import weighted_rms
+    from granflow.rheology.parameters import PowerSum
+
+    if pts is None or not all(f"f{k}_coefficient" in cal for k in (1, 2, 3)):
+        return []
+    papers = {"f1": PAPER.f1, "f2": PAPER.f2, "f3": PAPER.f3}
+    lines = ["### Master curves with free exponents", "",
+             ("The calibration entry fits f1, f2, f3 with the paper's exponents of I and f1, f2 "
+              "at the paper's p1 = p2 = 1/6 (the solver uses these).  Here the same points, bins "
+              "and weights fit mu1 = Theta^-p1 f1(I), mu2 = Theta^-p2 f2(I) and mu3 = f3(I) with "
+              "the exponents of I free (the same number of terms), with p free and with p held "
+              "at 1/6 (`granflow.calibrate.free.free_fit`, least squares in mu, bin-weighted; "
+              f"errors: bootstrap over runs, {FREE_FIT_BOOT} replicates).  Terms whose exponents "
+              "meet within their errors trade off, so their coefficients alone mean little; "
+              "with p free, f1 and f2 also change by Theta^(p - 1/6), so the curves compare "
+              "directly with the paper's only at p = 1/6.  Curves compared over the I range of "
+              "the points each fit used; rms residuals of mu, bin-weighted as fitted."), "",
+             "| fit | Theta exponent p | exponents of I (fixed: the paper's) | coefficients "
+             "| largest rel. difference from the paper (at I) | rms residual of mu |",
+             "|---|---|---|---|---|---|"]
+    cases, edges = free_fit_cases(cal, pts)
+    values = []
+    for k in ("f1", "f2", "f3"):
+        p = float(cal[f"p{k[1]}"]) if k != "f3" else None
+        mine = [c for c in cases if c[1] == k]
+        sub = mine[0][2]
+        I = data.i_grid(sub, 400)
+        fixed = data.curve(cal, k)
+        rel, at = _largest_difference(fixed, papers[k], I)
+        lines.append(f"| {k}, fixed exponents (used) | {fmt(p, '.3g') if p is not None else '-'} "
+                     f"| {', '.join(f'{e:g}' for e in fixed.exponents)} | "
+                     f"{', '.join(fmt(c, '.3g') for c in fixed.coefficients)} | "
+                     f"{fmt(100 * rel, '.3g')} % ({fmt(at, '.2g')}) | "
+                     f"{fmt(weighted_rms(sub, f'mu{k[1]}', fixed, edges, p), '.3g')} |")
+        columns = [[f"{float(fixed(Iv)):.4g}" for Iv in CURVE_VALUES_AT]]
+        for label, _, _, _, free, fit_p in mine:
+            e, c = free[f"{k}_free_exponent"].values, free[f"{k}_free_coefficient"].values
+            curve = PowerSum(tuple(c), tuple(e))
+            rel, at = _largest_difference(curve, papers[k], I)
+            p_text = ("-" if p is None else fmt(p, ".3g") if not fit_p else
+                      f"{fmt(float(free[f'{k}_free_p']), '.3g')} ± "
+                      f"{fmt(float(free[f'{k}_free_p_se']), '.2g')}")
+            se_e = free[f"{k}_free_exponent_se"].values
+            lines.append(f"| {label}, free exponents | {p_text} | "
+                         + ", ".join(f"{fmt(a, '.3g')} ± {fmt(b, '.2g')}" for a, b in zip(e, se_e))
+                         + f" | {', '.join(fmt(a, '.3g') for a in c)} | "
+                         f"{fmt(100 * rel, '.3g')} % ({fmt(at, '.2g')}) | "
+                         f"{fmt(float(free[f'{k}_free_rms_residual']), '.3g')} |")
+            spread = _curve_spread(free, k)
+            columns.append([f"{fmt(float(curve(Iv)), '.4g')} ± {fmt(sd, '.2g')}"
+                            for Iv, sd in zip(CURVE_VALUES_AT, spread)])
+        columns += [["-"] * len(CURVE_VALUES_AT)] * (3 - len(columns))
+        for j, Iv in enumerate(CURVE_VALUES_AT):
+            values.append(f"| {k}(I = {Iv:g}) | " + " | ".join(col[j] for col in columns)
+                          + f" | {float(papers[k](Iv)):.4g} |")
+    lines += ["", "Values (free fits: ± bootstrap over runs):", "",
+              "| master curve | fixed exponents (used) | free exponents, p free (f3: no p) "
+              "| free exponents, p = 1/6 | Kim & Kamrin 2023 |", "|---|---|---|---|---|"] + values
+    return lines + [""]
+
+
+def _curve_spread(free, k: str) -> np.ndarray:
+    """The bootstrap spread of a free fit's curve at :data:`CURVE_VALUES_AT`."""
+    reps = np.array([[np.sum(c * Iv**e) for Iv in CURVE_VALUES_AT] for c, e in
+                     zip(free[f"{k}_free_coefficient_boot"].values,
+                         free[f"{k}_free_exponent_boot"].values)])
+    return (np.nanstd(reps, axis=0, ddof=1) if len(reps) > 1
+            else np.full(len(CURVE_VALUES_AT), np.nan))
+
+
+def _largest_difference(f, ref, I) -> tuple[float, float]:
+    """The largest relative difference of ``f`` from ``ref`` over ``I``, and where it is."""
+    rel = np.abs(f(I) / ref(I) - 1.0)
+    j = int(np.nanargmax(rel))
+    return float(rel[j]), float(I[j])
 
 
 def stress_lines(pts) -> list[str]:
@@ -399,7 +515,145 @@ def uncertainty_section(root) -> list[str]:
     return lines
 
 
-def report(root) -> str:
+#: The stresses of the paper's pressure metric and of Fig. 13.
+NORMAL_STRESSES = ("P", "sigma_xx", "sigma_yy", "sigma_zz")
+
+
+def smoothed_stress_section(root) -> list[str]:
+    """The paper's pressure metric, and the same for the normal stresses of Fig. 13, against
+    the raw DEM and against the DEM smoothed with a Gaussian."""
+    lines = ["## Pressure and normal stresses against raw and smoothed DEM", ""]
+    dem, _ = data.chute(root)
+    sources = {s: data.solver_entries(root, s) for s in SOURCE_TITLES}
+    if dem is None or not any(sources.values()):
+        return lines + ["No chute fields or no solver entry: nothing to compare.", ""]
+    y, z = dem["y"].values, dem["z"].values
+    dy, dz = data.grid_spacing(dem)
+    w = data.SMOOTHING_WIDTH
+    lines += [(f"Largest |solver - DEM| over the cells of the second-order solver, over the mean "
+               f"raw-DEM pressure of the lowest cell row (the paper's metric for P, within 4 % "
+               f"there), against the raw DEM and against the DEM smoothed with a Gaussian of "
+               f"standard deviation {w:g} d in y and in z (cut at 4 standard deviations), "
+               f"applied on the DEM's own grid (spacing {dy:g} d x {dz:g} d, "
+               f"y = {y.min():g} ... {y.max():g} d, z = {z.min():g} ... {z.max():g} d) before "
+               "the sampling at the cells.  The DEM "
+               "fields are mirror-symmetrised and the grid spans both sides of y = 0, so there "
+               "the kernel sees the mirror image; at the grid's edges (|y| = "
+               f"{y.max():g} d, the base z = {z.min():g} d, the top z = {z.max():g} d) it is "
+               "truncated and renormalised.  Each cell: all cells; beyond the wall cut (3 d "
+               "from the base)."), ""]
+    head = ("| tan theta | " + " | ".join(f"{f} raw | {f} smoothed" for f in NORMAL_STRESSES)
+            + " |")
+    for source, sols in sources.items():
+        lines += [f"### {SOURCE_TITLES[source]}", ""]
+        angles = sorted(a for v, a in sols if v == "second_order")
+        if not angles:
+            lines += ["No second-order solver entry.", ""]
+            continue
+        lines += [head, "|---|" + "---|" * (2 * len(NORMAL_STRESSES))]
+        for a in angles:
+            s, d = sols[("second_order", a)], data.dem_angle(dem, a)
+            if d is None:
+                lines.append(f"| {a:.2f} | no DEM fields |" + " |" * (2 * len(NORMAL_STRESSES) - 1))
+                continue
+            names = [f for f in NORMAL_STRESSES if f in s and f in d]
+            cut = ["mask_wall"] if "mask_wall" in d else []
+            raw = data.dem_on_cells(d.assign({c: d[c].astype(float) for c in cut}), s,
+                                    names + cut)
+            smooth = data.dem_on_cells(data.smoothed(d, names), s, names)
+            interior = raw["mask_wall"] < 0.5 if cut else np.zeros_like(raw["P"], bool)
+            p_bottom = float(np.mean(raw["P"][:, 0]))
+            cells = []
+            for f in NORMAL_STRESSES:
+                if f not in names:
+                    cells += ["-", "-"]
+                    continue
+                for ref in (raw[f], smooth[f]):
+                    err = np.abs(s[f].transpose("y", "z").values - ref) / p_bottom
+                    inner = np.nanmax(err[interior]) if interior.any() else np.nan
+                    cells.append(f"{fmt(np.nanmax(err), '.3g')}; {fmt(inner, '.3g')}")
+            lines.append(f"| {a:.2f} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return lines
+
+
+def _vortex_cells(v: dict) -> str:
+    se = f" (SE bound {fmt(v['se_bound'], '.2g')})" if "se_bound" in v else ""
+    return (f"{fmt(v['psi_extremum'], '.4g')}{se} | ({fmt(v['y'], '.3g')}, {fmt(v['z'], '.3g')}) "
+            f"| {fmt(v.get('transverse_speed_max'), '.3g')}")
+
+
+def dem_vortex(d, sol) -> dict:
+    """The DEM's vortex measure on its own grid over the solver entry's domain (y >= 0), with
+    the standard error's bound of full correlation at the extremum."""
+    from granflow.solver.metrics import streamfunction, vortex_measure
+
+    grid = json.loads(sol.attrs.get("grid", "{}"))
+    z0 = grid.get("z_min", float(sol["z"].min()))
+    z1 = grid.get("z_max", float(sol["z"].max()))
+    part = d.sel(y=slice(0.0, grid.get("y_max", float(sol["y"].max()))), z=slice(z0, z1))
+    get = {k: part[k].transpose("y", "z").values for k in ("phi", "v_y", "v_z")}
+    y, z = part["y"].values, part["z"].values
+    v = vortex_measure(get["phi"], get["v_z"], y, z)  # rho = rho_s phi with rho_s = 1
+    se = part["v_z_se"].transpose("y", "z").values if "v_z_se" in part else np.nan * get["v_z"]
+    bound = streamfunction(get["phi"], se, float(y[1] - y[0]), float(y[0]))
+    j, k = int(np.searchsorted(y, v["y"])), int(np.searchsorted(z, v["z"]))
+    return v | {"transverse_speed_max": float(np.nanmax(np.hypot(get["v_y"], get["v_z"]))),
+                "se_bound": float(bound[j, k]), "spacing": float(y[1] - y[0])}
+
+
+def vortex_section(root, study) -> list[str]:
+    """The extremum of the streamfunction of the transverse mass flux per grid (solver) and on
+    the DEM's own grid, with the largest transverse speed for contrast."""
+    from granflow import catalog
+    from granflow.solver.metrics import vortex_measure
+
+    lines = ["## The vortex: a grid-converged measure", ""]
+    dem, _ = data.chute(root)
+    sols = {a: s for (v, a), s in data.solver_entries(root, "calibration").items()
+            if v == "second_order"}
+    if dem is None or not sols:
+        return lines + ["No chute fields or no own-calibration solver entry.", ""]
+    lines += [("psi: the streamfunction of the transverse mass flux (d psi / dy = rho v_z, "
+               "psi = 0 on the mirror plane y = 0), its extremum (signed) and centre (y, z) in d, "
+               "beside the largest transverse speed |(v_y, v_z)|, a value at one cell, for "
+               "contrast.  Solver: the own-calibration second-order entry and "
+               "the same case solved on finer grids, nothing else changed (`grid_study.py`, "
+               "midpoint rule over the cells).  DEM: on its own grid over the solver's domain "
+               "(trapezoidal rule from y = 0, rho = rho_s phi), with the bound of its standard "
+               "error at the extremum for fully correlated points (integral of rho SE(v_z)); "
+               "and sampled at the entry's cells as the solver samples its inputs."), "",
+              "| tan theta | psi of | psi extremum | centre (y, z) | largest transverse speed "
+              "| solve wall time (s) |", "|---|---|---|---|---|---|"]
+    index = catalog.load_index(root)
+    for a, s in sorted(sols.items()):
+        d = data.dem_angle(dem, a)
+        got = (study or {}).get("angles", {}).get(f"{a:.2f}")
+        current = got is not None and all(n in index and index[n].sha256 == sha
+                                          for n, sha in got["inputs"].items())
+        rows = got["rows"] if current else [grid_study.vortex_row(s)]
+        for r in rows:
+            lines.append(f"| {a:.2f} | solver, {r['grid']} | {_vortex_cells(r)} | "
+                         f"{fmt(r['wall_time_s'], '.3g')} |")
+        if not current:
+            lines.append(f"| {a:.2f} | solver, finer grids | " + (
+                "grid study of other inputs" if got else "no grid study") + ": run `python "
+                "grid_study.py --out <out>` (`make -C paper_figures`) | | | |")
+        if d is None:
+            continue
+        v = dem_vortex(d, s)
+        lines.append(f"| {a:.2f} | DEM, own grid ({v['spacing']:g} d) | {_vortex_cells(v)} | |")
+        on = data.dem_on_cells(d, s, ("phi", "v_y", "v_z"))
+        c = vortex_measure(on["phi"], on["v_z"], s["y"].values, s["z"].values)
+        c["transverse_speed_max"] = float(np.max(np.hypot(on["v_y"], on["v_z"])))
+        lines.append(f"| {a:.2f} | DEM at the {s.sizes['y']}x{s.sizes['z']} cells | "
+                     f"{_vortex_cells(c)} | |")
+    return lines + [""]
+
+
+def report(root, out=None) -> str:
+    """The report's text from the catalog at ``root`` and, where ``out`` holds it, the grid
+    study of :mod:`grid_study`."""
     lines = ["# granflow against Kim & Kamrin 2023", "",
              "Generated by `paper_figures/report.py` from the catalog alone; do not edit.", ""]
     lines += catalog_section(root)
@@ -420,6 +674,7 @@ def report(root) -> str:
         if pts is not None:
             lines += [("Master curves over the I range of our data (f3: without the chute flows, "
                       "as fitted):"), ""] + curve_lines(cal, pts) + [""]
+            lines += free_fit_lines(cal, pts)
     lines += ["## Normal stresses", ""]
     lines += (stress_lines(pts) if pts is not None else ["No planar points passed the cuts."]) + [""]
     lines += steadiness_section(root)
@@ -428,12 +683,20 @@ def report(root) -> str:
     lines += chute_section(root)
     lines += solver_section(root)
     lines += uncertainty_section(root)
+    lines += smoothed_stress_section(root)
+    lines += vortex_section(root, _grid_study(out))
     return "\n".join(lines)
+
+
+def _grid_study(out) -> dict | None:
+    """``<out>/grid_study.json`` (:mod:`grid_study`), or None where there is none."""
+    path = None if out is None else Path(out) / "grid_study.json"
+    return json.loads(path.read_text()) if path is not None and path.exists() else None
 
 
 def write(args) -> None:
     """``<out>/REPORT.md`` from the catalog at ``args.catalog``."""
-    text = report(args.catalog)
+    text = report(args.catalog, args.out)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "REPORT.md").write_text(text)
 

@@ -74,7 +74,8 @@ def test_report_states_the_comparisons(rendered):
     text = (out / "REPORT.md").read_text()
     for needle in ("p2, panel", "0.154 ± 0.014", "| f1 |", "| f3 |", "sigma_yy/sigma_zz for I < 0.1",
                    "sign of N2", "| 0.60 |", "mu2_zero", "missing: 0.50, 0.55",
-                   "in units of the DEM's uncertainty", "| 0.60 | sigma_xz |"):
+                   "in units of the DEM's uncertainty", "| 0.60 | sigma_xz |",
+                   "against raw and smoothed DEM"):
         assert needle in text, needle
     # the synthetic runs are planted with p2 = 0.15: the report carries the fitted value
     p2_row = next(line for line in text.splitlines() if line.startswith("| p2, panel |"))
@@ -234,3 +235,22 @@ def test_p2_is_reported_as_undetermined_when_its_error_dwarfs_the_papers(boot_se
     text = "\n".join(script("report").exponent_lines(cal))
     assert says in text
     assert ("combined standard errors" in text) == (boot_se < 0.042)
+
+
+def test_report_shows_a_current_grid_study_and_flags_a_stale_one(synthetic_catalog):
+    """The vortex table takes the grid study's rows while the study's recorded inputs are the
+    catalog's, and says the study is of other inputs once an input's sha256 differs."""
+    from granflow import catalog
+
+    report = script("report")
+    sha = catalog.load_index(synthetic_catalog)["synthetic_inclined_chute_t0.60"].sha256
+    row = {"grid": "40x80", "psi_extremum": 0.0123, "psi_abs_max": 0.0123, "y": 5.0, "z": 12.0,
+           "transverse_speed_max": 0.03, "wall_time_s": 12.0, "converged": 1}
+    study = {"angles": {"0.60": {"rows": [row], "inputs": {"synthetic_inclined_chute_t0.60": sha}}}}
+    text = "\n".join(report.vortex_section(synthetic_catalog, study))
+    assert "| 0.60 | solver, 40x80 | 0.0123 | (5, 12) | 0.03 | 12 |" in text
+    assert "| 0.47 | solver, finer grids | no grid study" in text
+    study["angles"]["0.60"]["inputs"]["synthetic_inclined_chute_t0.60"] = "0" * 64
+    text = "\n".join(report.vortex_section(synthetic_catalog, study))
+    assert "| 0.60 | solver, finer grids | grid study of other inputs" in text
+    assert "solver, 40x80" not in text
