@@ -53,8 +53,11 @@ $(OUT)/REPORT.md: report.py grid_study.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $
                   $(OUT)/grid_study.json | $(OUT)
 	$(RUN)
 
-# The solver's vortex on finer grids (minutes: it solves), for REPORT.md.
-$(OUT)/grid_study.json: grid_study.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) | $(OUT)
+# The solver's vortex on finer grids, for REPORT.md: it solves the own-calibration second-order
+# cases again (tens of minutes), so it follows those entries alone (they are solved again when
+# their DEM fields or the calibration change); the report drops a study of other inputs.
+$(OUT)/grid_study.json: grid_study.py $(COMMON) \
+                        $(wildcard $(CATALOG)/solver/solver_second_order_*.nc) | $(OUT)
 	$(RUN)
 
 $(OUT):
