@@ -56,6 +56,9 @@ def study(root: Path, refinements=REFINEMENTS, log=print) -> dict:
         inputs = {sol.attrs.get(f"{k}_entry"): sol.attrs.get(f"{k}_sha256")
                   for k in ("dem", "calibration")}
         stale = [n for n, sha in inputs.items() if n not in index or index[n].sha256 != sha]
+        if "settings" not in sol.attrs:
+            log(f"[{NAME}] tan theta {angle:.2f}: the solver entry records no settings: left out")
+            continue
         if stale:
             log(f"[{NAME}] tan theta {angle:.2f}: the solver entry was computed from other "
                 f"inputs than the catalog's {', '.join(map(str, stale))}: left out (run "
