@@ -53,8 +53,8 @@ def study(root: Path, refinements=REFINEMENTS, log=print) -> dict:
     for (variant, angle), sol in sorted(data.solver_entries(root, "calibration").items()):
         if variant != "second_order":
             continue
-        inputs = {sol.attrs.get(f"{k}_entry"): sol.attrs.get(f"{k}_sha256")
-                  for k in ("dem", "calibration")}
+        inputs = {sol.attrs[f"{k}_entry"]: sol.attrs.get(f"{k}_sha256")
+                  for k in ("dem", "calibration") if f"{k}_entry" in sol.attrs}
         stale = [n for n, sha in inputs.items() if n not in index or index[n].sha256 != sha]
         if "settings" not in sol.attrs:
             log(f"[{NAME}] tan theta {angle:.2f}: the solver entry records no settings: left out")

@@ -254,3 +254,59 @@ def test_report_shows_a_current_grid_study_and_flags_a_stale_one(synthetic_catal
     text = "\n".join(report.vortex_section(synthetic_catalog, study))
     assert "| 0.60 | solver, finer grids | grid study of other inputs" in text
     assert "solver, 40x80" not in text
+
+
+def test_grid_study_solves_each_current_entry_again_on_finer_grids(tmp_path, monkeypatch):
+    """The study solves the case with the entry's settings, the grid alone 2 and 4 times finer,
+    takes the entry itself for its own grid, and leaves out an entry of other DEM fields; each
+    row is the vortex measure of that solution (a stand-in solver returns SYNTHETIC fields)."""
+    import json
+
+    import xarray as xr
+    from datasets import solver_chute_entry, solver_dataset
+
+    from granflow import catalog, workflow
+    from granflow.io import json_attr, write_netcdf
+    from granflow.solver.metrics import vortex_measure
+    from granflow.solver.settings import SolverSettings
+
+    root = tmp_path / "catalog"
+    root.mkdir()
+    dem = catalog.add(write_netcdf(solver_chute_entry(0.60), tmp_path / "dem.nc"),
+                      name="synthetic_solver_chute", root=root)
+    settings = SolverSettings(gdot_reg=2e-3)
+    for angle, sha in ((0.60, dem.sha256), (0.47, "0" * 64)):
+        sol = solver_dataset("second_order", angle)
+        sol.attrs.update(settings=json_attr(settings.as_dict()), dem_entry=dem.name,
+                         dem_sha256=sha)
+        catalog.add(write_netcdf(sol, tmp_path / f"sol{angle}.nc"), kind="solver",
+                    name=f"solver_second_order_t{angle:.2f}", root=root)
+
+    def fields(ny, nz):
+        y, z = (np.arange(ny) + 0.5) * 10.0 / ny, 4.0 + (np.arange(nz) + 0.5) * 16.0 / nz
+        Y, Z = np.meshgrid(y, z, indexing="ij")
+        v_z = np.cos(np.pi * Y / 10.0) * np.sin(np.pi * (Z - 4.0) / 16.0) * (1 + 10.0 / ny)
+        return xr.Dataset({"rho": (("y", "z"), 0.6 + 0.0 * Y), "v_y": (("y", "z"), 0.0 * Y),
+                           "v_z": (("y", "z"), 0.01 * v_z)}, coords={"y": y, "z": z},
+                          attrs={"wall_time_s": float(ny), "converged": 1})
+
+    calls = []
+
+    def solve_case(angle, s, params, root_):
+        calls.append((angle, s, params))
+        return fields(s.ny, s.nz)
+
+    monkeypatch.setattr(workflow, "solve_case", solve_case)
+    grid_study = script("grid_study")
+    got = grid_study.study(root, log=lambda m: None)
+    assert list(got["angles"]) == ["0.60"]
+    assert [(a, s.ny, s.nz, p) for a, s, p in calls] == [(0.60, 40, 80, "calibration"),
+                                                        (0.60, 80, 160, "calibration")]
+    assert all(s.gdot_reg == 2e-3 for _, s, _ in calls)
+    rows = got["angles"]["0.60"]["rows"]
+    assert [r["grid"] for r in rows] == ["20x40", "40x80", "80x160"]
+    ref = fields(40, 80)
+    want = vortex_measure(ref["rho"].values, ref["v_z"].values, ref["y"].values, ref["z"].values)
+    assert rows[1]["psi_extremum"] == pytest.approx(want["psi_extremum"], rel=1e-12)
+    assert got["angles"]["0.60"]["inputs"] == {dem.name: dem.sha256}
+    json.dumps(got)  # what write() stores
