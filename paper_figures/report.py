@@ -17,9 +17,9 @@ number is read or computed from the catalog (the solver's metrics are its entrie
 ``dem_metrics``); the paper's numbers are its published fits and its p2 estimate.  No
 timestamps, so the file is reproducible.
 
-Command: ``python report.py --out out [--catalog DIR]``.  Cost: about a minute of cpu (the
-free fits' bootstrap and the DEM smoothing are most of it); a catalog with
-planar fields but no calibration entry is an error (exit 2) that names the command making one.
+Command: ``python report.py --out out [--catalog DIR]``.  Cost: about 1.5 cpu-minutes; a catalog
+with planar fields but no calibration entry is an error (exit 2) that names the command making
+one.
 """
 
 from __future__ import annotations
