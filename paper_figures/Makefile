@@ -49,7 +49,15 @@ $(foreach f,$(CAL_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(C
 $(foreach f,$(SOLVER_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(SOLVERS)
 $(OUT)/figS1_transverse_variants.png $(OUT)/figS1_transverse_variants.pdf: fig11_transverse_velocity.py
 
-$(OUT)/REPORT.md: report.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) | $(OUT)
+$(OUT)/REPORT.md: report.py grid_study.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) \
+                  $(OUT)/grid_study.json | $(OUT)
+	$(RUN)
+
+# The solver's vortex on finer grids, for REPORT.md: it solves the own-calibration second-order
+# cases again (tens of minutes), so it follows those entries alone (they are solved again when
+# their DEM fields or the calibration change); the report drops a study of other inputs.
+$(OUT)/grid_study.json: grid_study.py $(COMMON) \
+                        $(wildcard $(CATALOG)/solver/solver_second_order_*.nc) | $(OUT)
 	$(RUN)
 
 $(OUT):
