@@ -26,7 +26,7 @@ SOLVER_FIGS := fig11_transverse_velocity fig12_vx_and_I fig13_pressure_normal_st
 FIGS := $(CHUTE_FIGS) $(SNAP_FIGS) $(PLANAR_FIGS) $(CAL_FIGS) $(if $(SOLVERS),$(SOLVER_FIGS))
 OUTPUTS := $(foreach f,$(FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf)
 
-.PHONY: all figures report help
+.PHONY: all figures report grid-study help
 all: $(OUTPUTS) $(OUT)/REPORT.md  ## every figure (PNG and PDF) and REPORT.md
 	@$(if $(SOLVERS),true,echo "paper_figures: no solver entry in $(CATALOG): figures 11-14 and S1 not drawn")
 
@@ -35,7 +35,7 @@ figures: $(OUTPUTS)  ## the figures only
 report: $(OUT)/REPORT.md  ## REPORT.md only
 
 help:  ## list the targets
-	@grep -E '^[a-zA-Z]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-8s %s\n", $$1, $$2}'
+	@grep -E '^[a-zA-Z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-11s %s\n", $$1, $$2}'
 
 # One recipe writes both files of a figure (a pattern rule with two targets is grouped).
 $(OUT)/%.png $(OUT)/%.pdf: %.py $(COMMON) | $(OUT)
@@ -49,13 +49,18 @@ $(foreach f,$(CAL_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(C
 $(foreach f,$(SOLVER_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(SOLVERS)
 $(OUT)/figS1_transverse_variants.png $(OUT)/figS1_transverse_variants.pdf: fig11_transverse_velocity.py
 
+# REPORT.md shows the grid study where one of the current entries is in out/ (else it says how
+# to make one): `make figures` stays minutes long.
 $(OUT)/REPORT.md: report.py grid_study.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) \
-                  $(OUT)/grid_study.json | $(OUT)
+                  $(wildcard $(OUT)/grid_study.json) | $(OUT)
 	$(RUN)
 
-# The solver's vortex on finer grids, for REPORT.md: it solves the own-calibration second-order
-# cases again (tens of minutes), so it follows those entries alone (they are solved again when
-# their DEM fields or the calibration change); the report drops a study of other inputs.
+# The solver's vortex on finer grids, for REPORT.md, on request: it solves the own-calibration
+# second-order cases again on 2x and 4x finer grids (tens of minutes to over an hour on 2
+# cores); the report drops a study of other inputs.
+grid-study: $(OUT)/grid_study.json  ## the solver's vortex on finer grids (long), then REPORT.md
+	$(MAKE) report
+
 $(OUT)/grid_study.json: grid_study.py $(COMMON) \
                         $(wildcard $(CATALOG)/solver/solver_second_order_*.nc) | $(OUT)
 	$(RUN)

@@ -637,8 +637,8 @@ def vortex_section(root, study) -> list[str]:
                          f"{fmt(r['wall_time_s'], '.3g')} |")
         if not current:
             lines.append(f"| {a:.2f} | solver, finer grids | " + (
-                "grid study of other inputs" if got else "no grid study") + ": run `python "
-                "grid_study.py --out <out>` (`make -C paper_figures`) | | | |")
+                "grid study of other inputs" if got else "no grid study") + ": run `make -C "
+                "paper_figures grid-study` (tens of minutes) | | | |")
         if d is None:
             continue
         v = dem_vortex(d, s)
