@@ -3,8 +3,10 @@ DEM (black dashed) against the second-order solver (red), for the four angles; c
 (y = 0) profiles of v_x (I) and I (J), DEM squares and solver lines.
 
 Reads the catalog's chute ``dem_fields`` and ``solver`` entries of variant ``second_order``;
-the DEM field is cut to the solver's domain.  Contour levels are every half decade over the DEM
-range.  Skipped (no file, exit 0) when the catalog has no solver entry.  Command:
+the DEM field is cut to the solver's domain and drawn only where it is resolved (standard error
+at most NOISE_RATIO = 0.3 of the value; the creeping zone's I is mostly noise), so that noise is
+not drawn as structure.  Contour levels are every half decade over the DEM range.  Skipped (no
+file, exit 0) when the catalog has no solver entry.  Command:
 ``python fig12_vx_and_I.py --out out [--catalog DIR]``.  Cost: a few seconds.
 """
 
@@ -17,6 +19,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import paths
 import plotting
+
+from granflow.solver.metrics import NOISE_RATIO
 
 NAME = "fig12_vx_and_I"
 
@@ -39,13 +43,15 @@ def contour_pair(ax, d, s, var: str) -> None:
         if ds is None:
             continue
         f = ds[var].transpose("y", "z")
-        if "phi" in ds:  # DEM: blank outside the material
+        if "phi" in ds:  # DEM: blank outside the material and where noise dominates the field
             f = f.where(ds["phi"].transpose("y", "z") > 0.2)
+            if f"{var}_se" in ds:
+                f = f.where(ds[f"{var}_se"].transpose("y", "z") <= NOISE_RATIO * np.abs(f))
         val = np.log10(np.where(f.values > 0, f.values, np.nan))
         if np.isfinite(val).sum() > 3:
             cs = ax.contour(f["y"].values, f["z"].values, val.T, levels=levels, **style)
             if ds is s:
-                ax.clabel(cs, fontsize=5, fmt="%.1f")
+                ax.clabel(cs, fontsize=6, fmt="%.1f", inline_spacing=2)
 
 
 def draw(sols: dict, dem):
