@@ -50,8 +50,10 @@ def timed(cmd: list[str]) -> tuple[float, float]:
 def dem_run(out: Path, n_frames: int) -> tuple[float, float]:
     sets = [a for s in [*BUDGET, f"n_frames={n_frames}", "fields=" + ",".join(FIELDS)]
             for a in ("--set", s)]
+    # a checkpoint, so a block of frames, after every segment: as in a real run, where 300 s
+    # hold one or two frames, the frames in memory are those of one block
     return timed([sys.executable, "-m", "granflow", "run", "inclined_chute", "--scale", "paper",
-                  "--np", "2", *sets, "--out", str(out)])
+                  "--np", "2", *sets, "--out", str(out), "--checkpoint-every", "0"])
 
 
 def bytes_per_frame(ds: xr.Dataset) -> dict[str, float]:
@@ -99,7 +101,7 @@ def run() -> str:
         f"budget ({', '.join(BUDGET)}, n_frames={N_FRAMES}, all particle fields): the spheres "
         "are still falling from the insertion lattice, so the throughput is that of a dilute "
         "packing.",
-        f"`granflow run --np 2`: {wall:.0f} s wall, largest process {peak:.0f} MiB, "
+        f"`granflow run --np 2 --checkpoint-every 0`: {wall:.0f} s wall, largest process {peak:.0f} MiB, "
         f"{timing['atom_steps_per_cpu_s']:.3g} atom-steps per CPU second (LAMMPS's time: "
         + ", ".join(f"{k} {timing['percent'][k]:.0f} %" for k in SECTIONS)
         + f"), {on_disk / 2**20:.2f} MiB per frame on disk (zlib).",
