@@ -464,6 +464,15 @@ def _region_cells(r) -> str:
             f"{fmt(100 * r['within_2se'], '.3g')} | {fmt(r['rel_l2'], '.3g')}")
 
 
+def _second_order_by_source(sources: dict):
+    """Per parameter source: its solver entries, the angles of its second-order entries and the
+    lines that head its table (saying so where it has none)."""
+    for source, sols in sources.items():
+        angles = sorted(a for v, a in sols if v == "second_order")
+        title = [f"### {SOURCE_TITLES[source]}", ""]
+        yield sols, angles, title + ([] if angles else ["No second-order solver entry.", ""])
+
+
 def uncertainty_section(root) -> list[str]:
     """Second-order solver minus DEM over the DEM's standard error, per angle and field, where
     the DEM resolves the field and where it is noise-dominated."""
@@ -492,11 +501,9 @@ def uncertainty_section(root) -> list[str]:
               + "; ".join(f"{n}: {m}" for n, m in sorted(methods.items())) + ".", ""]
     head = ("| tan theta | field | resolved: points | rms z | mean z | % within 2 SE | rel. L2 "
             "| noise-dominated: points | rms z | mean z | % within 2 SE | rel. L2 |")
-    for source, sols in sources.items():
-        lines += [f"### {SOURCE_TITLES[source]}", ""]
-        angles = sorted(a for v, a in sols if v == "second_order")
+    for sols, angles, title in _second_order_by_source(sources):
+        lines += title
         if not angles:
-            lines += ["No second-order solver entry.", ""]
             continue
         lines += [head, "|---|---|" + "---|" * 10]
         for a in angles:
@@ -544,11 +551,9 @@ def smoothed_stress_section(root) -> list[str]:
                "from the base)."), ""]
     head = ("| tan theta | " + " | ".join(f"{f} raw | {f} smoothed" for f in NORMAL_STRESSES)
             + " |")
-    for source, sols in sources.items():
-        lines += [f"### {SOURCE_TITLES[source]}", ""]
-        angles = sorted(a for v, a in sols if v == "second_order")
+    for sols, angles, title in _second_order_by_source(sources):
+        lines += title
         if not angles:
-            lines += ["No second-order solver entry.", ""]
             continue
         lines += [head, "|---|" + "---|" * (2 * len(NORMAL_STRESSES))]
         for a in angles:
