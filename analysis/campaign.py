@@ -84,6 +84,17 @@ RUNS = [
      {"tan_theta": 0.55, "fields": TORQUE, "seed": 2, "frame_dt": 1.5}),
     ("inclined_chute_t0.50_seed2", "inclined_chute",
      {"tan_theta": 0.50, "fields": TORQUE, "seed": 2, "frame_dt": 1.5}),
+    # p2's low-I panels: second realisations of the gravity-driven flows whose creeping zones
+    # reach I ~ 3e-4, with 1950-unit windows (total local shear >= 1 down to I ~ 2.5e-4 at
+    # P ~ 4); each run puts 1-3 points in each panel.
+    ("vertical_chute_P9_seed2", "vertical_chute",
+     {"P_wall": 9.0, "seed": 2, "frame_dt": 7.5, "n_frames": 260}),
+    ("tilted_chute_P6_seed2", "tilted_chute",
+     {"P_wall": 6.0, "seed": 2, "frame_dt": 7.5, "n_frames": 260}),
+    ("shear_gravity_V4.0_seed2", "shear_gravity",
+     {"V_wall": 4.0, "seed": 2, "steady_window": 100.0, "frame_dt": 7.5, "n_frames": 260}),
+    ("shear_gravity_V2.0_seed2", "shear_gravity",
+     {"V_wall": 2.0, "seed": 2, "frame_dt": 7.5, "n_frames": 260}),
 ]
 
 
