@@ -274,7 +274,8 @@ def catalog_list():
     from granflow.catalog import load_index
 
     for name, e in load_index().items():
-        click.echo(f"{name:<28}{e.kind:<12}{e.geometry:<16}{e.params}  {e.file}")
+        note = f"  EXCLUDED: {e.excluded}" if e.excluded else ""
+        click.echo(f"{name:<28}{e.kind:<12}{e.geometry:<16}{e.params}  {e.file}{note}")
 
 
 @catalog_group.command(name="verify")
@@ -301,6 +302,29 @@ def catalog_add(path, kind, name, replace):
 
     entry = add(path, kind=kind, name=name, replace=replace)
     click.echo(f"added {entry.name}: {entry.file}")
+
+
+@catalog_group.command(name="exclude")
+@click.argument("names", nargs=-1, required=True)
+@click.option("--reason", required=True, help="why, as REPORT.md and `catalog list` will show it")
+def catalog_exclude(names, reason):
+    """Leave entries NAMES out of every view (calibration, solver, figures); files stay."""
+    from granflow.catalog import exclude
+
+    if not reason.strip():
+        raise click.BadParameter("give the reason for the exclusion", param_hint="--reason")
+    for e in exclude(names, reason):
+        click.echo(f"excluded {e.name}: {e.excluded}")
+
+
+@catalog_group.command(name="include")
+@click.argument("names", nargs=-1, required=True)
+def catalog_include(names):
+    """Bring excluded entries NAMES back into the views."""
+    from granflow.catalog import exclude
+
+    for e in exclude(names, ""):
+        click.echo(f"included {e.name}")
 
 
 if __name__ == "__main__":

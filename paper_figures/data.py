@@ -161,8 +161,19 @@ def dem_angle(dem, angle: float):
 
 
 def snapshots(root: Path) -> dict[str, tuple]:
-    """Snapshot entries by name: ``(entry, Dataset)``."""
-    return {n: (e, open_file(root, n)) for n, e in entries(root, "dem_snapshot").items()}
+    """Snapshot entries not excluded, by name: ``(entry, Dataset)``."""
+    return {n: (e, open_file(root, n)) for n, e in entries(root, "dem_snapshot").items()
+            if not e.excluded}
+
+
+def chute_snapshots(root: Path) -> dict[float, xr.Dataset]:
+    """The chute snapshot of each angle (tan theta, 2 decimals) of the one realisation per angle
+    that the chute views read (:func:`granflow.catalog.chute_entries`); ``{}`` if none."""
+    if not any(e.geometry == "inclined_chute" and not e.excluded
+               for e in entries(root, "dem_snapshot").values()):
+        return {}
+    return {round(a, 2): open_file(root, e.name)
+            for a, e in catalog.chute_entries(root, kind="dem_snapshot").items()}
 
 
 def scene_params(ds) -> dict:

@@ -1,7 +1,7 @@
 """Figure 10: the inclined chute viewed from +x for the four angles, from particle snapshots.
 
-Each panel is the slice x = L_x/2 of the run's last frame (``dem_snapshot`` entries of the
-``inclined_chute``): the discs are the particles' cross-sections with that plane, mobile ones
+Each panel is the slice x = L_x/2 of the run's last frame (the ``dem_snapshot`` entry of the
+``inclined_chute`` realisation that the chute views read, one per angle): the discs are the particles' cross-sections with that plane, mobile ones
 coloured by |v_x|/sqrt(G d) (the outer zones flow towards -x), the frozen base grey; the line
 is the free surface (the highest particle top in 1 d bins of y over the whole snapshot), which
 shows its convex shape.  Dotted lines: the edges y = +-10 d of the +x gravity zone.  Angles
@@ -38,11 +38,7 @@ def surface(ds, width: float = 1.0):
 
 def draw(root):
     """The figure from the catalog at ``root``."""
-    snaps = {}
-    for (entry, ds) in data.snapshots(root).values():
-        if (entry.geometry or ds.attrs.get("scene")) == "inclined_chute":
-            a = round(float(data.scene_params(ds).get("tan_theta", entry.params.get("tan_theta", np.nan))), 2)
-            snaps.setdefault(a, ds)
+    snaps = data.chute_snapshots(root)
     angles = sorted(set(data.PAPER_ANGLES) | set(snaps))
     ncol = 2
     nrow = -(-len(angles) // ncol)

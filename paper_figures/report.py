@@ -70,14 +70,22 @@ def catalog_section(root) -> list[str]:
     for k in ("dem_fields", "dem_snapshot", "calibration", "solver"):
         names = sorted(e.name for e in kinds.get(k, []))
         lines.append(f"| {k} | {len(names)}: {', '.join(names) if names else '-'} |")
-    planar = {e.geometry for e in kinds.get("dem_fields", []) if e.geometry in GEOMETRIES}
+    planar = {e.geometry for e in kinds.get("dem_fields", []) if e.geometry in GEOMETRIES
+              and not e.excluded}
     angles = sorted({round(float(e.params.get("tan_theta")), 2) for e in kinds.get("dem_fields", [])
-                     if e.geometry == "inclined_chute" and "tan_theta" in e.params})
+                     if e.geometry == "inclined_chute" and "tan_theta" in e.params
+                     and not e.excluded})
     lines += ["", "Planar geometries without fields: "
               + (", ".join(g for g in GEOMETRIES if g not in planar) or "none") + ".",
               "Chute angles with fields: " + (", ".join(f"{a:.2f}" for a in angles) or "none")
               + "; missing: " + (", ".join(f"{a:.2f}" for a in data.PAPER_ANGLES if a not in angles)
                                  or "none") + ".", ""]
+    excluded = sorted((e.name, e.excluded) for e in idx.values() if e.excluded)
+    if excluded:
+        lines += [("Excluded entries (`granflow catalog exclude`): kept with their files, in no "
+                   "view, so neither calibrated, solved nor plotted:"), "",
+                  "| entry | reason |", "|---|---|"]
+        lines += [f"| {name} | {reason} |" for name, reason in excluded] + [""]
     steady = [e.name for e in kinds.get("dem_fields", []) if not e.summary.get("steady_state_reached", True)]
     if steady:
         lines += ["Runs whose log says steady state was not reached: " + ", ".join(sorted(steady)) + ".", ""]
@@ -137,7 +145,7 @@ def collapse_lines(cal) -> list[str]:
 def steadiness_section(root) -> list[str]:
     """Per run, the drift between the two halves of the averaging window (``window_drift``)."""
     rows = []
-    for name in data.entries(root, "dem_fields"):
+    for name, e in data.entries(root, "dem_fields").items():
         drift = json.loads(data.open_file(root, name).attrs.get("window_drift", "{}"))
         cells = []
         for field in ("v_x", "P"):
@@ -145,7 +153,8 @@ def steadiness_section(root) -> list[str]:
             cells.append("n/a | n/a | n/a" if d is None else
                          f"{fmt(d['rms_z'], '.3g')} | {fmt(100 * d['fraction_beyond_3se'], '.2g')} | "
                          f"{fmt(100 * d['relative_change'], '.2g')}")
-        rows.append(f"| {name} | " + " | ".join(cells) + " |")
+        rows.append(f"| {name}{' (excluded)' if e.excluded else ''} | " + " | ".join(cells)
+                    + " |")
     lines = ["## Steadiness over the averaging window (DEM)", ""]
     return lines + [
         ("First against second half of each run's frames, where both halves pass the cuts: "

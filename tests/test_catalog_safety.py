@@ -103,16 +103,64 @@ def test_another_seed_is_another_realisation_not_a_competitor(fields, root, tmp_
     assert list(catalog.planar_fields(root, seed=2)) == ["simple_shear_V1.0_seed2"]
     assert int(catalog.open_entry("simple_shear_V1.0_seed2", root)["seed"]) == 2
     assert list(catalog.planar_fields(root, seed=12345)) == ["simple_shear_V1.0"]
-    # the chute views read the default realisation unless told another; any seed: they compete
+    # the chute views read one realisation per angle: two compete unless seed= picks one
     catalog.add(run_file(fields["chute"], tmp_path / "c.nc", tan_theta=0.6), root=root)
     catalog.add(run_file(fields["chute"], tmp_path / "d.nc", factor=0.5, tan_theta=0.6, seed=2),
                 root=root)
-    assert [e.name for e in catalog.chute_entries(root).values()] == ["inclined_chute_t0.60"]
+    with pytest.raises(CatalogError, match="'inclined_chute_t0.60' and 'inclined_chute_t0.60_s"):
+        catalog.chute_entries(root)
+    assert [e.name for e in catalog.chute_entries(root, seed=12345).values()] == [
+        "inclined_chute_t0.60"]
     second = catalog.chute_fields(root, seed=2)
     assert int(second["seed"]) == 2 and float(second["v_x"].max()) == pytest.approx(
-        0.5 * float(catalog.chute_fields(root)["v_x"].max()))
-    with pytest.raises(CatalogError, match="'inclined_chute_t0.60' and 'inclined_chute_t0.60_s"):
-        catalog.chute_entries(root, seed=None)
+        0.5 * float(catalog.chute_fields(root, seed=12345)["v_x"].max()))
+
+
+def test_an_excluded_entry_is_in_no_view_and_keeps_its_reason(fields, root, tmp_path):
+    """``exclude`` leaves an entry out of the planar pool and the chute views (its file and
+    index line stay, with the reason); including it again, or replacing it, restores it."""
+    catalog.add(run_file(fields["planar"], tmp_path / "a.nc", V_wall=1.0), root=root)
+    catalog.add(run_file(fields["planar"], tmp_path / "b.nc", factor=1.001, V_wall=2.0),
+                root=root)
+    catalog.add(run_file(fields["chute"], tmp_path / "c.nc", tan_theta=0.6), root=root)
+    catalog.add(run_file(fields["chute"], tmp_path / "d.nc", factor=0.5, tan_theta=0.6, seed=2),
+                root=root)
+    catalog.exclude(["simple_shear_V2.0", "inclined_chute_t0.60"], "drifts", root=root)
+    index = catalog.load_index(root)
+    assert index["simple_shear_V2.0"].excluded == "drifts" and not index["simple_shear_V1.0"].excluded
+    assert (root / index["simple_shear_V2.0"].file).is_file()
+    assert list(pool_catalog_planar(root)["run"].to_series().unique()) == ["simple_shear_V1.0"]
+    # the one realisation left is the chute view's, without seed=
+    assert [e.name for e in catalog.chute_entries(root).values()] == ["inclined_chute_t0.60_seed2"]
+    with pytest.raises(CatalogError, match="it has none"):
+        catalog.chute_entries(root, seed=12345)
+    # an unknown name changes nothing
+    before = (root / "index.json").read_text()
+    with pytest.raises(CatalogError, match="no entry 'simple_shear_V9.0'"):
+        catalog.exclude(["simple_shear_V1.0", "simple_shear_V9.0"], "x", root=root)
+    assert (root / "index.json").read_text() == before
+    catalog.exclude(["simple_shear_V2.0"], "", root=root)
+    assert len(catalog.planar_entries(root)) == 2
+    catalog.add(run_file(fields["chute"], tmp_path / "e.nc", factor=0.7, tan_theta=0.6),
+                replace=True, root=root)  # new data for the excluded entry
+    assert not catalog.load_index(root)["inclined_chute_t0.60"].excluded
+
+
+def test_catalog_exclude_command_needs_a_reason(fields, root, tmp_path, monkeypatch):
+    from granflow.cli import main
+
+    catalog.add(run_file(fields["planar"], tmp_path / "a.nc", V_wall=1.0), root=root)
+    exclude = catalog.exclude
+    monkeypatch.setattr(catalog, "exclude", lambda names, reason: exclude(names, reason, root))
+    result = CliRunner().invoke(main, ["catalog", "exclude", "simple_shear_V1.0", "--reason", " "])
+    assert result.exit_code != 0 and "reason" in result.output
+    assert not catalog.load_index(root)["simple_shear_V1.0"].excluded
+    result = CliRunner().invoke(main, ["catalog", "exclude", "simple_shear_V1.0", "--reason",
+                                       "too short"])
+    assert result.exit_code == 0, result.output
+    assert catalog.load_index(root)["simple_shear_V1.0"].excluded == "too short"
+    result = CliRunner().invoke(main, ["catalog", "exclude", "nope", "--reason", "r"])
+    assert result.exit_code != 0 and "'nope'" in result.output
 
 
 # ---------------------------------------------------------------------------------------------

@@ -52,6 +52,10 @@ class Entry:
     size : int or None
         Size of the file in bytes, checked whenever the entry is opened (``None`` in an index
         written before sizes were recorded: then only the checksum checks the file).
+    excluded : str
+        Why the entry is left out of every view (so of the calibration, the solver and the
+        figures), ``""`` if it is not; an excluded entry stays in the catalog with its file
+        (:func:`granflow.catalog.exclude`).
     """
 
     name: str
@@ -67,6 +71,7 @@ class Entry:
     wall_time_s: float = 0.0
     summary: dict = field(default_factory=dict)
     size: int | None = None
+    excluded: str = ""
 
 
 def sha256(path: Path) -> str:

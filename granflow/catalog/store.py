@@ -8,6 +8,7 @@ that differs from an entry's only in number formatting, a file already registere
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -141,6 +142,29 @@ def remove(name: str, root: Path = CATALOG_DIR) -> Entry:
         save_index(entries, root)
         (root / entry.file).unlink(missing_ok=True)
     return entry
+
+
+def exclude(names, reason: str, root: Path = CATALOG_DIR) -> list[Entry]:
+    """Leave the entries ``names`` out of every view, with ``reason`` recorded in the index (or,
+    with ``reason=""``, bring them back); one atomic index update under the catalog's lock.
+    Returns the entries as changed.  A later :func:`add` that replaces an entry clears it.
+
+    Raises
+    ------
+    CatalogError
+        If the catalog has no entry of one of ``names`` (naming it; nothing changes).
+    """
+    root = Path(root)
+    with locked(root):
+        entries = load_index(root)
+        unknown = [n for n in names if n not in entries]
+        if unknown:
+            raise CatalogError(f"the catalog at {root} has no entry {unknown[0]!r}; "
+                               "nothing excluded")
+        for n in names:
+            entries[n] = dataclasses.replace(entries[n], excluded=reason.strip())
+        save_index(entries, root)
+    return [entries[n] for n in names]
 
 
 def _refuse_conflicts(entries: dict[str, Entry], name: str, digest: str, replace: bool,

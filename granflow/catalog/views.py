@@ -6,8 +6,10 @@ arguments (``planar_fields(scale="quick", P_wall=1.0)``).  What they select must
 scale (pass ``scale=`` otherwise), and each slot -- a chute angle, a planar run's geometry and
 parameters -- must be held by one entry: two entries that compete for it are an error that
 names both, never a silent choice.  An entry without a ``seed`` is the default realisation
-(:data:`~granflow.catalog.naming.DEFAULT_SEED`); the chute views read that realisation unless
-``seed=`` says another, the planar views pool every realisation as a run of its own.
+(:data:`~granflow.catalog.naming.DEFAULT_SEED`); the planar views pool every realisation as a
+run of its own, the chute views read the one realisation of each angle (two compete unless
+``seed=`` picks one).  Entries excluded with a reason (:func:`granflow.catalog.exclude`) are in
+no view.
 
 Opening an entry checks that its file exists and has the size the index records (cheap) and,
 with ``verify=True``, its sha256; a failed check raises :class:`CatalogError` naming the entry.
@@ -74,11 +76,11 @@ def _param(e: Entry, key: str):
 
 def _select(root: Path, keep: Callable[[Entry], bool], scale: str | None,
             params: dict) -> list[Entry]:
-    """Entries that ``keep`` accepts, of ``scale`` (any if ``None``) and with ``params`` (a
-    parameter given as ``None`` is no constraint)."""
+    """Entries not excluded that ``keep`` accepts, of ``scale`` (any if ``None``) and with
+    ``params`` (a parameter given as ``None`` is no constraint)."""
     params = {k: v for k, v in params.items() if v is not None}
     return [e for e in load_index(root).values()
-            if keep(e) and (scale is None or e.scale == scale)
+            if not e.excluded and keep(e) and (scale is None or e.scale == scale)
             and all(_param(e, k) is not None and _same(_param(e, k), v)
                     for k, v in params.items())]
 
@@ -120,12 +122,14 @@ def planar_entries(root: Path = CATALOG_DIR, scale: str | None = None,
 
 
 def chute_entries(root: Path = CATALOG_DIR, angles=None, scale: str | None = None,
-                  seed: int | None = DEFAULT_SEED, **params) -> dict[float, Entry]:
-    """The chute DEM-fields entry of each angle (tan theta, rounded to 4 decimals), in the order
-    of ``angles`` (all the catalog's, ascending, if ``None``): one scale, one entry per angle,
-    of realisation ``seed`` (``None``: any, so that two seeds of one angle compete)."""
+                  seed: int | None = None, kind: str = "dem_fields",
+                  **params) -> dict[float, Entry]:
+    """The chute entry of ``kind`` (DEM fields or snapshots) of each angle (tan theta, rounded
+    to 4 decimals), in the order of ``angles`` (all the catalog's, ascending, if ``None``): one
+    scale, one entry per angle, of realisation ``seed`` (``None``: any, so that two seeds of one
+    angle compete)."""
     root = Path(root)
-    found = _select(root, lambda e: e.kind == "dem_fields" and e.geometry == CHUTE, scale,
+    found = _select(root, lambda e: e.kind == kind and e.geometry == CHUTE, scale,
                     {**params, "seed": seed})
 
     def angle(e: Entry) -> float:
@@ -136,10 +140,10 @@ def chute_entries(root: Path = CATALOG_DIR, angles=None, scale: str | None = Non
     missing = [a for a in wanted if a not in have]
     if missing or not wanted:
         chosen = f" of scale {scale}" if scale is not None else ""
-        raise CatalogError(f"no chute fields{chosen} for tan(theta) = {missing or 'any'} in "
+        raise CatalogError(f"no chute {kind}{chosen} for tan(theta) = {missing or 'any'} in "
                            f"{root} (it has {have or 'none'})")
     found = [e for e in found if angle(e) in wanted]
-    _one_scale(found, "chute fields", root)
+    _one_scale(found, f"chute {kind}", root)
     by_angle = _one_per_slot(found, angle, lambda a: f"the chute at tan(theta) = {a:g}", root)
     return {a: by_angle[a] for a in wanted}
 
