@@ -12,6 +12,8 @@ import json
 import os
 import subprocess
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import dask
@@ -32,6 +34,26 @@ CF_CONVENTIONS = "CF-1.11"
 #: that reading the next chunk overlaps the kernels of this one, large enough that the reads of
 #: a small system are not many small calls.
 TRAJECTORY_CHUNK_VALUES = 2**18
+#: Bytes of netCDF-C's chunk cache per variable of a trajectory opened for reading: one stored
+#: chunk (a pass reads each chunk once).  netCDF-C's default, 64 MiB per variable, kept every
+#: chunk read: coarse-graining a paper-scale run grew by one frame (6 MB) per frame read.
+READ_CHUNK_CACHE_BYTES = 4 * TRAJECTORY_CHUNK_VALUES
+
+
+@contextmanager
+def chunk_cache(nbytes: int = READ_CHUNK_CACHE_BYTES) -> Iterator[None]:
+    """netCDF-C's per-variable chunk cache for the files opened inside (it is fixed when a file
+    is opened), netCDF4's process-wide default restored after."""
+    import netCDF4
+
+    old = netCDF4.get_chunk_cache()
+    with NETCDF4_PYTHON_LOCK:
+        netCDF4.set_chunk_cache(int(nbytes))
+    try:
+        yield
+    finally:
+        with NETCDF4_PYTHON_LOCK:
+            netCDF4.set_chunk_cache(*old)
 
 
 def trajectory_chunk_frames(n_particles: int) -> int:

@@ -387,6 +387,43 @@ def test_file_path_memory_does_not_grow_with_frames(tmp_path):
     assert peaks[2] < 1.5 * peaks[1], [p / 2**20 for p in peaks]
 
 
+# the peak resident memory of this address space (getrusage's maxrss would carry the parent's
+# over the exec)
+_PEAK_RSS = """
+import re, sys
+from pathlib import Path
+from granflow.coarse.files import coarse_grain_file
+from granflow.coarse.grids import LineGrid
+coarse_grain_file(sys.argv[1], sys.argv[2], grid=LineGrid(y0=-4.0, ny=9, z0=3.0, nz=9),
+                  frames=slice(0, int(sys.argv[3])), n_blocks=2)
+print(1024 * int(re.search(r"VmHWM:\\s*(\\d+) kB", Path("/proc/self/status").read_text())[1]))
+"""
+
+
+def test_file_path_resident_memory_does_not_grow_with_frames(tmp_path):
+    """The process's peak resident memory (which, unlike traced memory, counts the HDF5 library's
+    chunk cache) coarse-graining 22 and 44 frames of one file of one-frame chunks (both through
+    dask, above the eager path's size): less than a quarter of the 22 frames' bytes more.
+    netCDF-C's default cache (64 MiB per variable) kept every chunk read: the growth was more
+    than the frames' bytes."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    if not Path("/proc/self/status").exists():
+        pytest.skip("needs Linux's /proc/self/status (VmHWM)")
+    traj = synthetic_chute(n_particles=60_000, n_frames=44, seed=4)
+    path = tmp_path / "chute.nc"
+    write_netcdf(traj, path, default_encoding(traj, chunks={"frame": 1, "particle": 60_000}))
+    per_frame = sum(traj[n].nbytes for n in traj.data_vars if "frame" in traj[n].dims) / 44
+    peaks = [int(subprocess.run([sys.executable, "-c", _PEAK_RSS, str(path),
+                                 str(tmp_path / f"f{n}.nc"), str(n)], check=True,
+                                capture_output=True, text=True).stdout.split()[-1])
+             for n in (22, 44)]
+    assert peaks[1] - peaks[0] < 0.25 * 22 * per_frame, (
+        [p / 2**20 for p in peaks], 22 * per_frame / 2**20)
+
+
 def test_mirror_needs_a_y_grid(trajectory_file, tmp_path):
     with pytest.raises(ValueError, match="needs a grid with y"):
         coarse_grain_file(trajectory_file, tmp_path / "f.nc", grid=PLANES, mirror=True)

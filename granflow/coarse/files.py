@@ -17,6 +17,7 @@ from granflow.coarse.scheduler import default_threads
 from granflow.io import (
     cf_global_attrs,
     check_writable,
+    chunk_cache,
     default_encoding,
     trajectory_chunk_frames,
     write_netcdf,
@@ -34,8 +35,10 @@ def _open_needed(path, fields, grid: CoarseGrid | None,
     anything is read), unread but for ``radius``, ``kind`` and ``sim_time``, and its frames
     per chunk (:func:`open_trajectory`)."""
     # one open: nothing is read until the variables are loaded; the netCDF4 engine, so that a
-    # file of another format fails with an OSError that names it
-    lazy = xr.open_dataset(path, engine="netcdf4")
+    # file of another format fails with an OSError that names it; a chunk cache of one chunk,
+    # so that memory does not grow with the frames read
+    with chunk_cache():
+        lazy = xr.open_dataset(path, engine="netcdf4")
     try:
         if frames_per_chunk is None:
             stored = (lazy["z"].encoding.get("chunksizes") or (1,))[0] if "z" in lazy else 1
