@@ -262,9 +262,9 @@ def robust_limit(values, q: float = 98.0) -> float:
     return float(np.percentile(v, q)) if v.size else np.nan
 
 
-def pair_figure(sols: dict, dem, angle: float, nrows: int, figsize):
-    """A figure of ``nrows`` x 2 panels, DEM (left) against the second-order solver (right) at
-    ``angle``, and the two datasets on the solver's domain.
+def pair_figure(sols: dict, dem, angle: float, nrows: int, figsize, ncols: int = 2):
+    """A figure of ``nrows`` x ``ncols`` panels, DEM (left) against the second-order solver
+    (right) at ``angle``, and the two datasets on the solver's domain.
 
     Parameters
     ----------
@@ -278,18 +278,20 @@ def pair_figure(sols: dict, dem, angle: float, nrows: int, figsize):
         Number of rows (one per field).
     figsize : tuple of float
         Figure size in inches.
+    ncols : int
+        Panels per row: the DEM's (raw, then e.g. smoothed), the solver's last.
 
     Returns
     -------
     fig : matplotlib.figure.Figure
-    axes : numpy.ndarray of matplotlib.axes.Axes, shape (nrows, 2)
+    axes : numpy.ndarray of matplotlib.axes.Axes, shape (nrows, ncols)
     pair : tuple or None
         ``(dem, solution)``; ``None`` when the catalog lacks either, in which case every panel
         is blanked and the first says what is missing.
     """
     s = sols.get(("second_order", angle))
     d = data.dem_for_solver(dem, angle, s)
-    fig, axes = plt.subplots(nrows, 2, figsize=figsize, squeeze=False)
+    fig, axes = plt.subplots(nrows, ncols, figsize=figsize, squeeze=False)
     if s is not None and d is not None:
         return fig, axes, (d, s)
     what = [w for w, x in (("DEM fields", d), ("solver entry", s)) if x is None]
@@ -306,35 +308,42 @@ def rms_difference(dem, sol) -> float:
     return float(np.sqrt(np.nanmean(diff**2)))
 
 
-def dem_solver_row(fig, axes_row, name: str, parts, title: str, colour_label: str) -> None:
-    """One row of a DEM (left) against solver (right) figure: two (y, z) fields on one
-    symmetric colour scale up to the larger 98th percentile of |value|, and its colour bar; the
-    solver panel's title gives their root-mean-square difference (:func:`rms_difference`).
+def dem_solver_row(fig, axes_row, name: str, parts, title: str, colour_label: str,
+                   who=("DEM", "second-order solver")) -> None:
+    """One row of a DEM (left) against solver (right) figure: (y, z) fields on one symmetric
+    colour scale up to the largest 98th percentile of |value|, and its colour bar; the solver
+    panel's title gives its root-mean-square difference to each DEM panel
+    (:func:`rms_difference`).
 
     Parameters
     ----------
     fig : matplotlib.figure.Figure
-    axes_row : array of two matplotlib.axes.Axes
+    axes_row : array of matplotlib.axes.Axes
+        One per part.
     name : str
         Field name, for the note of a side that lacks it.
-    parts : sequence of two xarray.DataArray or None
-        The DEM and the solver field on (y, z); ``None`` where that side lacks the field.
+    parts : sequence of xarray.DataArray or None
+        The DEM field(s) and, last, the solver field on (y, z); ``None`` where that side lacks
+        the field.
     title : str
-        Panel title before ``", DEM"`` / ``", second-order solver"``.
+        Panel title before ``", <who>"``.
     colour_label : str
         Colour-bar label.
+    who : sequence of str
+        What each part is, the solver last.
     """
     finite = [robust_limit(p.values) for p in parts if p is not None]
     vmax = max([v for v in finite if np.isfinite(v)] or [1.0]) or 1.0
     norm = TwoSlopeNorm(0.0, -vmax, vmax)
     m = None
-    error = ("" if any(p is None for p in parts)
-             else f"\nrms solver - DEM {rms_difference(*parts):.2g}")
-    for ax, p, who, tail in zip(axes_row, parts, ("DEM", "second-order solver"), ("", error)):
-        ax.set_title(f"{title}, {who}{tail}", loc="left", fontsize=6)
+    sol, dems = parts[-1], parts[:-1]
+    error = ("" if sol is None or any(p is None for p in dems) else "\nrms solver - "
+             + "; ".join(f"{w} {rms_difference(p, sol):.2g}" for w, p in zip(who, dems)))
+    for ax, p, w, tail in zip(axes_row, parts, who, [""] * len(dems) + [error]):
+        ax.set_title(f"{title}, {w}{tail}", loc="left", fontsize=6)
         ax.set(xlabel=LABEL_Y, ylabel=LABEL_Z)
         if p is None:
-            note(ax, f"{name} not in the {who} data")
+            note(ax, f"{name} not in the {w} data")
             continue
         m = mesh(ax, p, norm=norm)
         ax.set_aspect("equal")
