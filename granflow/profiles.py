@@ -4,8 +4,10 @@ layer's thickness (Section 3.1, Fig. 1B); and how well the secondary flow is res
 Free functions on one angle's time-averaged chute fields (``docs/DATA_MODEL.md`` section 2, dims
 ``(y, z)``), reduced units (lengths in d, speeds in sqrt(G d)).
 
-* The flowing layer: :func:`flowing_layer_thickness` is the depth below the free surface (the
-  highest centre-plane point with ``phi > phi_surface``) at which ``v_x`` has fallen to
+* The free surface :func:`free_surface`: at each y the highest point with ``phi > phi_surface``
+  (default 0.3).
+* The flowing layer: :func:`flowing_layer_thickness` is the depth below the free surface (on
+  the centre plane) at which ``v_x`` has fallen to
   ``fraction`` (default 0.1) of its largest value, linearly interpolated between grid points.
 * The creeping zone below it: ``v_x`` at ``y = 0`` decays exponentially with depth,
   ``v_x = A exp(z / l)``; :func:`creep_decay_length` fits ``log v_x`` linearly in ``z`` over the
@@ -65,11 +67,21 @@ def creep_decay_length(ds: xr.Dataset, fraction: float = 0.1, min_snr: float = 3
     }
 
 
+def free_surface(ds: xr.Dataset, phi_surface: float = 0.3) -> xr.DataArray:
+    """The free surface ``h(y)`` of the time-averaged fields: at each ``y``, the highest grid
+    point with ``phi > phi_surface`` (NaN where there is none); resolved to the grid's spacing."""
+    phi = ds["phi"].transpose("y", "z").values
+    inside = np.isfinite(phi) & (phi > phi_surface)
+    top = phi.shape[1] - 1 - np.argmax(inside[:, ::-1], axis=1)
+    h = np.where(inside.any(axis=1), ds["z"].values[top], np.nan)
+    return xr.DataArray(h, coords={"y": ds["y"]}, dims="y", name="free_surface",
+                        attrs={"long_name": f"highest point with phi > {phi_surface:g}",
+                               "units": "d"})
+
+
 def free_surface_height(ds: xr.Dataset, phi_surface: float = 0.3) -> float:
-    """Highest ``z`` of the centre plane where ``phi > phi_surface`` (NaN if none)."""
-    phi = centre_profile(ds, "phi").values
-    inside = np.flatnonzero(np.isfinite(phi) & (phi > phi_surface))
-    return float(ds["z"].values[inside[-1]]) if inside.size else np.nan
+    """:func:`free_surface` on the centre plane ``y = 0`` (the grid point nearest to it)."""
+    return float(free_surface(ds, phi_surface).sel(y=0.0, method="nearest"))
 
 
 def flowing_layer_thickness(ds: xr.Dataset, fraction: float = 0.1,

@@ -79,3 +79,19 @@ def test_secondary_flow_resolution_of_a_synthetic_vortex():
     ds["v_y_se"][:] = np.nan                     # no finite error anywhere: nothing counts
     assert profiles.secondary_flow_resolution(ds)["n_points"] == 0
     assert np.isnan(profiles.secondary_flow_resolution(ds.drop_vars("v_z_se"))["snr"])
+
+
+def test_free_surface_is_the_highest_dense_point_of_each_column():
+    """A bulged surface h(y) = 25 - 0.01 y^2 on a 0.25 d grid: the highest grid point below it
+    in each column, as a plain numpy search finds it; NaN in an empty column."""
+    y = np.arange(-10.0, 10.5, 0.5)
+    z = np.arange(0.0, 30.0, 0.25)
+    h = 25.0 - 0.01 * y**2
+    phi = np.where(z[None, :] <= h[:, None], 0.6, 0.05)
+    phi[0] = 0.0
+    ds = xr.Dataset({"phi": (("y", "z"), phi)}, coords={"y": y, "z": z})
+    got = profiles.free_surface(ds).values
+    expected = np.array([z[z <= hj].max() for hj in h])
+    expected[0] = np.nan
+    np.testing.assert_array_equal(got, expected)
+    assert profiles.free_surface_height(ds) == 25.0
