@@ -3,7 +3,7 @@ zone-gravity formulations of the chute, the runner's overhead, and the 2-core sp
 
 Run: ``python -m benchmarks dem`` (part of ``make bench``).  Cost: most of it building the
 quick-scale packings and the reference's data file once (cached in ``benchmarks/out/dem/``; the
-quick chute's and the data file each more than 8 cpu-minutes), then the measurements.
+quick chute's more than 8 cpu-minutes, the data file about 14), then the measurements.
 
 - Throughput: every scene at ``quick`` scale, continued from its settled packing for a short
   window with the flow phase's fixes, one core; each measurement followed by one of LAMMPS's
@@ -19,6 +19,7 @@ quick chute's and the data file each more than 8 cpu-minutes), then the measurem
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import statistics
 import subprocess
@@ -63,10 +64,14 @@ def settled_restart(name: str) -> tuple[Path, Runner]:
     return restart, runner
 
 
-def last_run(lines: list[str], launcher: list[str], extra: list[str], threads: int = 1,
-             data: Path | None = None) -> RunTiming:
-    """Run an input with ``lmp`` (``data`` linked into its folder) and return LAMMPS's timing of
-    its last run."""
+#: Printed at the end of an input by :func:`contacts_run`: the mean number of contacts per atom
+#: (overlapping pairs, ``compute contact/atom``; frozen atoms included).
+_CONTACTS = re.compile(r"^MEAN_CONTACTS (\S+)$", re.M)
+
+
+def _lmp_log(lines: list[str], launcher: list[str], extra: list[str], threads: int = 1,
+             data: Path | None = None) -> str:
+    """The log of an input run with ``lmp`` (``data`` linked into its folder)."""
     with tempfile.TemporaryDirectory() as tmp:
         inp, log = Path(tmp) / "in.lmp", Path(tmp) / "log.lammps"
         inp.write_text("\n".join(lines) + "\n")
@@ -74,21 +79,33 @@ def last_run(lines: list[str], launcher: list[str], extra: list[str], threads: i
             (Path(tmp) / data.name).symlink_to(data)
         subprocess.run([*launcher, lmp_executable(), *extra, "-in", str(inp), "-log", str(log),
                         "-screen", "none", "-nocite"], check=True, env=_env(threads), cwd=tmp)
-        return parse_runs(log.read_text())[-1]
+        return log.read_text()
 
 
-def loop_time(lines: list[str], launcher: list[str], extra: list[str], threads: int = 1) -> float:
-    """LAMMPS's loop time (s) of the last run of an input."""
-    return last_run(lines, launcher, extra, threads).loop_s
+def last_run(lines: list[str], launcher: list[str], extra: list[str], threads: int = 1,
+             data: Path | None = None) -> RunTiming:
+    """LAMMPS's timing of the last run of an input (:func:`_lmp_log`)."""
+    return parse_runs(_lmp_log(lines, launcher, extra, threads, data))[-1]
 
 
-def reference_run() -> RunTiming:
+def contacts_run(lines: list[str], data: Path | None = None) -> tuple[RunTiming, float]:
+    """LAMMPS's timing of the last run of an input on one core, and the mean contacts per atom
+    after it (a ``run 0`` after the timed run): the pair loop's work grows with them."""
+    text = _lmp_log([*lines, "compute bench_contacts all contact/atom",
+                     "compute bench_contacts_sum all reduce sum c_bench_contacts",
+                     "variable bench_mean_contacts equal c_bench_contacts_sum/atoms",
+                     "thermo_style custom step v_bench_mean_contacts", "run 0 post no",
+                     'print "MEAN_CONTACTS ${bench_mean_contacts}"'], [], [], data=data)
+    return [r for r in parse_runs(text) if r.steps][-1], float(_CONTACTS.findall(text)[-1])
+
+
+def reference_run() -> tuple[RunTiming, float]:
     """LAMMPS's granular chute benchmark (``bench/in.chute``) on one core."""
     data = CACHE / "data.chute"
     if not data.exists():
         CACHE.mkdir(parents=True, exist_ok=True)
         build(data)
-    return last_run((REFERENCE / "in.chute").read_text().splitlines(), [], [], data=data)
+    return contacts_run((REFERENCE / "in.chute").read_text().splitlines(), data)
 
 
 def with_variable_gravity(runner: Runner, lines: list[str]) -> list[str]:
@@ -101,7 +118,8 @@ def with_variable_gravity(runner: Runner, lines: list[str]) -> list[str]:
 def throughput() -> str:
     cases = [(name, name, False) for name in SCENE_NAMES]
     cases.append(("inclined_chute, zone gravity as atom-style variables", "inclined_chute", True))
-    pairs = {label: [] for label, _, _ in cases}  # (scene run, reference run right after it)
+    # per label: ((scene timing, contacts), (reference timing, contacts)) of runs side by side
+    pairs = {label: [] for label, _, _ in cases}
     for _ in range(REPEATS):
         for label, name, variable in cases:
             restart, runner = settled_restart(name)
@@ -109,37 +127,44 @@ def throughput() -> str:
             lines = [*runner.flow_input(restart), "run 100", f"run {steps}"]
             if variable:
                 lines = with_variable_gravity(runner, lines)
-            pairs[label].append((last_run(lines, [], []), reference_run()))
+            pairs[label].append((contacts_run(lines), reference_run()))
     refs = [ref for label in pairs for _, ref in pairs[label]]
-    rows = ["| run (1 core) | atoms | frozen | steps | atom-steps per CPU s | ratio to the "
-            "reference | ratio, mobile atoms only | atom-steps/s (wall) | CPU share | "
-            + " | ".join(f"{k} %" for k in SECTIONS) + " |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|" + "---:|" * len(SECTIONS),
-            _row(f"LAMMPS bench/in.chute (reference, median of {len(refs)})", refs, N_BASE, "1",
-                 "1")]
+    rows = ["| run (1 core) | atoms | frozen | steps | contacts per atom | atom-steps per CPU s "
+            "| ratio to the reference | ratio, mobile atoms only | ratio per contact | "
+            "atom-steps/s (wall) | CPU share | " + " | ".join(f"{k} %" for k in SECTIONS) + " |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|" + "---:|" * len(SECTIONS),
+            _row(f"LAMMPS bench/in.chute (reference, median of {len(refs)})", refs, N_BASE,
+                 ["1", "1", "1"])]
     ref_mobile = (N_ATOMS - N_BASE) / N_ATOMS
     below = []
     for label, name, variable in cases:
-        runs = [t for t, _ in pairs[label]]
+        runs = [run for run, _ in pairs[label]]
         frozen = _frozen_atoms(name)
         ratio = statistics.median(t.atom_steps_per_cpu_s / r.atom_steps_per_cpu_s
-                                  for t, r in pairs[label])
-        mobile = ratio * (runs[0].atoms - frozen) / runs[0].atoms / ref_mobile
-        rows.append(_row(label, runs, frozen, f"**{ratio:.2f}**", f"{mobile:.2f}"))
+                                  for (t, _), (r, _) in pairs[label])
+        per_contact = statistics.median(t.atom_steps_per_cpu_s * z / (r.atom_steps_per_cpu_s * zr)
+                                        for (t, z), (r, zr) in pairs[label])
+        mobile = ratio * (runs[0][0].atoms - frozen) / runs[0][0].atoms / ref_mobile
+        rows.append(_row(label, runs, frozen, [f"**{ratio:.2f}**", f"{mobile:.2f}",
+                                                f"{per_contact:.2f}"]))
         if ratio < 0.8 and not variable:
             below.append(f"{name} ({ratio:.2f})")
     goal = ("met by every scene" if not below else "not met by " + ", ".join(below))
-    return "\n".join(rows) + f"\n\nGoal >= 0.8x the reference per core (all atoms): {goal}."
+    return ("\n".join(rows) + "\n\nRatio per contact: of contact-steps (atom-steps times contacts "
+            "per atom) per CPU second, the pair loop's work.\n\n"
+            f"Goal >= 0.8x the reference per core (all atoms): {goal}.")
 
 
-def _row(label: str, runs: list[RunTiming], frozen: int, ratio: str, mobile: str) -> str:
-    """A table row of medians over ``runs``."""
+def _row(label: str, runs: list[tuple[RunTiming, float]], frozen: int, ratios: list[str]) -> str:
+    """A table row of medians over ``runs`` (timing, contacts per atom)."""
     med = statistics.median
-    shares = [med(100.0 * t.sections[k] / t.loop_s for t in runs) for k in SECTIONS]
-    return (f"| {label} | {runs[0].atoms} | {frozen} | {runs[0].steps} | "
-            f"{med(t.atom_steps_per_cpu_s for t in runs):.3g} | {ratio} | {mobile} | "
-            f"{med(t.steps * t.atoms / t.loop_s for t in runs):.3g} | "
-            f"{med(t.cpu_percent for t in runs):.0f} % | "
+    timings = [t for t, _ in runs]
+    shares = [med(100.0 * t.sections[k] / t.loop_s for t in timings) for k in SECTIONS]
+    return (f"| {label} | {timings[0].atoms} | {frozen} | {timings[0].steps} | "
+            f"{med(z for _, z in runs):.2f} | "
+            f"{med(t.atom_steps_per_cpu_s for t in timings):.3g} | {' | '.join(ratios)} | "
+            f"{med(t.steps * t.atoms / t.loop_s for t in timings):.3g} | "
+            f"{med(t.cpu_percent for t in timings):.0f} % | "
             + " | ".join(f"{x:.1f}" for x in shares) + " |")
 
 
@@ -187,17 +212,20 @@ def speedup() -> str:
         "2 OpenMP threads": ([], ["-sf", "omp", "-pk", "omp", "2"], 2),
         "2 MPI ranks (processors * * 1)": ([mpiexec_executable(), "-n", "2"], [], 1),
     }
-    times = {k: [] for k in configs}
+    runs = {k: [] for k in configs}
     for _ in range(REPEATS):
         for label, (launcher, extra, threads) in configs.items():
-            times[label].append(loop_time(lines, launcher, extra, threads))
-    base = statistics.median(times["1 core"])
-    rows = ["| configuration | loop time (s), median of 3 | speed-up |", "|---|---:|---:|"]
-    for label in configs:
-        t = statistics.median(times[label])
-        rows.append(f"| {label} | {t:.2f} | {base / t:.2f}x |")
+            runs[label].append(last_run(lines, launcher, extra, threads))
+    base = statistics.median(t.loop_s for t in runs["1 core"])
+    rows = ["| configuration | loop time (s), median of 3 | speed-up | CPU use per rank (LAMMPS) |",
+            "|---|---:|---:|---:|"]
+    for label, (_, _, threads) in configs.items():
+        t = statistics.median(r.loop_s for r in runs[label])
+        cpu = statistics.median(r.cpu_percent or float("nan") for r in runs[label])
+        rows.append(f"| {label} | {t:.2f} | {base / t:.2f}x | {cpu:.0f} % of {100 * threads} % |")
     return ("2-core speed-up on the quick inclined chute (10,964 particles, 1500 steps; goal "
-            ">= 1.5x):\n\n" + "\n".join(rows))
+            ">= 1.5x); a CPU use below what the configuration can take means that other processes "
+            "held the cores, and the speed-up then measures them:\n\n" + "\n".join(rows))
 
 
 def run() -> str:

@@ -5,17 +5,21 @@ LAMMPS repository this project can reach; ``README.md`` beside this file lists w
 published log fixes and how far this stand-in matches it.  Construction:
 
 1. 32,000 spheres (diameter 1, density 1) placed at random points of a jittered lattice in the
-   periodic 40 x 20 box (granflow's insertion of its paper-scale scenes), poured onto a flat frictional floor with soft contacts (k_n = 2000, dt = 1e-3, LAMMPS's
-   ``examples/pour`` values) until at rest;
+   periodic 40 x 20 box (granflow's insertion of its paper-scale scenes), poured onto a flat
+   frictional floor with soft contacts (k_n = 2000, dt = 1e-3, LAMMPS's ``examples/pour``
+   values) until at rest;
 2. the 912 lowest become the frozen base (type 2, the count of ``bench/in.chute``'s log);
-3. the benchmark's own contact model and step (k_n = 2e5, dt = 1e-4) for 5,000 steps of
-   relaxation under vertical gravity, base frozen;
-4. the flowing state: a Bagnold profile ``v_x = v_s (1 - (1 - zeta)^(3/2))`` over the flowing
-   depth (``zeta`` from the base's top to the free surface) with ``v_s`` set so the total kinetic
-   energy is the log's step-0 value, and spins of half the local vorticity.
+3. the benchmark's own contact model and step (k_n = 2e5, dt = 1e-4): 20,000 steps with a
+   viscous damping (the soft pour's overlaps would otherwise launch the pile: without it the
+   first stand-in kept 0.03 contacts per atom, a granular gas), then 30,000 steps of the
+   benchmark's own driving (gravity at 26 degrees, base frozen) from rest, so that the packing
+   is a flow's;
+4. every velocity and spin scaled by one factor so that the kinetic energy is the log's step-0
+   value.
 
-Run: ``python -m benchmarks.lammps_chute.build_data OUT`` (more than 8 cpu-minutes: most of it
-the pour of 32,000 spheres); the DEM benchmark builds it once into ``benchmarks/out/dem/``.
+Run: ``python -m benchmarks.lammps_chute.build_data OUT`` (about 14 cpu-minutes: the pour of
+32,000 spheres, then the 50,000 stiff steps); the DEM benchmark builds it once into
+``benchmarks/out/dem/``.
 """
 
 from __future__ import annotations
@@ -34,6 +38,8 @@ LX, LY = 40.0, 20.0
 REFERENCE_KE = 784139.13
 SOFT = "hooke/history 2000.0 NULL 50.0 NULL 0.5 0"
 STIFF = "hooke/history 200000.0 NULL 50.0 NULL 0.5 0"
+#: Steps (dt = 1e-4) of damped relaxation under the stiff contacts, then of flow at 26 degrees.
+RELAX_STEPS, FLOW_STEPS = 20_000, 30_000
 #: Insertion height: a fill of 0.2.
 Z_INSERT = N_ATOMS * np.pi / 6.0 / (0.2 * LX * LY)
 
@@ -87,10 +93,13 @@ def build(path, seed: int = 28361, at_rest: float = 1e-5, max_steps: int = 200_0
             f"pair_style gran/{STIFF}", "pair_coeff * *", "neighbor 0.1 bin", "timestep 0.0001",
             "velocity all set 0.0 0.0 0.0 units box", "set group all omega 0.0 0.0 0.0",
             "fix freeze bottom freeze", "fix move active nve/sphere",
-            "run 5000",
+            # the soft pour's overlaps would launch the pile under the stiff contacts: damp them
+            "fix damp active viscous 2.0", f"run {RELAX_STEPS}", "unfix damp",
+            # the benchmark's own driving, from rest: the contact network of a flow
+            "unfix fall", "fix fall all gravity 1.0 chute 26.0", f"run {FLOW_STEPS}",
         ]:
             lmp.command(line)
-        _set_flow(lmp)
+        _scale_to_reference(lmp)
         lmp.command(f"change_box all z final 0.0 {_z_top(lmp):.6f} units box")
         tmp = path.with_name(path.name + ".tmp")
         lmp.command(f"write_data {tmp} nocoeff")
@@ -104,23 +113,16 @@ def _z_top(lmp) -> float:
     return float(np.ctypeslib.as_array(lmp.gather_atoms("x", 1, 3)).reshape(-1, 3)[:, 2].max())
 
 
-def _set_flow(lmp) -> None:
-    """Bagnold velocity profile scaled to the reference kinetic energy, spins half the
-    vorticity, base at rest (one process: the local arrays hold every atom)."""
+def _scale_to_reference(lmp) -> None:
+    """Scale every velocity and spin by one factor so that the translational kinetic energy is
+    the log's step-0 value (one process: the local arrays hold every atom)."""
     np_lmp = lmp.numpy
-    x, v, omega = (np_lmp.extract_atom(n) for n in ("x", "v", "omega"))
-    mass, types = np_lmp.extract_atom("rmass"), np_lmp.extract_atom("type")
     n = lmp.extract_setting("nlocal")
-    x, v, omega, mass, types = x[:n], v[:n], omega[:n], mass[:n], types[:n]
-    mobile = types == 1
-    z_base, z_top = x[~mobile, 2].max(), x[:, 2].max()
-    zeta = np.clip((x[:, 2] - z_base) / (z_top - z_base), 0.0, 1.0)
-    shape = np.where(mobile, 1.0 - (1.0 - zeta) ** 1.5, 0.0)
-    v_s = np.sqrt(2.0 * REFERENCE_KE / np.sum(mass * shape**2))
-    v[:] = 0.0
-    omega[:] = 0.0
-    v[:, 0] = v_s * shape
-    omega[:, 1] = np.where(mobile, 0.5 * v_s * 1.5 * np.sqrt(1.0 - zeta) / (z_top - z_base), 0.0)
+    v, omega = np_lmp.extract_atom("v")[:n], np_lmp.extract_atom("omega")[:n]
+    mass = np_lmp.extract_atom("rmass")[:n]
+    factor = np.sqrt(2.0 * REFERENCE_KE / np.sum(mass[:, None] * v**2))
+    v *= factor
+    omega *= factor
 
 
 if __name__ == "__main__":
