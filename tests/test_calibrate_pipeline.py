@@ -123,6 +123,8 @@ def test_calibration_recovers_planted_coefficients(cal, runs):
         assert abs(float(cal[f"p{k}_global"]) - p) < 2e-3
     assert from_calibration(cal).f1 == PowerSum(tuple(cal["f1_coefficient"].values.tolist()),
                                                 PLANTED.f1.exponents)
+    assert PowerSum((0.1, -0.1), (1.0, 2.0), I_max=0.4)(np.array([0.2, 4.0])).tolist() == [
+        pytest.approx(0.016), pytest.approx(0.024)]
     # Eq. 20 data: -mu3 + 0.4 (Theta_xx - Theta_yy)^(1/6) is finite wherever dTheta > 0
     assert np.isfinite(cal["f3A_coefficient"]).all()
     assert json.loads(cal.attrs["runs_used"]) == sorted(runs)
@@ -164,3 +166,21 @@ def test_calibration_round_trips_through_netcdf_and_tables(cal, tmp_path):
     assert f"| p2, panel method | {float(cal['p2_panel']):.4g} ± " in table
     assert "| p2, panel method" in table and "0.154 ± 0.014" in table
     assert table.count("\n") == 2 + 3 * 2 + (4 + 3) + (3 + 3) + (1 + 3) + 1
+
+
+def test_master_curves_record_the_range_of_I_they_were_fitted_to(cal, runs):
+    """``f<k>_I_min``/``_I_max`` are the extremes of I over the points that passed the cuts
+    (plain numpy over the pooled, cut points; f3 without the chute runs); the parameter
+    functions hold f2 and f3 at their ``_I_max`` and extrapolate f1."""
+    pts = derived_fields(apply_cuts(pool_planar(runs)), EXACT)
+    I = pts["I"].values
+    planar = ~np.isin(pts["geometry"].values, ["vertical_chute", "tilted_chute"])
+    for k, mask in ((1, np.isfinite(pts["mu1"].values)), (3, planar)):
+        assert float(cal[f"f{k}_I_max"]) == I[mask].max()
+        assert float(cal[f"f{k}_I_min"]) == I[mask].min()
+    params = from_calibration(cal)
+    top = float(cal["f2_I_max"])
+    assert params.f2(10 * top) == params.f2(top) != PLANTED.f2(10 * top)
+    assert params.f3.I_max == float(cal["f3_I_max"]) and params.f1.I_max == np.inf
+    old = from_calibration(cal.drop_vars([f"f{k}_I_max" for k in (1, 2, 3)]))
+    assert old.f2.I_max == np.inf  # a calibration made before the range was kept

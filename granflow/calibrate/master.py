@@ -73,7 +73,8 @@ def fit_master_curve(pts: xr.Dataset, y: xr.DataArray, exponents, edges, n_boot:
     xarray.Dataset
         Along ``<name>_term``: ``<name>_coefficient``, ``<name>_coefficient_se``, coordinate
         ``<name>_exponent``; ``<name>_coefficient_boot`` along ``(boot, <name>_term)``; and
-        ``<name>_runs``, the number of runs that entered.
+        ``<name>_runs``, the number of runs that entered; ``<name>_I_min``, ``<name>_I_max``, the
+        range of I of the points fitted (finite ``y``, inside the bins).
     """
     if not np.isfinite(y.values).any():
         raise ValueError(f"no usable points for the {name} fit ({pts.sizes['point']} points, "
@@ -84,6 +85,7 @@ def fit_master_curve(pts: xr.Dataset, y: xr.DataArray, exponents, edges, n_boot:
     coef, boot = power_sum_fit(pts["I"].values, y.values, exponents, bin_index, run_index,
                                n_boot, rng)
     se = np.nanstd(boot, axis=0, ddof=1) if len(runs) > 1 else np.full_like(coef, np.nan)
+    fitted = pts["I"].values[np.isfinite(y.values) & (bin_index >= 0)]
     term, one = f"{name}_term", {"units": "1"}
     return xr.Dataset(
         {f"{name}_coefficient": (term, coef, {"long_name": f"coefficients c_k of {name}(I) = "
@@ -93,7 +95,11 @@ def fit_master_curve(pts: xr.Dataset, y: xr.DataArray, exponents, edges, n_boot:
          f"{name}_coefficient_boot": (("boot", term), boot,
                                       {"long_name": f"bootstrap replicates of the {name} "
                                        "coefficients (runs drawn with replacement)", **one}),
-         f"{name}_runs": ((), len(runs), {"long_name": f"runs in the {name} fit", **one})},
+         f"{name}_runs": ((), len(runs), {"long_name": f"runs in the {name} fit", **one}),
+         f"{name}_I_min": ((), float(fitted.min()), {"long_name": f"smallest I of the points "
+                                                     f"of the {name} fit", **one}),
+         f"{name}_I_max": ((), float(fitted.max()), {"long_name": f"largest I of the points "
+                                                     f"of the {name} fit", **one})},
         coords={f"{name}_exponent": (term, np.asarray(exponents, dtype=float),
                                      {"long_name": f"exponents e_k of {name}", **one})},
     )

@@ -14,13 +14,14 @@ import numpy as np
 
 @dataclass(frozen=True)
 class PowerSum:
-    """``f(I) = sum_k c_k I^e_k``."""
+    """``f(I) = sum_k c_k I^e_k``, held at ``f(I_max)`` above ``I_max`` (default: nowhere)."""
 
     coefficients: tuple[float, ...]
     exponents: tuple[float, ...]
+    I_max: float = np.inf
 
     def __call__(self, I):
-        I = np.asarray(I, dtype=float)
+        I = np.minimum(np.asarray(I, dtype=float), self.I_max)
         return sum(c * I**e for c, e in zip(self.coefficients, self.exponents))
 
 
@@ -67,15 +68,22 @@ def from_calibration(cal, name: str | None = None) -> ParameterFunctions:
     """Parameter functions from a calibration Dataset of :func:`granflow.calibrate.calibrate`.
 
     Reads ``f1_coefficient``/``f1_exponent`` (likewise f2, f3) and the exponents ``p1``, ``p2``
-    with which f1 and f2 were fitted.
+    with which f1 and f2 were fitted.  f2 and f3 are held at their values at the largest I they
+    were fitted to (``f2_I_max``, ``f3_I_max``, where the calibration records them): a power sum
+    fitted up to there can change sign soon after (granflow's f2 of 2026-12-18 near I = 0.95,
+    data up to 0.31), and the chute's free surface reaches I of order 1.  f1 is extrapolated:
+    the flow needs mu1 to keep growing with I (with f1 held too, every solver variant diverged
+    at the free surface: a capped mu1 cannot carry its stress ratio).
     """
 
-    def power_sum(k):
+    def power_sum(k, hold: bool = False):
+        top = f"f{k}_I_max"
         return PowerSum(tuple(float(c) for c in np.asarray(cal[f"f{k}_coefficient"])),
-                        tuple(float(e) for e in np.asarray(cal[f"f{k}_exponent"])))
+                        tuple(float(e) for e in np.asarray(cal[f"f{k}_exponent"])),
+                        float(cal[top]) if hold and top in cal else np.inf)
 
     return ParameterFunctions(
-        f1=power_sum(1), f2=power_sum(2), f3=power_sum(3),
+        f1=power_sum(1), f2=power_sum(2, hold=True), f3=power_sum(3, hold=True),
         p1=float(cal["p1"]), p2=float(cal["p2"]),
         name=name or cal.attrs.get("calibration_name", "calibrated"),
         meta={"source": cal.attrs.get("title", ""), "history": cal.attrs.get("history", "")},
