@@ -49,16 +49,17 @@ $(foreach f,$(CAL_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(C
 $(foreach f,$(SOLVER_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(SOLVERS)
 $(OUT)/figS1_transverse_variants.png $(OUT)/figS1_transverse_variants.pdf: fig11_transverse_velocity.py
 
-# REPORT.md shows the grid study where one of the current entries is in out/ (else it says how
-# to make one): `make figures` stays minutes long.
-$(OUT)/REPORT.md: report.py grid_study.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) \
-                  $(wildcard $(OUT)/grid_study.json) | $(OUT)
+# REPORT.md shows the grid study where out/ holds one of the current entries (else it says how
+# to make one).  The study is no prerequisite: new solver entries would otherwise rerun it
+# (over an hour) in `make figures`; `make grid-study` rewrites the report after it.
+$(OUT)/REPORT.md: report.py grid_study.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) | $(OUT)
 	$(RUN)
 
 # The solver's vortex on finer grids, for REPORT.md, on request: it solves the own-calibration
 # second-order cases again on 2x and 4x finer grids (tens of minutes to over an hour on 2
 # cores); the report drops a study of other inputs.
 grid-study: $(OUT)/grid_study.json  ## the solver's vortex on finer grids (long), then REPORT.md
+	rm -f $(OUT)/REPORT.md
 	$(MAKE) report
 
 $(OUT)/grid_study.json: grid_study.py $(COMMON) \
