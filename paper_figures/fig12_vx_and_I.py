@@ -1,6 +1,8 @@
 """Figure 12: contours of v_x/sqrt(G d) (A-D) and log10 I (E-H) over the chute cross-section,
 DEM (black dashed) against the second-order solver (red), for the four angles; centre-plane
-(y = 0) profiles of v_x (I) and I (J), DEM squares and solver lines.
+(y = 0) profiles of v_x (I) and I (J), DEM squares and solver lines: with granflow's own
+calibration (solid, the result; also the contours) and with the paper's f1, f2, f3 (dotted, the
+reference).
 
 Reads the catalog's chute ``dem_fields`` and ``solver`` entries of variant ``second_order``;
 the DEM field is cut to the solver's domain and drawn only where it is resolved (standard error
@@ -54,8 +56,9 @@ def contour_pair(ax, d, s, var: str) -> None:
                 ax.clabel(cs, fontsize=6, fmt="%.1f", inline_spacing=2)
 
 
-def draw(sols: dict, dem):
-    """The figure from the solver entries ``sols`` and the DEM chute fields ``dem``."""
+def draw(sols: dict, dem, paper: dict | None = None):
+    """The figure from the solver entries ``sols`` (own calibration), the DEM chute fields
+    ``dem`` and, for the profiles, the solver entries with the paper's parameters ``paper``."""
     angles = data.PAPER_ANGLES
     colours = plotting.angle_colours(angles)
     fig = plt.figure(figsize=(7.4, 7.4))
@@ -91,13 +94,15 @@ def draw(sols: dict, dem):
                 ok = c[var].values > 0
                 ax.plot(c["z"].values[ok], c[var].values[ok], "s", ms=2.5, mfc="none",
                         color=colours[a])
-            if s is not None:
-                c = s.isel(y=int(np.argmin(np.abs(s["y"].values))))
-                ax.plot(c["z"].values, c[var].values, "-", color=colours[a],
-                        label=plotting.angle_text(a))
+            for sol, style, label in ((s, "-", plotting.angle_text(a)),
+                                      ((paper or {}).get(("second_order", a)), ":", None)):
+                if sol is not None:
+                    c = sol.isel(y=int(np.argmin(np.abs(sol["y"].values))))
+                    ax.plot(c["z"].values, c[var].values, style, color=colours[a], label=label)
     prof_v.set(yscale="log", xlabel=plotting.LABEL_Z, ylabel=r"$v_x/\sqrt{Gd}$ at $y = 0$ (1)")
     prof_i.set(yscale="log", xlabel=plotting.LABEL_Z, ylabel=r"inertial number $I$ at $y = 0$ (1)")
-    prof_v.set_title("(I) squares: DEM; lines: solver", loc="left", fontsize=6)
+    prof_v.set_title("(I) squares: DEM; solver with our calibration (solid), the paper's "
+                     "f1-f3 (dotted)", loc="left", fontsize=6)
     prof_i.set_title("(J)", loc="left", fontsize=6)
     prof_v.legend(loc="lower right")
     plotting.list_note(fig, "not in the catalog: ", missing,
@@ -105,8 +110,13 @@ def draw(sols: dict, dem):
     return fig
 
 
+def inputs(root):
+    """The solver figures' inputs and the paper-parameter solver entries."""
+    return (*data.solver_inputs(root), data.solver_entries(root, "paper"))
+
+
 def main(argv=None) -> int:
-    return paths.run_figure(__doc__, argv, NAME, draw, inputs=data.solver_inputs)
+    return paths.run_figure(__doc__, argv, NAME, draw, inputs=inputs)
 
 
 if __name__ == "__main__":
