@@ -114,5 +114,5 @@ def run() -> str:
         "|---:|---|---:|---:|\n"
         + "\n".join(f"| {n} | {g} | {t:.1f} | {m:.0f} |" for n, g, t, m in coarse),
         f"Marginal cost {(t1 - t0) / (f1 - f0):.2f} s per frame (the difference of the two "
-        f"rows over their frames); peak memory {m1 - m0:+.0f} MiB from {f0} to {f1} frames.",
+        f"rows over their frames); peak memory {round(m1 - m0):+d} MiB from {f0} to {f1} frames.",
     ])
