@@ -201,6 +201,23 @@ def output_tempfile(path, suffix: str = "") -> tuple[int, str]:
     return fd, tmp
 
 
+@contextmanager
+def replaced_atomically(path, suffix: str | None = None) -> Iterator[Path]:
+    """A temporary path beside ``path`` (:func:`output_tempfile`; ``suffix`` defaults to
+    ``path``'s, so that writers that infer the format from it work) for the caller to write;
+    renamed onto ``path`` when the block ends, removed if it raises."""
+    path = Path(path)
+    fd, tmp = output_tempfile(path, suffix=path.suffix if suffix is None else suffix)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
 def write_netcdf(ds: xr.Dataset, path, encoding: dict | None = None) -> Path:
     """Write ``ds`` to ``path`` atomically (temporary file in the same folder, then rename), with
     CF flag attributes on its boolean variables (:func:`with_cf_flags`)."""
@@ -209,19 +226,12 @@ def write_netcdf(ds: xr.Dataset, path, encoding: dict | None = None) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     if not os.access(path.parent, os.W_OK):
         raise PermissionError(f"output folder is not writable: {path.parent}")
-    fd, tmp = output_tempfile(path, suffix=".tmp")
-    os.close(fd)
     encoding = encoding if encoding is not None else default_encoding(ds)
-    try:
+    with replaced_atomically(path, suffix=".tmp") as tmp:
         if any(dask.is_dask_collection(v.data) for v in ds.variables.values()):
             ds.to_netcdf(tmp, encoding=encoding, engine="netcdf4")  # chunk by chunk, via dask
         else:
             _write_defined_first(ds, tmp, encoding)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 

@@ -16,14 +16,14 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import data
 import numpy as np
 import paths
+
+from granflow.io import replaced_atomically
 
 NAME = "grid_study"
 #: Refinements of the entries' grid (cells in y and in z multiplied by each).
@@ -82,10 +82,8 @@ def write(args) -> None:
     """``<out>/grid_study.json`` (written atomically) from the catalog at ``args.catalog``."""
     result = study(args.catalog)
     args.out.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=args.out, prefix=".grid_study.", suffix=".json")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(result, fh, indent=1, sort_keys=True)
-    os.replace(tmp, args.out / f"{NAME}.json")
+    with replaced_atomically(args.out / f"{NAME}.json") as tmp:
+        tmp.write_text(json.dumps(result, indent=1, sort_keys=True))
 
 
 def main(argv=None) -> int:

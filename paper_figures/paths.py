@@ -24,6 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from granflow.catalog import CATALOG_DIR, CatalogError
+from granflow.io import replaced_atomically
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -59,13 +60,18 @@ def log(name: str, message: str) -> None:
 
 
 def save(fig, out: Path, name: str) -> list[Path]:
-    """Write ``<out>/<name>.png`` and ``.pdf`` deterministically; close the figure."""
+    """Write ``<out>/<name>.png`` and ``.pdf`` deterministically, each atomically (a killed
+    script leaves the previous file or none, never half of one); close the figure."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     png, pdf = out / f"{name}.png", out / f"{name}.pdf"
-    fig.savefig(png, metadata={"Software": None})
-    fig.savefig(pdf, metadata={"Creator": None, "Producer": None, "CreationDate": None})
-    plt.close(fig)
+    try:
+        with replaced_atomically(png) as tmp:
+            fig.savefig(tmp, metadata={"Software": None})
+        with replaced_atomically(pdf) as tmp:
+            fig.savefig(tmp, metadata={"Creator": None, "Producer": None, "CreationDate": None})
+    finally:
+        plt.close(fig)
     return [png, pdf]
 
 

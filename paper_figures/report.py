@@ -35,6 +35,7 @@ import paths
 
 from granflow.calibrate import CHUTES, comparison_table
 from granflow.calibrate.compare import PAPER_P2_PANEL
+from granflow.io import replaced_atomically
 from granflow.rheology.parameters import PAPER
 from granflow.scenes.planar import GEOMETRIES
 from granflow.solver.variants import GRANULAR_VARIANTS
@@ -709,10 +710,11 @@ def _grid_study(out) -> dict | None:
 
 
 def write(args) -> None:
-    """``<out>/REPORT.md`` from the catalog at ``args.catalog``."""
+    """``<out>/REPORT.md`` from the catalog at ``args.catalog`` (written atomically)."""
     text = report(args.catalog, args.out)
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "REPORT.md").write_text(text)
+    with replaced_atomically(args.out / "REPORT.md") as tmp:
+        tmp.write_text(text)
 
 
 def main(argv=None) -> int:

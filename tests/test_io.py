@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from granflow.io import default_encoding, with_cf_flags, write_netcdf
+from granflow.io import default_encoding, replaced_atomically, with_cf_flags, write_netcdf
 
 
 def _dataset(rng):
@@ -117,3 +117,21 @@ def test_outputs_get_the_mode_the_umask_gives(tmp_path, rng, umask):
     assert expected == 0o666 & ~umask
     for path in (nc, tmp_path / INDEX_NAME):
         assert stat.S_IMODE(os.stat(path).st_mode) == expected, path
+
+
+def test_replaced_atomically_keeps_the_old_file_when_the_writer_fails(tmp_path):
+    """The block writes a temporary file beside the target with the target's suffix; the rename
+    happens only when the block ends without error, and a failed block leaves the old file and
+    no temporary behind."""
+    target = tmp_path / "REPORT.md"
+    target.write_text("old")
+    with pytest.raises(RuntimeError, match="writer died"):
+        with replaced_atomically(target) as tmp:
+            assert tmp.parent == tmp_path and tmp.suffix == ".md" and tmp != target
+            tmp.write_text("half")
+            raise RuntimeError("writer died")
+    assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == [
+        "REPORT.md"]
+    with replaced_atomically(target) as tmp:
+        tmp.write_text("new")
+    assert target.read_text() == "new" and len(list(tmp_path.iterdir())) == 1
