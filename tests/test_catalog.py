@@ -50,6 +50,23 @@ def test_verify_finds_a_changed_file_and_a_stray_one(tmp_path, root):
     assert any("stray.nc is not in the index" in p for p in problems)
 
 
+def test_verify_command_exits_1_naming_the_problem(tmp_path, root, monkeypatch):
+    """``granflow catalog verify`` prints each problem and exits 1; a sound catalog: exit 0."""
+    from click.testing import CliRunner
+
+    from granflow.cli import main
+
+    catalog.add(synthetic_fields(tmp_path, "a", V_wall=1.0), root=root)
+    verify, load_index = catalog.verify, catalog.load_index
+    monkeypatch.setattr(catalog, "verify", lambda: verify(root))
+    monkeypatch.setattr(catalog, "load_index", lambda: load_index(root))
+    result = CliRunner().invoke(main, ["catalog", "verify"])
+    assert result.exit_code == 0 and "catalog ok: 1 entries" in result.output
+    (root / "dem_fields" / "stray.nc").write_bytes(b"x")
+    result = CliRunner().invoke(main, ["catalog", "verify"])
+    assert result.exit_code == 1 and "stray.nc is not in the index" in result.output
+
+
 def test_a_failed_add_leaves_the_catalog_as_it_was(tmp_path, root, monkeypatch):
     catalog.add(synthetic_fields(tmp_path, "a", V_wall=1.0), root=root)
     before = {p: p.read_bytes() for p in root.rglob("*") if p.is_file()}
