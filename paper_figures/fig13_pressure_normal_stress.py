@@ -6,7 +6,8 @@ creeping-zone stresses are dominated by frozen force-chain noise) and the second
 The reference is fitted, as in the paper, to the raw DEM |sigma_yy| on the solver's domain
 (least squares of a line in z; G_z = G cos theta with G = 1), so rho_bar and H are ours,
 printed in the figure; one colour scale per row (the rows' ranges differ, as the paper's
-sigma_yy row is narrower), symmetric, up to the 98th percentile of |value|; the solver panel's
+sigma_yy row is narrower), symmetric, up to the 98th percentile of |value| of the smoothed DEM
+and the solver (the raw DEM's noise saturates it); the solver panel's
 title gives its rms difference to each DEM panel.  The smoothing (``data.smoothed``, REPORT.md's
 smoothed metric) runs on the DEM's whole grid before the cut to the solver's domain.  Stresses
 in rho_s G d.  Reads the catalog's chute ``dem_fields`` at 0.60 and the ``solver`` entry
@@ -71,7 +72,7 @@ def draw(sols: dict, dem):
                                 f"({'ABCD'[row]}) {text}" + r"$ - \bar\rho G_z (H - z)$",
                                 r"stress ($\rho_s G d$)",
                                 who=("DEM", f"DEM, Gaussian {data.SMOOTHING_WIDTH:g} d",
-                                     "second-order solver"))
+                                     "second-order solver"), scale_from=(1, 2))
     plotting.missing_note(fig, plotting.angle_text(ANGLE) + rf"; reference fitted to DEM $|\sigma_{{yy}}|$: "
                        rf"$\bar\rho = {rho_bar:.3f}\rho_s$, $H = {H:.2f}d$")
     return fig

@@ -309,11 +309,11 @@ def rms_difference(dem, sol) -> float:
 
 
 def dem_solver_row(fig, axes_row, name: str, parts, title: str, colour_label: str,
-                   who=("DEM", "second-order solver")) -> None:
+                   who=("DEM", "second-order solver"), scale_from=None) -> None:
     """One row of a DEM (left) against solver (right) figure: (y, z) fields on one symmetric
-    colour scale up to the largest 98th percentile of |value|, and its colour bar; the solver
-    panel's title gives its root-mean-square difference to each DEM panel
-    (:func:`rms_difference`).
+    colour scale up to the largest 98th percentile of |value| (of the parts ``scale_from``
+    picks, default all; the others saturate), and its colour bar; the solver panel's title
+    gives its root-mean-square difference to each DEM panel (:func:`rms_difference`).
 
     Parameters
     ----------
@@ -331,8 +331,11 @@ def dem_solver_row(fig, axes_row, name: str, parts, title: str, colour_label: st
         Colour-bar label.
     who : sequence of str
         What each part is, the solver last.
+    scale_from : sequence of int, optional
+        Indices of the parts that set the colour scale.
     """
-    finite = [robust_limit(p.values) for p in parts if p is not None]
+    scaled = parts if scale_from is None else [parts[k] for k in scale_from]
+    finite = [robust_limit(p.values) for p in scaled if p is not None]
     vmax = max([v for v in finite if np.isfinite(v)] or [1.0]) or 1.0
     norm = TwoSlopeNorm(0.0, -vmax, vmax)
     m = None
