@@ -10,7 +10,8 @@ import xarray as xr
 from granflow import catalog
 
 INDEX = catalog.load_index()
-FIELDS = {n: e for n, e in INDEX.items() if e.kind == "dem_fields"}
+#: The DEM fields in use: excluded entries (reason in the index) are in no view, so in no check.
+FIELDS = {n: e for n, e in INDEX.items() if e.kind == "dem_fields" and not e.excluded}
 PLANAR = {n: e for n, e in FIELDS.items() if e.geometry != "inclined_chute"}
 CHUTE = {n: e for n, e in FIELDS.items() if e.geometry == "inclined_chute"}
 
@@ -72,10 +73,10 @@ def test_secondary_flow_resolved_at_the_steepest_angle():
     errors (granflow.profiles.secondary_flow_resolution)."""
     from granflow import profiles
 
-    name = "inclined_chute_t0.60"
-    if name not in CHUTE:
+    steepest = [e for e in CHUTE.values() if round(float(e.params["tan_theta"]), 2) == 0.60]
+    if not steepest:
         pytest.skip("no tan 0.60 chute in the catalog")
-    res = profiles.secondary_flow_resolution(load(CHUTE[name]))
+    res = profiles.secondary_flow_resolution(load(steepest[0]))
     assert res["snr"] >= 3.0, res
 
 
