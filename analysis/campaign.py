@@ -86,9 +86,10 @@ RUNS = [
      {"tan_theta": 0.50, "fields": TORQUE, "seed": 2, "frame_dt": 1.5}),
     # p2's low-I panels: second realisations of the gravity-driven flows whose creeping zones
     # reach I ~ 3e-4, with 1950-unit windows (total local shear >= 1 down to I ~ 2.5e-4 at
-    # P ~ 4); each run puts 1-3 points in each panel.  vertical_chute_P9_seed2 ran (stationary in
-    # v_x and P) but is excluded from the catalog's views: its plug compacts through the window
-    # (phi 0.650 -> 0.659, quarter by quarter), not a steady state.
+    # P ~ 4); each run puts 1-3 points in each panel.  The first two ran (stationary in v_x and
+    # P) and are held out of the catalog's views (reasons in the index): with either, the Theta
+    # collapse of mu1 is no longer significant, and the vertical chute's plug compacts through
+    # the window (phi 0.650 -> 0.659, quarter by quarter).
     ("vertical_chute_P9_seed2", "vertical_chute",
      {"P_wall": 9.0, "seed": 2, "frame_dt": 7.5, "n_frames": 260}),
     ("tilted_chute_P6_seed2", "tilted_chute",
