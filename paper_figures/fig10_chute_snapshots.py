@@ -51,22 +51,24 @@ VIEW_ANGLE = 0.60
 
 
 def fields_at(root, angle: float):
-    """The chute fields at ``angle`` with their own attributes (as the solver reads them), or
-    ``None`` where the catalog has none."""
+    """phi of the chute fields at ``angle`` with their own attributes (as the solver reads
+    them; nothing else is read), or ``None`` where the catalog has none."""
     try:
-        return catalog.chute_fields(root, angles=[angle]).isel(angle=0).load()
+        return catalog.chute_fields(root, angles=[angle]).isel(angle=0)[["phi"]].load()
     except catalog.CatalogError:
         return None
 
 
-def solver_domain(fields) -> tuple[float, float, float] | None:
-    """``(y_max, z_min, z_max)`` of the solver's domain on the DEM ``fields``, or ``None``
-    where they do not give one (no lowest-mobile-layer attribute, no dense point at y_max)."""
+def solver_domain(fields) -> tuple[list, list] | None:
+    """The outline ``(y, z)`` of the solver's domain on the DEM ``fields`` (y in [0, y_max]),
+    or ``None`` where they do not give one (no lowest-mobile-layer attribute, no dense point at
+    y_max)."""
     y_max = SolverSettings().y_max
     try:
-        return (y_max, *chute_bounds(fields, y_side=y_max))
+        z0, z1 = chute_bounds(fields, y_side=y_max)
     except ValueError:
         return None
+    return [0.0, y_max, y_max, 0.0, 0.0], [z0, z0, z1, z1, z0]
 
 
 def draw_3d(ax, ds, norm, cmap, domain) -> None:
@@ -78,10 +80,7 @@ def draw_3d(ax, ds, norm, cmap, domain) -> None:
     colours = np.where(mob[:, None], cmap(norm(np.abs(ds["vx"].values))), (0.55, 0.55, 0.55, 1.0))
     ax.scatter(x, y, z, s=6.0 * r**2, c=colours, depthshade=False, linewidths=0)
     if domain is not None:
-        y_max, z0, z1 = domain
-        xs = float(np.nanmax(x))
-        ax.plot([xs] * 5, [0, y_max, y_max, 0, 0], [z0, z0, z1, z1, z0], color="k", lw=1.2,
-                ls="--", zorder=10)
+        ax.plot([float(np.nanmax(x))] * 5, *domain, color="k", lw=1.2, ls="--", zorder=10)
     ax.set(xlabel=r"$x/d$", ylabel=plotting.LABEL_Y, zlabel=plotting.LABEL_Z,
            xticks=[0.0, round(float(np.nanmax(x)))])
     ax.set_box_aspect((np.ptp(x), np.ptp(y), np.ptp(z)), zoom=1.25)
@@ -130,9 +129,7 @@ def draw(root):
             ax.plot(h_mean["y"], h_mean, color="tab:red", lw=1.0)
             domain = solver_domain(d)
             if domain is not None:
-                y_max, z0, z1 = domain
-                ax.plot([0, y_max, y_max, 0, 0], [z0, z0, z1, z1, z0], color="k", lw=0.9,
-                        ls="--")
+                ax.plot(*domain, color="k", lw=0.9, ls="--")
         for edge in (-Y_SPAN, Y_SPAN):
             ax.axvline(edge, color="0.3", lw=0.5, ls=":")
         ax.set_ylim(0.0, float(np.nanmax(h)) + 1.0 if np.isfinite(h).any() else None)
