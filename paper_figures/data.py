@@ -49,7 +49,7 @@ def planar_points(root: Path, cal=None):
         settings = CalibrationSettings(p1=float(cal["p1"]), p2=float(cal["p2"]))
     pooled = pool_catalog_planar(root)
     try:
-        return derived_fields(apply_cuts(pooled), settings).load()
+        return derived_fields(apply_cuts(pooled, settings.shear_resolution), settings).load()
     except ValueError as exc:  # no point passes the cuts
         paths.log("planar", str(exc))
         return None

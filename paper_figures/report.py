@@ -128,6 +128,22 @@ def exponent_lines(cal) -> list[str]:
     return lines
 
 
+def cut_lines(cal) -> list[str]:
+    """How many points the calibration kept, and how many only the shear-resolution cut removed."""
+    if "run_points_shear_unresolved" not in cal:
+        return []
+    removed = cal["run_points_shear_unresolved"].to_series()
+    settings = json.loads(cal.attrs.get("settings", "{}"))
+    by_run = ", ".join(f"{run} {n}" for run, n in removed[removed > 0].items()) or "none"
+    return [(f"Points kept by the cuts: {int(cal['run_points_used'].sum())} of "
+             f"{int(cal['run_points'].sum())} profile points. Beside the paper's cuts (total "
+             "local shear >= 1, 3 d from the walls), a point needs its mean shear rate resolved, "
+             f"|L_xz| >= {settings.get('shear_resolution', np.nan):g} standard errors: where the "
+             "mean shear vanishes (a chute's plug) gdot and I measure the noise of the averaged "
+             "velocity's gradient, and a long window lets such points pass the total-shear cut. "
+             f"That cut alone removed {int(removed.sum())} points ({by_run})."), ""]
+
+
 def collapse_lines(cal) -> list[str]:
     """Eq. 16's Theta scaling: scatter of log mu1 and log mu1 Theta^p1 about their I-bin means."""
     if "mu1_collapse_ratio" not in cal:
@@ -685,7 +701,7 @@ def report(root, out=None) -> str:
         else:
             lines += [("No exponent estimates (p1, p2): too few planar runs for the panel "
                       "regression."), ""]
-        lines += collapse_lines(cal)
+        lines += cut_lines(cal) + collapse_lines(cal)
         if pts is not None:
             lines += [("Master curves over the I range of our data (f3: without the chute flows, "
                       "as fitted):"), ""] + curve_lines(cal, pts) + [""]

@@ -178,6 +178,7 @@ def synthetic_run(geometry: str, log_I: tuple, theta_scale: float, params=PLANTE
     data = {f"sigma_{c}": ("z", v) for c, v in comp.items()}
     data.update(
         P=("z", P_meas), I=("z", I), Theta=("z", theta), gdot=("z", gdot), L_xz=("z", gdot),
+        L_xz_se=("z", 0.1 * gdot),
         d_bar=("z", np.ones(n_z)), Theta_xx=("z", theta + dtheta / 2),
         Theta_yy=("z", theta - dtheta / 2), Theta_zz=("z", theta + 0.1 * theta),
         mask_shear=("z", np.zeros(n_z, bool)), mask_wall=("z", near_wall), valid=("z", ~near_wall),

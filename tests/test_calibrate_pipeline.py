@@ -74,6 +74,34 @@ def test_apply_cuts_removes_exactly_invalid_and_broken_points():
     np.testing.assert_array_equal(kept["z"], ds["z"].values[want])
 
 
+def test_apply_cuts_removes_points_whose_mean_shear_is_not_resolved():
+    """Cut (iii): |L_xz| below 2 standard errors leaves, at 2 and above stays, whatever the sign;
+    with a looser resolution the point stays."""
+    ds = synthetic_run("concave", (-3, -1), 1.0, n_z=20)
+    se = ds["L_xz_se"].values
+    ds["L_xz"][8] = 1.99 * se[8]
+    ds["L_xz"][9] = -1.99 * se[9]
+    ds["L_xz"][10] = -2.0 * se[10]
+    ds["L_xz_se"][11] = np.nan
+    kept = apply_cuts(pool_planar({"r": ds}))
+    want = np.flatnonzero(ds["valid"].values & ~np.isin(np.arange(20), [8, 9, 11]))
+    np.testing.assert_array_equal(kept["z"], ds["z"].values[want])
+    loose = apply_cuts(pool_planar({"r": ds}), shear_resolution=1.5)
+    np.testing.assert_array_equal(loose["z"], ds["z"].values[
+        np.flatnonzero(ds["valid"].values & (np.arange(20) != 11))])
+
+
+def test_calibration_counts_the_points_the_shear_resolution_cut_removed(runs):
+    """``run_points_shear_unresolved`` counts, per run, exactly the valid points made unresolved."""
+    name = "synthetic_concave_0"
+    ds = runs[name].copy(deep=True)
+    ds["L_xz_se"][10:14] = ds["L_xz"][10:14]
+    cal = calibrate(pool_planar({**runs, name: ds}), dataclasses.replace(EXACT, n_boot=4))
+    counts = cal["run_points_shear_unresolved"].to_series()
+    assert counts[name] == 4 and (counts.drop(name) == 0).all()
+    assert int(cal["run_points_used"].sel(run=name)) == int(ds["valid"].sum()) - 4
+
+
 def test_negative_pressure_names_the_run():
     ds = synthetic_run("concave", (-3, -1), 1.0, n_z=20)
     ds["P"][10] = -0.3

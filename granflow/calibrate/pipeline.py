@@ -8,7 +8,7 @@ import numpy as np
 import xarray as xr
 
 from granflow.calibrate.collapse import collapse_scatter
-from granflow.calibrate.cuts import apply_cuts
+from granflow.calibrate.cuts import SHEAR_RESOLUTION, apply_cuts
 from granflow.calibrate.exponents import PANEL_I_STAR, global_exponent, panel_exponent
 from granflow.calibrate.master import binned, fit_master_curve, log_bins
 from granflow.calibrate.pool import CHUTES
@@ -35,6 +35,9 @@ class CalibrationSettings:
         Geometries left out of the f3 fit (the chutes, Section 2.3.4).
     eq20_weight, fig9e_weight, theta_power : float
         0.4 of Eq. 20, 1.6 of Figure 9E, and their common power 1/6 of ``Theta_xx - Theta_yy``.
+    shear_resolution : float
+        Fewest standard errors of ``L_xz`` by which a point's mean shear rate must differ from
+        zero (cut (iii) of :mod:`granflow.calibrate.cuts`).
     I_star, panel_half_width : tuple of float, float
         The panels of Figure 5C.
     global_degree : int
@@ -57,6 +60,7 @@ class CalibrationSettings:
     eq20_weight: float = 0.4
     fig9e_weight: float = 1.6
     theta_power: float = 1.0 / 6.0
+    shear_resolution: float = SHEAR_RESOLUTION
     I_star: tuple = PANEL_I_STAR
     panel_half_width: float = 0.1
     global_degree: int = 3
@@ -107,11 +111,15 @@ def _runs(pooled: xr.Dataset, pts: xr.Dataset) -> xr.Dataset:
     names = np.unique(pooled["run"].values.astype(str))
     total = pooled["valid"].groupby("run").count().reindex(run=names)
     used = pts["I"].groupby("run").count().reindex(run=names, fill_value=0)
+    any_shear = apply_cuts(pooled, shear_resolution=0.0)
+    unresolved = any_shear["I"].groupby("run").count().reindex(run=names, fill_value=0) - used
     geometry = pooled["geometry"].groupby("run").first().reindex(run=names)
     return xr.Dataset({
         "run_geometry": geometry.astype(str).assign_attrs(long_name="geometry of the run"),
         "run_points": total.assign_attrs(long_name="profile points of the run", units="1"),
         "run_points_used": used.assign_attrs(long_name="points that passed the cuts", units="1"),
+        "run_points_shear_unresolved": unresolved.assign_attrs(
+            long_name="points that passed every cut but the shear-resolution cut", units="1"),
     }).assign_coords(run=("run", names.astype(object), {"long_name": "catalog name of the run"}))
 
 
@@ -139,7 +147,7 @@ def calibrate(pooled: xr.Dataset, settings: CalibrationSettings = CalibrationSet
         :func:`granflow.rheology.parameters.from_calibration` turns it into ``ParameterFunctions``.
     """
     s = settings
-    pts = derived_fields(apply_cuts(pooled), s)
+    pts = derived_fields(apply_cuts(pooled, s.shear_resolution), s)
     rng = np.random.default_rng(s.seed)
     edges = log_bins(pts["I"].values, s.bins_per_decade)
     parts = [_runs(pooled, pts)]

@@ -14,7 +14,7 @@ from granflow.scenes.planar import GEOMETRIES
 CHUTES = ("vertical_chute", "tilted_chute")
 #: Fields the calibration reads from every run.
 REQUIRED = ("sigma_xx", "sigma_yy", "sigma_zz", "sigma_xz", "P", "I", "Theta",
-            "Theta_xx", "Theta_yy")
+            "Theta_xx", "Theta_yy", "L_xz", "L_xz_se")
 
 
 def _geometry(name: str, ds: xr.Dataset, geometry: Mapping[str, str] | None) -> str:
