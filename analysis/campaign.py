@@ -86,16 +86,18 @@ RUNS = [
      {"tan_theta": 0.50, "fields": TORQUE, "seed": 2, "frame_dt": 1.5}),
     # p2's low-I panels: second realisations of the gravity-driven flows whose creeping zones
     # reach I ~ 3e-4, with 1950-unit windows (total local shear >= 1 down to I ~ 2.5e-4 at
-    # P ~ 4); each run puts 1-3 points in each panel.  The first two ran (stationary in v_x and
-    # P) and are held out of the catalog's views (reasons in the index): with either, the Theta
-    # collapse of mu1 is no longer significant, and the vertical chute's plug compacts through
-    # the window (phi 0.650 -> 0.659, quarter by quarter).
+    # P ~ 4); each run puts 1-3 points in each panel.  The vertical chute's plug compacts
+    # through the window (phi 0.650 -> 0.659, quarter by quarter): excluded, reason in the
+    # index.  At V_wall = 4 the top wall may cross the periodic box at most 511 times (LAMMPS's
+    # image flags), which caps the flow at 1275 units: 150 frames, and a steady-state limit of
+    # 140 (reached at 102).
     ("vertical_chute_P9_seed2", "vertical_chute",
      {"P_wall": 9.0, "seed": 2, "frame_dt": 7.5, "n_frames": 260}),
     ("tilted_chute_P6_seed2", "tilted_chute",
      {"P_wall": 6.0, "seed": 2, "frame_dt": 7.5, "n_frames": 260}),
     ("shear_gravity_V4.0_seed2", "shear_gravity",
-     {"V_wall": 4.0, "seed": 2, "steady_window": 100.0, "frame_dt": 7.5, "n_frames": 260}),
+     {"V_wall": 4.0, "seed": 2, "steady_window": 100.0, "frame_dt": 7.5, "n_frames": 150,
+      "t_steady_max": 140.0}),
     ("shear_gravity_V2.0_seed2", "shear_gravity",
      {"V_wall": 2.0, "seed": 2, "frame_dt": 7.5, "n_frames": 260}),
 ]

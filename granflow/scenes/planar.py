@@ -32,6 +32,10 @@ GEOMETRIES = {
 MOBILE, BOTTOM, TOP = 1, 2, 3
 #: Largest inertial number of the wall's shear: dense flows (the paper's span I <= 0.5).
 MAX_INERTIAL_NUMBER = 1.0
+#: Most times the top wall may cross the periodic x boundary: LAMMPS counts crossings in 10-bit
+#: image flags (-512 ... 511, unless built with -DLAMMPS_BIGBIG), and the wall's ``fix rigid``
+#: loses an atom when its count wraps around.
+MAX_WALL_CROSSINGS = 511
 
 
 @dataclass(frozen=True)
@@ -139,7 +143,24 @@ class PlanarShear(Scene):
                 f"(V_wall/H) d / sqrt(P/rho_s) = {self.wall_inertial_number():.3g}, above "
                 f"{MAX_INERTIAL_NUMBER:g}: a granular gas, not the dense flow these scenes and "
                 "their contact stiffness (set at P_wall) are made for")
+        if self.wall_crossings_max() > MAX_WALL_CROSSINGS:
+            raise SceneError(
+                f"{self.name}: V_wall = {self.V_wall:g} moves the top wall across the periodic "
+                f"box (Lx = {self.Lx:g}) up to {self.wall_crossings_max():.0f} times over the "
+                f"flow (t_steady_max + (n_frames + 1) frame_dt = {self.flow_time_max():g}); "
+                f"LAMMPS's image flags count at most {MAX_WALL_CROSSINGS} before the wall loses "
+                "atoms: lower n_frames, frame_dt or t_steady_max")
         return self
+
+    def flow_time_max(self) -> float:
+        """Longest flow phase plus sampling: the steady-state limit, the wait for the next frame
+        time and the frames."""
+        return self.t_steady_max + (self.n_frames + 1) * self.frame_dt
+
+    def wall_crossings_max(self) -> float:
+        """Most crossings of the periodic x boundary by a top-wall atom over the run (one that
+        starts just inside ``x = Lx`` crosses at once)."""
+        return self.V_wall * self.flow_time_max() / self.Lx + 1.0
 
     # ---- phases (see granflow.dem.runner for the order) ---------------------------------
     def settle_gravity(self) -> float:
