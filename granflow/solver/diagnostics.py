@@ -6,7 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-FIELDS = ("x-momentum", "y-momentum", "z-momentum", "mass")
+#: Residual rows by field; the fifth is the free surface's (kinematic condition and mass).
+FIELDS = ("x-momentum", "y-momentum", "z-momentum", "mass", "surface")
 
 
 class SolverDivergence(RuntimeError):
@@ -21,7 +22,7 @@ class SolverDivergence(RuntimeError):
 
 
 def worst(r_scaled: np.ndarray, grid) -> dict:
-    """Where the scaled residual (4, ny, nz) is largest (NaN counts as largest)."""
+    """Where the scaled residual (4 or 5, ny, nz) is largest (NaN counts as largest)."""
     a = np.where(np.isfinite(r_scaled), np.abs(r_scaled), np.inf)
     f, j, k = np.unravel_index(int(np.argmax(a)), a.shape)
     return {"residual": FIELDS[f], "y": float(grid.y[j]), "z": float(grid.z[k]),

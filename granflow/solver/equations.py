@@ -9,6 +9,11 @@ Fluxes of ``sigma'`` live on the faces (:mod:`.operators`); the top face carries
 ``t`` written as ``sigma'_top = t + P_top z_hat`` together with ``grad P`` using ``P_top`` on the
 top face, so the total top flux is ``t`` for any ``P_top`` (the steady solver uses 0; the
 projection uses the paper's value from DEM sigma_zz and the extrapolated velocity gradient).
+
+Every function takes an optional ``surface`` (:class:`.surface.Mapping`): the same equations in the
+boundary-fitted coordinates of a domain under a free surface h(y) (metric terms in the gradients,
+the conservative divergence and the mass flux; :mod:`.surface` states them).  Without it the
+rectangle's equations are evaluated exactly as written above.
 """
 
 from __future__ import annotations
@@ -39,7 +44,7 @@ def padded(u: np.ndarray, prob: Problem):
     return [pad(u[i], rules[i]) for i in range(3)], pad(u[3], rules[3])
 
 
-def _gradient(vp, hy, hz, where: str) -> list:
+def _gradient(vp, hy, hz, where: str, surface=None) -> list:
     """``L[i][j] = dv_i/dx_j`` on ``where`` in {'fy', 'fz', 'c'}; x-derivatives vanish."""
     if where == "fy":
         dy, dz = op.ddy_fy, op.ddz_fy
@@ -47,15 +52,18 @@ def _gradient(vp, hy, hz, where: str) -> list:
         dy, dz = op.ddy_fz, op.ddz_fz
     else:
         dy, dz = op.ddy_c, op.ddz_c
-    return [[0.0, dy(v, hy), dz(v, hz)] for v in vp]
+    if surface is None:
+        return [[0.0, dy(v, hy), dz(v, hz)] for v in vp]
+    return [[0.0, *surface.physical(dy(v, hy), dz(v, hz), where)] for v in vp]
 
 
-def state_at(u: np.ndarray, prob: Problem, where: str, vp=None, pp=None) -> FaceState:
+def state_at(u: np.ndarray, prob: Problem, where: str, vp=None, pp=None,
+             surface=None) -> FaceState:
     """Kinematics and ``sigma'`` (Eq. 5 minus the isotropic part) at ``where``."""
     g = prob.grid
     if vp is None:
         vp, pp = padded(u, prob)
-    L = _gradient(vp, g.hy, g.hz, where)
+    L = _gradient(vp, g.hy, g.hz, where, surface)
     D, Dp, W, gdot = strain_parts(L, prob.gdot_reg)
     P = {"fy": op.avg_fy, "fz": op.avg_fz, "c": lambda a: a[1:-1, 1:-1]}[where](pp)
     theta = getattr(prob.theta, where)
@@ -69,7 +77,7 @@ def top_pressure(sz: FaceState, prob: Problem) -> np.ndarray:
     return sz.stress["zz"][:, -1] - prob.traction[2]
 
 
-def momentum_parts(u: np.ndarray, prob: Problem, p_top=0.0):
+def momentum_parts(u: np.ndarray, prob: Problem, p_top=0.0, surface=None):
     """``A(u)`` and ``grad P`` on the cells, each of shape (3, ny, nz).
 
     Parameters
@@ -84,8 +92,8 @@ def momentum_parts(u: np.ndarray, prob: Problem, p_top=0.0):
     """
     g = prob.grid
     vp, pp = padded(u, prob)
-    sy = state_at(u, prob, "fy", vp, pp)
-    sz = state_at(u, prob, "fz", vp, pp)
+    sy = state_at(u, prob, "fy", vp, pp, surface)
+    sz = state_at(u, prob, "fz", vp, pp, surface)
     if p_top is None:
         p_top = top_pressure(sz, prob)
     rho = prob.rho.c
@@ -93,13 +101,24 @@ def momentum_parts(u: np.ndarray, prob: Problem, p_top=0.0):
     for i, comp in enumerate("xyz"):
         fy = sy.stress["".join(sorted(comp + "y"))]
         fz = sz.stress["".join(sorted(comp + "z"))].copy()
+        if surface is None:
+            adv = u[1] * op.ddy_c(vp[i], g.hy) + u[2] * op.ddz_c(vp[i], g.hz)
+        else:
+            fy, fz = surface.fluxes(fy, fz, sz.stress["".join(sorted(comp + "y"))])
+            dvy, dvz = surface.physical(op.ddy_c(vp[i], g.hy), op.ddz_c(vp[i], g.hz), "c")
+            adv = u[1] * dvy + u[2] * dvz
         fz[:, -1] = prob.traction[i] + (p_top if comp == "z" else 0.0)
-        adv = u[1] * op.ddy_c(vp[i], g.hy) + u[2] * op.ddz_c(vp[i], g.hz)
-        A[i] = op.div_faces(fy, fz, g.hy, g.hz) + rho * (prob.gravity[i] - adv)
-    return A, pressure_gradient(pp, prob, p_top), p_top
+        A[i] = _divergence(fy, fz, g, surface) + rho * (prob.gravity[i] - adv)
+    return A, pressure_gradient(pp, prob, p_top, surface), p_top
 
 
-def pressure_gradient(pp: np.ndarray, prob: Problem, p_top) -> np.ndarray:
+def _divergence(fy, fz, g, surface):
+    """Divergence of face fluxes per unit physical area (mapped: divided by the Jacobian)."""
+    div = op.div_faces(fy, fz, g.hy, g.hz)
+    return div if surface is None else div / surface.s_c[:, None]
+
+
+def pressure_gradient(pp: np.ndarray, prob: Problem, p_top, surface=None) -> np.ndarray:
     """``(c+g) -> (c)``, shape (3, ny, nz): ``grad P`` as the divergence of ``P 1`` with face means
     of P (centred differences), and ``p_top`` on the top face."""
     g = prob.grid
@@ -107,35 +126,46 @@ def pressure_gradient(pp: np.ndarray, prob: Problem, p_top) -> np.ndarray:
     pfy = op.avg_fy(pp)
     pfz = op.avg_fz(pp)
     pfz[:, -1] = p_top
-    out[1] = (pfy[1:] - pfy[:-1]) / g.hy
-    out[2] = (pfz[:, 1:] - pfz[:, :-1]) / g.hz
+    if surface is None:
+        out[1] = (pfy[1:] - pfy[:-1]) / g.hy
+        out[2] = (pfz[:, 1:] - pfz[:, :-1]) / g.hz
+        return out
+    fy, fz = surface.fluxes(pfy, np.zeros_like(pfz), op.avg_fz(pp))
+    fz[:, -1] = 0.0
+    out[1] = _divergence(fy, fz, g, surface)
+    out[2] = _divergence(np.zeros_like(pfy), pfz, g, surface)
     return out
 
 
-def mass_flux(u: np.ndarray, prob: Problem):
-    """Mass flux ``rho v - delta (Rhie-Chow pressure jump)`` on y-faces and z-faces."""
+def mass_flux(u: np.ndarray, prob: Problem, surface=None):
+    """Mass flux ``rho v - delta (Rhie-Chow pressure jump)`` on y-faces and z-faces (mapped: the
+    flux through the coordinate faces, the top one being ``rho v . N`` of the surface)."""
     g = prob.grid
     rules = RULES[prob.side]
     vyp = pad(u[1], rules[1])
     vzp = pad(u[2], rules[2])
     pp = pad(u[3], rules[3])
-    fy = prob.rho.fy * op.avg_fy(vyp) - prob.stabilisation * op.pressure_jump_fy(pp, g.hy)
-    fz = prob.rho.fz * op.avg_fz(vzp) - prob.stabilisation * op.pressure_jump_fz(pp, g.hz)
+    fy = prob.rho.fy * op.avg_fy(vyp)
+    fz = prob.rho.fz * op.avg_fz(vzp)
+    if surface is not None:
+        fy, fz = surface.fluxes(fy, fz, prob.rho.fz * op.avg_fz(vyp))
+    fy = fy - prob.stabilisation * op.pressure_jump_fy(pp, g.hy)
+    fz = fz - prob.stabilisation * op.pressure_jump_fz(pp, g.hz)
     return fy, fz
 
 
-def continuity(u: np.ndarray, prob: Problem) -> np.ndarray:
+def continuity(u: np.ndarray, prob: Problem, surface=None) -> np.ndarray:
     """``div(rho v)`` with the stabilised flux, shape (ny, nz)."""
-    fy, fz = mass_flux(u, prob)
-    return op.div_faces(fy, fz, prob.grid.hy, prob.grid.hz)
+    fy, fz = mass_flux(u, prob, surface)
+    return _divergence(fy, fz, prob.grid, surface)
 
 
-def residual(u: np.ndarray, prob: Problem) -> np.ndarray:
+def residual(u: np.ndarray, prob: Problem, surface=None) -> np.ndarray:
     """Steady residual, shape (4, ny, nz): momentum ``A - grad P`` and mass balance."""
-    A, gradP, _ = momentum_parts(u, prob, 0.0)
+    A, gradP, _ = momentum_parts(u, prob, 0.0, surface)
     r = np.empty_like(u)
     r[:3] = A - gradP
-    r[3] = -continuity(u, prob)
+    r[3] = -continuity(u, prob, surface)
     if prob.source is not None:
         r += prob.source
     return r

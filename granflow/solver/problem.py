@@ -51,6 +51,9 @@ class Problem:
     side : {'mirror', 'wall'}
         The boundary y = y_max: the chute's antisymmetry plane, or a no-slip wall (verification
         channel); see :data:`.grid.RULES`.
+    free_surface : bool
+        The top is a traction-free steady free surface ``h(y)``, an unknown of the steady solve
+        (:mod:`.surface`; ``traction`` must then be zero); False: the flat top ``z_max``.
     """
 
     grid: Grid
@@ -63,13 +66,18 @@ class Problem:
     stabilisation: float = SolverSettings.stabilisation
     source: np.ndarray | None = field(default=None)
     side: str = "mirror"
+    free_surface: bool = False
 
     def with_reg(self, gdot_reg: float) -> Problem:
         return replace(self, gdot_reg=float(gdot_reg))
 
     def describe(self) -> dict:
-        return {"grid": self.grid.as_dict(), "law": self.law.describe(), "gdot_reg": self.gdot_reg,
-                "stabilisation": self.stabilisation, "side": self.side, "gravity": [float(g) for g in self.gravity]}
+        out = {"grid": self.grid.as_dict(), "law": self.law.describe(), "gdot_reg": self.gdot_reg,
+               "stabilisation": self.stabilisation, "side": self.side,
+               "gravity": [float(g) for g in self.gravity]}
+        if self.free_surface:
+            out["top"] = "free surface"
+        return out
 
 
 def gravity(angle_tan: float, G: float = 1.0) -> np.ndarray:

@@ -123,6 +123,9 @@ def solve_projection(prob: Problem, u0: np.ndarray, dt: float | None = None,
     """
     if dt_policy not in ("reduce", "refuse"):
         raise ValueError(f"dt_policy must be 'reduce' or 'refuse', got {dt_policy!r}")
+    if prob.free_surface:
+        raise ValueError("free_surface: the projection solver has a flat top only; solve a "
+                         "free-surface problem with the steady solver")
     t0 = time.perf_counter()
     G = float(np.linalg.norm(prob.gravity))
     scale = residual_scales(prob)[:, None, None]

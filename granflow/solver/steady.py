@@ -9,7 +9,9 @@ at a large regularisation and lowers it geometrically to the requested one, each
 from the previous solution; a level that fails is bisected (in log gdot_reg) before giving up.
 If the first level fails from the given guess (a poor one such as v = P = 0, where the law has
 no strength), the solve restarts once from the Stokes solution of a Newtonian fluid with the same
-inputs and boundary conditions (one linear solve).
+inputs and boundary conditions (one linear solve).  A free-surface problem
+(``Problem.free_surface``) takes the state of :mod:`.surface`, ``(v, P)`` and the surface
+``h``, through the same iteration.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from dataclasses import replace
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from granflow.solver import surface
 from granflow.solver.diagnostics import History, SolverDivergence, worst
 from granflow.solver.equations import residual, residual_scales
 from granflow.solver.jacobian import ColouredJacobian
@@ -43,10 +46,9 @@ def newton(prob: Problem, u0: np.ndarray, tol: float = 1e-9, max_iter: int = 40,
     :func:`.equations.residual_scales`).  Raises :class:`SolverDivergence` otherwise.
     """
     g = prob.grid
-    scale = residual_scales(prob)[:, None, None]
-    jac = jac or ColouredJacobian(4, 4, g.ny, g.nz)
+    fun, scale = _system(prob)
+    jac = jac or jacobian(prob)
     history = history if history is not None else History()
-    fun = lambda x: residual(x, prob)
     u = u0.copy()
     r = fun(u)
     norm = _norm(r, scale)
@@ -74,6 +76,21 @@ def newton(prob: Problem, u0: np.ndarray, tol: float = 1e-9, max_iter: int = 40,
         f"Newton stopped at gdot_reg={prob.gdot_reg:g}, iteration {it}: worst residual "
         f"{info['residual']} = {info['value']:.3g} (scaled) at y={info['y']:.3g}, z={info['z']:.3g}",
         info)
+
+
+def _system(prob: Problem):
+    """Residual function and row scales (broadcastable to the state) of the steady equations."""
+    if prob.free_surface:
+        surface.check(prob)
+        return (lambda x: surface.residual(x, prob)), surface.scales(prob)[:, None, None]
+    return (lambda x: residual(x, prob)), residual_scales(prob)[:, None, None]
+
+
+def jacobian(prob: Problem):
+    """The Jacobian assembler of the problem's steady equations."""
+    if prob.free_surface:
+        return surface.SurfaceJacobian(prob)
+    return ColouredJacobian(4, 4, prob.grid.ny, prob.grid.nz)
 
 
 _SIGMA_START = 10.0  # first pseudo-transient shift (1 / pseudo time step, units sqrt(G/d))
@@ -106,7 +123,8 @@ def solve_steady(prob: Problem, u0: np.ndarray, reg_start: float = 0.1, factor: 
     ----------
     prob : Problem
     u0 : ndarray, shape (4, ny, nz)
-        Initial guess ``(v_x, v_y, v_z, P)``.
+        Initial guess ``(v_x, v_y, v_z, P)``; for a free-surface problem, shape (5, ny, nz)
+        from :func:`.surface.initial_state`.
     reg_start : float
         First regularisation of the continuation (not above the target's order of magnitude: the
         target is always the last level).
@@ -126,8 +144,7 @@ def solve_steady(prob: Problem, u0: np.ndarray, reg_start: float = 0.1, factor: 
         ``wall_time`` (s), ``converged``.
     """
     t0 = time.perf_counter()
-    g = prob.grid
-    jac = ColouredJacobian(4, 4, g.ny, g.nz)
+    jac = jacobian(prob)
     history = History()
     levels = continuation_levels(prob.gdot_reg, reg_start, factor)
     done = []

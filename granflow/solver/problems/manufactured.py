@@ -72,20 +72,26 @@ def problem(ny: int, nz: int, variant: str = "second_order", gdot_reg: float = 0
     grid = grid or Grid(ny, nz, *PAPER_DOMAIN)
     law = make_law(variant)
     G = gravity(angle_tan)
-    Y, Z = grid.points("c")
+    src = sources(grid, law, gdot_reg, G, *grid.points("c"))
+    yt = grid.y
+    top = stress(grid, law, gdot_reg, yt, np.full_like(yt, grid.z_max))[:, :, 2].T
+    sample = lambda k: Staggered.sample(grid, lambda y, z: fields(grid, y, z)[k])
+    return Problem(grid=grid, rho=sample(3), theta=sample(4), traction=top, gravity=G, law=law,
+                   gdot_reg=gdot_reg, source=src)
+
+
+def sources(grid: Grid, law, gdot_reg: float, G: np.ndarray, Y, Z) -> np.ndarray:
+    """Sources ``(4, ...)`` at the points ``(Y, Z)`` that make the fields an exact solution:
+    minus the momentum residual ``div sigma + rho (G - (v . grad) v)`` and ``div(rho v)``."""
     v, _, L, rho, _ = fields(grid, Y, Z)
     sig = lambda y, z: stress(grid, law, gdot_reg, y, z)
     div = _d4(sig, Y, Z, 0)[..., :, 1] + _d4(sig, Y, Z, 1)[..., :, 2]
     adv = v[1][..., None] * L[..., :, 1] + v[2][..., None] * L[..., :, 2]
-    src = np.empty((4,) + grid.shape)
+    src = np.empty((4,) + np.shape(Y))
     src[:3] = -np.moveaxis(div + rho[..., None] * (G - adv), -1, 0)
     mass = lambda y, z: fields(grid, y, z)[3] * fields(grid, y, z)[0]
     src[3] = _d4(mass, Y, Z, 0)[1] + _d4(mass, Y, Z, 1)[2]
-    yt = grid.y
-    top = sig(yt, np.full_like(yt, grid.z_max))[:, :, 2].T
-    sample = lambda k: Staggered.sample(grid, lambda y, z: fields(grid, y, z)[k])
-    return Problem(grid=grid, rho=sample(3), theta=sample(4), traction=top, gravity=G, law=law,
-                   gdot_reg=gdot_reg, source=src)
+    return src
 
 
 def exact(prob: Problem) -> np.ndarray:

@@ -1,0 +1,165 @@
+"""The free-surface mode of the steady solver (granflow.solver.surface) against the flat-top
+solver, the first-order free surface of the second-order fluid in an open channel, exact mass
+conservation, and its refusals."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from granflow.solver import surface
+from granflow.solver.api import initial_state
+from granflow.solver.diagnostics import SolverDivergence
+from granflow.solver.equations import residual
+from granflow.solver.grid import Grid
+from granflow.solver.problem import Staggered
+from granflow.solver.problems import manufactured, open_channel, second_order_fluid
+from granflow.solver.projection import solve_projection
+from granflow.solver.steady import solve_steady
+
+
+def free(prob):
+    return replace(prob, free_surface=True)
+
+
+def solve_free(prob, h0=None, **kw):
+    x, info = solve_steady(prob, surface.initial_state(prob, initial_state(prob), h0), **kw)
+    return (*surface.split(x), info)
+
+
+def mass_preserving_bump(prob, amplitude):
+    g = prob.grid
+    h = g.z_max + amplitude * np.cos(np.pi * g.y / g.y_max)
+    return h + g.z_max - h.mean()
+
+
+@pytest.mark.parametrize("bump", [0.0, 0.5])
+def test_newtonian_surface_stays_flat_with_the_flat_top_velocity(bump):
+    """A Newtonian fluid has no normal-stress differences: from a flat or a bumped start the
+    surface ends flat and the flow is the flat-top solver's."""
+    prob = open_channel.problem(16, 16)
+    flat, _ = solve_steady(prob, initial_state(prob))
+    u, h, _ = solve_free(free(prob), mass_preserving_bump(prob, bump))
+    assert np.max(np.abs(h - prob.grid.z_max)) < 1e-10
+    assert np.max(np.abs(u - flat)) < 1e-9 * np.max(flat[0])
+
+
+def first_order_bulge(prob):
+    """``delta h = -k (a^2/2 - s w) / (rho G cos theta)`` at the top of the rectilinear flow, less
+    its mean: the flat top needs the normal traction ``k (a^2/2 - s w)`` (``second_order_fluid``),
+    which a free surface supplies by its hydrostatic head."""
+    g = prob.grid
+    w, a, _ = second_order_fluid._series(prob, g.y, np.full(g.ny, g.z_max))
+    k, s = second_order_fluid._k(prob), second_order_fluid._s(prob)
+    dh = -k * (0.5 * a**2 - s * w) / (-float(prob.rho.c.mean()) * prob.gravity[2])
+    return dh - dh.mean()
+
+
+def test_second_order_fluid_surface_matches_first_order_theory_and_flips_with_n2():
+    """The surface of the constant-coefficient second-order fluid: its part odd in
+    k = alpha2 + 2 alpha3 (N2 = -(mu2 + 2 mu3) P is proportional to -k) converges to the
+    first-order theory at second order in the grid; it bulges up at the centre for N2 < 0 and
+    down for N2 > 0 (Tanner 1970)."""
+    k = 0.125
+    errors = []
+    for n in (8, 16, 32):
+        shapes = {}
+        for sign in (1.0, -1.0):
+            prob = free(second_order_fluid.problem(n, n, alpha2=sign * k, alpha3=0.0))
+            _, h, _ = solve_free(prob)
+            shapes[sign] = h - h.mean()
+            bulge = shapes[sign][0] - shapes[sign][-1]
+            assert np.sign(bulge) == sign and abs(bulge) > 0.02  # up for k > 0, i.e. N2 < 0
+        theory = -first_order_bulge(prob)  # the last problem has -k
+        odd, even = 0.5 * (shapes[1.0] - shapes[-1.0]), 0.5 * (shapes[1.0] + shapes[-1.0])
+        errors.append(np.sqrt(np.mean((odd - theory) ** 2)) / np.ptp(theory))
+        assert np.max(np.abs(even)) < 0.03 * np.ptp(theory)  # second order in k: small
+    errors = np.array(errors)
+    observed = np.log2(errors[:-1] / errors[1:])
+    assert errors[-1] < 1e-3 and np.all(observed > 1.8), (errors, observed)
+
+
+def test_surface_depends_on_n2_alone():
+    """alpha3 = k/2 with alpha2 = 0 has the same N2, so to first order the same surface as
+    alpha2 = k with alpha3 = 0, although N1 and the pressure differ."""
+    k = 0.125
+    _, h2, _ = solve_free(free(second_order_fluid.problem(16, 16, alpha2=k, alpha3=0.0)))
+    _, h3, _ = solve_free(free(second_order_fluid.problem(16, 16, alpha2=0.0, alpha3=k / 2)))
+    bulge = np.ptp(h2)
+    assert np.max(np.abs(h3 - h2)) < 0.05 * bulge
+
+
+def test_cross_section_mass_is_conserved_to_round_off():
+    """The mass constraint is exact at every iterate: area and rho-weighted mass of a strongly
+    bulged surface equal the reference rectangle's."""
+    prob = free(second_order_fluid.problem(16, 16, alpha2=1.0, alpha3=0.0))
+    g = prob.grid
+    _, h, _ = solve_free(prob, mass_preserving_bump(prob, 0.3))
+    area = np.sum(h - g.z_min) * g.hy
+    reference = g.y_max * (g.z_max - g.z_min)
+    assert np.ptp(h) > 0.2  # the surface did move
+    assert abs(area - reference) < 1e-13 * reference
+    m0 = surface.mass(prob, np.full(g.ny, g.z_max))
+    assert abs(surface.mass(prob, h) - m0) < 1e-13 * m0
+
+
+def test_folded_surface_and_imposed_traction_are_refused():
+    prob = free(open_channel.problem(8, 8))
+    g = prob.grid
+    below = np.full(g.ny, g.z_max)
+    below[3] = g.z_min - 0.1
+    with pytest.raises(ValueError, match="h: the initial surface"):
+        surface.initial_state(prob, initial_state(prob), below)
+    with pytest.raises(ValueError, match="traction"):
+        surface.initial_state(replace(prob, traction=np.ones((3, g.ny))), initial_state(prob))
+    with pytest.raises(ValueError, match="free_surface"):
+        solve_projection(prob, surface.initial_state(prob, initial_state(prob)))
+    x = np.zeros((5,) + g.shape)
+    x[4, :, -1] = below
+    r = surface.residual(x, prob)  # NaN only in the folded column's surface row
+    assert np.isnan(r[4, 3, -1])
+    assert np.isfinite(np.delete(r.ravel(), np.ravel_multi_index((4, 3, g.nz - 1), r.shape))).all()
+
+
+def test_a_surface_that_cannot_be_steady_stops_with_a_diagnostic():
+    """So strong a second normal-stress difference that the surface would have to dip under the
+    base: the solve raises SolverDivergence naming the residual and the place, no field."""
+    prob = free(second_order_fluid.problem(8, 8, alpha2=-60.0, alpha3=0.0))
+    with pytest.raises(SolverDivergence) as err:
+        solve_free(prob, max_iter=15)
+    assert {"residual", "y", "z", "gdot_reg"} <= set(err.value.info)
+
+
+def mapped_truncation_error(n, amplitude=3.0):
+    """Max over interior cells of the mapped residual of the manufactured fields (exact in
+    physical coordinates) under a strongly curved fixed surface, per field, over the field's
+    largest source."""
+    grid = Grid(n, 2 * n, *manufactured.PAPER_DOMAIN)
+    base = manufactured.problem(n, 2 * n, grid=grid)
+    h = grid.z_max + amplitude * np.cos(np.pi * grid.y / grid.y_max)
+    mapping = surface.Mapping.of(grid, h, base.side)
+
+    def physical(where):
+        Y, zeta = grid.points(where)
+        s = mapping.s_fy if where == "fy" else mapping.s_c
+        return Y, grid.z_min + (zeta - grid.z_min) * s[:, None]
+
+    field = lambda k, where: manufactured.fields(grid, *physical(where))[k]
+    prob = replace(base, source=None, rho=Staggered(*(field(3, w) for w in ("c", "fy", "fz"))),
+                   theta=Staggered(*(field(4, w) for w in ("c", "fy", "fz"))))
+    v, P, *_ = manufactured.fields(grid, *physical("c"))
+    src = manufactured.sources(grid, prob.law, prob.gdot_reg, prob.gravity, *physical("c"))
+    r = residual(np.concatenate([v, P[None]]), prob, mapping) + src
+    inner = (slice(None), slice(2, -2), slice(2, -2))
+    return np.abs(r[inner]).reshape(4, -1).max(axis=1) / np.abs(src).reshape(4, -1).max(axis=1)
+
+
+def test_mapped_operator_is_second_order_under_a_curved_surface():
+    """The metric terms: the full second-order granular operator in the boundary-fitted
+    coordinates, applied to fields that solve the continuous problem in physical coordinates,
+    leaves a residual that falls as hy^2 (cells whose stencil stays off the boundaries)."""
+    errors = np.array([mapped_truncation_error(n) for n in (8, 16, 32)])
+    observed = np.log2(errors[:-1] / errors[1:])
+    # mass balance: 1.7 and 1.8 observed; the flat top's own mass row gives 1.35 and 1.85 here
+    assert np.all(errors[-1] < 3e-3), errors
+    assert np.all(observed[:, :3] > 1.8) and np.all(observed[:, 3] > 1.6), observed
