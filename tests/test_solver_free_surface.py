@@ -12,7 +12,8 @@ from granflow.solver.api import initial_state
 from granflow.solver.diagnostics import SolverDivergence
 from granflow.solver.equations import residual
 from granflow.solver.grid import Grid
-from granflow.solver.problem import Staggered
+from granflow.solver.model import make_law
+from granflow.solver.problem import Problem, Staggered, gravity
 from granflow.solver.problems import manufactured, open_channel, second_order_fluid
 from granflow.solver.projection import solve_projection
 from granflow.solver.steady import solve_steady
@@ -44,17 +45,6 @@ def test_newtonian_surface_stays_flat_with_the_flat_top_velocity(bump):
     assert np.max(np.abs(u - flat)) < 1e-9 * np.max(flat[0])
 
 
-def first_order_bulge(prob):
-    """``delta h = -k (a^2/2 - s w) / (rho G cos theta)`` at the top of the rectilinear flow, less
-    its mean: the flat top needs the normal traction ``k (a^2/2 - s w)`` (``second_order_fluid``),
-    which a free surface supplies by its hydrostatic head."""
-    g = prob.grid
-    w, a, _ = second_order_fluid._series(prob, g.y, np.full(g.ny, g.z_max))
-    k, s = second_order_fluid._k(prob), second_order_fluid._s(prob)
-    dh = -k * (0.5 * a**2 - s * w) / (-float(prob.rho.c.mean()) * prob.gravity[2])
-    return dh - dh.mean()
-
-
 def test_second_order_fluid_surface_matches_first_order_theory_and_flips_with_n2():
     """The surface of the constant-coefficient second-order fluid: its part odd in
     k = alpha2 + 2 alpha3 (N2 = -(mu2 + 2 mu3) P is proportional to -k) converges to the
@@ -70,7 +60,7 @@ def test_second_order_fluid_surface_matches_first_order_theory_and_flips_with_n2
             shapes[sign] = h - h.mean()
             bulge = shapes[sign][0] - shapes[sign][-1]
             assert np.sign(bulge) == sign and abs(bulge) > 0.02  # up for k > 0, i.e. N2 < 0
-        theory = -first_order_bulge(prob)  # the last problem has -k
+        theory = -second_order_fluid.first_order_surface(prob)  # the last problem has -k
         odd, even = 0.5 * (shapes[1.0] - shapes[-1.0]), 0.5 * (shapes[1.0] + shapes[-1.0])
         errors.append(np.sqrt(np.mean((odd - theory) ** 2)) / np.ptp(theory))
         assert np.max(np.abs(even)) < 0.03 * np.ptp(theory)  # second order in k: small
@@ -163,3 +153,28 @@ def test_mapped_operator_is_second_order_under_a_curved_surface():
     # mass balance: 1.7 and 1.8 observed; the flat top's own mass row gives 1.35 and 1.85 here
     assert np.all(errors[-1] < 3e-3), errors
     assert np.all(observed[:, :3] > 1.8) and np.all(observed[:, 3] > 1.6), observed
+
+
+def granular_problem(variant, n=(8, 16)):
+    """Uniform rho, Theta varying in y and z, on the paper's domain: the first-order law has a
+    rectilinear solution under a flat traction-free top, the second-order one has not."""
+    grid = Grid(*n, *manufactured.PAPER_DOMAIN)
+    return Problem(grid=grid, rho=Staggered.sample(grid, lambda Y, Z: 0.58),
+                   theta=Staggered.sample(grid, lambda Y, Z: 1e-4 * np.exp((Z - 5.49) / 4.0)
+                                          * (1.0 + 0.5 * np.cos(np.pi * Y / 10.0))),
+                   traction=np.zeros((3, n[0])), gravity=gravity(0.6), law=make_law(variant),
+                   gdot_reg=1e-2, free_surface=True)
+
+
+def test_granular_first_order_surface_is_flat_second_order_bulges_up():
+    """mu2 = mu3 = 0: flat surface and no transverse flow; the second-order law (N2 < 0 in the
+    paper's parameters) drives a secondary flow and lifts the centre."""
+    first = granular_problem("first_order")
+    u, h, _ = solve_free(first, tol=1e-10)
+    assert np.max(u[0]) > 0.1
+    assert np.max(np.abs(h - first.grid.z_max)) < 1e-9
+    assert np.max(np.abs(u[1:3])) < 1e-9 * np.max(u[0])
+    second = granular_problem("second_order")
+    x, _ = solve_steady(second, surface.initial_state(second, u, h))
+    u2, h2 = surface.split(x)
+    assert h2[0] - h2[-1] > 0.05 and np.max(np.abs(u2[1:3])) > 1e-3 * np.max(u2[0])

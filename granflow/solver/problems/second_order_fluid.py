@@ -22,6 +22,12 @@ with the top normal traction ``sigma_zz(H) = -Q(H) = k (a^2/2 - s w)`` (b = 0 on
   traction-free top: no secondary flow, and that pressure correction;
 - if ``k != 0`` it does so only under the normal top traction ``k (a^2/2 - s w)``; a traction-free top
   then drives a secondary flow.
+
+Under a free surface instead, the hydrostatic head of a displaced surface supplies that traction:
+to first order in ``k``, with ``d sigma_zz / dz = rho G cos(theta)`` at the top,
+``h = H - k (a^2/2 - s w) / (rho G cos theta) + const`` (:func:`first_order_surface`).  At the
+centre ``a = 0`` and ``w`` is largest, at the wall ``w = 0``, so for ``k > 0`` (``N2 < 0``) the
+surface bulges up at the centre, for ``k < 0`` down (Tanner 1970; Wineman & Pipkin 1966).
 """
 
 from __future__ import annotations
@@ -75,3 +81,13 @@ def exact(prob) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     rho = float(prob.rho.c.mean())
     correction = 4.0 * prob.law.alpha2 * grad2 / 6.0 - _k(prob) * (0.5 * grad2 - _s(prob) * w)
     return w, -rho * prob.gravity[2] * (g.z_max - Z) + correction, correction
+
+
+def first_order_surface(prob) -> np.ndarray:
+    """First-order free surface ``h - mean(h)`` at the cell columns (module docstring), the mean
+    over the columns removed (a mass constraint fixes the level)."""
+    g = prob.grid
+    w, a, _ = _series(prob, g.y, np.full(g.ny, g.z_max))
+    rho = float(prob.rho.c.mean())
+    dh = -_k(prob) * (0.5 * a**2 - _s(prob) * w) / (-rho * prob.gravity[2])
+    return dh - dh.mean()
