@@ -1,0 +1,148 @@
+"""The chute with a predicted free surface: h(y) and its bulge per angle and variant, against the
+DEM surface and beside the DEM-traction baseline.
+
+Usage::
+
+    python analysis/free_surface_chute.py [--angles 0.6 ...] [--variants second_order ...]
+                                          [--out TABLE.md]
+
+For each catalog chute angle and model variant, with the catalog's own calibration (as
+``granflow solve`` uses it): the flat-top solve with the DEM top traction (the baseline), then
+the free-surface solve (:mod:`granflow.solver.surface`, traction-free, no DEM traction), started
+from the baseline, for two density models: ``dem``, rho = phi of the DEM sampled on the solver
+rectangle and carried with each column as the surface moves; ``uniform``, its mean over y at
+each height of the rectangle (the same cross-section mass), under which a first-order fluid has
+a flat steady surface.  Theta is the DEM's in both.  Bulge: ``h(0) - h(10 d)``; the solver's
+from its cell columns by the even (mirror-plane) fit ``h(y) = A + B y^2`` at each end; the DEM's
+from :func:`granflow.profiles.free_surface` (the highest grid point with phi > 0.3, resolved to
+the 0.25 d grid), with the range given by the contours of phi -+ 2 phi_se.  Errors: the
+solver's ``vx_rel_l2_flowing`` and ``transverse_rel_l2``
+(:func:`granflow.solver.metrics.error_metrics`) against the DEM at the solver's cell centres
+(under the free surface, their mapped positions).  Cost: about 30 s per angle and variant on
+2 shared cores, 8 minutes for the catalog's four angles and four variants.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from granflow import catalog
+from granflow.profiles import free_surface
+from granflow.solver import surface
+from granflow.solver.api import build_problem, initial_state, sample_inputs
+from granflow.solver.diagnostics import SolverDivergence
+from granflow.solver.metrics import error_metrics
+from granflow.solver.problem import Staggered
+from granflow.solver.settings import SolverSettings
+from granflow.solver.steady import solve_steady
+from granflow.solver.variants import GRANULAR_VARIANTS
+from granflow.workflow import chute_angles, parameter_functions
+
+DENSITIES = ("dem", "uniform")
+
+
+def dem_bulge(inputs, y_side: float = 10.0) -> tuple[float, float, float]:
+    """``(bulge, low, high)`` of the DEM surface: phi = 0.3 contour, and those of phi -+ 2 se."""
+    out = []
+    for shift in (0.0, -2.0, 2.0):
+        ds = inputs.assign(phi=inputs["phi"] + shift * inputs["phi_se"])
+        h = free_surface(ds)
+        out.append(float(h.sel(y=0.0, method="nearest") - h.sel(y=y_side, method="nearest")))
+    return out[0], min(out[1:]), max(out[1:])
+
+
+def end_heights(h: np.ndarray) -> tuple[float, float]:
+    """``h`` at y = 0 and y = y_max from the two nearest columns, ``h`` even about each end."""
+    return (9.0 * h[0] - h[1]) / 8.0, (9.0 * h[-1] - h[-2]) / 8.0
+
+
+def uniform_density(prob):
+    """rho averaged over y at each height of the rectangle (the same total mass)."""
+    mean = lambda a: np.broadcast_to(a.mean(axis=0, keepdims=True), a.shape).copy()
+    return replace(prob, rho=Staggered(mean(prob.rho.c), mean(prob.rho.fy), mean(prob.rho.fz)))
+
+
+def velocity_errors(inputs, u, prob, Y, Z) -> dict:
+    dem = sample_inputs(inputs, ("v_x", "v_y", "v_z", "P"), Y, Z)
+    dem["rho"] = prob.rho.c
+    sol = dict(zip(("v_x", "v_y", "v_z", "P"), u))
+    m = error_metrics(sol, dem, prob.grid.y, prob.grid.z, prob.grid.hy)
+    return {"vx": m["vx_rel_l2_flowing"], "transverse": m["transverse_rel_l2"]}
+
+
+def solve_angle(angle: float, variant: str, params) -> list[dict]:
+    inputs = catalog.chute_fields(angles=[angle]).isel(angle=0).load()
+    prob = build_problem(inputs, angle, SolverSettings(variant=variant), params)
+    flat, info = solve_steady(prob, initial_state(prob))
+    g = prob.grid
+    base = velocity_errors(inputs, flat, prob, *g.points("c"))
+    bulge, low, high = dem_bulge(inputs)
+    rows = []
+    for density in DENSITIES:
+        fp = replace(prob, traction=np.zeros_like(prob.traction), free_surface=True)
+        fp = uniform_density(fp) if density == "uniform" else fp
+        row = {"angle": angle, "variant": variant, "density": density, "dem_bulge": bulge,
+               "dem_low": low, "dem_high": high, "base": base, "base_time": info["wall_time"]}
+        try:
+            x, fs = solve_steady(fp, surface.initial_state(fp, flat), reg_start=fp.gdot_reg)
+        except SolverDivergence as exc:
+            rows.append(row | {"error": str(exc)})
+            continue
+        u, h = surface.split(x)
+        mapping = surface.Mapping.of(g, h, fp.side)
+        Y, zeta = g.points("c")
+        Z = g.z_min + (zeta - g.z_min) * mapping.s_c[:, None]
+        h0, h1 = end_heights(h)
+        rows.append(row | {"h": h, "bulge": h0 - h1, "time": fs["wall_time"],
+                           "free": velocity_errors(inputs, u, fp, Y, Z),
+                           "transverse_max": float(np.max(np.hypot(u[1], u[2])))})
+    return rows
+
+
+def table(rows: list[dict]) -> str:
+    lines = ["| tan theta | variant | density | bulge solver (d) | bulge DEM (d) [phi -+ 2se] | "
+             "e_vx free / DEM-traction | e_t free / DEM-traction | time free (s) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        dem = f"{r['dem_bulge']:.2f} [{r['dem_low']:.2f}, {r['dem_high']:.2f}]"
+        if "error" in r:
+            lines.append(f"| {r['angle']:.2f} | {r['variant']} | {r['density']} | diverged | "
+                         f"{dem} | - | - | - |")
+            continue
+        lines.append(f"| {r['angle']:.2f} | {r['variant']} | {r['density']} | {r['bulge']:.2f} | "
+                     f"{dem} | {r['free']['vx']:.3f} / {r['base']['vx']:.3f} | "
+                     f"{r['free']['transverse']:.3f} / {r['base']['transverse']:.3f} | "
+                     f"{r['time']:.3g} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--angles", type=float, nargs="+", default=None)
+    ap.add_argument("--variants", nargs="+", choices=tuple(GRANULAR_VARIANTS),
+                    default=list(GRANULAR_VARIANTS))
+    ap.add_argument("--out", type=Path, default=None, help="write the Markdown table here too")
+    args = ap.parse_args(argv)
+    angles = args.angles or sorted(set(chute_angles()))
+    params = parameter_functions("calibration")
+    rows = []
+    for angle in angles:
+        for variant in args.variants:
+            rows += solve_angle(angle, variant, params)
+            print(table(rows[-len(DENSITIES):]), flush=True)
+    text = table(rows)
+    print(text)
+    if args.out is not None:
+        tmp = args.out.with_suffix(".tmp")
+        tmp.write_text(text)
+        tmp.replace(args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
