@@ -4,7 +4,7 @@ DEM surface and beside the DEM-traction baseline.
 Usage::
 
     python analysis/free_surface_chute.py [--angles 0.6 ...] [--variants second_order ...]
-                                          [--out TABLE.md]
+                                          [--ny 20 --nz 40] [--out TABLE.md]
 
 For each catalog chute angle and model variant, with the catalog's own calibration (as
 ``granflow solve`` uses it): the flat-top solve with the DEM top traction (the baseline), then
@@ -75,9 +75,11 @@ def velocity_errors(inputs, u, prob, Y, Z) -> dict:
     return {"vx": m["vx_rel_l2_flowing"], "transverse": m["transverse_rel_l2"]}
 
 
-def solve_angle(angle: float, variant: str, params) -> list[dict]:
+def solve_angle(angle: float, variant: str, params, grid=(SolverSettings.ny, SolverSettings.nz)
+                ) -> list[dict]:
     inputs = catalog.chute_fields(angles=[angle]).isel(angle=0).load()
-    prob = build_problem(inputs, angle, SolverSettings(variant=variant), params)
+    settings = SolverSettings(variant=variant, ny=grid[0], nz=grid[1])
+    prob = build_problem(inputs, angle, settings, params)
     flat, info = solve_steady(prob, initial_state(prob))
     g = prob.grid
     base = velocity_errors(inputs, flat, prob, *g.points("c"))
@@ -126,6 +128,8 @@ def main(argv=None) -> int:
     ap.add_argument("--angles", type=float, nargs="+", default=None)
     ap.add_argument("--variants", nargs="+", choices=tuple(GRANULAR_VARIANTS),
                     default=list(GRANULAR_VARIANTS))
+    ap.add_argument("--ny", type=int, default=SolverSettings.ny)
+    ap.add_argument("--nz", type=int, default=SolverSettings.nz)
     ap.add_argument("--out", type=Path, default=None, help="write the Markdown table here too")
     args = ap.parse_args(argv)
     angles = args.angles or sorted(set(chute_angles()))
@@ -133,7 +137,7 @@ def main(argv=None) -> int:
     rows = []
     for angle in angles:
         for variant in args.variants:
-            rows += solve_angle(angle, variant, params)
+            rows += solve_angle(angle, variant, params, (args.ny, args.nz))
             print(table(rows[-len(DENSITIES):]), flush=True)
     text = table(rows)
     print(text)
