@@ -1,0 +1,105 @@
+"""Standard error against averaging time and frame interval (granflow.convergence), on synthetic
+trajectories whose frames are independent, repeated or drifting, so the scaling is known."""
+
+import json
+
+import numpy as np
+import pytest
+
+from granflow.coarse import coarse_grain_average
+from granflow.convergence import error_against_time, fit_inverse_sqrt
+from datasets import synthetic_trajectory
+
+N_FRAMES = 512
+N_BLOCKS = 64
+BOX = {"xlo": 0.0, "xhi": 6.0, "ylo": 0.0, "yhi": 5.0, "zlo": 0.0, "zhi": 16.0,
+       "periodic": [True, True, False]}
+
+
+def independent_frames(n_frames=N_FRAMES, seed=3):
+    """Frames drawn independently (positions, velocities and stresses), with a run's cost
+    record: the error of an n-frame mean is that of n independent samples."""
+    traj = synthetic_trajectory(n_particles=400, n_frames=n_frames, box=BOX, seed=seed)
+    traj.attrs.update(material=json.dumps({"rho_s": 1.0, "dt": 1e-3}), atoms=400,
+                      lammps_timing=json.dumps({"atom_steps_per_cpu_s": 4e6}))
+    return traj
+
+
+@pytest.fixture(scope="module")
+def independent():
+    traj = independent_frames()
+    return traj, error_against_time(traj, n_blocks=N_BLOCKS, n_points=6)
+
+
+def test_whole_window_error_is_the_time_average_error(independent):
+    traj, out = independent
+    full = coarse_grain_average(traj, n_blocks=N_BLOCKS)
+    for q in ("v_x", "P", "Theta"):
+        ref = full[f"{q}_se"].sel(z=out.z.values).values
+        np.testing.assert_allclose(out.se.sel(quantity=q).isel(window=-1).values, ref,
+                                   rtol=1e-10)
+    t = float(out.averaging_time[-1])
+    assert t == pytest.approx(0.5 * (N_FRAMES - 1))
+    # core-hours: steps of the window times atoms over the recorded atom-steps per CPU second
+    assert float(out.core_hours[-1]) == pytest.approx(t / 1e-3 * 400 / 4e6 / 3600, rel=1e-12)
+
+
+def test_independent_frames_error_falls_as_inverse_square_root_of_time(independent):
+    _, out = independent
+    assert out.sizes["point"] >= 4
+    assert bool(out.se_resolved.all())
+    # four windows 1/8 ... 1 of the frames: the free slope of each series scatters by ~0.1
+    slope = out.se_fit_exponent.values
+    assert abs(slope.mean() + 0.5) < 0.06, slope
+    assert float(out.se_fit_ok.mean()) >= 0.9
+    # every 2nd / 4th frame of independent frames: error up by sqrt(2) / 2; each error is
+    # estimated from 64 block means (scatter ~13 %), the points' mean ratio to within 15 %
+    ratio = out.stride_ratio.mean("point")
+    np.testing.assert_allclose(ratio.sel(stride=2).values, np.sqrt(2), rtol=0.15)
+    np.testing.assert_allclose(ratio.sel(stride=4).values, 2.0, rtol=0.15)
+
+
+def test_repeated_frames_sub_sampling_keeps_the_error():
+    """Each frame stored four times: keeping every 4th frame loses nothing."""
+    distinct = independent_frames(N_FRAMES // 4, seed=5)
+    traj = distinct.isel(frame=np.repeat(np.arange(N_FRAMES // 4), 4))
+    traj = traj.assign_coords(frame=np.arange(N_FRAMES)).assign(
+        sim_time=("frame", 0.5 * np.arange(N_FRAMES)))
+    out = error_against_time(traj, n_blocks=N_BLOCKS // 4, n_points=6)
+    ratio = out.stride_ratio.sel(stride=4).values
+    assert np.all((ratio > 0.8) & (ratio < 1.25)), ratio
+
+
+def test_drifting_velocity_is_flagged_where_the_pressure_is_not():
+    """A random walk of the whole flow's v_x: its correlation time exceeds the window, so the
+    v_x law is flagged at every point, while P (untouched) keeps it."""
+    traj = independent_frames(seed=7)
+    walk = np.cumsum(np.random.default_rng(1).normal(0, 0.05, N_FRAMES))
+    vx = traj.vx.values + walk[:, None].astype(np.float32) * (traj.kind.values == 0)
+    out = error_against_time(traj.assign(vx=(("frame", "particle"), vx)), n_blocks=N_BLOCKS,
+                             n_points=6)
+    assert not out.se_fit_ok.sel(quantity="v_x").any()
+    assert float(out.se_fit_ok.sel(quantity="P").mean()) >= 0.8
+
+
+def test_fit_recovers_a_planted_law_and_refuses_an_unresolved_window():
+    t = np.array([10.0, 20.0, 40.0, 80.0])
+    se = 0.3 * (t / 80.0) ** -0.5
+    fit = fit_inverse_sqrt(t, se[None], np.ones((1, 4), bool))
+    assert fit["amplitude"][0] == pytest.approx(0.3, rel=1e-12)
+    assert fit["exponent"][0] == pytest.approx(-0.5, rel=1e-12)
+    assert fit["residual"][0] == pytest.approx(1.0, rel=1e-12) and fit["ok"][0]
+    flat = fit_inverse_sqrt(t, np.full((1, 4), 0.3), np.ones((1, 4), bool))
+    assert flat["exponent"][0] == pytest.approx(0.0, abs=1e-12)
+    assert flat["residual"][0] == pytest.approx(np.sqrt(8) ** 0.5, rel=1e-12)  # > 1.5
+    assert not flat["ok"][0]
+    missing = fit_inverse_sqrt(t, se[None], np.array([[False, True, True, True]]))
+    assert missing["amplitude"][0] == pytest.approx(0.3) and not missing["ok"][0]
+
+
+@pytest.mark.parametrize("kw, culprit", [({"fractions": (0.5, 0.25, 1.0)}, "fractions"),
+                                         ({"fractions": (0.25, 0.5)}, "fractions"),
+                                         ({"strides": (1, 0)}, "strides")])
+def test_bad_windows_are_refused_naming_the_parameter(kw, culprit):
+    with pytest.raises(ValueError, match=culprit):
+        error_against_time(independent_frames(16), **kw)
