@@ -23,7 +23,8 @@ Frame interval: if frames are independent, keeping every ``s``-th frame multipli
 frames cost less I/O at the same error).
 
 Core-hours of a window come from the run's recorded throughput (the trajectory's
-``lammps_timing`` attribute, atom-steps per CPU second) and time step:
+``lammps_timing`` attribute, atom-steps per CPU second; for runs recorded before it, the wall-clock
+``atom_steps_per_s`` per MPI rank, which counts waiting for a shared core as work) and time step:
 ``t / dt * atoms / rate / 3600``.
 """
 
@@ -44,6 +45,8 @@ QUANTITIES = ("v_x", "P", "mu", "Theta")
 _INPUTS = ("v_x", "sigma_xx", "sigma_yy", "sigma_zz", "sigma_xz", "T_yy", "T_zz")
 #: Largest factor between a window's error and the fixed-exponent fit for the law to hold.
 FIT_TOLERANCE = 1.5
+#: Inertial numbers of the representative points: the dense regime.
+I_RANGE = (1e-4, 1.0)
 
 
 def run_cost(attrs: dict) -> dict:
@@ -53,21 +56,29 @@ def run_cost(attrs: dict) -> dict:
     -------
     dict
         ``dt``, ``atoms``, ``atom_steps_per_cpu_s`` (NaN where the trajectory does not record
-        them, e.g. synthetic data) and ``core_hours_per_time`` (core-hours per unit of simulated
-        time).
+        them, e.g. synthetic data), ``throughput_source`` (the attribute the rate comes from,
+        module docstring) and ``core_hours_per_time`` (core-hours per unit of simulated time).
     """
     material = json.loads(attrs.get("material", "{}"))
     timing = json.loads(attrs.get("lammps_timing", "{}"))
     dt = float(material.get("dt", np.nan))
     atoms = float(attrs.get("atoms", np.nan))
-    rate = float(timing.get("atom_steps_per_cpu_s", np.nan))
-    return {"dt": dt, "atoms": atoms, "atom_steps_per_cpu_s": rate,
+    if "atom_steps_per_cpu_s" in timing:
+        rate, source = float(timing["atom_steps_per_cpu_s"]), "lammps_timing.atom_steps_per_cpu_s"
+    elif "atom_steps_per_s" in attrs:
+        rate = float(attrs["atom_steps_per_s"]) / float(attrs.get("mpi_ranks", 1))
+        source = "atom_steps_per_s / mpi_ranks (wall clock)"
+    else:
+        rate, source = np.nan, "none recorded"
+    return {"dt": dt, "atoms": atoms, "atom_steps_per_cpu_s": rate, "throughput_source": source,
             "core_hours_per_time": atoms / (dt * rate * 3600.0)}
 
 
-def representative_points(full: xr.Dataset, n_points: int) -> dict:
+def representative_points(full: xr.Dataset, n_points: int, i_range=I_RANGE) -> dict:
     """Up to ``n_points`` valid grid points of the whole-window average ``full`` whose inertial
-    numbers are spread evenly in ``log I`` from the smallest to the largest valid one.
+    numbers are spread evenly in ``log I`` from the smallest to the largest valid one inside
+    ``i_range`` (the dense flows the model describes: the chute's free surface, where P tends
+    to 0, reaches I of 1e10).
 
     Returns
     -------
@@ -75,10 +86,10 @@ def representative_points(full: xr.Dataset, n_points: int) -> dict:
         Integer indexers along the grid dims (each an array over the points), for ``isel``.
     """
     grid_dims = full.valid.dims
-    keep = (full.valid & (full.I > 0)).values
+    keep = (full.valid & (full.I >= i_range[0]) & (full.I <= i_range[1])).values
     flat = np.flatnonzero(keep.ravel())
     if flat.size == 0:
-        raise ValueError("trajectory: no valid grid point (every point is cut) to measure")
+        raise ValueError(f"trajectory: no valid grid point with I in {list(i_range)} to measure")
     log_i = np.log(full.I.values.ravel()[flat])
     targets = np.linspace(log_i.min(), log_i.max(), min(n_points, flat.size))
     chosen = list(dict.fromkeys(int(flat[np.argmin(np.abs(log_i - t))]) for t in targets))
@@ -148,7 +159,8 @@ def fit_inverse_sqrt(times, se, resolved) -> dict:
 
 
 def error_against_time(traj: xr.Dataset, fractions=(0.125, 0.25, 0.5, 1.0), strides=(1, 2, 4),
-                       n_points: int = 5, n_blocks: int = 32, grid=None) -> xr.Dataset:
+                       n_points: int = 5, n_blocks: int = 32, grid=None,
+                       i_range=I_RANGE) -> xr.Dataset:
     """Standard errors of ``v_x``, ``P``, ``mu`` and ``Theta`` against averaging time, core-hours
     and frame interval, at a few representative points of one trajectory (module docstring).
 
@@ -163,7 +175,7 @@ def error_against_time(traj: xr.Dataset, fractions=(0.125, 0.25, 0.5, 1.0), stri
     strides : sequence of int
         Frame intervals for the sub-sampled whole window (1 included for the ratio).
     n_points : int
-        Representative points (:func:`representative_points`).
+        Representative points (:func:`representative_points`), with I inside ``i_range``.
     n_blocks : int
         Blocks of the standard errors, as :func:`granflow.coarse.time_average`.
     grid : PlaneGrid or LineGrid, optional
@@ -184,7 +196,7 @@ def error_against_time(traj: xr.Dataset, fractions=(0.125, 0.25, 0.5, 1.0), stri
     ------
     ValueError
         For fractions outside (0, 1], not increasing or not ending at 1, a stride below 1, a
-        window of fewer than two frames, or no valid point.
+        window of fewer than two frames, or no valid point with I inside ``i_range``.
     """
     fractions = [float(f) for f in fractions]
     if not fractions or any(not 0 < f <= 1 for f in fractions) or fractions[-1] != 1.0 \
@@ -200,7 +212,7 @@ def error_against_time(traj: xr.Dataset, fractions=(0.125, 0.25, 0.5, 1.0), stri
         raise ValueError(f"fractions {fractions} / strides {strides}: a window of {n} frames "
                          f"leaves fewer than two frames")
     full = coarse_grain_average(traj, grid, n_blocks=n_blocks)
-    points = representative_points(full, n_points)
+    points = representative_points(full, n_points, i_range)
     per_frame = coarse_grain(traj, grid, fields=("v", "T", "sigma"))[list(_INPUTS)]
     values = per_frame.isel(points).compute()
     frames = {k: np.asarray(values[k].transpose("frame", "point").values, dtype=float)

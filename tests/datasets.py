@@ -387,3 +387,17 @@ def free_fit_points(noise: float = 0.01, n_runs: int = 8, n: int = 60, seed: int
         parts.append(xr.Dataset({"I": ("point", I), "Theta": ("point", theta),
                                  "mu": ("point", mu), "run": ("point", [f"run{r}"] * n)}))
     return xr.concat(parts, dim="point")
+
+
+TALL_PLANAR_BOX = {**PLANAR_BOX, "zhi": 16.0}
+
+
+def independent_frames(n_frames=512, seed=3) -> xr.Dataset:
+    """A planar trajectory whose frames are drawn independently (positions, velocities and
+    stresses), with a run's cost record (time step 1e-3, 400 atoms, 4e6 atom-steps per CPU
+    second): the error of an n-frame mean is that of n independent samples."""
+    traj = synthetic_trajectory(n_particles=400, n_frames=n_frames, box=TALL_PLANAR_BOX,
+                                seed=seed)
+    traj.attrs.update(material=json.dumps({"rho_s": 1.0, "dt": 1e-3}), atoms=400,
+                      lammps_timing=json.dumps({"atom_steps_per_cpu_s": 4e6}))
+    return traj

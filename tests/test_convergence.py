@@ -5,24 +5,13 @@ import json
 
 import numpy as np
 import pytest
+from datasets import independent_frames
 
 from granflow.coarse import coarse_grain_average
-from granflow.convergence import error_against_time, fit_inverse_sqrt
-from datasets import synthetic_trajectory
+from granflow.convergence import I_RANGE, error_against_time, fit_inverse_sqrt, run_cost
 
 N_FRAMES = 512
 N_BLOCKS = 64
-BOX = {"xlo": 0.0, "xhi": 6.0, "ylo": 0.0, "yhi": 5.0, "zlo": 0.0, "zhi": 16.0,
-       "periodic": [True, True, False]}
-
-
-def independent_frames(n_frames=N_FRAMES, seed=3):
-    """Frames drawn independently (positions, velocities and stresses), with a run's cost
-    record: the error of an n-frame mean is that of n independent samples."""
-    traj = synthetic_trajectory(n_particles=400, n_frames=n_frames, box=BOX, seed=seed)
-    traj.attrs.update(material=json.dumps({"rho_s": 1.0, "dt": 1e-3}), atoms=400,
-                      lammps_timing=json.dumps({"atom_steps_per_cpu_s": 4e6}))
-    return traj
 
 
 @pytest.fixture(scope="module")
@@ -38,10 +27,20 @@ def test_whole_window_error_is_the_time_average_error(independent):
         ref = full[f"{q}_se"].sel(z=out.z.values).values
         np.testing.assert_allclose(out.se.sel(quantity=q).isel(window=-1).values, ref,
                                    rtol=1e-10)
+    assert bool(((out.I >= I_RANGE[0]) & (out.I <= I_RANGE[1])).all())
     t = float(out.averaging_time[-1])
     assert t == pytest.approx(0.5 * (N_FRAMES - 1))
     # core-hours: steps of the window times atoms over the recorded atom-steps per CPU second
     assert float(out.core_hours[-1]) == pytest.approx(t / 1e-3 * 400 / 4e6 / 3600, rel=1e-12)
+
+
+def test_cost_of_a_run_without_a_timing_record_uses_the_wall_clock_rate_per_rank():
+    attrs = {"material": json.dumps({"dt": 2e-3}), "atoms": 1000, "atom_steps_per_s": 6e6,
+             "mpi_ranks": 2}
+    cost = run_cost(attrs)
+    assert cost["atom_steps_per_cpu_s"] == 3e6
+    assert cost["core_hours_per_time"] == pytest.approx(1000 / 2e-3 / 3e6 / 3600, rel=1e-12)
+    assert "wall clock" in cost["throughput_source"]
 
 
 def test_independent_frames_error_falls_as_inverse_square_root_of_time(independent):
