@@ -153,6 +153,29 @@ def run(scene, scale, sets, out, resume, overwrite, n_ranks, omp_threads, checkp
     click.echo(str(path))
 
 
+@main.command(name="plan")
+@click.argument("scene")
+@click.option("--scale", type=click.Choice(SCALES), default="quick", show_default=True)
+@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+              help="override a scene parameter")
+@click.option("--target", required=True, metavar="QUANTITY_se<VALUE@I=VALUE",
+              help="standard error to reach at an inertial number, e.g. mu_se<0.005@I=1e-3 "
+                   "(QUANTITY: v_x, P, mu, Theta)")
+@click.option("--cores", type=int, default=1, show_default=True, help="cores for the wall time")
+@click.option("--measurements", type=click.Path(dir_okay=False), default=None,
+              help="measured error scalings [default: granflow/data/error_scaling.json]")
+def plan(scene, scale, sets, target, cores, measurements):
+    """Estimate the averaging time, steps, particles and core-hours a run of SCENE needs to reach
+    --target, from the measured error scalings and throughput, and say what each rests on."""
+    from granflow.planner import load_measurements, parse_target
+    from granflow.planner import plan as estimate
+
+    goal = parse_target(target)
+    sc = make_scene(scene, scale, **_parse_sets(sets))
+    for line in estimate(sc, goal, load_measurements(measurements), cores).lines():
+        click.echo(line)
+
+
 @main.command(name="coarse-grain")
 @click.argument("trajectory", type=click.Path(exists=True, dir_okay=False))
 @click.option("--grid", default=None, metavar="SPEC",

@@ -1,0 +1,224 @@
+"""How long a DEM run must average to reach a target standard error, and what it costs.
+
+The estimate rests on measurements of :func:`granflow.convergence.error_against_time` on stored
+runs (``granflow/data/error_scaling.json``, written by ``python -m benchmarks convergence``):
+for each run its time step, atoms, recorded throughput and warm-up (the steps before sampling),
+and for each quantity at a few points its inertial number ``I`` and the fitted law
+``SE = A (t / t_ref)^(-1/2)``.  For a target ``SE(q) <= s`` at ``I = I*`` in a scene:
+
+* the measured point of that scene (any run of it) nearest ``I*`` in ``log I`` is the basis;
+* averaging time ``t = t_ref (A / s)^2 (a_ref / a)``: the law, with the error of an average over
+  a plane (a line, for the chute) falling as the square root of its area ``a = L_x L_y``
+  (``L_x``) at the same local state, an assumption where the box differs from the basis run's;
+* steps: the basis run's warm-up time plus ``t``, over the scene's time step;
+* core-hours: particles times steps over the basis run's atom-steps per CPU second; on ``N``
+  cores the wall time assumes ideal speed-up (measured: 1.94x on 2 MPI ranks, README).
+
+Where the law failed at the basis point (an unresolved window, or a window off the fit by more
+than 1.5x), the estimate is printed with that warning: the recorded error is then unreliable,
+most often too small, so the time is a lower bound.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from granflow.convergence import QUANTITIES
+from granflow.scenes import planar
+
+#: The committed measurements the planner reads by default.
+MEASUREMENTS = Path(__file__).resolve().parent / "data" / "error_scaling.json"
+#: A free log-log slope this far from -1/2 at the basis point is reported.
+SLOPE_TOLERANCE = 0.2
+#: A basis point farther than this from the target in log10 I is reported as far.
+FAR_DECADES = 0.5
+
+_TARGET = re.compile(r"^\s*(?P<q>\w+?)_se\s*<=?\s*(?P<se>[^@\s]+)\s*@\s*I\s*=\s*(?P<i>\S+)\s*$")
+
+
+@dataclass(frozen=True)
+class Target:
+    """A target standard error ``se`` of ``quantity`` at inertial number ``inertial``."""
+
+    quantity: str
+    se: float
+    inertial: float
+
+
+def parse_target(text: str) -> Target:
+    """``QUANTITY_se<VALUE@I=VALUE`` (``<=`` too), QUANTITY one of ``v_x``, ``P``, ``mu``,
+    ``Theta``; e.g. ``mu_se<0.005@I=1e-3``.
+
+    Raises
+    ------
+    ValueError
+        Naming ``--target`` and what is wrong.
+    """
+    m = _TARGET.match(text)
+    if m is None:
+        raise ValueError(f"--target: expected QUANTITY_se<VALUE@I=VALUE (e.g. mu_se<0.005@I=1e-3),"
+                         f" got {text!r}")
+    if m["q"] not in QUANTITIES:
+        raise ValueError(f"--target: unknown quantity {m['q']!r}; choose from "
+                         f"{', '.join(QUANTITIES)}")
+    try:
+        se, inertial = float(m["se"]), float(m["i"])
+    except ValueError:
+        raise ValueError(f"--target: {text!r} has a value that is not a number") from None
+    if not (se > 0 and math.isfinite(se)):
+        raise ValueError(f"--target: the standard error must be positive and finite, got {se}")
+    if not (inertial > 0 and math.isfinite(inertial)):
+        raise ValueError(f"--target: I must be positive and finite, got {inertial}")
+    return Target(m["q"], se, inertial)
+
+
+def load_measurements(path=None) -> list[dict]:
+    """The measured runs (default :data:`MEASUREMENTS`).
+
+    Raises
+    ------
+    ValueError
+        If the file holds no ``runs`` list.
+    """
+    path = Path(MEASUREMENTS if path is None else path)
+    runs = json.loads(path.read_text()).get("runs")
+    if not isinstance(runs, list) or not runs:
+        raise ValueError(f"{path}: no measured runs (a 'runs' list) in the file")
+    return runs
+
+
+def measurement_record(label: str, result, attrs: dict) -> dict:
+    """One run's entry of the measurements file from its
+    :func:`granflow.convergence.error_against_time` ``result`` and trajectory ``attrs``."""
+    scene = str(attrs.get("scene", ""))
+    area = float(attrs["Lx"]) * (float(attrs["Ly"]) if scene in planar.GEOMETRIES else 1.0)
+    full = result.isel(window=-1)
+    quantities = {}
+    for q in QUANTITIES:
+        r = full.sel(quantity=q)
+        quantities[q] = [
+            {"z": float(r.z[k]), **({"y": float(r.y[k])} if "y" in r.coords else {}),
+             "I": float(r.I[k]), "se": float(r.se[k]), "resolved": bool(r.se_resolved[k]),
+             "amplitude": float(r.se_fit_amplitude[k]), "exponent": float(r.se_fit_exponent[k]),
+             "residual": float(r.se_fit_residual[k]), "ok": bool(r.se_fit_ok[k])}
+            for k in range(r.sizes["point"])]
+    return {"label": label, "scene": scene, "scale": str(attrs.get("scale", "")), "area": area,
+            "t_ref": float(full.averaging_time), "n_frames": int(full.n_frames),
+            "warmup_time": float(attrs.get("sample_start_step", 0)) * result.attrs["dt"],
+            "dt": result.attrs["dt"], "atoms": result.attrs["atoms"],
+            "atom_steps_per_cpu_s": result.attrs["atom_steps_per_cpu_s"],
+            "throughput_source": result.attrs["throughput_source"], "quantities": quantities}
+
+
+def basis_point(runs: list[dict], scene: str, target: Target) -> tuple[dict, dict]:
+    """The run and point of ``scene`` whose ``I`` is nearest the target's in ``log I``.
+
+    Raises
+    ------
+    ValueError
+        If no run of ``scene`` was measured (naming the measured scenes).
+    """
+    candidates = [(run, p) for run in runs if run["scene"] == scene
+                  for p in run["quantities"][target.quantity]]
+    if not candidates:
+        measured = sorted({run["scene"] for run in runs})
+        raise ValueError(f"scene {scene!r}: no measured run to plan from; measured: "
+                         f"{', '.join(measured)}")
+    return min(candidates, key=lambda rp: abs(math.log(rp[1]["I"] / target.inertial)))
+
+
+def _area(scene) -> float:
+    """The area an average covers: ``L_x L_y`` of a plane, ``L_x`` of the chute's line."""
+    return scene.Lx if scene.family == "chute" else scene.Lx * scene.Ly
+
+
+@dataclass(frozen=True)
+class Plan:
+    """An estimate and what it rests on (:func:`plan`)."""
+
+    averaging_time: float
+    steps: int
+    particles: int
+    core_hours: float
+    n_cores: int
+    basis: list[str]
+    warnings: list[str]
+
+    def lines(self) -> list[str]:
+        """The estimate as printed by ``granflow plan``."""
+        out = [f"averaging time   {self.averaging_time:.4g} (simulated time units)",
+               f"steps            {self.steps:.4g} (warm-up and averaging)",
+               f"particles        {self.particles}",
+               f"core-hours       {self.core_hours:.4g} (wall time on 1 core: "
+               f"{self.core_hours:.4g} h)"]
+        if self.n_cores > 1:
+            out.append(f"wall time        {self.core_hours / self.n_cores:.3g} h on "
+                       f"{self.n_cores} cores")
+        out += [
+               "rests on:"]
+        out += [f"  - {b}" for b in self.basis]
+        out += [f"warning: {w}" for w in self.warnings]
+        return out
+
+
+def predicted_se(point: dict, t_ref: float, time: float, area_ratio: float = 1.0) -> float:
+    """The law's error after averaging ``time`` over ``area_ratio`` times the basis area."""
+    return point["amplitude"] * math.sqrt(t_ref / (time * area_ratio))
+
+
+def plan(scene, target: Target, runs: list[dict], n_cores: int = 1) -> Plan:
+    """Estimate averaging time, steps, particles and core-hours for ``target`` in ``scene``
+    (a :class:`granflow.scenes.Scene`) from the measured ``runs`` (module docstring).
+
+    Raises
+    ------
+    ValueError
+        For ``n_cores < 1``, no measured run of the scene, or a basis point without a fitted
+        amplitude (no resolved window at all).
+    """
+    if n_cores < 1:
+        raise ValueError(f"--cores: need at least one core, got {n_cores}")
+    run, point = basis_point(runs, scene.name, target)
+    if not (point["amplitude"] > 0):
+        raise ValueError(f"scene {scene.name!r}: the nearest measured point to I = "
+                         f"{target.inertial:g} ({run['label']}, I = {point['I']:.3g}) resolved "
+                         f"no window of {target.quantity}: nothing to extrapolate")
+    area_ratio = _area(scene) / run["area"]
+    t = run["t_ref"] * (point["amplitude"] / target.se) ** 2 / area_ratio
+    steps = int(math.ceil((run["warmup_time"] + t) / scene.dt))
+    particles = scene.n_particles()
+    core_hours = particles * steps / run["atom_steps_per_cpu_s"] / 3600.0
+    decades = abs(math.log10(point["I"] / target.inertial))
+    basis = [f"{target.quantity} at I = {point['I']:.3g} (z = {point['z']:g}) of run "
+             f"{run['label']}: SE {point['se']:.3g} over its {run['t_ref']:.4g}-unit window, "
+             f"law SE = {point['amplitude']:.3g} (t / {run['t_ref']:.4g})^-1/2, free slope "
+             f"{point['exponent']:.2f}, largest window off the law {point['residual']:.2f}x",
+             f"throughput {run['atom_steps_per_cpu_s']:.3g} atom-steps per CPU s of "
+             f"{run['label']} ({run['throughput_source']})",
+             f"warm-up {run['warmup_time']:.4g} time units (settle and flow to steady) of "
+             f"{run['label']}; time step {scene.dt:.4g} and {particles} particles of the scene",
+             f"{n_cores} cores: ideal speed-up assumed (measured 1.94x on 2 MPI ranks)"]
+    if scene.family == "chute":
+        basis.append("the chute's error without the y -> -y mirror average (the catalog's "
+                     "mirrored fields average twice the material)")
+    warnings = []
+    if not point["ok"]:
+        warnings.append("the law fails at the basis point (unresolved or off the fit): the "
+                        "time is unreliable, most likely a lower bound")
+    if abs(point["exponent"] + 0.5) > SLOPE_TOLERANCE:
+        warnings.append(f"the error fell as t^{point['exponent']:.2f} over the basis run's "
+                        f"windows, not t^-0.5: where it falls slower the time is too short")
+    if decades > FAR_DECADES:
+        warnings.append(f"the basis point is {decades:.1f} decades of I from the target")
+    if run.get("scale") and run["scale"] != scene.scale:
+        warnings.append(f"the basis run is at scale {run['scale']!r}, the scene at "
+                        f"{scene.scale!r}: its stiffness and time step differ, its throughput "
+                        f"and warm-up are assumed to carry over")
+    if not math.isclose(area_ratio, 1.0):
+        warnings.append(f"the box's averaging area is {area_ratio:.3g}x the basis run's: "
+                        f"SE ~ area^-1/2 assumed, not measured")
+    return Plan(t, steps, particles, core_hours, n_cores, basis, warnings)
