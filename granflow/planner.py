@@ -138,8 +138,11 @@ def _area(scene) -> float:
 
 @dataclass(frozen=True)
 class Plan:
-    """An estimate and what it rests on (:func:`plan`)."""
+    """An estimate and what it rests on (:func:`plan`): the basis run and its point's I, and
+    the basis and warnings as sentences."""
 
+    basis_run: str
+    basis_inertial: float
     averaging_time: float
     steps: int
     particles: int
@@ -221,4 +224,5 @@ def plan(scene, target: Target, runs: list[dict], n_cores: int = 1) -> Plan:
     if not math.isclose(area_ratio, 1.0):
         warnings.append(f"the box's averaging area is {area_ratio:.3g}x the basis run's: "
                         f"SE ~ area^-1/2 assumed, not measured")
-    return Plan(t, steps, particles, core_hours, n_cores, basis, warnings)
+    return Plan(run["label"], point["I"], t, steps, particles, core_hours, n_cores, basis,
+                warnings)

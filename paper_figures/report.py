@@ -682,6 +682,51 @@ def vortex_section(root, study) -> list[str]:
     return lines + [""]
 
 
+#: Targets of the run-planning table: (scene, quantity, standard error, I).
+PLAN_TARGETS = (("simple_shear", "mu", 0.005, 0.1), ("shear_gravity", "mu", 0.005, 1e-3),
+                ("tilted_chute", "mu", 0.005, 1e-3), ("inclined_chute", "mu", 0.01, 0.03))
+
+
+def error_budget_section() -> list[str]:
+    """Run time against error: per measured run where the standard error falls as t^-1/2, and
+    what ``granflow plan`` estimates for a few targets (``granflow/data/error_scaling.json``,
+    written by ``python -m benchmarks convergence``; tables and plot in benchmarks/RESULTS.md)."""
+    from granflow.convergence import QUANTITIES
+    from granflow.planner import MEASUREMENTS, Target, load_measurements, plan
+    from granflow.scenes import make_scene
+
+    lines = ["## Run time against error (DEM)", ""]
+    if not MEASUREMENTS.exists():
+        return lines + ["No measurements (`python -m benchmarks convergence` writes them).", ""]
+    runs = load_measurements()
+    lines += [("Standard error of the time average against averaging time, on five points per "
+               "run spread in log I (`granflow.convergence`; tables, plot and the held-back "
+               "check in benchmarks/RESULTS.md): points where SE = A (t / t_ref)^-1/2 holds "
+               "over 1/8 ... 1 of the window (every window resolved, none off by more than "
+               "1.5x)."), "",
+              "| run | window (time units) | " + " | ".join(QUANTITIES) + " |",
+              "|---|---:|" + "---|" * len(QUANTITIES)]
+    for run in runs:
+        cells = [f"{sum(p['ok'] for p in run['quantities'][q])}/{len(run['quantities'][q])}"
+                 for q in QUANTITIES]
+        lines.append(f"| {run['label']} | {run['t_ref']:.0f} | " + " | ".join(cells) + " |")
+    lines += ["", ("`granflow plan` at quick scale, one core (averaging time from the nearest "
+                   "measured point's law; core-hours at its run's recorded throughput):"), "",
+              "| scene | target | basis run, I | averaging time | core-hours | warnings |",
+              "|---|---|---|---:|---:|---|"]
+    for scene, q, se, inertial in PLAN_TARGETS:
+        try:
+            p = plan(make_scene(scene, "quick"), Target(q, se, inertial), runs)
+        except ValueError as exc:
+            lines.append(f"| {scene} | {q} SE < {se:g} at I = {inertial:g} | {exc} | | | |")
+            continue
+        lines.append(f"| {scene} | {q} SE < {se:g} at I = {inertial:g} | {p.basis_run}, "
+                     f"{fmt(p.basis_inertial, '.3g')} | "
+                     f"{fmt(p.averaging_time, '.3g')} | {fmt(p.core_hours, '.3g')} | "
+                     f"{'; '.join(p.warnings) or 'none'} |")
+    return lines + [""]
+
+
 def report(root, out=None) -> str:
     """The report's text from the catalog at ``root`` and, where ``out`` holds it, the grid
     study of :mod:`grid_study`."""
@@ -716,6 +761,7 @@ def report(root, out=None) -> str:
     lines += uncertainty_section(root)
     lines += smoothed_stress_section(root)
     lines += vortex_section(root, _grid_study(out))
+    lines += error_budget_section()
     return "\n".join(lines)
 
 
