@@ -16,7 +16,10 @@ and for each quantity at a few points its inertial number ``I`` and the fitted l
 
 Where the law failed at the basis point (an unresolved window, or a window off the fit by more
 than 1.5x), the estimate is printed with that warning: the recorded error is then unreliable,
-most often too small, so the time is a lower bound.
+most often too small, so the time is a lower bound.  Also reported: a free slope more than
+:data:`SLOPE_TOLERANCE` from -1/2 (where the error falls slower, the time is too short), a
+basis point more than :data:`FAR_DECADES` from the target in ``log10 I``, another scale, another
+box.
 """
 
 from __future__ import annotations
