@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from granflow import catalog
+from granflow.io import replaced_atomically
 from granflow.profiles import free_surface
 from granflow.solver import surface
 from granflow.solver.api import build_problem, initial_state, sample_inputs
@@ -75,9 +76,9 @@ def velocity_errors(inputs, u, prob, Y, Z) -> dict:
     return {"vx": m["vx_rel_l2_flowing"], "transverse": m["transverse_rel_l2"]}
 
 
-def solve_angle(angle: float, variant: str, params, grid=(SolverSettings.ny, SolverSettings.nz)
-                ) -> list[dict]:
-    inputs = catalog.chute_fields(angles=[angle]).isel(angle=0).load()
+def solve_angle(inputs, angle: float, variant: str, params,
+                grid=(SolverSettings.ny, SolverSettings.nz)) -> list[dict]:
+    """Rows of the table for one angle's DEM ``inputs`` and one variant (module docstring)."""
     settings = SolverSettings(variant=variant, ny=grid[0], nz=grid[1])
     prob = build_problem(inputs, angle, settings, params)
     flat, info = solve_steady(prob, initial_state(prob))
@@ -136,15 +137,15 @@ def main(argv=None) -> int:
     params = parameter_functions("calibration")
     rows = []
     for angle in angles:
+        inputs = catalog.chute_fields(angles=[angle]).isel(angle=0).load()
         for variant in args.variants:
-            rows += solve_angle(angle, variant, params, (args.ny, args.nz))
+            rows += solve_angle(inputs, angle, variant, params, (args.ny, args.nz))
             print(table(rows[-len(DENSITIES):]), flush=True)
     text = table(rows)
     print(text)
     if args.out is not None:
-        tmp = args.out.with_suffix(".tmp")
-        tmp.write_text(text)
-        tmp.replace(args.out)
+        with replaced_atomically(args.out) as tmp:
+            tmp.write_text(text)
     return 0
 
 

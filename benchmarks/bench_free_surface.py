@@ -44,12 +44,18 @@ def _surface(n, k):
     return prob, h - h.mean(), info
 
 
-def _odd_part_error(n, k):
+def _odd_part_error(prob, h_plus, h_minus) -> np.ndarray:
+    """The part of the surface odd in k less the first-order theory, over the theory's
+    peak-to-peak, at the columns."""
+    theory = second_order_fluid.first_order_surface(prob)
+    return (0.5 * (h_plus - h_minus) - theory) / np.ptp(theory)
+
+
+def _odd_part_rms(n, k):
     """e_theory rms of the surfaces at +-k on an n x n grid."""
     prob, h_plus, _ = _surface(n, k)
     _, h_minus, _ = _surface(n, -k)
-    theory = second_order_fluid.first_order_surface(prob)
-    return float(np.sqrt(np.mean((0.5 * (h_plus - h_minus) - theory) ** 2)) / np.ptp(theory))
+    return float(np.sqrt(np.mean(_odd_part_error(prob, h_plus, h_minus) ** 2)))
 
 
 def run() -> str:
@@ -61,12 +67,10 @@ def run() -> str:
         _, h_minus, _ = _surface(n, -K)
         flat = second_order_fluid.problem(n, n, alpha2=K, alpha3=0.0)
         t_flat, _ = _timed(repeats, solve_steady, flat, initial_state(flat))
-        theory = second_order_fluid.first_order_surface(prob)
-        odd = 0.5 * (h_plus - h_minus) - theory
+        odd = _odd_part_error(prob, h_plus, h_minus)
         rows[n] = {"y": prob.grid.y, "h": h_plus, "t_free": t_free, "t_flat": t_flat,
-                   "iterations": info["iterations"],
-                   "rms": np.sqrt(np.mean(odd**2)) / np.ptp(theory),
-                   "max": np.max(np.abs(odd)) / np.ptp(theory)}
+                   "iterations": info["iterations"], "rms": np.sqrt(np.mean(odd**2)),
+                   "max": np.max(np.abs(odd))}
     fine = rows[GRIDS[-1]]
     lines = [
         "## Chute solver: free surface, run time against error",
@@ -86,7 +90,7 @@ def run() -> str:
                      + (f"{e_fine:.2e} |" if e_fine is not None else "reference |"))
     e = np.array([rows[n]["rms"] for n in GRIDS])
     orders = ", ".join(f"{o:.2f}" for o in np.log2(e[:-1] / e[1:]))
-    half = {n: _odd_part_error(n, K / 2) for n in GRIDS[-2:]}
+    half = {n: _odd_part_rms(n, K / 2) for n in GRIDS[-2:]}
     lines += ["", f"Observed order of e_theory rms between successive grids: {orders}.  The odd "
               f"part still holds the theory's O(k^3) remainder: with k halved, e_theory rms is "
               + ", ".join(f"{v:.2e} on {n}x{n}" for n, v in half.items())

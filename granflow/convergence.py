@@ -37,6 +37,7 @@ import xarray as xr
 
 from granflow.coarse.api import coarse_grain, coarse_grain_average
 from granflow.coarse.averaging import block_length
+from granflow.coarse.derived import pressure, scalar_temperature
 from granflow.stats import standard_error
 
 #: The quantities whose errors are measured.
@@ -106,10 +107,10 @@ def _block_values(frames: dict, rho_s: float, n_blocks: int) -> dict:
     count = n // length
     means = {k: v[:count * length].reshape(count, length, -1).mean(axis=1)
              for k, v in frames.items()}
-    P = -(means["sigma_xx"] + means["sigma_yy"] + means["sigma_zz"]) / 3.0
+    P = pressure(means)
     positive = np.where(P > 0, P, np.nan)
     return {"v_x": means["v_x"], "P": P, "mu": np.abs(means["sigma_xz"]) / positive,
-            "Theta": rho_s * 0.5 * (means["T_yy"] + means["T_zz"]) / positive}
+            "Theta": rho_s * scalar_temperature(means) / positive}
 
 
 def _errors(frames: dict, rho_s: float, n_blocks: int) -> tuple[np.ndarray, np.ndarray]:

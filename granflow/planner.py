@@ -98,7 +98,8 @@ def measurement_record(label: str, result, attrs: dict) -> dict:
     """One run's entry of the measurements file from its
     :func:`granflow.convergence.error_against_time` ``result`` and trajectory ``attrs``."""
     scene = str(attrs.get("scene", ""))
-    area = float(attrs["Lx"]) * (float(attrs["Ly"]) if scene in planar.GEOMETRIES else 1.0)
+    area = averaging_area(float(attrs["Lx"]), float(attrs.get("Ly", "nan")),
+                          chute=scene not in planar.GEOMETRIES)
     full = result.isel(window=-1)
     quantities = {}
     for q in QUANTITIES:
@@ -134,9 +135,9 @@ def basis_point(runs: list[dict], scene: str, target: Target) -> tuple[dict, dic
     return min(candidates, key=lambda rp: abs(math.log(rp[1]["I"] / target.inertial)))
 
 
-def _area(scene) -> float:
+def averaging_area(Lx: float, Ly: float, chute: bool) -> float:
     """The area an average covers: ``L_x L_y`` of a plane, ``L_x`` of the chute's line."""
-    return scene.Lx if scene.family == "chute" else scene.Lx * scene.Ly
+    return Lx if chute else Lx * Ly
 
 
 @dataclass(frozen=True)
@@ -193,7 +194,7 @@ def plan(scene, target: Target, runs: list[dict], n_cores: int = 1) -> Plan:
         raise ValueError(f"scene {scene.name!r}: the nearest measured point to I = "
                          f"{target.inertial:g} ({run['label']}, I = {point['I']:.3g}) resolved "
                          f"no window of {target.quantity}: nothing to extrapolate")
-    area_ratio = _area(scene) / run["area"]
+    area_ratio = averaging_area(scene.Lx, scene.Ly, scene.family == "chute") / run["area"]
     t = run["t_ref"] * (point["amplitude"] / target.se) ** 2 / area_ratio
     steps = int(math.ceil((run["warmup_time"] + t) / scene.dt))
     particles = scene.n_particles()

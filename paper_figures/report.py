@@ -691,7 +691,7 @@ def error_budget_section() -> list[str]:
     """Run time against error: per measured run where the standard error falls as t^-1/2, and
     what ``granflow plan`` estimates for a few targets (``granflow/data/error_scaling.json``,
     written by ``python -m benchmarks convergence``; tables and plot in benchmarks/RESULTS.md)."""
-    from granflow.convergence import QUANTITIES
+    from granflow.convergence import FIT_TOLERANCE, QUANTITIES
     from granflow.planner import MEASUREMENTS, Target, load_measurements, plan
     from granflow.scenes import make_scene
 
@@ -703,7 +703,7 @@ def error_budget_section() -> list[str]:
                "run spread in log I (`granflow.convergence`; tables, plot and the held-back "
                "check in benchmarks/RESULTS.md): points where SE = A (t / t_ref)^-1/2 holds "
                "over 1/8 ... 1 of the window (every window resolved, none off by more than "
-               "1.5x)."), "",
+               f"{FIT_TOLERANCE:g}x)."), "",
               "| run | window (time units) | " + " | ".join(QUANTITIES) + " |",
               "|---|---:|" + "---|" * len(QUANTITIES)]
     for run in runs:

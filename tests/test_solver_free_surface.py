@@ -111,6 +111,22 @@ def test_folded_surface_and_imposed_traction_are_refused():
     assert np.isfinite(np.delete(r.ravel(), np.ravel_multi_index((4, 3, g.nz - 1), r.shape))).all()
 
 
+def test_the_flow_rows_are_evaluated_wherever_no_column_or_face_folds():
+    """At a no-slip wall h's ghost is extrapolated and may fall under z_min while every column
+    and face stays above it: the surface has not folded, so the flow equations are evaluated
+    there (not silently set to zero, which a Newton step would take for a converged state)."""
+    prob = free(open_channel.problem(8, 8))
+    g = prob.grid
+    assert prob.side == "wall"
+    h = np.full(g.ny, g.z_max)
+    h[-3:] = g.z_min + np.array([2.5, 2.0, 1.0])  # ghost depth 3 - 6 + 2.5 = -0.5, face 0.25
+    assert not surface.folded(g, h, prob.side).any()
+    assert surface.Mapping.of(g, h, prob.side) is not None
+    x = surface.initial_state(prob, initial_state(prob), h)
+    r = surface.residual(x, prob)
+    assert np.isfinite(r).all() and np.abs(r[:4]).max() > 0
+
+
 def test_a_surface_that_cannot_be_steady_stops_with_a_diagnostic():
     """So strong a second normal-stress difference that the surface would have to dip under the
     base: the solve raises SolverDivergence naming the residual and the place, no field."""

@@ -91,11 +91,10 @@ class Mapping:
     def of(cls, grid, h: np.ndarray, side: str) -> Mapping | None:
         """The mapping under the surface ``h`` (ny,); None where a column would fold
         (``h <= z_min`` at a column or a face, see :func:`folded`)."""
-        hp = padded_surface(h, side)
-        s = (hp - grid.z_min) / (grid.z_max - grid.z_min)
-        s_fy = 0.5 * (s[1:] + s[:-1])
-        if not (np.all(np.isfinite(s)) and s.min() > 0.0 and s_fy.min() > 0.0):
+        if folded(grid, h, side).any():
             return None
+        s = (padded_surface(h, side) - grid.z_min) / (grid.z_max - grid.z_min)
+        s_fy = 0.5 * (s[1:] + s[:-1])
         return cls(s[1:-1], (s[2:] - s[:-2]) / (2.0 * grid.hy), s_fy, (s[1:] - s[:-1]) / grid.hy,
                    grid.z - grid.z_min, grid.z_faces - grid.z_min)
 
