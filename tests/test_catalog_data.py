@@ -140,8 +140,9 @@ def test_campaign_labels_are_the_canonical_names():
     """analysis/campaign.py's labels are what analysis/ingest.py registers the runs as: the
     canonical names of the scenes it runs (defaults and overrides resolved by make_scene)."""
     import importlib.util
+    from dataclasses import asdict
 
-    from granflow.catalog.store import RUN_PARAMS
+    from granflow.catalog.store import run_params
     from granflow.scenes import make_scene
 
     path = catalog.CATALOG_DIR.parent / "analysis" / "campaign.py"
@@ -150,8 +151,7 @@ def test_campaign_labels_are_the_canonical_names():
     spec.loader.exec_module(campaign)
     for label, scene, overrides in campaign.RUNS:
         sc = make_scene(scene, "quick", **overrides)
-        params = {k: getattr(sc, k) for k in RUN_PARAMS if hasattr(sc, k)}
-        assert catalog.entry_name(scene, params) == label
+        assert catalog.entry_name(scene, run_params(scene, "quick", asdict(sc))) == label
 
 
 def test_committed_chute_entries_stack_with_plain_xarray():

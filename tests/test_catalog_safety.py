@@ -203,6 +203,32 @@ def test_one_naming_function_writes_every_number_one_way():
     assert name_key("simple_shear_V0.2") != name_key("simple_shear_V0.25")
 
 
+def test_a_run_in_another_box_gets_its_own_name_and_parameters():
+    """The quick scale's box lengths are no run parameters; any other box is, and is named."""
+    from dataclasses import asdict
+
+    from granflow.catalog.naming import entry_name
+    from granflow.catalog.store import run_params
+    from granflow.scenes import make_scene
+
+    quick = asdict(make_scene("tilted_chute", "quick", P_wall=6.0, seed=3))
+    paper_box = asdict(make_scene("tilted_chute", "quick", P_wall=6.0, seed=3, Lx=20, Ly=16))
+    assert run_params("tilted_chute", "quick", quick) == {
+        "P_wall": 6.0, "G": 1.0, "theta_deg": 60.0, "V_wall": 0.0, "G_concave": 0.0, "seed": 3}
+    assert run_params("tilted_chute", "quick", paper_box) == {
+        **run_params("tilted_chute", "quick", quick), "Lx": 20.0, "Ly": 16.0}
+    assert entry_name("tilted_chute", run_params("tilted_chute", "quick", paper_box)) == (
+        "tilted_chute_P6_Lx20_Ly16_seed3")
+    # the paper scale's own box is its default: not in the name
+    paper = asdict(make_scene("simple_shear", "paper"))
+    assert entry_name("simple_shear", run_params("simple_shear", "paper", paper)) == (
+        "simple_shear_V1.0")
+    # a chute 40 d long at quick scale
+    chute = asdict(make_scene("inclined_chute", "quick", tan_theta=0.6, Lx=40))
+    assert entry_name("inclined_chute", run_params("inclined_chute", "quick", chute)) == (
+        "inclined_chute_t0.60_Lx40")
+
+
 @pytest.mark.parametrize("name", ["../escape", "a/b", ".hidden"])
 def test_add_refuses_a_name_that_is_no_file_name(fields, root, tmp_path, name):
     with pytest.raises(CatalogError, match="entry name"):

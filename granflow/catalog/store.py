@@ -38,6 +38,27 @@ UNINDEXED = ("README.md", INDEX_NAME)
 
 #: Scene parameters that tell runs of one geometry apart (the seed: independent realisations).
 RUN_PARAMS = ("tan_theta", "V_wall", "P_wall", "G", "theta_deg", "G_concave", "seed")
+#: Periodic box lengths: run parameters only where they differ from the scale's box.
+BOX_PARAMS = ("Lx", "Ly")
+
+
+def run_params(scene: str, scale: str, scene_params: dict) -> dict:
+    """The parameters of a run that tell it apart from other runs of ``scene``: those of
+    :data:`RUN_PARAMS` it has, and the box lengths of :data:`BOX_PARAMS` that differ from the
+    default box of ``scene`` at ``scale`` (so a run in the paper's planar box at quick scale is
+    not taken for the quick box's run)."""
+    params = {k: scene_params[k] for k in RUN_PARAMS if k in scene_params}
+    box = [k for k in BOX_PARAMS if k in scene_params]
+    if box:
+        from granflow.scenes import SceneError, make_scene
+
+        try:
+            default = make_scene(scene, scale)
+        except SceneError:  # not a granflow scene: its box cannot be the default one
+            default = None
+        params.update({k: scene_params[k] for k in box
+                       if default is None or float(scene_params[k]) != float(getattr(default, k))})
+    return params
 
 
 def _json(value, default):
@@ -55,7 +76,7 @@ def describe_run(ds: xr.Dataset) -> dict:
     timing = _json(a.get("lammps_timing"), {})
     return {
         "geometry": str(a.get("scene", "")),
-        "params": {k: params[k] for k in RUN_PARAMS if k in params},
+        "params": run_params(str(a.get("scene", "")), str(a.get("scale", "")), params),
         "scene": str(a.get("scene", "")),
         "scale": str(a.get("scale", "")),
         "lammps_version": str(a.get("lammps_version", "")),
