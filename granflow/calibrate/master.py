@@ -105,25 +105,27 @@ def fit_master_curve(pts: xr.Dataset, y: xr.DataArray, exponents, edges, n_boot:
     )
 
 
-def binned(pts: xr.Dataset, variables, by: str, edges, dim: str, prefix: str = "") -> xr.Dataset:
-    """Mean, standard error and count of ``variables`` in bins of ``by``, per geometry and for all.
+def binned(pts: xr.Dataset, variables, by: str, edges, dim: str, prefix: str = "",
+           group: str = "geometry") -> xr.Dataset:
+    """Mean, standard error and count of ``variables`` in bins of ``by``, per value of the
+    coordinate ``group`` (the planar geometry by default) and for all.
 
-    Returns a Dataset with dims ``(geometry, dim)``; ``geometry`` gains the label ``"all"``.  The
+    Returns a Dataset with dims ``(group, dim)``; ``group`` gains the label ``"all"``.  The
     bin coordinate ``dim`` holds the geometric bin centres; ``<dim>_edges`` the edges.  Variables
     are named ``<prefix><v>``, ``<prefix><v>_se`` and ``<prefix><v>_count``.
     """
     centres = np.sqrt(edges[1:] * edges[:-1])
     sub = pts[list(variables)].assign_coords({by: pts[by]})
     grouper = BinGrouper(bins=edges, labels=centres)
-    per_geo = sub.groupby(geometry=UniqueGrouper(), **{by: grouper})
+    per_group = sub.groupby({group: UniqueGrouper(), by: grouper})
     overall = sub.groupby({by: grouper})
     stats = []
-    for groups, label in ((per_geo, None), (overall, "all")):
+    for groups, label in ((per_group, None), (overall, "all")):
         mean, std, count = groups.mean(), groups.std(ddof=1), groups.count()
         part = xr.merge([mean, (std / np.sqrt(count)).rename({v: f"{v}_se" for v in variables}),
                          count.rename({v: f"{v}_count" for v in variables})])
-        stats.append(part if label is None else part.expand_dims(geometry=[label]))
-    out = xr.concat(stats, dim="geometry", join="outer").rename({f"{by}_bins": dim})
+        stats.append(part if label is None else part.expand_dims({group: [label]}))
+    out = xr.concat(stats, dim=group, join="outer").rename({f"{by}_bins": dim})
     for v in variables:
         out[f"{v}_count"] = out[f"{v}_count"].fillna(0).astype(int)
         long = pts[v].attrs.get("long_name", v)
@@ -131,7 +133,8 @@ def binned(pts: xr.Dataset, variables, by: str, edges, dim: str, prefix: str = "
         out[f"{v}_se"].attrs = {"long_name": f"standard error of the bin mean of {long}", "units": "1"}
         out[f"{v}_count"].attrs = {"long_name": f"points in the bin ({v})", "units": "1"}
     out[dim].attrs = {"long_name": f"geometric bin centre of {by}", "units": "1"}
-    out["geometry"].attrs = {"long_name": "planar geometry (Figure 2), 'all' for every one"}
+    if group == "geometry":
+        out["geometry"].attrs = {"long_name": "planar geometry (Figure 2), 'all' for every one"}
     out = out.rename({v: prefix + v for v in out.data_vars})
     edge_attrs = {"long_name": f"edges of the {dim} bins", "units": "1"}
     return out.assign_coords({f"{dim}_edges": (f"{dim}_edge", edges, edge_attrs)})
