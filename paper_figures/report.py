@@ -4,7 +4,7 @@ Sections: what the catalog holds (and lacks); p1, p2 with errors against the pap
 0.154 +- 0.014; f1, f2, f3 against the paper's over the I range of our data (largest relative
 difference); how much Eq. 16's Theta scaling collapses mu1; the sigma_yy/sigma_zz range for
 I < 0.1; the sign of N2; the standard errors against seed-to-seed scatter; whether the contact stress is symmetric
-within its errors; per chute angle the creeping zone's decay length and the flowing layer's
+within its errors; mu1, mu2 and Theta of runs in two box sizes at matching I; per chute angle the creeping zone's decay length and the flowing layer's
 thickness; per angle the solver's
 DEM-vs-solver errors (v_x, transverse velocity, pressure relative to the bottom pressure, vortex
 centre distance) and wall time; each variant's transverse-velocity error; the master curves
@@ -220,6 +220,96 @@ def seed_scatter_section(root) -> list[str]:
         return lines + ["No pair of realisations with autocorrelation-time errors yet.", ""]
     return lines + ["| pair | points | " + " | ".join(SCATTER_FIELDS) + " |",
                     "|---|---|" + "---|" * len(SCATTER_FIELDS)] + rows + [""]
+
+
+def _box_groups(root, pts) -> list[tuple[str, dict]]:
+    """``(title, {run: (Lx, Ly)})`` of each set of planar runs with points in ``pts`` that
+    differ only in seed and box and fill more than one box."""
+    from granflow.calibrate.box_size import run_box
+
+    have = set(pts["run"].values.astype(str))
+    groups: dict = {}
+    for name, e in data.entries(root, "dem_fields").items():
+        if name not in have:
+            continue
+        driving = tuple(sorted((k, float(v)) for k, v in e.params.items()
+                               if k not in ("seed", "Lx", "Ly")))
+        groups.setdefault((e.geometry, e.scale, driving), {})[name] = run_box(
+            e.scene, e.scale, e.params)
+    return [(f"{geo} ({scale} scale, " + ", ".join(f"{k} {v:g}" for k, v in driving
+                                                   if k in ("V_wall", "P_wall", "G_concave"))
+             + ")", boxes)
+            for (geo, scale, driving), boxes in sorted(groups.items())
+            if len(set(boxes.values())) > 1]
+
+
+def _z(a, a_se, b, b_se):
+    return (b - a) / np.sqrt(a_se**2 + b_se**2)
+
+
+def box_size_section(root, pts) -> list[str]:
+    """mu1, mu2 and Theta at matching I in two boxes, beside the seed-to-seed spread."""
+    from granflow.calibrate.box_size import BOX_VARIABLES, box_comparison, box_label
+
+    lines = ["## Box size (DEM)", "",
+             ("Runs that differ only in their periodic box (and seed), binned in I (5 bins per "
+              "decade; bins where both boxes hold at least 3 points after the calibration's "
+              "cuts): bin means with the points' standard error of the mean, which ignores the "
+              "correlation of neighbouring points and so is a lower bound; z = (large - small) "
+              "/ combined error.  The yardstick is the same z between two seeds in one box: "
+              "a box effect is one whose |z| clearly exceeds the seeds'."), ""]
+    groups = _box_groups(root, pts) if pts is not None else []
+    if not groups:
+        return lines + ["No planar run in a second box yet.", ""]
+    edges = 10.0 ** np.arange(-5.0, 0.6, 0.2)
+    for title, boxes in groups:
+        small, large = (box_label(*b) for b in sorted(set(boxes.values()), key=np.prod)[:2])
+        labels = {r: box_label(*b) for r, b in boxes.items()}
+        got = box_comparison(pts, labels, edges)
+        runs = {b: sorted(r for r, box in labels.items() if box == b) for b in (small, large)}
+        lines += [f"### {title}: {small} ({', '.join(runs[small])}) against {large} "
+                  f"({', '.join(runs[large])})", "",
+                  "| I | points | " + " | ".join(f"{v} {small} | {v} {large} | z"
+                                                  for v in BOX_VARIABLES) + " |",
+                  "|---|---|" + "---|---|---|" * len(BOX_VARIABLES)]
+        a, b = got.sel(box=small), got.sel(box=large)
+        n_a, n_b = a[f"{BOX_VARIABLES[0]}_count"].values, b[f"{BOX_VARIABLES[0]}_count"].values
+        both = (n_a >= 3) & (n_b >= 3)
+        zs = {v: [] for v in BOX_VARIABLES}
+        for k in np.flatnonzero(both):
+            cells = []
+            for v in BOX_VARIABLES:
+                z = float(_z(a[v][k], a[f"{v}_se"][k], b[v][k], b[f"{v}_se"][k]))
+                zs[v].append(z)
+                cells += [f"{fmt(float(a[v][k]), '.4g')} +- {fmt(float(a[f'{v}_se'][k]), '.2g')}",
+                          f"{fmt(float(b[v][k]), '.4g')} +- {fmt(float(b[f'{v}_se'][k]), '.2g')}",
+                          fmt(z, ".1f")]
+            lines.append(f"| {float(got['I_bin'][k]):.2g} | {n_a[k]} / {n_b[k]} | "
+                         + " | ".join(cells) + " |")
+        if not both.any():
+            lines.append("| (no bin with 3 points in both boxes) |")
+        lines += [""] + _seed_yardstick(got, runs[small], zs)
+    return lines
+
+
+def _seed_yardstick(got, seeds, box_z) -> list[str]:
+    """rms z between boxes beside rms z between the first two seeds of the small box."""
+    from granflow.calibrate.box_size import BOX_VARIABLES
+
+    cells = []
+    for v in BOX_VARIABLES:
+        text = f"{v}: between boxes rms z {fmt(float(np.sqrt(np.mean(np.square(box_z[v])))), '.2g')}" \
+            if box_z[v] else f"{v}: no common bin"
+        if len(seeds) >= 2:
+            r1, r2 = got.sel(run=seeds[0]), got.sel(run=seeds[1])
+            ok = (r1[f"run_{v}_count"].values >= 3) & (r2[f"run_{v}_count"].values >= 3)
+            z = _z(r1[f"run_{v}"].values, r1[f"run_{v}_se"].values,
+                   r2[f"run_{v}"].values, r2[f"run_{v}_se"].values)[ok]
+            text += (f", between the seeds {seeds[0]} and {seeds[1]} rms z "
+                     f"{fmt(float(np.sqrt(np.mean(z**2))), '.2g')} over {int(ok.sum())} bins"
+                     if ok.any() else ", no bin common to two seeds")
+        cells.append(text)
+    return ["; ".join(cells) + ".", ""]
 
 
 def symmetry_section(root) -> list[str]:
@@ -755,6 +845,7 @@ def report(root, out=None) -> str:
     lines += (stress_lines(pts) if pts is not None else ["No planar points passed the cuts."]) + [""]
     lines += steadiness_section(root)
     lines += seed_scatter_section(root)
+    lines += box_size_section(root, pts)
     lines += symmetry_section(root)
     lines += chute_section(root)
     lines += solver_section(root)

@@ -310,3 +310,34 @@ def test_grid_study_solves_each_current_entry_again_on_finer_grids(tmp_path, mon
     assert rows[1]["psi_extremum"] == pytest.approx(want["psi_extremum"], rel=1e-12)
     assert got["angles"]["0.60"]["inputs"] == {dem.name: dem.sha256}
     json.dumps(got)  # what write() stores
+
+
+def test_report_sets_runs_in_two_boxes_side_by_side(synthetic_catalog, tmp_path):
+    """A SYNTHETIC run copied into another box (Lx 20, Ly 16) beside its original: the box
+    section finds the pair and tabulates both boxes' bin means, equal here (the same profile)."""
+    import json
+
+    import xarray as xr
+
+    from granflow import catalog
+
+    root = tmp_path / "catalog"
+    shutil.copytree(synthetic_catalog, root)
+    name, entry = next((n, e) for n, e in sorted(catalog.load_index(root).items())
+                       if e.kind == "dem_fields" and e.geometry == "simple_shear")
+    ds = xr.load_dataset(root / entry.file)
+    params = {**json.loads(ds.attrs["scene_params"]), "Lx": 20.0, "Ly": 16.0, "seed": 7}
+    ds.attrs.update(scene_params=json.dumps(params), title=ds.attrs["title"] + " (box copy)")
+    ds.to_netcdf(tmp_path / "copy.nc")
+    catalog.add(tmp_path / "copy.nc", name=f"{name}_Lx20_Ly16", root=root)
+    report = script("report")
+    text = "\n".join(report.box_size_section(root, report.data.planar_points(root)))
+    assert f"5 d x 5 d ({name}) against 20 d x 16 d ({name}_Lx20_Ly16)" in text
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in text.splitlines()
+            if line.startswith("| 0.")]
+    assert rows
+    for cells in rows:
+        n_small, n_large = cells[1].split(" / ")
+        assert n_small == n_large
+        for k in (2, 5, 8):  # mu1, mu2, Theta: the same in both boxes
+            assert cells[k] == cells[k + 1] and float(cells[k + 2]) == 0.0
