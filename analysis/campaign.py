@@ -103,11 +103,11 @@ RUNS = [
     # Box size: the paper's planar box (20 d x 16 d, 3.2x the area, about 8,500 particles) at
     # quick scale otherwise, beside the quick box's runs of the same driving (REPORT.md "Box
     # size"): simple shear (three quick seeds for the yardstick) and the tilted chute, whose
-    # window (900 units) is what one core finishes within a session (about 1.5 h).
+    # window (600 units, the area x time of the quick box's 1950) fits a session on one core.
     ("simple_shear_V1.0_Lx20_Ly16", "simple_shear",
      {"V_wall": 1.0, "t_steady_max": 600, "frame_dt": 1.5, "Lx": 20, "Ly": 16}),
     ("tilted_chute_P6_Lx20_Ly16_seed3", "tilted_chute",
-     {"P_wall": 6.0, "seed": 3, "frame_dt": 7.5, "n_frames": 120, "Lx": 20, "Ly": 16,
+     {"P_wall": 6.0, "seed": 3, "frame_dt": 7.5, "n_frames": 80, "Lx": 20, "Ly": 16,
       "fields": TORQUE}),
 ]
 
