@@ -255,3 +255,62 @@ def error_against_time(traj: xr.Dataset, fractions=(0.125, 0.25, 0.5, 1.0), stri
                 "n_frames": ("window", counts), "stride": strides},
         attrs={"scene": str(traj.attrs.get("scene", "")), "n_blocks": n_blocks,
                "fit_tolerance": FIT_TOLERANCE, **cost})
+
+
+#: Time-averaged fields whose errors :func:`error_against_area` compares.
+AREA_FIELDS = ("v_x", "phi", "P", "sigma_xz", "Theta", "I")
+
+
+def error_against_area(small: xr.Dataset, large: xr.Dataset, area_ratio: float,
+                       fields=AREA_FIELDS) -> xr.Dataset:
+    """The standard errors of two runs that differ only in their box, against ``area^-1/2``.
+
+    Parameters
+    ----------
+    small, large : xarray.Dataset
+        Time-averaged planar fields (dims ``(z,)``, with ``valid``, ``<f>_se`` and
+        ``<f>_se_resolved``) of runs with the same driving and averaging window in a box of
+        area ``a`` and ``area_ratio * a``.
+    area_ratio : float
+        Area of ``large``'s box over ``small``'s.
+
+    Returns
+    -------
+    xarray.Dataset
+        Along ``field``: ``se_ratio_median`` and ``se_ratio_q25``, ``se_ratio_q75`` of
+        ``SE_large / SE_small`` over the heights both runs keep (``valid``) where both errors
+        are resolved (``points``; NaN with none), beside the law's ``se_ratio_expected``
+        ``= area_ratio^(-1/2)``.
+
+    Raises
+    ------
+    ValueError
+        If the averaging windows differ by more than 1 % (the law compares equal windows).
+    """
+    t_small, t_large = (float(json.loads(d.attrs["time_averaging"])["averaging_time"])
+                        for d in (small, large))
+    if abs(t_large - t_small) > 0.01 * t_small:
+        raise ValueError(f"averaging windows differ: {t_small:.4g} and {t_large:.4g}; the area "
+                         "law compares equal windows")
+    z = np.intersect1d(np.round(small["z"].values, 6), np.round(large["z"].values, 6))
+    a, b = (d.assign_coords(z=np.round(d["z"].values, 6)).sel(z=z) for d in (small, large))
+    both = (a["valid"] & b["valid"]).values.astype(bool)
+    rows = {k: [] for k in ("points", "se_ratio_median", "se_ratio_q25", "se_ratio_q75")}
+    for f in fields:
+        use = (both & a[f"{f}_se_resolved"].values.astype(bool)
+               & b[f"{f}_se_resolved"].values.astype(bool))
+        ratio = b[f"{f}_se"].values[use] / a[f"{f}_se"].values[use]
+        q = np.percentile(ratio, (50, 25, 75)) if use.any() else np.full(3, np.nan)
+        for k, v in zip(rows, (int(use.sum()), *q)):
+            rows[k].append(v)
+    one = {"units": "1"}
+    return xr.Dataset(
+        {"points": ("field", rows["points"], {"long_name": "heights kept by both runs with "
+                                              "both errors resolved", **one}),
+         "se_ratio_median": ("field", rows["se_ratio_median"],
+                             {"long_name": "median of SE_large / SE_small", **one}),
+         "se_ratio_q25": ("field", rows["se_ratio_q25"], {"long_name": "lower quartile", **one}),
+         "se_ratio_q75": ("field", rows["se_ratio_q75"], {"long_name": "upper quartile", **one}),
+         "se_ratio_expected": ((), area_ratio**-0.5,
+                               {"long_name": "area^-1/2 law: area_ratio^(-1/2)", **one})},
+        coords={"field": ("field", list(fields), {"long_name": "time-averaged field"})})

@@ -1,14 +1,22 @@
 """Standard error against averaging time and frame interval (granflow.convergence), on synthetic
-trajectories whose frames are independent, repeated or drifting, so the scaling is known."""
+trajectories whose frames are independent, repeated or drifting, so the scaling is known; and
+against box area (granflow.convergence.error_against_area) on synthetic averaged fields."""
 
 import json
 
 import numpy as np
 import pytest
+import xarray as xr
 from datasets import independent_frames
 
 from granflow.coarse import coarse_grain_average
-from granflow.convergence import I_RANGE, error_against_time, fit_inverse_sqrt, run_cost
+from granflow.convergence import (
+    I_RANGE,
+    error_against_area,
+    error_against_time,
+    fit_inverse_sqrt,
+    run_cost,
+)
 
 N_FRAMES = 512
 N_BLOCKS = 64
@@ -102,3 +110,38 @@ def test_fit_recovers_a_planted_law_and_refuses_an_unresolved_window():
 def test_bad_windows_are_refused_naming_the_parameter(kw, culprit):
     with pytest.raises(ValueError, match=culprit):
         error_against_time(independent_frames(16), **kw)
+
+
+def _averaged(se, resolved, window=300.0):
+    """SYNTHETIC time-averaged planar fields: v_x and P with given errors on 6 heights."""
+    z = np.arange(6) * 0.25
+    data = {"valid": ("z", np.array([True] * 5 + [False]))}
+    for f in ("v_x", "P"):
+        data |= {f: ("z", np.ones(6)), f"{f}_se": ("z", np.asarray(se[f], dtype=float)),
+                 f"{f}_se_resolved": ("z", np.asarray(resolved[f]))}
+    return xr.Dataset(data, coords={"z": z},
+                      attrs={"time_averaging": json.dumps({"averaging_time": window})})
+
+
+def test_errors_against_area_compare_resolved_heights_both_runs_keep():
+    small = _averaged({"v_x": [1, 2, 3, 4, 5, 6], "P": [1, 1, 1, 1, 1, 1]},
+                      {"v_x": [True] * 6, "P": [True, True, False, False, False, True]})
+    large = _averaged({"v_x": [0.5, 1, 1.5, 2, 2.5, 99], "P": [0.4, 0.6, 9, 9, 9, 9]},
+                      {"v_x": [True] * 6, "P": [True] * 6})
+    got = error_against_area(small, large, 4.0, fields=("v_x", "P"))
+    assert float(got["se_ratio_expected"]) == 0.5
+    # v_x: the sixth height is not valid, the other five all halve
+    assert got["points"].sel(field="v_x") == 5
+    assert float(got["se_ratio_median"].sel(field="v_x")) == pytest.approx(0.5)
+    # P: only the first two heights are resolved in both
+    assert got["points"].sel(field="P") == 2
+    assert float(got["se_ratio_median"].sel(field="P")) == pytest.approx(0.5)
+    assert float(got["se_ratio_q25"].sel(field="P")) == pytest.approx(0.45)
+
+
+def test_errors_against_area_refuse_unequal_windows():
+    a = _averaged({"v_x": [1] * 6, "P": [1] * 6}, {"v_x": [True] * 6, "P": [True] * 6})
+    b = _averaged({"v_x": [1] * 6, "P": [1] * 6}, {"v_x": [True] * 6, "P": [True] * 6},
+                  window=600.0)
+    with pytest.raises(ValueError, match="windows differ: 300 and 600"):
+        error_against_area(a, b, 3.2, fields=("v_x", "P"))
