@@ -9,7 +9,8 @@ and for each quantity at a few points its inertial number ``I`` and the fitted l
 * the measured point of that scene (any run of it) nearest ``I*`` in ``log I`` is the basis;
 * averaging time ``t = t_ref (A / s)^2 (a_ref / a)``: the law, with the error of an average over
   a plane (a line, for the chute) falling as the square root of its area ``a = L_x L_y``
-  (``L_x``) at the same local state, an assumption where the box differs from the basis run's;
+  (``L_x``) at the same local state, an assumption where the box differs from the basis run's
+  (REPORT.md's box-size section measures it where the catalog has one driving in two boxes);
 * steps: the basis run's warm-up time plus ``t``, over the scene's time step;
 * core-hours: particles times steps over the basis run's atom-steps per CPU second; on ``N``
   cores the wall time assumes ideal speed-up (measured: 1.94x on 2 MPI ranks, README).
@@ -227,6 +228,7 @@ def plan(scene, target: Target, runs: list[dict], n_cores: int = 1) -> Plan:
                         f"and warm-up are assumed to carry over")
     if not math.isclose(area_ratio, 1.0):
         warnings.append(f"the box's averaging area is {area_ratio:.3g}x the basis run's: "
-                        f"SE ~ area^-1/2 assumed, not measured")
+                        f"SE ~ area^-1/2 assumed (measured only where REPORT.md's box-size "
+                        f"section has runs in two boxes)")
     return Plan(run["label"], point["I"], t, steps, particles, core_hours, n_cores, basis,
                 warnings)

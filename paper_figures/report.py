@@ -289,7 +289,40 @@ def box_size_section(root, pts) -> list[str]:
         if not both.any():
             lines.append("| (no bin with 3 points in both boxes) |")
         lines += [""] + _seed_yardstick(got, runs[small], zs)
+        areas = sorted(set(boxes.values()), key=np.prod)[:2]
+        lines += _area_lines(root, runs[small], runs[large][0],
+                             float(np.prod(areas[1]) / np.prod(areas[0])))
     return lines
+
+
+def _area_lines(root, small_runs, large_run, area_ratio) -> list[str]:
+    """The standard errors of the large box's run over those of each small-box run with the
+    autocorrelation-time errors and the same window (:func:`granflow.convergence.error_against_area`)."""
+    from granflow.convergence import AREA_FIELDS, error_against_area
+
+    large = data.open_file(root, large_run)
+    rows = []
+    for name in small_runs:
+        small = data.open_file(root, name)
+        if "se_method" not in json.loads(small.attrs.get("time_averaging", "{}")):
+            continue
+        try:
+            got = error_against_area(small, large, area_ratio)
+        except ValueError:  # another averaging window: no like-for-like comparison
+            continue
+        cells = [f"{fmt(float(got['se_ratio_median'].sel(field=f)), '.2f')} "
+                 f"[{fmt(float(got['se_ratio_q25'].sel(field=f)), '.2f')}, "
+                 f"{fmt(float(got['se_ratio_q75'].sel(field=f)), '.2f')}] "
+                 f"({int(got['points'].sel(field=f))})" for f in AREA_FIELDS]
+        rows.append(f"| {large_run} / {name} | " + " | ".join(cells) + " |")
+    if not rows:
+        return []
+    return [(f"Standard errors against box area (same window, errors resolved in both runs): "
+             f"median [quartiles] (heights) of SE_large / SE_small, against the area^-1/2 law's "
+             f"{area_ratio**-0.5:.3f}; the planner (`granflow plan`) assumes that law for a "
+             f"box other than its basis run's."), "",
+            "| runs | " + " | ".join(AREA_FIELDS) + " |", "|---|" + "---|" * len(AREA_FIELDS),
+            *rows, ""]
 
 
 def _seed_yardstick(got, seeds, box_z) -> list[str]:
