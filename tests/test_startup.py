@@ -15,7 +15,8 @@ from datasets import synthetic_trajectory
 
 #: The stack a light command must not load (xarray, dask and numba bring pandas and scipy).
 STACK = ("numpy", "xarray", "dask", "numba", "scipy", "pandas", "netCDF4")
-LAZY_PACKAGES = ("granflow", "granflow.calibrate", "granflow.catalog", "granflow.coarse",
+LAZY_PACKAGES = ("granflow", "granflow.calibrate", "granflow.catalog", "granflow.closure",
+                 "granflow.coarse",
                  "granflow.rheology", "granflow.solver")
 
 

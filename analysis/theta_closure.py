@@ -1,0 +1,91 @@
+"""Compare the Theta closures of issue #18 on the catalog's planar runs.
+
+Command::
+
+    .venv/bin/python analysis/theta_closure.py --out out/theta_closure.md [--scale quick]
+
+Reads the planar DEM fields (simple_shear, shear_gravity, vertical_chute, tilted_chute,
+concave; the inclined chute is not planar and takes no part), fits each candidate of
+:data:`granflow.closure.CANDIDATES` on all of them and leave-one-geometry-out, and writes the
+comparison (per geometry: rms of the ln Theta residual in units of its SE, fractions of planes
+within 1 and 2 SE, rms of the ln Theta residual; per run in a second table; the phi laws) as
+markdown, atomically, to ``--out``; the same text goes to stdout.
+
+Cost: about 90 cpu-seconds, under 300 MB.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from granflow.catalog.views import planar_fields
+from granflow.closure import evaluate, packing_scores, planar_profile
+from granflow.closure.energy import fit_energy
+from granflow.closure.fluidity import fit_fluidity
+from granflow.io import check_writable, replaced_atomically
+
+
+def _table(records, keys, formats) -> list[str]:
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    for r in records:
+        lines.append("| " + " | ".join(fmt.format(r[k]) for k, fmt in zip(keys, formats)) + " |")
+    return lines
+
+
+def _values(xs) -> str:
+    return "(" + ", ".join(f"{float(x):.4g}" for x in xs) + ")"
+
+
+def report(profiles) -> str:
+    """The markdown comparison of the closures on ``profiles`` (module doc)."""
+    records = evaluate(profiles)
+    score_keys = ["planes", "rms_z", "within_1se", "within_2se", "rms_log"]
+    score_fmt = ["{}", "{:.2f}", "{:.2f}", "{:.2f}", "{:.3f}"]
+    pooled = [r for r in records if r["run"] == "all"]
+    lines = ["# Theta closures on the planar runs (issue #18)", "",
+             f"Runs: {', '.join(p.name for p in profiles)}.", "",
+             "Scores on every plane clear of the walls with a finite DEM Theta and SE: rms_z is "
+             "the rms of (ln Theta_model - ln Theta_DEM) / (Theta_se / Theta); within_1se and "
+             "within_2se the fractions of planes with |z| <= 1 and 2; rms_log the plain rms of "
+             "the ln Theta residual. mode fit: trained on all planar runs; logo: trained "
+             "without the geometry it is scored on.", "",
+             "## Per geometry", ""]
+    lines += _table(pooled, ["candidate", "mode", "geometry"] + score_keys,
+                    ["{}", "{}", "{}"] + score_fmt)
+    energy = fit_energy(profiles)
+    local = fit_energy(profiles, diffusion=False)
+    fluid = fit_fluidity(profiles)
+    lines += ["", "## Coefficients fitted on all planar runs", "",
+              f"- energy: a = {_values(energy.a)}, b = {_values(energy.b)}",
+              f"- energy, local: a = {_values(local.a)}",
+              f"- fluidity: mu_s = {fluid.mu_s:.4f}, b = {fluid.b:.4f}, A = {fluid.A:.4f}, "
+              f"ln F coefficients {_values(fluid.c)}",
+              "", "## phi laws (valid planes)", ""]
+    lines += _table(packing_scores(profiles),
+                    ["law", "mode", "geometry", "planes", "rms", "rms_z", "bias"],
+                    ["{}", "{}", "{}", "{}", "{:.4f}", "{:.2f}", "{:+.4f}"])
+    lines += ["", "## Per run", ""]
+    lines += _table([r for r in records if r["run"] != "all"],
+                    ["candidate", "mode", "run"] + score_keys, ["{}", "{}", "{}"] + score_fmt)
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> str:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True, help="markdown file to write")
+    parser.add_argument("--scale", default=None, help="catalog scale of the planar runs")
+    args = parser.parse_args(argv)
+    check_writable(args.out)
+    runs = planar_fields(scale=args.scale)
+    profiles = [planar_profile(name, ds.load()) for name, ds in runs.items()]
+    text = report(profiles)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with replaced_atomically(args.out) as tmp:
+        tmp.write_text(text)
+    print(text)
+    return text
+
+
+if __name__ == "__main__":
+    main()
