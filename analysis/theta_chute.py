@@ -1,0 +1,145 @@
+"""The chute solved with predicted Theta and phi (issue #18) beside the DEM-Theta baseline.
+
+Command::
+
+    .venv/bin/python analysis/theta_chute.py --out theta_chute.md [--angles 0.47 0.5 0.55 0.6]
+
+Fits the energy closure and phi(I) on the catalog's planar runs only, then for each chute angle
+solves the cross-section twice on the same grid and parameter functions (the paper's): with DEM
+phi and Theta (the baseline, :func:`granflow.solver.solve_chute`) and with both predicted
+(:func:`granflow.closure.chute.solve_predictive`, Theta held at its DEM value on the base
+faces, zero flux elsewhere).  It also solves the energy balance alone with the DEM shear work,
+P and phi (the closure without the coupling).  Writes, atomically, a markdown table of
+v_x and transverse relative L2 errors, vortex centres, pressure errors, the creeping zone's
+decay length on the centre plane and the rms ln Theta and phi errors against DEM.
+
+Cost: about 2 cpu-minutes per angle at the default 20 x 40 grid.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from granflow.catalog.views import chute_fields, planar_fields
+from granflow.closure import fit_energy, fit_packing, planar_profile
+from granflow.closure.chute import solve_energy_2d, solve_predictive
+from granflow.io import check_writable, replaced_atomically
+from granflow.profiles import creep_decay_length
+from granflow.solver.api import build_problem, run, sample_inputs
+from granflow.solver.metrics import error_metrics
+from granflow.solver.settings import SolverSettings
+
+
+def _centre_decay(v_x, phi, grid, v_x_se=None) -> float:
+    """Creeping-zone decay length of ``v_x`` on the centre plane (granflow.profiles)."""
+    ds = xr.Dataset({"v_x": (("y", "z"), v_x), "phi": (("y", "z"), phi)},
+                    coords={"y": grid.y - grid.y[0], "z": grid.z})
+    if v_x_se is not None:
+        ds["v_x_se"] = (("y", "z"), v_x_se)
+    return creep_decay_length(ds)["length"]
+
+
+#: DEM fields whose product sigma : L is the measured shear work on the chute cells.
+WORK_TERMS = (("sigma_xy", "L_xy"), ("sigma_xz", "L_xz"), ("sigma_yy", "L_yy"),
+              ("sigma_yz", "L_yz"), ("sigma_yz", "L_zy"), ("sigma_zz", "L_zz"))
+
+
+def base_theta(inputs, grid) -> dict:
+    """DEM Theta on the base face centres, the one Theta boundary datum of the predictive
+    solve (as the top traction is for the momentum balance)."""
+    return {"z_lo": sample_inputs(inputs, ("Theta",), grid.y,
+                                  np.full(grid.ny, grid.z_min))["Theta"]}
+
+
+def closure_on_dem_flow(inputs, grid, closure, theta_bc, dem) -> float:
+    """rms ln(Theta_closure / Theta_DEM) with the DEM shear work, P and phi as inputs: the
+    closure alone on the held-out chute, without the momentum coupling."""
+    Y, Z = grid.points("c")
+    f = sample_inputs(inputs, sorted({n for pair in WORK_TERMS for n in pair}), Y, Z)
+    work = sum(f[a] * f[b] for a, b in WORK_TERMS)
+    fixed = {k: v * dem["P"][:, 0] for k, v in theta_bc.items()}
+    T = solve_energy_2d(closure, grid, work, dem["P"], dem["phi"], 1e-3 * dem["P"], fixed)
+    return float(np.sqrt(np.mean(np.log(T / dem["P"] / dem["Theta"]) ** 2)))
+
+
+def compare_angle(inputs, angle, closure, law, settings) -> dict:
+    """Metrics of the baseline and the predictive solve at one angle."""
+    base = build_problem(inputs, angle, settings)
+    Y, Z = base.grid.points("c")
+    dem = sample_inputs(inputs, ("v_x", "v_y", "v_z", "P", "phi", "Theta", "v_x_se"), Y, Z)
+    dem["rho"] = dem["phi"]
+    bc = base_theta(inputs, base.grid)
+    out = {"closure on DEM flow": closure_on_dem_flow(inputs, base.grid, closure, bc, dem)}
+    t0 = time.perf_counter()
+    u_base, _ = run(base, settings.solver, settings.initial, **settings.solver_options)
+    t1 = time.perf_counter()
+    u_pred, prob, info = solve_predictive(inputs, angle, closure, law, settings, theta_bc=bc)
+    t2 = time.perf_counter()
+    for name, u, theta, phi, wall in (("DEM Theta", u_base, base.theta.c, base.rho.c, t1 - t0),
+                                      ("predicted", u_pred, prob.theta.c, prob.rho.c, t2 - t1)):
+        sol = dict(zip(("v_x", "v_y", "v_z", "P"), u))
+        m = error_metrics(sol, dem, base.grid.y, base.grid.z, base.grid.hy)
+        out[name] = m | {
+            "decay_length": _centre_decay(u[0], phi, base.grid),
+            "theta_rms_log": float(np.sqrt(np.mean(np.log(theta / dem["Theta"]) ** 2))),
+            "phi_rms": float(np.sqrt(np.mean((phi - dem["phi"]) ** 2))),
+            "wall_s": wall}
+    out["DEM"] = {"decay_length": _centre_decay(dem["v_x"], dem["phi"], base.grid,
+                                                dem["v_x_se"])}
+    out["outer"] = info
+    return out
+
+
+def report(results: dict, closure, law) -> str:
+    lines = ["# Chute with predicted Theta and phi (issue #18)", "",
+             f"Energy closure fitted on planar runs: a = {tuple(round(float(v), 4) for v in closure.a)}, "
+             f"b = {tuple(round(float(v), 4) for v in closure.b)}; phi(I) = {law.c0:.4f} - "
+             f"{float(law.coefficients[0]):.4f} I^{float(law.exponents[0]):.4f}.", "",
+             "| tan | run | vx rel L2 | transverse rel L2 | vortex (y, z) solver | vortex (y, z) DEM "
+             "| vortex dist | P rms/P_bottom | decay length (DEM) | rms ln Theta | rms phi | s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for angle, res in results.items():
+        for name in ("DEM Theta", "predicted"):
+            m = res[name]
+            lines.append(
+                f"| {angle:.2f} | {name} | {m['vx_rel_l2_flowing']:.3f} | "
+                f"{m['transverse_rel_l2']:.3f} | ({m['vortex_centre_solver'][0]:.1f}, "
+                f"{m['vortex_centre_solver'][1]:.1f}) | ({m['vortex_centre_dem'][0]:.1f}, "
+                f"{m['vortex_centre_dem'][1]:.1f}) | {m['vortex_centre_distance']:.2f} | "
+                f"{m['pressure_rms_rel_bottom']:.4f} | {m['decay_length']:.2f} "
+                f"({res['DEM']['decay_length']:.2f}) | {m['theta_rms_log']:.3f} | "
+                f"{m['phi_rms']:.4f} | {m['wall_s']:.0f} |")
+        o = res["outer"]
+        lines.append(f"| {angle:.2f} | outer iterations | {o['outer']} | converged "
+                     f"{o['converged']} | last change {o['changes'][-1]:.1e} | | | | | | | |")
+        lines.append(f"| {angle:.2f} | closure on DEM flow | | | | | | | | "
+                     f"{res['closure on DEM flow']:.3f} | | |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> str:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--angles", type=float, nargs="+", default=[0.47, 0.5, 0.55, 0.6])
+    args = parser.parse_args(argv)
+    check_writable(args.out)
+    profiles = [planar_profile(n, ds.load()) for n, ds in planar_fields().items()]
+    closure, law = fit_energy(profiles), fit_packing(profiles, "I")
+    settings = SolverSettings()
+    # one angle at a time: stacking drops the per-angle attributes (z_lowest_mobile)
+    results = {a: compare_angle(chute_fields(angles=[a]).isel(angle=0).load(), a, closure, law,
+                                settings) for a in args.angles}
+    text = report(results, closure, law)
+    with replaced_atomically(args.out) as tmp:
+        tmp.write_text(text)
+    print(text)
+    return text
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,188 @@
+"""Predictive chute mode: Theta from the energy closure and phi from phi(I), no DEM bulk field.
+
+The momentum balance (the steady solver of :mod:`granflow.solver`, Eqs. 21-24) is solved with
+Theta and rho = rho_s phi on the cells; the shear work ``sigma : D`` and I of that solution
+then give phi from the fitted law and T from the steady 2-d energy balance
+``div(k grad T) + sigma : D - Gamma = 0`` (:func:`solve_energy_2d`, the closure of
+:mod:`.energy`), and ``Theta = rho_s T / P``.  The two are coupled by an outer fixed-point
+iteration, under-relaxed in ln Theta, rather than as extra Newton fields: the momentum solver
+is kept as it is (its continuation in gdot_reg and its Jacobian), and the energy balance, a
+scalar diffusion-reaction equation, is cheap to solve on its own.  Only the grid, gravity and
+the top traction come from the DEM inputs.
+
+Theta boundary conditions: y = 0 and y = y_max are symmetry planes of the chute, T even
+there (zero flux).  The top z_max: zero flux, the choice that injects nothing (the model has
+no kinetic-theory surface condition).  The base z_min, 2 d above the frozen particles: zero
+flux, or Theta held at given values (``theta_bc``, e.g. DEM's on the base faces, a boundary
+datum as the top traction is).  The frozen base absorbs fluctuation energy, and zero flux
+there over-predicts Theta near it (at tan = 0.60, Theta 41x DEM on the lowest cells at y = 0
+against 2.7x with the base held at DEM's values; rms ln Theta 1.48 against 1.11).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from scipy.interpolate import RegularGridInterpolator
+from scipy.optimize import least_squares
+from scipy.sparse import diags, identity, kron
+
+from granflow.closure.energy import EnergyClosure
+from granflow.closure.packing import PackingLaw
+from granflow.rheology.parameters import PAPER
+from granflow.solver import operators as op
+from granflow.solver.api import build_problem, run
+from granflow.solver.diagnostics import SolverDivergence
+from granflow.solver.equations import state_at
+from granflow.solver.grid import GhostRule, Grid, pad
+from granflow.solver.problem import Problem, Staggered
+from granflow.solver.settings import SolverSettings
+
+#: Zero-flux ghosts on all four sides (module doc).
+NO_FLUX = GhostRule(y_lo="even", y_hi="even", z_lo="even", z_hi="even")
+#: Largest Theta passed to the momentum law: above the largest of the planar runs (0.03,
+#: simple shear at I = 0.3) the fitted closure is an extrapolation, and unclipped it ran away
+#: in the top corner at y = y_max (Theta 2.2 and growing after 10 outer iterations at
+#: tan = 0.60, where DEM has 0.35), until the momentum solve failed.
+THETA_MAX = 0.05
+#: Uniform start of the outer iteration.
+THETA_START, PHI_START = 1e-3, 0.6
+
+
+def shear_work(u: np.ndarray, prob: Problem) -> np.ndarray:
+    """``sigma : D`` at the cell centres (``sigma = -P 1 + sigma'``, L_ij = dv_i/dx_j)."""
+    s = state_at(u, prob, "c")
+    idx = "xyz"
+    total = np.zeros(prob.grid.shape)
+    for i in range(3):
+        for j in range(3):
+            D = 0.5 * (np.asarray(s.L[i][j]) + np.asarray(s.L[j][i]))
+            sig = s.stress["".join(sorted(idx[i] + idx[j], key=idx.index))]
+            total = total + (sig - (u[3] if i == j else 0.0)) * D
+    return total
+
+
+def solve_energy_2d(closure: EnergyClosure, grid: Grid, work, P, phi, T0,
+                    fixed: dict | None = None) -> np.ndarray:
+    """T on the cells from ``div(k grad T) + work - Gamma = 0``.
+
+    Zero flux on every side except those in ``fixed`` (``"z_lo"``, ``"z_hi"`` to T on that
+    boundary's face centres, shape (ny,)), where T is held (ghost ``2 T_b - T_1``).  Finite
+    volumes: face conductivity the mean of the two cells, face gradient compact; solved for
+    ln T by least squares (5-point sparsity) from ``T0``, each cell's residual scaled by the
+    work plus the dissipation at ``T0``.  Raises if it does not converge.
+    """
+    work = np.maximum(work, 0.0)
+    scale = work + closure.dissipation(T0, P, phi)
+    fixed = fixed or {}
+    unknown = set(fixed) - {"z_lo", "z_hi"}
+    if unknown:
+        raise ValueError(f"fixed T only on z_lo or z_hi, got {sorted(unknown)}")
+
+    def residual(x):
+        T = np.exp(x.reshape(grid.shape))
+        Tp, kp = pad(T, NO_FLUX), pad(closure.conductivity(T, P), NO_FLUX)
+        if "z_lo" in fixed:
+            Tp[1:-1, 0] = 2 * fixed["z_lo"] - T[:, 0]
+        if "z_hi" in fixed:
+            Tp[1:-1, -1] = 2 * fixed["z_hi"] - T[:, -1]
+        fy = op.avg_fy(kp) * op.ddy_fy(Tp, grid.hy)
+        fz = op.avg_fz(kp) * op.ddz_fz(Tp, grid.hz)
+        div = op.div_faces(fy, fz, grid.hy, grid.hz)
+        return ((div + work - closure.dissipation(T, P, phi)) / scale).ravel()
+
+    ny, nz = grid.shape
+    band = lambda n: diags([1.0, 1.0, 1.0], [-1, 0, 1], shape=(n, n))  # noqa: E731
+    sparsity = kron(band(ny), identity(nz)) + kron(identity(ny), band(nz))
+    sol = least_squares(residual, np.log(T0).ravel(), jac_sparsity=sparsity != 0, method="trf",
+                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=1000)
+    if not sol.success or np.max(np.abs(sol.fun)) > 1e-6:
+        raise RuntimeError("the 2-d energy balance did not converge (max scaled residual "
+                           f"{np.max(np.abs(sol.fun)):.2e}, {sol.message})")
+    return np.exp(sol.x.reshape(grid.shape))
+
+
+def on_faces(grid: Grid, cells: np.ndarray, log: bool = False) -> Staggered:
+    """A cell field as a :class:`Staggered` input: linear (in the log with ``log``)
+    interpolation between cells, linear extrapolation to the boundary faces."""
+    vals = np.log(cells) if log else cells
+    interp = RegularGridInterpolator((grid.y, grid.z), vals, bounds_error=False,
+                                     fill_value=None)
+    out = Staggered.sample(grid, lambda Y, Z: interp(np.stack([Y, Z], -1)))
+    return Staggered(*(np.exp(a) for a in (out.c, out.fy, out.fz))) if log else out
+
+
+def _momentum(prob: Problem, s, u):
+    """The momentum solve warm-started from ``u`` at the target regularisation alone (the
+    previous outer iterate is close), else afresh with the full continuation."""
+    if isinstance(u, np.ndarray) and s.solver == "steady":
+        try:
+            return run(prob, s.solver, u, **(s.solver_options | {"reg_start": s.gdot_reg}))[0]
+        except SolverDivergence:
+            pass
+    return run(prob, s.solver, s.initial, **s.solver_options)[0]
+
+
+def solve_predictive(inputs, angle_tan: float, closure: EnergyClosure, phi_law: PackingLaw,
+                     settings=None, params=None, theta_bc: dict | None = None,
+                     max_outer: int = 40, relax: float = 0.5, tol: float = 1e-3,
+                     theta_range: tuple[float, float] = (1e-8, THETA_MAX)):
+    """The chute solved with Theta and phi predicted (module doc).
+
+    Parameters
+    ----------
+    inputs : xarray.Dataset
+        Chute fields of one angle; only the domain bounds and the top traction are read.
+    angle_tan : float
+        tan(theta).
+    closure : EnergyClosure
+        With a conductivity (``b`` not None).
+    phi_law : PackingLaw
+        phi(I) (or phi(I, Theta)).
+    settings : SolverSettings, optional
+    params : ParameterFunctions, optional
+        Default the paper's.
+    theta_bc : dict, optional
+        Theta held on the base (``"z_lo"``) and/or top (``"z_hi"``) face centres, shape (ny,)
+        (e.g. DEM boundary values, as the top traction is); zero flux elsewhere (module doc).
+    max_outer, relax, tol : int, float, float
+        Outer iterations at most, under-relaxation of ln Theta, stop when the largest change
+        of ln Theta in an iteration is below ``tol``.
+    theta_range : (float, float)
+        Theta passed to the momentum law is clipped to this range: the closure is not
+        extrapolated beyond the Theta of the planar runs it was fitted on (:data:`THETA_MAX`).
+
+    Returns
+    -------
+    u : ndarray, shape (4, ny, nz)
+    prob : Problem
+        The last momentum problem (its ``theta`` and ``rho`` the predicted fields).
+    info : dict
+        ``outer`` iterations, ``changes`` (largest |d ln Theta| per iteration), ``converged``.
+    """
+    if closure.b is None:
+        raise ValueError("the predictive chute needs an energy closure with a conductivity")
+    s = settings or SolverSettings()
+    base = build_problem(inputs, angle_tan, s, params or PAPER)
+    g = base.grid
+    theta = np.full(g.shape, THETA_START)
+    phi = np.full(g.shape, PHI_START)
+    u, changes = s.initial, []
+    for _ in range(max_outer):
+        prob = replace(base, rho=on_faces(g, phi), theta=on_faces(g, theta, log=True))
+        u = _momentum(prob, s, u)
+        P = np.maximum(u[3], s.p_floor)
+        I = state_at(u, prob, "c").gdot / np.sqrt(P)
+        phi = phi_law(I=I, Theta=theta)
+        fixed = {k: v * P[:, 0 if k == "z_lo" else -1] for k, v in (theta_bc or {}).items()}
+        T = solve_energy_2d(closure, g, shear_work(u, prob), P, phi, theta * P, fixed)
+        new = np.clip(T / P, *theta_range)
+        change = float(np.max(np.abs(np.log(new / theta))))
+        changes.append(change)
+        theta = np.exp((1 - relax) * np.log(theta) + relax * np.log(new))
+        if change < tol:
+            break
+    prob = replace(base, rho=on_faces(g, phi), theta=on_faces(g, theta, log=True))
+    return u, prob, {"outer": len(changes), "changes": changes,
+                     "converged": bool(changes and changes[-1] < tol)}
