@@ -142,7 +142,7 @@ def solve_energy(closure: EnergyClosure, p: Profile) -> np.ndarray:
     n = p.z.size - 2
     sparsity = diags([1.0, 1.0, 1.0], [-1, 0, 1], shape=(n, n))
     sol = least_squares(residual, guess[1:-1], jac_sparsity=sparsity, method="trf",
-                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=500)
+                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=2000)
     if not sol.success or np.max(np.abs(sol.fun)) > 1e-6:
         raise RuntimeError(f"run {p.name!r}: the energy balance did not converge "
                            f"(max scaled residual {np.max(np.abs(sol.fun)):.2e}, {sol.message})")

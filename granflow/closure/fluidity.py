@@ -10,7 +10,7 @@ those of the local law ``mu = mu_s + b I`` (:func:`fit_local_law`).  Zhang & Kam
 :func:`solve_fluidity` integrates the g equation on a run's planes with the measured mu and P
 and g held at its measured values on the two end planes; :func:`fit_fluidity` chooses A by
 minimising the rms log error of the solved g over the training runs (a one-parameter scan),
-the paper's A = 0.48 (glass beads) being one value in that range.  ``|mu - mu_s|`` is floored
+Henann & Kamrin's A = 0.48 (glass beads) being one value in that range.  ``|mu - mu_s|`` is floored
 at :data:`MU_GAP` so that xi stays finite where mu crosses mu_s.
 """
 
