@@ -9,7 +9,7 @@ from click.core import ParameterSource
 
 from granflow.catalog.kinds import KINDS
 from granflow.scenes import SCALES, SCENE_NAMES, make_scene
-from granflow.solver.settings import DEFAULTS
+from granflow.solver.settings import DEFAULTS, TOPS
 from granflow.solver.variants import GRANULAR_VARIANTS
 
 #: The netCDF library's error code for a file of unknown format (NC_ENOTNC), as OSError.errno.
@@ -250,6 +250,9 @@ def calibrate(out, table, scale, n_boot, seed, register):
               show_default=True)
 @click.option("--ny", type=int, default=DEFAULTS.ny, show_default=True)
 @click.option("--nz", type=int, default=DEFAULTS.nz, show_default=True)
+@click.option("--top", type=click.Choice(TOPS), default=DEFAULTS.top, show_default=True,
+              help="flat top under the DEM traction, or a traction-free free surface h(y) "
+                   "solved for (steady solver; entry solver[_paper]_free_surface_VARIANT_tANGLE)")
 @click.option("--gdot-reg", type=float, default=DEFAULTS.gdot_reg, show_default=True,
               help="shear-rate regularisation gdot = sqrt(2 D':D' + reg^2)")
 @click.option("--params", type=click.Choice(["calibration", "paper"]), default="calibration",
@@ -264,8 +267,8 @@ def calibrate(out, table, scale, n_boot, seed, register):
               help="solve every catalog angle, figure variant and parameter source the catalog "
                    "lacks or holds stale, and register them")
 @click.pass_context
-def solve(ctx, angle, solver, variant, ny, nz, gdot_reg, params, max_wall_time, out, register,
-          missing):
+def solve(ctx, angle, solver, variant, ny, nz, top, gdot_reg, params, max_wall_time, out,
+          register, missing):
     """Solve the chute cross-section (Section 3.2) with DEM inputs from the catalog."""
     from granflow.solver.settings import SolverSettings
     from granflow.workflow import solve_catalog, solve_to_file
@@ -278,8 +281,10 @@ def solve(ctx, angle, solver, variant, ny, nz, gdot_reg, params, max_wall_time, 
     options = {"max_wall_time": max_wall_time} if solver == "projection" else {}
     if not options and ctx.get_parameter_source("max_wall_time") != ParameterSource.DEFAULT:
         raise click.BadParameter("applies to --solver projection only", param_hint="--max-wall-time")
+    if top == "free_surface" and solver != "steady":
+        raise click.BadParameter("a free surface needs --solver steady", param_hint="--top")
     settings = SolverSettings(solver=solver, variant=variant, ny=ny, nz=nz, gdot_reg=gdot_reg,
-                              solver_options=options)
+                              solver_options=options, top=top)
     path, entry = solve_to_file(angle, settings, params, out, register)
     if entry is not None:
         click.echo(f"registered {entry.name}")

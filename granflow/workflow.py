@@ -12,7 +12,9 @@ registers what they make:
 
 The solver's f1, f2, f3 come from the catalog's calibration (``calibration``, the result:
 entries ``solver_<variant>_t<tan theta>``, recording the calibration's entry and sha256) or
-from the paper (``paper``, the reference: ``solver_paper_<variant>_t<tan theta>``).
+from the paper (``paper``, the reference: ``solver_paper_<variant>_t<tan theta>``).  A solve
+under a free surface (``SolverSettings.top = 'free_surface'``) is named with ``free_surface_``
+before the variant (``solver_free_surface_second_order_t0.60``).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from granflow import catalog
 from granflow.catalog import CATALOG_DIR, CatalogError
 from granflow.catalog.labels import CHUTE
 from granflow.catalog.naming import number_text
-from granflow.solver.settings import SolverSettings
+from granflow.solver.settings import TOPS, SolverSettings
 from granflow.solver.variants import GRANULAR_VARIANTS
 
 
@@ -88,11 +90,15 @@ def calibrate_catalog(out, table=None, scale: str = "quick", settings=None,
 PARAMETER_SOURCES = ("calibration", "paper")
 
 
-def solver_entry_name(variant: str, angle_tan: float, source: str = "calibration") -> str:
+def solver_entry_name(variant: str, angle_tan: float, source: str = "calibration",
+                      top: str = "traction") -> str:
     """The catalog name of the solution of ``variant`` at tan(theta) = ``angle_tan`` with the
-    parameters of ``source``."""
+    parameters of ``source`` under the top boundary ``top`` (:data:`.solver.settings.TOPS`)."""
+    if top not in TOPS:
+        raise ValueError(f"unknown top {top!r}; choose from {TOPS}")
     prefix = "solver_" if source == "calibration" else f"solver_{_source(source)}_"
-    return f"{prefix}{variant}_t{number_text(angle_tan, 2)}"
+    mode = "" if top == "traction" else f"{top}_"
+    return f"{prefix}{mode}{variant}_t{number_text(angle_tan, 2)}"
 
 
 def _source(source: str) -> str:
@@ -184,7 +190,7 @@ def solve_to_file(angle_tan: float, settings: SolverSettings | None = None,
     from granflow.io import check_writable, write_netcdf
 
     settings = settings or SolverSettings()
-    name = solver_entry_name(settings.variant, angle_tan, params)
+    name = solver_entry_name(settings.variant, angle_tan, params, settings.top)
     out = check_writable(out or f"runs/{name}.nc")
     ds = solve_case(angle_tan, settings, params, root)
     write_netcdf(ds, out)

@@ -202,10 +202,12 @@ def particle_slice(ds, axis: str, at: float | None = None):
     return out
 
 
-def solver_entries(root: Path, source: str = "calibration") -> dict[tuple[str, float], xr.Dataset]:
+def solver_entries(root: Path, source: str = "calibration",
+                   top: str = "traction") -> dict[tuple[str, float], xr.Dataset]:
     """Solver outputs with the parameters of ``source`` (``calibration``: the catalog's own, the
-    result; ``paper``: the reference; the entry's ``parameter_source``) by ``(variant, tan
-    theta)``.
+    result; ``paper``: the reference; the entry's ``parameter_source``) under the top boundary
+    ``top`` (``traction``: the flat top under the DEM traction; ``free_surface``; the file's
+    ``top``, ``traction`` where it has none) by ``(variant, tan theta)``.
 
     Raises
     ------
@@ -215,14 +217,16 @@ def solver_entries(root: Path, source: str = "calibration") -> dict[tuple[str, f
     out, names = {}, {}
     for name, e in entries(root, "solver").items():
         ds = open_file(root, name)
-        if ds.attrs.get("parameter_source") != source:
+        if (ds.attrs.get("parameter_source") != source
+                or ds.attrs.get("top", "traction") != top):
             continue
         key = (str(ds.attrs.get("variant", "second_order")),
                round(float(ds.attrs.get("angle_tan", e.params.get("tan_theta", np.nan))), 2))
         if key in out:
             raise catalog.CatalogError(
                 f"catalog entries {names[key]!r} and {name!r} in {root} are both the "
-                f"{key[0]} solver at tan(theta) = {key[1]:.2f} with the {source} parameters; "
+                f"{key[0]} solver at tan(theta) = {key[1]:.2f} with the {source} parameters "
+                f"under the {top} top; "
                 "remove one")
         out[key], names[key] = ds, name
     return out

@@ -95,10 +95,15 @@ def files(tmp_path_factory):
         "solver": write_netcdf(solve_chute(synthetic_chute(0.6), 0.6,
                                            SolverSettings(ny=6, nz=12, gdot_reg=0.1)),
                                tmp / "solver.nc"),
+        "solver_free_surface": write_netcdf(
+            solve_chute(synthetic_chute(0.6), 0.6,
+                        SolverSettings(ny=6, nz=12, gdot_reg=0.1, top="free_surface")),
+            tmp / "solver_free_surface.nc"),
     }
 
 
-@pytest.mark.parametrize("kind", ["trajectory", "fields", "snapshot", "calibration", "solver"])
+@pytest.mark.parametrize("kind", ["trajectory", "fields", "snapshot", "calibration", "solver",
+                                  "solver_free_surface"])
 def test_every_kind_of_file_passes_the_cf_checker(files, checker, kind):
     with xr.open_dataset(files[kind]) as ds:
         assert ds.attrs["Conventions"] == CF_CONVENTIONS

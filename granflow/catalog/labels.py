@@ -5,7 +5,9 @@ stacks entries (``xr.concat(chutes, dim="angle")``) without granflow.
   parameter of the index; a chute's ``tan_theta`` is its ``angle``.
 - Solver entries: scalar ``angle`` and ``variant``; the history's rows on an ``iteration``
   coordinate; heights on a normalised ``zeta`` (the same cell centres at every angle), with the
-  domain's ``z_min``, ``z_max`` and the cells' ``z`` as data.
+  domain's ``z_min``, ``z_max`` and the cells' ``z`` as data.  A free-surface solution's file is
+  already on ``(y, zeta)`` (``zeta`` normalised by the local depth ``h(y) - z_min``), with
+  ``z (y, zeta)``, ``z_min`` and ``z_max`` of its own: only ``z`` becomes data.
 
 The files are not changed: the labels are built from the index and the files' own grids.
 """
@@ -64,6 +66,19 @@ def label(ds: xr.Dataset, entry: Entry) -> xr.Dataset:
 def _solver_layout(ds: xr.Dataset, entry: Entry) -> xr.Dataset:
     if "angle_tan" not in ds.attrs:
         raise CatalogError(f"catalog entry {entry.name!r}: the solver file has no angle_tan")
+    out = ds.reset_coords("z") if "zeta" in ds.dims else _normalised_heights(ds, entry)
+    coords = {"angle": xr.Variable((), float(ds.attrs["angle_tan"]), ANGLE_ATTRS),
+              "variant": xr.Variable((), str(ds.attrs.get("variant", "")),
+                                     {"long_name": "model variant of the solver"})}
+    if "iteration" in out.dims and "iteration" not in out.coords:
+        coords["iteration"] = ("iteration", np.arange(out.sizes["iteration"]),
+                               {"long_name": "row of the solver history (every continuation "
+                                             "level's iterations in order)", "units": "1"})
+    return out.assign_coords(coords)
+
+
+def _normalised_heights(ds: xr.Dataset, entry: Entry) -> xr.Dataset:
+    """A flat-top solution on ``(y, zeta)``, its cells' ``z`` and the domain's bounds as data."""
     z = np.asarray(ds["z"].values, dtype=float)
     nz = z.size
     hz = (z[-1] - z[0]) / (nz - 1) if nz > 1 else np.nan
@@ -77,11 +92,4 @@ def _solver_layout(ds: xr.Dataset, entry: Entry) -> xr.Dataset:
                                            "units": "1", "comment": _REDUCED})
     out["z_max"] = xr.Variable((), z_max, {"long_name": "height of the solver domain's top",
                                            "units": "1", "comment": _REDUCED})
-    coords = {"angle": xr.Variable((), float(ds.attrs["angle_tan"]), ANGLE_ATTRS),
-              "variant": xr.Variable((), str(ds.attrs.get("variant", "")),
-                                     {"long_name": "model variant of the solver"})}
-    if "iteration" in out.dims and "iteration" not in out.coords:
-        coords["iteration"] = ("iteration", np.arange(out.sizes["iteration"]),
-                               {"long_name": "row of the solver history (every continuation "
-                                             "level's iterations in order)", "units": "1"})
-    return out.assign_coords(coords)
+    return out

@@ -20,15 +20,19 @@ DIMS = {
     "dem_fields": ((("z",), ("y", "z")), ("y", "z")),
     "dem_snapshot": ((("particle",),), ("particle",)),
     "calibration": (((),), None),
-    "solver": ((("y", "z"),), ("y", "z", "iteration")),
+    "solver": ((("y", "z"), ("y", "zeta")), ("y", "z", "zeta", "iteration")),
 }
+#: What a solver file under a free surface (on ``(y, zeta)``, :mod:`granflow.solver.api`) holds
+#: beyond the fields, by dims: the surface, the cells' heights and the reference rectangle.
+FREE_SURFACE = {"h": ("y",), "z": ("y", "zeta"), "z_min": (), "z_max": ()}
 
 
 def check_dataset(ds: xr.Dataset, kind: str) -> list[str]:
     """Problems of ``ds`` as a catalog file of ``kind`` (empty list: none).
 
     Checks the kind's required variables and their dims (:data:`DIMS`: a per-frame or
-    per-particle file is not time-averaged fields, a trajectory is not a snapshot), ``long_name``
+    per-particle file is not time-averaged fields, a trajectory is not a snapshot; a solver
+    file on ``(y, zeta)`` also holds :data:`FREE_SURFACE`), ``long_name``
     and ``units`` on every variable, and the CF global attributes.
     """
     problems = [f"missing variable {v!r}" for v in REQUIRED[kind] if v not in ds.variables]
@@ -44,6 +48,9 @@ def check_dataset(ds: xr.Dataset, kind: str) -> list[str]:
             problems.append(f"variable {name!r} has units 'd' (UDUNITS reads day)")
     problems += [f"missing global attribute {a!r}" for a in GLOBAL_ATTRS if a not in ds.attrs]
     problems += _dim_problems(ds, kind)
+    if kind == "solver" and "zeta" in ds.dims:
+        problems += [f"a free-surface solver file needs {v!r} on {dims}" for v, dims in
+                     FREE_SURFACE.items() if v not in ds.variables or ds[v].dims != dims]
     if "time" in ds.variables:
         problems.append("a variable is named 'time' (CF tools then expect a calendar)")
     return problems

@@ -5,12 +5,19 @@ Theta, top traction sigma . z_hat) onto the solver grid, runs the steady or proj
 returns a Dataset on ``(y, z)`` with the solution, stresses, I, gdot, the resolved parameters,
 the residual history and, when the input holds DEM velocities and pressure, the DEM-vs-solver
 error metrics.  :func:`solve_angles` stacks several angles along ``angle``.
+
+Under a free surface (``SolverSettings.top = 'free_surface'``) the cells follow the surface
+(:mod:`.surface`), so the Dataset is on ``(y, zeta)`` instead: ``zeta = (z - z_min) / (h(y) -
+z_min)`` of the cell centres, the same at every column and angle; the surface ``h (y)``; the cells'
+heights as the two-dimensional auxiliary coordinate ``z (y, zeta)`` (CF section 5.2); and the
+reference rectangle's ``z_min``, ``z_max``, whose cross-section mass the surface keeps.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import xarray as xr
@@ -18,13 +25,14 @@ from scipy.interpolate import RegularGridInterpolator
 
 from granflow.io import cf_global_attrs, json_attr
 from granflow.rheology.parameters import PAPER, ParameterFunctions
+from granflow.solver import surface
 from granflow.solver.equations import force_balance, state_at
 from granflow.solver.grid import Grid
 from granflow.solver.metrics import error_metrics
 from granflow.solver.model import make_law
 from granflow.solver.problem import Problem, Staggered, gravity
 from granflow.solver.projection import solve_projection
-from granflow.solver.settings import SolverSettings
+from granflow.solver.settings import TOPS, SolverSettings
 from granflow.solver.steady import solve_steady
 
 #: Parity of chute fields under the mirror y -> -y (odd fields change sign).
@@ -49,9 +57,11 @@ def inputs_angle(inputs: xr.Dataset) -> float | None:
     return None
 
 
-def _check_request(inputs: xr.Dataset, angle_tan: float, gdot_reg: float) -> None:
-    """Refuse an angle that does not flow down-slope or differs from the inputs' own, and a
-    regularisation that is not positive and finite."""
+def _check_request(inputs: xr.Dataset, angle_tan: float, s: SolverSettings) -> None:
+    """Refuse an angle that does not flow down-slope or differs from the inputs' own, a
+    regularisation that is not positive and finite, and an unknown top or a free surface for
+    another solver than the steady one."""
+    gdot_reg = s.gdot_reg
     if not (math.isfinite(angle_tan) and angle_tan > 0):
         raise ValueError(f"angle_tan must be a positive, finite tan(theta) (the chute flows "
                          f"down-slope along +x), got {angle_tan}")
@@ -61,6 +71,11 @@ def _check_request(inputs: xr.Dataset, angle_tan: float, gdot_reg: float) -> Non
                          "solve at the inputs' angle, or give inputs of that angle")
     if not (math.isfinite(gdot_reg) and gdot_reg > 0):
         raise ValueError(f"gdot_reg must be positive and finite, got {gdot_reg}")
+    if s.top not in TOPS:
+        raise ValueError(f"top must be one of {TOPS}, got {s.top!r}")
+    if s.top == "free_surface" and s.solver != "steady":
+        raise ValueError(f"top = 'free_surface' needs solver = 'steady', got {s.solver!r} (the "
+                         "projection solver has no free-surface mode)")
 
 
 def _check_domain(inputs: xr.Dataset, grid: Grid, symmetrise: bool) -> None:
@@ -137,11 +152,15 @@ def build_problem(inputs: xr.Dataset, angle_tan: float, settings: SolverSettings
     ------
     ValueError
         Naming the parameter: ``angle_tan`` not positive or not the inputs' angle, ``gdot_reg``
-        not positive and finite, ``ny``/``nz`` not whole numbers of at least 3 cells, or a
-        domain (``y_max``, ``z_min``, ``z_max``) beyond the inputs.
+        not positive and finite, ``top`` unknown or a free surface for the projection solver,
+        ``ny``/``nz`` not whole numbers of at least 3 cells, or a domain (``y_max``, ``z_min``,
+        ``z_max``) beyond the inputs.
+
+    The problem is the flat-top one under the DEM traction whatever ``settings.top`` says
+    (:func:`free_surface_problem` makes the free-surface problem from it).
     """
     s = settings or SolverSettings()
-    _check_request(inputs, angle_tan, s.gdot_reg)
+    _check_request(inputs, angle_tan, s)
     z_min, z_max = s.z_min, s.z_max
     if z_min is None or z_max is None:
         zb = chute_bounds(inputs, y_side=s.y_max)
@@ -179,9 +198,35 @@ def initial_state(prob: Problem, kind="hydrostatic") -> np.ndarray:
     return u
 
 
-def run(prob: Problem, solver: str = "steady", initial="hydrostatic", **options):
-    """Run one solver on a :class:`Problem`; returns ``(u, info)``."""
+def free_surface_problem(prob: Problem) -> Problem:
+    """The problem ``prob`` under a traction-free free surface (:mod:`.surface`)."""
+    return replace(prob, traction=np.zeros_like(prob.traction), free_surface=True)
+
+
+def solve_free_surface(prob: Problem, start: np.ndarray, **options):
+    """Steady free-surface solve of ``prob`` (a free-surface problem) from the flat-top solution
+    ``start`` (4, ny, nz) and the flat surface ``z_max``, at the target regularisation directly
+    (``start`` is converged there); returns ``(u, h, info)``."""
+    x, info = solve_steady(prob, surface.initial_state(prob, start),
+                           **{**options, "reg_start": prob.gdot_reg})
+    return (*surface.split(x), info)
+
+
+def run(prob: Problem, solver: str = "steady", initial="hydrostatic", top: str = "traction",
+        **options):
+    """Run one solver on a :class:`Problem`; returns ``(u, info)``, with ``info["h"]`` the
+    surface (ny,) when ``top`` is ``'free_surface'``.
+
+    The free surface starts from the flat-top solution under the DEM traction (continuation in
+    the regularisation as usual), then solves for ``(v, P, h)`` together; ``info`` is that of
+    the free-surface solve, its ``wall_time`` both solves' and ``start_wall_time`` the first's.
+    """
     u0 = initial_state(prob, initial)
+    if top == "free_surface":
+        flat, start = solve_steady(prob, u0, **options)
+        u, h, info = solve_free_surface(free_surface_problem(prob), flat, **options)
+        return u, {**info, "h": h, "start_wall_time": start["wall_time"],
+                   "wall_time": start["wall_time"] + info["wall_time"]}
     if solver == "steady":
         return solve_steady(prob, u0, **options)
     if solver == "projection":
@@ -204,18 +249,23 @@ def solve_chute(inputs: xr.Dataset, angle_tan: float, settings: SolverSettings |
         tan(theta) of the chute: positive, and the inputs' own where they state it
         (:func:`inputs_angle`).
     settings : SolverSettings, optional
-        Solver, variant, grid, regularisation and the rest (default: :class:`SolverSettings`'s
-        defaults, the paper's 20 x 40 grid); written whole into the ``settings`` attribute.
+        Solver, variant, grid, regularisation, top boundary and the rest (default:
+        :class:`SolverSettings`'s defaults, the paper's 20 x 40 grid under the DEM traction);
+        written whole into the ``settings`` attribute.
     params : ParameterFunctions
         mu1, mu2, mu3 master curves (default the paper's).
 
     Returns
     -------
     xr.Dataset
+        On ``(y, z)``; under a free surface on ``(y, zeta)`` with ``h`` and ``z (y, zeta)``
+        (module docstring).
     """
     s = settings or SolverSettings()
     prob = build_problem(inputs, angle_tan, s, params)
-    u, info = run(prob, s.solver, s.initial, **s.solver_options)
+    u, info = run(prob, s.solver, s.initial, s.top, **s.solver_options)
+    if s.top == "free_surface":
+        prob = free_surface_problem(prob)
     ds = to_dataset(u, prob, info, s.solver, angle_tan)
     ds.attrs["settings"] = json_attr(s.as_dict())
     if all(k in inputs for k in ("v_x", "v_y", "v_z", "P")):
@@ -226,8 +276,11 @@ def solve_chute(inputs: xr.Dataset, angle_tan: float, settings: SolverSettings |
 
 def dem_metrics(ds: xr.Dataset, inputs: xr.Dataset, prob: Problem, symmetrise: bool = True,
                 flow_fraction: float = SolverSettings.flow_fraction) -> dict:
-    """DEM-vs-solver metrics (:func:`.metrics.error_metrics`) with DEM interpolated on the cells."""
+    """DEM-vs-solver metrics (:func:`.metrics.error_metrics`) with DEM interpolated on the cells
+    (under a free surface, at their heights ``ds.z (y, zeta)``)."""
     Y, Z = prob.grid.points("c")
+    if prob.free_surface:
+        Z = ds["z"].transpose("y", "zeta").values
     dem = sample_inputs(inputs, ("v_x", "v_y", "v_z", "P"), Y, Z, symmetrise)
     dem["rho"] = prob.rho.c
     sol = {k: ds[k].values for k in ("v_x", "v_y", "v_z", "P")}
@@ -243,45 +296,79 @@ def _var(values, long_name, comment=REDUCED, dims=("y", "z")):
     return xr.Variable(dims, values, {"long_name": long_name, "units": "1", "comment": comment})
 
 
-def to_dataset(u: np.ndarray, prob: Problem, info: dict, solver: str, angle_tan: float) -> xr.Dataset:
-    """Labelled solution on the cell centres (plus the history on ``iteration``)."""
+def _vertical(prob: Problem, h: np.ndarray | None):
+    """``(dims, coords, mapping)`` of the cell centres: ``z`` on the rectangle, or under the
+    surface ``h`` the normalised ``zeta``, the auxiliary ``z (y, zeta)`` and ``h (y)``."""
     g = prob.grid
-    s = state_at(u, prob, "c")
+    y = {"y": ("y", g.y, {"long_name": "cross-slope position of cell centres", "units": "1",
+                          "comment": f"{REDUCED}: d; mirror plane at y = 0"})}
+    if h is None:
+        return ("y", "z"), {**y, "z": ("z", g.z, {"long_name": "height of cell centres",
+                                                  "units": "1", "comment": f"{REDUCED}: d"})}, None
+    mapping = surface.Mapping.of(g, h, prob.side)
+    zeta = (np.arange(g.nz) + 0.5) / g.nz  # (z - z_min) / (h - z_min): the cell index's
+    z = g.z_min + (g.z - g.z_min)[None, :] * mapping.s_c[:, None]
+    coords = {**y,
+              "zeta": ("zeta", zeta, {"long_name": "(z - z_min) / (h(y) - z_min) of cell centres",
+                                      "units": "1", "comment": "boundary-fitted coordinate: 0 at "
+                                      "the base z_min, 1 on the free surface h(y)"}),
+              "z": (("y", "zeta"), z, {"long_name": "height of cell centres", "units": "1",
+                                       "comment": f"{REDUCED}: d; z = z_min + zeta (h(y) - z_min)"})}
+    return ("y", "zeta"), coords, mapping
+
+
+def _surface_vars(prob: Problem, h: np.ndarray) -> dict:
+    """``h (y)`` and the reference rectangle ``z_min``, ``z_max`` of a free-surface solution."""
+    g = prob.grid
+    d = f"{REDUCED}: d"
+    return {"h": _var(h, "height of the free surface h(y) above the cell column",
+                      f"{d}; traction-free, steady (v . N = 0)", dims=("y",)),
+            "z_min": _var(g.z_min, "height of the solver domain's base", d, dims=()),
+            "z_max": _var(g.z_max, "top of the reference rectangle, whose cross-section mass "
+                          "the surface keeps", d, dims=())}
+
+
+def to_dataset(u: np.ndarray, prob: Problem, info: dict, solver: str, angle_tan: float) -> xr.Dataset:
+    """Labelled solution on the cell centres (plus the history on ``iteration``); under a free
+    surface (``info["h"]``) on ``(y, zeta)`` (module docstring)."""
+    g = prob.grid
+    dims, coords, mapping = _vertical(prob, info.get("h"))
+    var = lambda values, long_name, comment: _var(values, long_name, comment, dims)
+    s = state_at(u, prob, "c", surface=mapping)
     sigma = {k: v - (u[3] if k[0] == k[1] else 0.0) for k, v in s.stress.items()}
     mu1, mu2, mu3, I = (np.broadcast_to(a, g.shape) for a in prob.law.mu(s.gdot, u[3], prob.theta.c))
     names = {"v_x": "down-slope velocity", "v_y": "cross-slope velocity", "v_z": "vertical velocity"}
-    data = {k: _var(u[i], n, f"{REDUCED}: sqrt(G d)") for i, (k, n) in enumerate(names.items())}
-    data["P"] = _var(u[3], "pressure -tr(sigma)/3", f"{REDUCED}: rho_s G d")
+    data = {k: var(u[i], n, f"{REDUCED}: sqrt(G d)") for i, (k, n) in enumerate(names.items())}
+    data["P"] = var(u[3], "pressure -tr(sigma)/3", f"{REDUCED}: rho_s G d")
     for k, v in sigma.items():
-        data[f"sigma_{k}"] = _var(np.broadcast_to(v, g.shape).copy(), f"stress component {k} (Eq. 5)",
-                                  f"{REDUCED}: rho_s G d; negative in compression")
-    data["gdot"] = _var(s.gdot, "regularised shear rate sqrt(2 D':D' + gdot_reg^2)",
-                        f"{REDUCED}: sqrt(G/d)")
-    data["I"] = _var(I, "inertial number gdot d / sqrt(P / rho_s)", "dimensionless")
+        data[f"sigma_{k}"] = var(np.broadcast_to(v, g.shape).copy(), f"stress component {k} (Eq. 5)",
+                                 f"{REDUCED}: rho_s G d; negative in compression")
+    data["gdot"] = var(s.gdot, "regularised shear rate sqrt(2 D':D' + gdot_reg^2)",
+                       f"{REDUCED}: sqrt(G/d)")
+    data["I"] = var(I, "inertial number gdot d / sqrt(P / rho_s)", "dimensionless")
     for k, m in zip(("mu1", "mu2", "mu3"), (mu1, mu2, mu3)):
-        data[k] = _var(np.array(m), f"second-order model coefficient {k}", "dimensionless")
-    data["rho"] = _var(prob.rho.c, "density rho_s phi (DEM input)", f"{REDUCED}: rho_s")
-    data["Theta"] = _var(prob.theta.c, "dimensionless temperature (DEM input)", "dimensionless")
+        data[k] = var(np.array(m), f"second-order model coefficient {k}", "dimensionless")
+    data["rho"] = var(prob.rho.c, "density rho_s phi (DEM input)", f"{REDUCED}: rho_s")
+    data["Theta"] = var(prob.theta.c, "dimensionless temperature (DEM input)", "dimensionless")
+    if mapping is not None:
+        data.update(_surface_vars(prob, info["h"]))
     h = info["history"]
     keys = sorted({k for r in h.rows for k in r})
     for k in keys:
         data[f"history_{k}"] = _var(h.column(k), f"solver history: {k}", "per iteration or check",
                                     dims=("iteration",))
     resolved = {**prob.describe(), "solver": solver, "angle_tan": float(angle_tan),
-                **{k: v for k, v in info.items() if k not in ("history",)}}
-    ds = xr.Dataset(data, coords={
-        "y": ("y", g.y, {"long_name": "cross-slope position of cell centres", "units": "1",
-                         "comment": f"{REDUCED}: d; mirror plane at y = 0"}),
-        "z": ("z", g.z, {"long_name": "height of cell centres", "units": "1",
-                         "comment": f"{REDUCED}: d"})})
+                **{k: v for k, v in info.items() if k not in ("history", "h")}}
+    ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(cf_global_attrs("granflow chute cross-section solution", f"granflow.solver ({solver})",
                                     "granflow.solver.api.solve_chute"))
     ds.attrs.update(variant=prob.law.variant, solver=solver, angle_tan=float(angle_tan),
+                    top="free_surface" if mapping is not None else "traction",
                     gdot_reg=prob.gdot_reg, grid=json_attr(g.as_dict()),
                     iterations=int(info["iterations"]), wall_time_s=float(info["wall_time"]),
                     converged=int(info["converged"]), criterion=info["criterion"],
                     parameters=json_attr(resolved),
-                    force_balance=json_attr(force_balance(u, prob)))
+                    force_balance=json_attr(force_balance(u, prob, mapping)))
     return ds
 
 
@@ -290,14 +377,16 @@ def solve_angles(inputs: dict, settings: SolverSettings | None = None,
     """:func:`solve_chute` for several angles, stacked along ``angle`` (tan theta).
 
     ``inputs`` maps tan(theta) to its chute Dataset.  Domains differ between angles, so ``z``
-    becomes a cell index and ``height (angle, z)`` holds the cell heights.
+    becomes a cell index and ``height (angle, z)`` holds the cell heights (under a free surface
+    the solutions are on ``(y, zeta)`` already and ``z`` becomes ``(angle, y, zeta)``).
     """
     out = []
     for angle_tan, ds_in in sorted(inputs.items()):
         ds = solve_chute(ds_in, angle_tan, settings, params)
         attrs = {k: ds.attrs[k] for k in ("parameters", "force_balance", "iterations", "wall_time_s",
                                           "converged", "dem_metrics") if k in ds.attrs}
-        ds = ds.assign_coords(height=("z", ds["z"].values, ds["z"].attrs)).drop_vars("z")
+        if "zeta" not in ds.dims:
+            ds = ds.assign_coords(height=("z", ds["z"].values, ds["z"].attrs)).drop_vars("z")
         ds = ds.expand_dims(angle=[float(angle_tan)])
         for k, v in attrs.items():
             ds[f"run_{k}"] = ("angle", [v])

@@ -179,27 +179,35 @@ def residual_scales(prob: Problem) -> np.ndarray:
     return np.array([rho * G] * 3 + [rho * np.sqrt(G * H) / H])
 
 
-def force_balance(u: np.ndarray, prob: Problem) -> dict:
+def force_balance(u: np.ndarray, prob: Problem, surface=None) -> dict:
     """Down-slope (x) force balance of the domain per unit length in x.
 
     ``gravity + top + wall + mirror + base - inertia = 0`` at a steady solution, where ``wall`` and
     ``mirror`` are the shear tractions ``+-sigma_xy`` on y = y_max and y = 0 (the mirror's is zero
     by symmetry), ``base = -sigma_xz`` on z_min, ``top`` the imposed ``t_x`` and ``inertia`` the
     integral of ``rho (v . grad) v_x``.  Tractions are the discrete face fluxes of the residual,
-    so the imbalance equals the summed x-momentum residual.
+    so the imbalance equals the summed x-momentum residual (under a free surface ``surface``,
+    weighted by the cells' areas ``s hy hz``: the side fluxes are ``s sigma_xy``, the base's is
+    unchanged and the surface's is zero).
     """
     g = prob.grid
     vp, pp = padded(u, prob)
-    sy = state_at(u, prob, "fy", vp, pp).stress["xy"]
-    sz = state_at(u, prob, "fz", vp, pp).stress["xz"]
-    adv = u[1] * op.ddy_c(vp[0], g.hy) + u[2] * op.ddz_c(vp[0], g.hz)
+    sy = state_at(u, prob, "fy", vp, pp, surface).stress["xy"]
+    sz = state_at(u, prob, "fz", vp, pp, surface).stress["xz"]
+    dvy, dvz = op.ddy_c(vp[0], g.hy), op.ddz_c(vp[0], g.hz)
+    area, side = np.ones((g.ny, 1)), np.ones((g.ny + 1, 1))
+    if surface is not None:
+        dvy, dvz = surface.physical(dvy, dvz, "c")
+        area, side = surface.s_c[:, None], surface.s_fy[:, None]
+    sy = side * sy
+    adv = u[1] * dvy + u[2] * dvz
     terms = {
-        "gravity": float(np.sum(prob.rho.c) * prob.gravity[0] * g.hy * g.hz),
+        "gravity": float(np.sum(prob.rho.c * area) * prob.gravity[0] * g.hy * g.hz),
         "top": float(np.sum(prob.traction[0]) * g.hy),
         "wall": float(np.sum(sy[-1]) * g.hz),
         "mirror": float(-np.sum(sy[0]) * g.hz),
         "base": float(-np.sum(sz[:, 0]) * g.hy),
-        "inertia": float(np.sum(prob.rho.c * adv) * g.hy * g.hz),
+        "inertia": float(np.sum(prob.rho.c * area * adv) * g.hy * g.hz),
     }
     imbalance = (terms["gravity"] + terms["top"] + terms["wall"] + terms["mirror"] + terms["base"]
                  - terms["inertia"])

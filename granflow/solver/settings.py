@@ -44,6 +44,10 @@ class SolverSettings:
         ``reg_start``, ``dt``, ``dt_policy``, ``max_wall_time``, ...).
     law_options : dict
         Passed to :func:`.model.make_law` (``eta``, ``alpha2``, ``alpha3``).
+    top : {'traction', 'free_surface'}
+        The top boundary: the flat ``z_max`` under the DEM traction sigma . z_hat (the paper's),
+        or a traction-free steady free surface ``h(y)`` solved for (:mod:`.surface`; steady
+        solver only).
     """
 
     solver: str = "steady"
@@ -62,11 +66,15 @@ class SolverSettings:
     flow_fraction: float = 1e-2
     solver_options: dict = field(default_factory=dict)
     law_options: dict = field(default_factory=dict)
+    top: str = "traction"
 
     def as_dict(self) -> dict:
         """Every setting by name (the ``settings`` attribute of a solution)."""
         return dataclasses.asdict(self)
 
+
+#: The top boundaries :class:`SolverSettings` takes.
+TOPS = ("traction", "free_surface")
 
 #: The defaults, for the command line's ``--help``.
 DEFAULTS = SolverSettings()
