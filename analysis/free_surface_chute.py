@@ -4,7 +4,7 @@ DEM surface and beside the DEM-traction baseline.
 Usage::
 
     python analysis/free_surface_chute.py [--angles 0.6 ...] [--variants second_order ...]
-                                          [--ny 20 --nz 40] [--out TABLE.md]
+                                          [--ny 20 --nz 40] [--out TABLE.md] [--json TABLE.json]
 
 For each catalog chute angle and model variant, with the catalog's own calibration (as
 ``granflow solve`` uses it): the flat-top solve with the DEM top traction (the baseline), then
@@ -18,13 +18,16 @@ from :func:`granflow.profiles.free_surface` (the highest grid point with phi > 0
 the 0.25 d grid), with the range given by the contours of phi -+ 2 phi_se.  Errors: the
 solver's ``vx_rel_l2_flowing`` and ``transverse_rel_l2``
 (:func:`granflow.solver.metrics.error_metrics`) against the DEM at the solver's cell centres
-(under the free surface, their mapped positions).  Cost: about 30 s per angle and variant on
-2 shared cores, 8 minutes for the catalog's four angles and four variants.
+(under the free surface, their mapped positions).  ``--json`` writes the rows, the grid and the
+catalog entries (with sha256) they were computed from, for the REPORT section
+(``paper_figures/report_free_surface.py``).  Cost: about 30 s per angle and variant on 2 shared
+cores, 8 minutes for the catalog's four angles and four variants.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -34,15 +37,20 @@ import numpy as np
 from granflow import catalog
 from granflow.io import replaced_atomically
 from granflow.profiles import free_surface
-from granflow.solver import surface
-from granflow.solver.api import build_problem, initial_state, sample_inputs
+from granflow.solver.api import (
+    build_problem,
+    free_surface_problem,
+    initial_state,
+    sample_inputs,
+    solve_free_surface,
+)
 from granflow.solver.diagnostics import SolverDivergence
 from granflow.solver.metrics import error_metrics
 from granflow.solver.problem import Staggered
 from granflow.solver.settings import SolverSettings
 from granflow.solver.steady import solve_steady
 from granflow.solver.variants import GRANULAR_VARIANTS
-from granflow.workflow import chute_angles, parameter_functions
+from granflow.workflow import calibration_entry, chute_angles, dem_entry, parameter_functions
 
 DENSITIES = ("dem", "uniform")
 
@@ -87,21 +95,19 @@ def solve_angle(inputs, angle: float, variant: str, params,
     bulge, low, high = dem_bulge(inputs)
     rows = []
     for density in DENSITIES:
-        fp = replace(prob, traction=np.zeros_like(prob.traction), free_surface=True)
+        fp = free_surface_problem(prob)
         fp = uniform_density(fp) if density == "uniform" else fp
         row = {"angle": angle, "variant": variant, "density": density, "dem_bulge": bulge,
                "dem_low": low, "dem_high": high, "base": base, "base_time": info["wall_time"]}
         try:
-            x, fs = solve_steady(fp, surface.initial_state(fp, flat), reg_start=fp.gdot_reg)
+            u, h, fs = solve_free_surface(fp, flat)
         except SolverDivergence as exc:
             rows.append(row | {"error": str(exc)})
             continue
-        u, h = surface.split(x)
-        mapping = surface.Mapping.of(g, h, fp.side)
         Y, zeta = g.points("c")
-        Z = g.z_min + (zeta - g.z_min) * mapping.s_c[:, None]
+        Z = g.z_min + (zeta - g.z_min) * (h - g.z_min)[:, None] / (g.z_max - g.z_min)
         h0, h1 = end_heights(h)
-        rows.append(row | {"h": h, "bulge": h0 - h1, "time": fs["wall_time"],
+        rows.append(row | {"h": h.tolist(), "bulge": h0 - h1, "time": fs["wall_time"],
                            "free": velocity_errors(inputs, u, fp, Y, Z),
                            "transverse_max": float(np.max(np.hypot(u[1], u[2])))})
     return rows
@@ -124,6 +130,14 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def provenance(angles) -> dict:
+    """The catalog entries (name, sha256) the rows of ``angles`` are computed from."""
+    cal = calibration_entry()
+    return {"calibration": {"entry": cal.name, "sha256": cal.sha256},
+            "dem": {f"{a:.2f}": {"entry": (e := dem_entry(a)).name, "sha256": e.sha256}
+                    for a in angles}}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--angles", type=float, nargs="+", default=None)
@@ -132,6 +146,8 @@ def main(argv=None) -> int:
     ap.add_argument("--ny", type=int, default=SolverSettings.ny)
     ap.add_argument("--nz", type=int, default=SolverSettings.nz)
     ap.add_argument("--out", type=Path, default=None, help="write the Markdown table here too")
+    ap.add_argument("--json", type=Path, default=None,
+                    help="write the rows, grid and inputs here (for the REPORT section)")
     args = ap.parse_args(argv)
     angles = args.angles or sorted(set(chute_angles()))
     params = parameter_functions("calibration")
@@ -146,6 +162,11 @@ def main(argv=None) -> int:
     if args.out is not None:
         with replaced_atomically(args.out) as tmp:
             tmp.write_text(text)
+    if args.json is not None:
+        record = {"grid": [args.ny, args.nz], "densities": list(DENSITIES),
+                  "inputs": provenance(angles), "rows": rows}
+        with replaced_atomically(args.json) as tmp:
+            tmp.write_text(json.dumps(record, indent=1, sort_keys=True))
     return 0
 
 
