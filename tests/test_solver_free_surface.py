@@ -194,3 +194,30 @@ def test_granular_first_order_surface_is_flat_second_order_bulges_up():
     x, _ = solve_steady(second, surface.initial_state(second, u, h))
     u2, h2 = surface.split(x)
     assert h2[0] - h2[-1] > 0.05 and np.max(np.abs(u2[1:3])) > 1e-3 * np.max(u2[0])
+
+
+def test_thin_layer_bulge_is_linear_in_n2_with_the_asymptotic_amplitude():
+    """A shallow wide layer (H = b / 5) of the constant-coefficient second-order fluid: the bulge
+    scales as |N2|^1 with the sign of -N2, and its part odd in k = -N2 / gdot^2 matches the
+    leading-order amplitude ``-0.7756 N2(gdot_base) / (rho G cos theta)``
+    (:func:`second_order_fluid.thin_layer_bulge`), approached as the grid is refined (6.1 % off
+    at 40 x 8 cells, 2.4 % at 80 x 16, 0.7 % at 160 x 32)."""
+
+    def bulge(k, n=(80, 16)):
+        prob = free(second_order_fluid.problem(*n, alpha2=k, alpha3=0.0, b=5.0, H=1.0))
+        _, h, _ = solve_free(prob)
+        centre = (9.0 * h[0] - h[1]) / 8.0  # even about the mirror plane
+        wall = (15.0 * h[-1] - 10.0 * h[-2] + 3.0 * h[-3]) / 8.0  # quadratic to the wall
+        return centre - wall, second_order_fluid.thin_layer_bulge(prob)
+
+    ks = np.array([0.5, 1.0, 2.0, 4.0])
+    up, down = (np.array([bulge(sign * k)[0] for k in ks]) for sign in (1.0, -1.0))
+    assert np.all(up > 0) and np.all(down < 0)  # k > 0 is N2 < 0: up at the centre
+    for b in (up, -down):
+        exponent = np.polyfit(np.log(ks), np.log(b), 1)[0]
+        assert abs(exponent - 1.0) < 0.01, exponent
+    theory = np.array([bulge(k, (8, 8))[1] for k in ks])  # the formula needs no fine grid
+    odd = 0.5 * (up - down)
+    np.testing.assert_allclose(odd / theory, 1.0, atol=0.03)
+    coarse = 0.5 * (bulge(1.0, (40, 8))[0] - bulge(-1.0, (40, 8))[0]) / theory[1]
+    assert abs(1.0 - coarse) > 2.0 * abs(1.0 - odd[1] / theory[1])  # converging

@@ -28,6 +28,19 @@ to first order in ``k``, with ``d sigma_zz / dz = rho G cos(theta)`` at the top,
 ``h = H - k (a^2/2 - s w) / (rho G cos theta) + const`` (:func:`first_order_surface`).  At the
 centre ``a = 0`` and ``w`` is largest, at the wall ``w = 0``, so for ``k > 0`` (``N2 < 0``) the
 surface bulges up at the centre, for ``k < 0`` down (Tanner 1970; Wineman & Pipkin 1966).
+
+Shallow wide layer (``H << b``).  Away from the wall ``w = s z (2H - z) / 2`` (z from the base),
+so at the centre ``a = 0`` and ``w = s H^2 / 2``; at the wall ``w = 0`` and, from the wall-layer
+series ``w = s [z (2H - z)/2 - sum_{n odd} 16 H^2 / (n pi)^3 sin(n pi z / 2H)
+exp(-n pi (b - y) / 2H)]``, ``a = -(8 C / pi^2) s H`` on the surface (``C = 0.9159...``,
+Catalan's constant).  The bulge is then, with corrections ``O(exp(-pi b / 2H))`` and ``O(k^2)``,
+
+``h(0) - h(b) = k (s H)^2 [1 + (8 C / pi^2)^2] / (2 rho G cos theta)
+             = -0.7756 N2(gdot_base) / (rho G cos theta)``
+
+(:func:`thin_layer_bulge`), with ``N2(gdot) = -k gdot^2`` the second normal-stress difference
+of simple shear at the base shear rate ``gdot_base = s H``: linear in N2 and of the opposite
+sign.
 """
 
 from __future__ import annotations
@@ -91,3 +104,15 @@ def first_order_surface(prob) -> np.ndarray:
     rho = float(prob.rho.c.mean())
     dh = -_k(prob) * (0.5 * a**2 - _s(prob) * w) / (-rho * prob.gravity[2])
     return dh - dh.mean()
+
+
+#: Catalan's constant, sum over odd n of (-1)^((n-1)/2) / n^2.
+CATALAN = 0.915965594177219
+
+
+def thin_layer_bulge(prob) -> float:
+    """Leading-order bulge ``h(0) - h(b)`` of a shallow wide layer (module docstring)."""
+    g = prob.grid
+    rho, H = float(prob.rho.c.mean()), g.z_max - g.z_min
+    wall_slope = 8.0 * CATALAN / np.pi**2
+    return _k(prob) * (_s(prob) * H) ** 2 * (1.0 + wall_slope**2) / (-2.0 * rho * prob.gravity[2])
