@@ -91,16 +91,26 @@ def _per_angle(rows: list[dict]) -> list[str]:
     return lines
 
 
-def ingredient_lines(study: dict) -> list[str]:
-    """The one-change-at-a-time table of ``free_surface_ingredients.py``."""
+def ingredient_lines(study: dict, index=None) -> list[str]:
+    """The one-change-at-a-time table of ``free_surface_ingredients.py`` (stale: named)."""
+    stale = _stale(study, index)
+    if stale:
+        return [f"The ingredient table was computed from other catalog entries than the "
+                f"current {', '.join(stale)}: run `python analysis/free_surface_ingredients.py "
+                "--json ...` again.", ""]
     lines = ["One ingredient changed at a time (second order, the reference row as above with "
              "DEM phi; `analysis/free_surface_ingredients.py`): the bulge h(0) - h(10 d) and the "
-             "drop over the outer 2 d, h(8 d) - h(10 d), beside the DEM's.", "",
+             "drop over the outer 2 d, h(8 d) - h(10 d), beside the DEM's; the DEM's mass "
+             "bulge is the difference of the columns' masses between y = 0 and 10 d over the "
+             "bulk phi.", "",
              "| tan theta | change | bulge (d) | h(8) - h(10) (d) | wall time (s) |",
              "|---|---|---|---|---|"]
-    for angle, case in sorted(study.items()):
+    for angle, case in sorted(study["angles"].items()):
         dem = case["dem"]
         lines.append(f"| {angle} | DEM | {dem['bulge']:.2f} | {dem['outer_drop']:.2f} | |")
+        if "mass_bulge" in dem:
+            lines.append(f"| {angle} | DEM mass bulge (no dilation) | {dem['mass_bulge']:.2f} | "
+                         "| |")
         for name, r in case["rows"].items():
             if "error" in r:
                 lines.append(f"| {angle} | {name} | diverged | | |")
@@ -160,5 +170,5 @@ def free_surface_section(table: dict | None, ingredients: dict | None = None,
               "predicted as well phi stays the one DEM input):", ""]
     lines += _per_angle(table["rows"]) + [""]
     if ingredients:
-        lines += ingredient_lines(ingredients)
+        lines += ingredient_lines(ingredients, index)
     return lines

@@ -65,13 +65,14 @@ def test_verdicts_follow_the_issue_thresholds(section):
 def test_a_diverged_row_and_the_ingredients_table(section):
     rows = [row(0.6, "second_order", "dem", 0.9), {**row(0.6, "mu2_zero", "dem", 0.0),
                                                    "error": "Newton stopped"}]
-    study = {"0.60": {"dem": {"bulge": 2.5, "outer_drop": 1.5},
-                      "rows": {"reference": {"bulge": 0.94, "outer_drop": 0.09,
-                                             "wall_time_s": 13.0},
-                               "grid 40x80": {"error": "Newton stopped"}}}}
+    study = {"inputs": table([])["inputs"], "angles": {"0.60": {
+        "dem": {"bulge": 2.5, "outer_drop": 1.5, "mass_bulge": 2.25},
+        "rows": {"reference": {"bulge": 0.94, "outer_drop": 0.09, "wall_time_s": 13.0},
+                 "grid 40x80": {"error": "Newton stopped"}}}}}
     text = "\n".join(lines_of(section, rows, ingredients=study))
     assert "| 0.60 | mu2_zero | DEM phi | diverged |" in text
     assert "| 0.60 | DEM | 2.50 | 1.50 | |" in text
+    assert "| 0.60 | DEM mass bulge (no dilation) | 2.25 | | |" in text
     assert "| 0.60 | reference | 0.94 | 0.09 | 13 |" in text
     assert "| 0.60 | grid 40x80 | diverged |" in text
 
@@ -82,6 +83,9 @@ def test_stale_or_missing_tables_are_named(section):
     text = "\n".join(lines_of(section, [row(0.6, "second_order", "dem", 0.9)], index=index))
     assert "other catalog entries than the current inclined_chute_t0.60" in text
     assert "| 0.60 |" not in text
+    study = {"inputs": table([])["inputs"], "angles": {}}
+    assert "ingredient table was computed from other" in "\n".join(
+        section.ingredient_lines(study, index))
     current = {**index, "inclined_chute_t0.60": SimpleNamespace(sha256="d1")}
     assert "| 0.60 |" in "\n".join(lines_of(section, [row(0.6, "second_order", "dem", 0.9)],
                                             index=current))
