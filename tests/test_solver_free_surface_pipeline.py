@@ -69,6 +69,8 @@ def test_dataset_describes_its_surface_and_mapped_heights(second_order):
     assert json.loads(ds.attrs["force_balance"])["relative_imbalance"] < 1e-8
     assert json.loads(ds.attrs["force_balance"])["top"] == 0.0
     assert check_dataset(ds, "solver") == []
+    centre = json.loads(ds.attrs["dem_metrics"])["vortex_centre_solver"]
+    assert any(np.isclose(centre[1], ds["z"].sel(y=centre[0]).values, rtol=0, atol=1e-12))
     assert "'h'" in " ".join(check_dataset(ds.drop_vars("h"), "solver"))
 
 

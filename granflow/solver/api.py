@@ -288,8 +288,8 @@ def dem_metrics(ds: xr.Dataset, inputs: xr.Dataset, prob: Problem, symmetrise: b
     if "mask_wall" in inputs:  # the coarse-graining's own wall cut, at the cell centres
         near_wall = inputs.assign(mask_wall=inputs["mask_wall"].astype(float))
         interior = _sampler(near_wall, "mask_wall", symmetrise)(Y, Z) < 0.5
-    return error_metrics(sol, dem, prob.grid.y, prob.grid.z, prob.grid.hy, flow_fraction,
-                         interior)
+    return error_metrics(sol, dem, prob.grid.y, Z if prob.free_surface else prob.grid.z,
+                         prob.grid.hy, flow_fraction, interior)
 
 
 def _var(values, long_name, comment=REDUCED, dims=("y", "z")):

@@ -20,9 +20,10 @@ def streamfunction(rho, vz, hy: float, y_first: float | None = None) -> np.ndarr
 
 
 def vortex_centre(psi, y, z) -> tuple[float, float]:
-    """``(y, z)`` of the extremum of ``|psi|`` (the centre of the dominant vortex)."""
+    """``(y, z)`` of the extremum of ``|psi|`` (the centre of the dominant vortex); ``z`` the
+    cells' heights (nz,), or (ny, nz) where they follow a free surface."""
     j, k = np.unravel_index(int(np.argmax(np.abs(psi))), psi.shape)
-    return float(y[j]), float(z[k])
+    return float(y[j]), float(np.asarray(z)[(j, k) if np.ndim(z) == 2 else k])
 
 
 def vortex_measure(rho, vz, y, z) -> dict:
@@ -57,7 +58,7 @@ def error_metrics(sol: dict, dem: dict, y, z, hy: float,
     sol, dem : dict
         ``v_x, v_y, v_z, P`` (and ``rho`` in ``dem``) arrays of shape (ny, nz).
     y, z : ndarray
-        Cell-centre coordinates.
+        Cell-centre coordinates: ``y`` (ny,), ``z`` (nz,) or, under a free surface, (ny, nz).
     flow_fraction : float
         The flowing zone is where DEM ``v_x > flow_fraction max(v_x)``.
     interior : ndarray of bool, shape (ny, nz), optional
