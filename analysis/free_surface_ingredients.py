@@ -18,6 +18,9 @@ the catalog entries (with sha256) they come from.  The rows:
 - ``uniform phi``: rho averaged over y at each height (:func:`free_surface_chute.uniform_density`);
 - ``paper f1 f2 f3``: the paper's parameter functions instead of the calibration's;
 - ``f2 x 1.5``: mu2 scaled by 1.5 (its magnitude; N2 = -(mu2 + 2 mu3) P);
+- ``f2, f3 x 0.5``, ``f2, f3 x 1.5``: mu2 and mu3 scaled together, so N2 at a given flow (the
+  bulge's scaling with N2 in the chute, :data:`N2_FACTORS`), and the same under uniform phi
+  (where N2 = 0, the first-order model, is exactly flat);
 - ``f2, f3 not held``: the calibration's f2 and f3 extrapolated above the largest I they were
   fitted to, instead of held there (the surface layer reaches I of order 1);
 - ``Theta x 2``, ``Theta x 0.5``: the DEM Theta input scaled (mu1 and mu2 scale as
@@ -59,10 +62,16 @@ from granflow.workflow import parameter_functions
 
 #: Where the drop over the outer part of the half-width is measured (d).
 OUTER = 8.0
+#: Factors on mu2 and mu3 together, so on N2 = -(mu2 + 2 mu3) P at a given flow.
+N2_FACTORS = (0.5, 1.5)
 
 
 def _scaled(f: PowerSum, factor: float) -> PowerSum:
     return replace(f, coefficients=tuple(factor * c for c in f.coefficients))
+
+
+def _n2_scaled(params, factor: float):
+    return replace(params, f2=_scaled(params.f2, factor), f3=_scaled(params.f3, factor))
 
 
 def _theta(prob, factor: float):
@@ -80,6 +89,9 @@ def changes(params) -> dict:
         "uniform phi": (base, params, uniform_density),
         "paper f1 f2 f3": (base, PAPER, same),
         "f2 x 1.5": (base, replace(params, f2=_scaled(params.f2, 1.5)), same),
+        **{f"f2, f3 x {c:g}": (base, _n2_scaled(params, c), same) for c in N2_FACTORS},
+        **{f"uniform phi, f2, f3 x {c:g}": (base, _n2_scaled(params, c), uniform_density)
+           for c in N2_FACTORS},
         "f2, f3 not held": (base, replace(params, f2=replace(params.f2, I_max=np.inf),
                                           f3=replace(params.f3, I_max=np.inf)), same),
         "Theta x 2": (base, params, lambda p: _theta(p, 2.0)),

@@ -117,7 +117,28 @@ def ingredient_lines(study: dict, index=None) -> list[str]:
                 continue
             lines.append(f"| {angle} | {name} | {r['bulge']:.2f} | {r['outer_drop']:.2f} | "
                          f"{r['wall_time_s']:.3g} |")
+    exponents = {a: n2_exponent(case["rows"]) for a, case in sorted(study["angles"].items())}
+    found = {a: p for a, p in exponents.items() if p is not None}
+    if found:
+        lines += ["", "Scaling with N2 (mu2 and mu3 scaled together by c, uniform phi, under "
+                  "which N2 = 0 is flat): bulge ~ c^p with p = " + ", ".join(
+                      f"{p:.2f} at tan theta {a}" for a, p in found.items())
+                  + " (least squares in log-log; 1: linear, as the thin-layer asymptotics of a "
+                  "second-order fluid has it)."]
     return lines + [""]
+
+
+def n2_exponent(rows: dict) -> float | None:
+    """Exponent ``p`` of ``bulge ~ c^p`` over the rows ``uniform phi`` (c = 1) and
+    ``uniform phi, f2, f3 x c``; None with fewer than two usable rows."""
+    points = [(1.0, rows.get("uniform phi", {}).get("bulge"))]
+    points += [(float(name.rsplit("x ", 1)[1]), r.get("bulge")) for name, r in rows.items()
+               if name.startswith("uniform phi, f2, f3 x ")]
+    points = [(c, b) for c, b in points if b is not None and b > 0.0]
+    if len(points) < 2:
+        return None
+    c, b = np.log(np.array(points)).T
+    return float(np.polyfit(c, b, 1)[0])
 
 
 def free_surface_section(table: dict | None, ingredients: dict | None = None,

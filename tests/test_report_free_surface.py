@@ -77,6 +77,20 @@ def test_a_diverged_row_and_the_ingredients_table(section):
     assert "| 0.60 | grid 40x80 | diverged |" in text
 
 
+def test_n2_exponent_is_the_log_log_slope(section):
+    r = lambda b: {"bulge": b, "outer_drop": 0.1, "wall_time_s": 1.0}  # noqa: E731
+    rows = {"uniform phi": r(0.8), "uniform phi, f2, f3 x 0.5": r(0.4),
+            "uniform phi, f2, f3 x 1.5": r(1.2), "reference": r(3.0)}
+    assert section.n2_exponent(rows) == pytest.approx(1.0, abs=1e-12)
+    rows["uniform phi, f2, f3 x 1.5"] = r(0.8 * 1.5**2)
+    rows["uniform phi, f2, f3 x 0.5"] = r(0.8 * 0.5**2)
+    assert section.n2_exponent(rows) == pytest.approx(2.0, abs=1e-12)
+    assert section.n2_exponent({"uniform phi": {"bulge": 0.8}}) is None
+    study = {"inputs": table([])["inputs"], "angles": {"0.60": {
+        "dem": {"bulge": 2.5, "outer_drop": 1.5}, "rows": rows}}}
+    assert "p = 2.00 at tan theta 0.60" in "\n".join(section.ingredient_lines(study))
+
+
 def test_stale_or_missing_tables_are_named(section):
     index = {"calibration_quick": SimpleNamespace(sha256="c1"),
              "inclined_chute_t0.60": SimpleNamespace(sha256="changed")}
