@@ -117,3 +117,31 @@ def test_free_surface_refusals(root):
     bad.to_netcdf(root.parent / "bad.nc")
     with pytest.raises(CatalogError, match="'frame'"):
         catalog.add(root.parent / "bad.nc", kind="solver", name="bad", root=root)
+
+
+def test_solve_command_registers_a_free_surface_entry_the_flat_views_skip(tmp_path,
+                                                                           catalog_at_root):
+    """``granflow solve --top free_surface --register`` on the committed catalog's DEM fields
+    (added to a scratch catalog): the entry is named for its top, records its inputs, and the
+    figures' solver view reads it only when asked for that top."""
+    import sys
+    from pathlib import Path
+
+    out = tmp_path / "fs.nc"
+    res = CliRunner().invoke(main, ["solve", "--angle", "0.6", "--top", "free_surface",
+                                    "--ny", "10", "--nz", "20", "--out", str(out), "--register"])
+    assert res.exit_code == 0, res.output
+    name = "solver_free_surface_second_order_t0.60"
+    assert f"registered {name}" in res.output
+    ds = catalog.open_entry(name, catalog_at_root, verify=True).load()
+    assert ds.attrs["top"] == "free_surface" and ds.attrs["parameter_source"] == "calibration"
+    assert ds.attrs["dem_entry"].startswith("inclined_chute_t0.60")
+    assert float(ds["h"][0] - ds["h"][-1]) > 0.0
+    figures = str(Path(__file__).resolve().parent.parent / "paper_figures")
+    if figures not in sys.path:
+        sys.path.insert(0, figures)
+    import data
+
+    assert data.solver_entries(catalog_at_root) == {}
+    assert list(data.solver_entries(catalog_at_root, top="free_surface")) == [("second_order",
+                                                                               0.6)]
