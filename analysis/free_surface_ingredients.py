@@ -11,7 +11,7 @@ Theta, 20 x 40 cells) is the reference row; every other row changes one ingredie
 the bulge ``h(0) - h(10 d)`` (:func:`free_surface_chute.end_heights`) beside the DEM's, and the
 surface's drop over the outermost 2 d, ``h(8 d) - h(10 d)``, beside the DEM's (interpolated to
 those points from the columns, and on the DEM's 0.25 d grid), and the DEM's mass bulge
-(:func:`dem_shape`).  ``--json`` writes the rows and
+and how much of its secondary flow crosses its surface (:func:`dem_shape`).  ``--json`` writes the rows and
 the catalog entries (with sha256) they come from.  The rows:
 
 - ``grid 40x80``: twice the cells in y and z;
@@ -55,6 +55,7 @@ from granflow.solver.api import (
     solve_free_surface,
 )
 from granflow.solver.diagnostics import SolverDivergence
+from granflow.solver.metrics import vortex_measure
 from granflow.solver.problem import Staggered
 from granflow.solver.settings import SolverSettings
 from granflow.solver.steady import solve_steady
@@ -113,7 +114,28 @@ def dem_shape(inputs) -> dict:
     bulk = float(inputs["phi"].sel(y=slice(0.0, 10.0), z=slice(z_min, z_max)).mean())
     mass = float(column.sel(y=0.0, method="nearest") - column.sel(y=10.0, method="nearest"))
     return {"bulge": at(0.0) - at(10.0), "outer_drop": at(OUTER) - at(10.0),
-            "mass_bulge": mass / bulk}
+            "mass_bulge": mass / bulk, **surface_flux(inputs.sel(y=slice(0.0, 10.0)), z_min)}
+
+
+def surface_flux(half, z_min: float) -> dict:
+    """How much of the DEM's secondary flow crosses its surface: the mass flux
+    ``phi (v_z - h' v_y)`` through the phi = 0.3 contour ``h(y)`` (at its grid points, ``h'`` by
+    centred differences), integrated over ``y in [0, 10]`` where it rises
+    (``flux_up``) and where it sinks (``flux_down``), beside the extremum of the streamfunction of
+    the transverse mass flux above z_min (:func:`granflow.solver.metrics.vortex_measure`).  A
+    material surface, as the solver's, has both fluxes zero."""
+    h = free_surface(half).values
+    y, z = half["y"].values, half["z"].values
+    cell = np.abs(z[None, :] - h[:, None]).argmin(axis=1)
+    at = lambda k: half[k].transpose("y", "z").values[np.arange(y.size), cell]  # noqa: E731
+    flux = at("phi") * (at("v_z") - np.gradient(h, y) * at("v_y"))
+    weights = np.gradient(y) * np.where((y == y[0]) | (y == y[-1]), 0.5, 1.0)
+    dense = half.sel(z=slice(z_min, None)).fillna(0.0)
+    vortex = vortex_measure(*(dense[k].transpose("y", "z").values for k in ("phi", "v_z")),
+                            dense["y"].values, dense["z"].values)
+    return {"flux_up": float(np.sum(np.clip(flux, 0.0, None) * weights)),
+            "flux_down": float(np.sum(np.clip(flux, None, 0.0) * weights)),
+            "psi_extremum": vortex["psi_extremum"]}
 
 
 def solve_row(inputs, angle: float, grid, params, change) -> dict:
@@ -144,7 +166,8 @@ def main(argv=None) -> int:
         rows = {}
         print(f"tan theta {angle:.2f}: DEM bulge {dem['bulge']:.2f} d, "
               f"h({OUTER:g}) - h(10) {dem['outer_drop']:.2f} d, mass bulge "
-              f"{dem['mass_bulge']:.2f} d", flush=True)
+              f"{dem['mass_bulge']:.2f} d; through its surface {dem['flux_up']:+.4f} / "
+              f"{dem['flux_down']:+.4f} of psi {dem['psi_extremum']:+.4f}", flush=True)
         for name, (grid, p, change) in changes(params).items():
             if args.only and name not in args.only:
                 continue

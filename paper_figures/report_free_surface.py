@@ -102,7 +102,10 @@ def ingredient_lines(study: dict, index=None) -> list[str]:
              "DEM phi; `analysis/free_surface_ingredients.py`): the bulge h(0) - h(10 d) and the "
              "drop over the outer 2 d, h(8 d) - h(10 d), beside the DEM's; the DEM's mass "
              "bulge is the difference of the columns' masses between y = 0 and 10 d over the "
-             "bulk phi.", "",
+             "bulk phi; the DEM's flow through its phi = 0.3 surface is the mass flux "
+             "phi (v_z - h' v_y) there, rising and sinking parts, over the extremum of the "
+             "streamfunction of its transverse mass flux (zero through the solver's material "
+             "surface).", "",
              "| tan theta | change | bulge (d) | h(8) - h(10) (d) | wall time (s) |",
              "|---|---|---|---|---|"]
     for angle, case in sorted(study["angles"].items()):
@@ -111,6 +114,10 @@ def ingredient_lines(study: dict, index=None) -> list[str]:
         if "mass_bulge" in dem:
             lines.append(f"| {angle} | DEM mass bulge (no dilation) | {dem['mass_bulge']:.2f} | "
                          "| |")
+        if "flux_up" in dem:
+            share = [abs(dem[k] / dem["psi_extremum"]) for k in ("flux_up", "flux_down")]
+            lines.append(f"| {angle} | DEM secondary flow through its surface, up / down, of "
+                         f"the vortex's psi | {share[0]:.0%} / {share[1]:.0%} | | |")
         for name, r in case["rows"].items():
             if "error" in r:
                 lines.append(f"| {angle} | {name} | diverged | | |")

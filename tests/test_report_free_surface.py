@@ -66,13 +66,15 @@ def test_a_diverged_row_and_the_ingredients_table(section):
     rows = [row(0.6, "second_order", "dem", 0.9), {**row(0.6, "mu2_zero", "dem", 0.0),
                                                    "error": "Newton stopped"}]
     study = {"inputs": table([])["inputs"], "angles": {"0.60": {
-        "dem": {"bulge": 2.5, "outer_drop": 1.5, "mass_bulge": 2.25},
+        "dem": {"bulge": 2.5, "outer_drop": 1.5, "mass_bulge": 2.25, "flux_up": 0.04,
+                "flux_down": -0.05, "psi_extremum": 0.125},
         "rows": {"reference": {"bulge": 0.94, "outer_drop": 0.09, "wall_time_s": 13.0},
                  "grid 40x80": {"error": "Newton stopped"}}}}}
     text = "\n".join(lines_of(section, rows, ingredients=study))
     assert "| 0.60 | mu2_zero | DEM phi | diverged |" in text
     assert "| 0.60 | DEM | 2.50 | 1.50 | |" in text
     assert "| 0.60 | DEM mass bulge (no dilation) | 2.25 | | |" in text
+    assert "of the vortex's psi | 32% / 40% |" in text
     assert "| 0.60 | reference | 0.94 | 0.09 | 13 |" in text
     assert "| 0.60 | grid 40x80 | diverged |" in text
 
