@@ -28,7 +28,7 @@ the catalog entries (with sha256) they come from.  The rows:
 - ``I_max 10``: the law's cap of the inertial number at the surface (:class:`GranularLaw`)
   raised from 3 to 10.
 
-Cost: about 15 s a row on 2 shared cores (the 40 x 80 row about a minute), 4 minutes for two
+Cost: about 10-20 s a row on 2 shared cores (the 40 x 80 row 35-65 s), 6 minutes for two
 angles.
 """
 
@@ -183,7 +183,7 @@ def main(argv=None) -> int:
         out["angles"][f"{angle:.2f}"] = {"dem": dem, "rows": rows}
     if args.json is not None:
         with replaced_atomically(args.json) as tmp:
-            tmp.write_text(json.dumps(out, indent=1, sort_keys=True))
+            tmp.write_text(json.dumps(out, indent=1))  # rows in the order of changes()
     return 0
 
 
