@@ -3,9 +3,11 @@
 Command::
 
     .venv/bin/python analysis/theta_chute.py --out theta_chute.md [--angles 0.47 0.5 0.55 0.6]
+                                             [--params calibration|paper]
 
 Fits the energy closure and phi(I) on the catalog's planar runs only, then for each chute angle
-solves the cross-section twice on the same grid and parameter functions (the paper's): with DEM
+solves the cross-section twice on the same grid and parameter functions (``--params``: the
+catalog's calibration, as ``granflow solve`` uses it, or the paper's): with DEM
 phi and Theta (the baseline, :func:`granflow.solver.solve_chute`) and with both predicted
 (:func:`granflow.closure.chute.solve_predictive`, Theta held at its DEM value on the base
 faces, zero flux elsewhere).  It also solves the energy balance alone with the DEM shear work,
@@ -33,6 +35,7 @@ from granflow.profiles import creep_decay_length
 from granflow.solver.api import build_problem, run, sample_inputs
 from granflow.solver.metrics import error_metrics
 from granflow.solver.settings import SolverSettings
+from granflow.workflow import parameter_functions
 
 
 def _centre_decay(v_x, phi, grid, v_x_se=None) -> float:
@@ -67,9 +70,9 @@ def closure_on_dem_flow(inputs, grid, closure, theta_bc, dem) -> float:
     return float(np.sqrt(np.mean(np.log(T / dem["P"] / dem["Theta"]) ** 2)))
 
 
-def compare_angle(inputs, angle, closure, law, settings) -> dict:
+def compare_angle(inputs, angle, closure, law, settings, params) -> dict:
     """Metrics of the baseline and the predictive solve at one angle."""
-    base = build_problem(inputs, angle, settings)
+    base = build_problem(inputs, angle, settings, params)
     Y, Z = base.grid.points("c")
     dem = sample_inputs(inputs, ("v_x", "v_y", "v_z", "P", "phi", "Theta", "v_x_se"), Y, Z)
     dem["rho"] = dem["phi"]
@@ -78,7 +81,8 @@ def compare_angle(inputs, angle, closure, law, settings) -> dict:
     t0 = time.perf_counter()
     u_base, _ = run(base, settings.solver, settings.initial, **settings.solver_options)
     t1 = time.perf_counter()
-    u_pred, prob, info = solve_predictive(inputs, angle, closure, law, settings, theta_bc=bc)
+    u_pred, prob, info = solve_predictive(inputs, angle, closure, law, settings, params,
+                                          theta_bc=bc)
     t2 = time.perf_counter()
     for name, u, theta, phi, wall in (("DEM Theta", u_base, base.theta.c, base.rho.c, t1 - t0),
                                       ("predicted", u_pred, prob.theta.c, prob.rho.c, t2 - t1)):
@@ -95,8 +99,9 @@ def compare_angle(inputs, angle, closure, law, settings) -> dict:
     return out
 
 
-def report(results: dict, closure, law) -> str:
+def report(results: dict, closure, law, source: str) -> str:
     lines = ["# Chute with predicted Theta and phi (issue #18)", "",
+             f"Parameter functions: {source}.", "",
              f"Energy closure fitted on planar runs: a = {tuple(round(float(v), 4) for v in closure.a)}, "
              f"b = {tuple(round(float(v), 4) for v in closure.b)}; phi(I) = {law.c0:.4f} - "
              f"{float(law.coefficients[0]):.4f} I^{float(law.exponents[0]):.4f}.", "",
@@ -126,15 +131,16 @@ def main(argv=None) -> str:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--angles", type=float, nargs="+", default=[0.47, 0.5, 0.55, 0.6])
+    parser.add_argument("--params", choices=("calibration", "paper"), default="calibration")
     args = parser.parse_args(argv)
     check_writable(args.out)
     profiles = [planar_profile(n, ds.load()) for n, ds in planar_fields().items()]
     closure, law = fit_energy(profiles), fit_packing(profiles, "I")
-    settings = SolverSettings()
+    settings, params = SolverSettings(), parameter_functions(args.params)
     # one angle at a time: stacking drops the per-angle attributes (z_lowest_mobile)
     results = {a: compare_angle(chute_fields(angles=[a]).isel(angle=0).load(), a, closure, law,
-                                settings) for a in args.angles}
-    text = report(results, closure, law)
+                                settings, params) for a in args.angles}
+    text = report(results, closure, law, args.params)
     with replaced_atomically(args.out) as tmp:
         tmp.write_text(text)
     print(text)
