@@ -26,7 +26,7 @@ SOLVER_FIGS := fig11_transverse_velocity fig12_vx_and_I fig13_pressure_normal_st
 FIGS := $(CHUTE_FIGS) $(SNAP_FIGS) $(PLANAR_FIGS) $(CAL_FIGS) $(if $(SOLVERS),$(SOLVER_FIGS))
 OUTPUTS := $(foreach f,$(FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf)
 
-.PHONY: all figures report grid-study help
+.PHONY: all figures report grid-study free-surface help
 all: $(OUTPUTS) $(OUT)/REPORT.md  ## every figure (PNG and PDF) and REPORT.md
 	@$(if $(SOLVERS),true,echo "paper_figures: no solver entry in $(CATALOG): figures 11-14 and S1 not drawn")
 
@@ -52,7 +52,7 @@ $(OUT)/figS1_transverse_variants.png $(OUT)/figS1_transverse_variants.pdf: fig11
 # REPORT.md shows the grid study where out/ holds one of the current entries (else it says how
 # to make one).  The study is no prerequisite: new solver entries would otherwise rerun it
 # (over an hour) in `make figures`; `make grid-study` rewrites the report after it.
-$(OUT)/REPORT.md: report.py grid_study.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) | $(OUT)
+$(OUT)/REPORT.md: report.py report_free_surface.py grid_study.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) | $(OUT)
 	$(RUN)
 
 # The solver's vortex on finer grids, for REPORT.md, on request: it solves the own-calibration
@@ -65,6 +65,14 @@ grid-study: $(OUT)/grid_study.json  ## the solver's vortex on finer grids (long)
 $(OUT)/grid_study.json: grid_study.py $(COMMON) \
                         $(wildcard $(CATALOG)/solver/solver_second_order_*.nc) | $(OUT)
 	$(RUN)
+
+# The free-surface tables for REPORT.md, on request (about 8 and 12 cpu-minutes): solves of the
+# chute under a traction-free top, per angle and variant, and one ingredient changed at a time.
+free-surface: | $(OUT)  ## the free-surface tables (about 20 cpu-minutes), then REPORT.md
+	cd .. && $(abspath $(PYTHON)) analysis/free_surface_chute.py --json paper_figures/$(OUT)/free_surface_chute.json
+	cd .. && $(abspath $(PYTHON)) analysis/free_surface_ingredients.py --json paper_figures/$(OUT)/free_surface_ingredients.json
+	rm -f $(OUT)/REPORT.md
+	$(MAKE) report
 
 $(OUT):
 	mkdir -p $@

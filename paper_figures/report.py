@@ -12,7 +12,10 @@ fitted with free exponents beside the fixed ones; per angle and field the solver
 units of the DEM's standard error, where the DEM resolves the field and where it is
 noise-dominated; the pressure metric and the normal stresses against raw and Gaussian-smoothed
 DEM; the extremum of the streamfunction of the transverse mass flux per grid (the finer grids
-from ``<out>/grid_study.json`` of :mod:`grid_study`, where it is there and current).  Every
+from ``<out>/grid_study.json`` of :mod:`grid_study`, where it is there and current); the
+free-surface bulge against the DEM's (:mod:`report_free_surface`, from the tables of
+``analysis/free_surface_chute.py`` and ``analysis/free_surface_ingredients.py`` in ``<out>``,
+where they are there and current).  Every
 number is read or computed from the catalog (the solver's metrics are its entries'
 ``dem_metrics``); the paper's numbers are its published fits and its p2 estimate.  No
 timestamps, so the file is reproducible.
@@ -32,6 +35,7 @@ import data
 import grid_study
 import numpy as np
 import paths
+from report_free_surface import free_surface_section
 
 from granflow.calibrate import CHUTES, comparison_table
 from granflow.calibrate.compare import PAPER_P2_PANEL
@@ -885,13 +889,22 @@ def report(root, out=None) -> str:
     lines += uncertainty_section(root)
     lines += smoothed_stress_section(root)
     lines += vortex_section(root, _grid_study(out))
+    lines += free_surface_section(_out_json(out, "free_surface_chute.json"),
+                                  _out_json(out, "free_surface_ingredients.json"),
+                                  data.catalog.load_index(root))
     lines += error_budget_section()
     return "\n".join(lines)
 
 
 def _grid_study(out) -> dict | None:
     """``<out>/grid_study.json`` (:mod:`grid_study`), or None where there is none."""
-    path = None if out is None else Path(out) / "grid_study.json"
+    return _out_json(out, "grid_study.json")
+
+
+def _out_json(out, name: str) -> dict | None:
+    """``<out>/<name>``, a table a slower script made from the catalog, or None where there is
+    none."""
+    path = None if out is None else Path(out) / name
     return json.loads(path.read_text()) if path is not None and path.exists() else None
 
 

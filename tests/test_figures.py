@@ -75,7 +75,8 @@ def test_report_states_the_comparisons(rendered):
     for needle in ("p2, panel", "0.154 ± 0.014", "| f1 |", "| f3 |", "sigma_yy/sigma_zz for I < 0.1",
                    "sign of N2", "| 0.60 |", "mu2_zero", "missing: 0.50, 0.55",
                    "in units of the DEM's uncertainty", "| 0.60 | sigma_xz |",
-                   "against raw and smoothed DEM"):
+                   "against raw and smoothed DEM", "## Box size (DEM)",
+                   "## The free surface: h(y) predicted"):
         assert needle in text, needle
     # the synthetic runs are planted with p2 = 0.15: the report carries the fitted value
     p2_row = next(line for line in text.splitlines() if line.startswith("| p2, panel |"))
