@@ -102,13 +102,13 @@ RUNS = [
      {"V_wall": 2.0, "seed": 2, "frame_dt": 7.5, "n_frames": 260}),
     # Box size: the paper's planar box (20 d x 16 d, 3.2x the area, about 8,500 particles) at
     # quick scale otherwise, beside the quick box's runs of the same driving (REPORT.md "Box
-    # size"): simple shear (three quick seeds for the yardstick) and the tilted chute, whose
-    # window (600 units, the area x time of the quick box's 1950) fits a session on one core.
+    # size"); simple shear has three quick seeds for the yardstick.  The tilted chute at
+    # P_wall = 6 in this box (seed 3, 600-unit window) jammed: the steady-state test fired at
+    # t = 62 on a kinetic energy of 1.9e-4 and v_x stayed 0 over the window (runs/jammed/), where
+    # the quick box's seeds 1 and 2 flow (one run: whether the box or the seed moved the narrow
+    # window of steady flow is not known).
     ("simple_shear_V1.0_Lx20_Ly16", "simple_shear",
      {"V_wall": 1.0, "t_steady_max": 600, "frame_dt": 1.5, "Lx": 20, "Ly": 16}),
-    ("tilted_chute_P6_Lx20_Ly16_seed3", "tilted_chute",
-     {"P_wall": 6.0, "seed": 3, "frame_dt": 7.5, "n_frames": 80, "Lx": 20, "Ly": 16,
-      "fields": TORQUE}),
 ]
 
 
