@@ -3,9 +3,10 @@
 Sections: what the catalog holds (and lacks); p1, p2 with errors against the paper's 1/6 and
 0.154 +- 0.014; f1, f2, f3 against the paper's over the I range of our data (largest relative
 difference); how much Eq. 16's Theta scaling collapses mu1; the sigma_yy/sigma_zz range for
-I < 0.1; the sign of N2; the standard errors against seed-to-seed scatter; whether the contact stress is symmetric
-within its errors; mu1, mu2 and Theta of runs in two box sizes at matching I; per chute angle the creeping zone's decay length and the flowing layer's
-thickness; per angle the solver's
+I < 0.1; the sign of N2; the standard errors against seed-to-seed scatter; mu1, mu2 and Theta
+of runs in two box sizes at matching I, and their standard errors against the box area; whether
+the contact stress is symmetric within its errors; per chute angle the creeping zone's decay
+length and the flowing layer's thickness; per angle the solver's
 DEM-vs-solver errors (v_x, transverse velocity, pressure relative to the bottom pressure, vortex
 centre distance) and wall time; each variant's transverse-velocity error; the master curves
 fitted with free exponents beside the fixed ones; per angle and field the solver minus DEM in
@@ -267,7 +268,8 @@ def box_size_section(root, pts) -> list[str]:
         return lines + ["No planar run in a second box yet.", ""]
     edges = 10.0 ** np.arange(-5.0, 0.6, 0.2)
     for title, boxes in groups:
-        small, large = (box_label(*b) for b in sorted(set(boxes.values()), key=np.prod)[:2])
+        areas = sorted(set(boxes.values()), key=np.prod)[:2]
+        small, large = (box_label(*b) for b in areas)
         labels = {r: box_label(*b) for r, b in boxes.items()}
         got = box_comparison(pts, labels, edges)
         runs = {b: sorted(r for r, box in labels.items() if box == b) for b in (small, large)}
@@ -293,7 +295,6 @@ def box_size_section(root, pts) -> list[str]:
         if not both.any():
             lines.append("| (no bin with 3 points in both boxes) |")
         lines += [""] + _seed_yardstick(got, runs[small], zs)
-        areas = sorted(set(boxes.values()), key=np.prod)[:2]
         lines += _area_lines(root, runs[small], runs[large][0],
                              float(np.prod(areas[1]) / np.prod(areas[0])))
     return lines
