@@ -109,6 +109,8 @@ RUNS = [
     # window of steady flow is not known).
     ("simple_shear_V1.0_Lx20_Ly16", "simple_shear",
      {"V_wall": 1.0, "t_steady_max": 600, "frame_dt": 1.5, "Lx": 20, "Ly": 16}),
+    ("simple_shear_V1.0_Lx20_Ly16_seed2", "simple_shear",
+     {"V_wall": 1.0, "t_steady_max": 600, "frame_dt": 1.5, "Lx": 20, "Ly": 16, "seed": 2}),
 ]
 
 
