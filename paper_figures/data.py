@@ -287,11 +287,22 @@ def dem_on_cells(d, sol, names) -> dict:
     return sample_inputs(d, names, Y, Z, settings.get("symmetrise", True), finite=False)
 
 
+def _time_averaging(root: Path, name: str) -> dict:
+    """The DEM entry ``name``'s ``time_averaging`` record (its attributes only: lazy)."""
+    with catalog.open_entry(name, root, labelled=False) as ds:
+        return json.loads(ds.attrs.get("time_averaging", "{}"))
+
+
 def se_method(root: Path, name: str) -> str:
     """How the DEM entry ``name`` computed its standard errors (its ``time_averaging``)."""
-    with catalog.open_entry(name, root, labelled=False) as ds:  # attributes only: lazy
-        averaging = json.loads(ds.attrs.get("time_averaging", "{}"))
+    averaging = _time_averaging(root, name)
     return averaging.get("se_method") or averaging.get("standard_error") or "not stated"
+
+
+def autocorrelation_errors(root: Path, name: str) -> bool:
+    """Whether the DEM entry ``name`` has the autocorrelation-time errors (:mod:`granflow.stats`),
+    not the blocking errors of older files."""
+    return "se_method" in _time_averaging(root, name)
 
 
 #: Standard deviation (d) of the Gaussian the DEM fields are smoothed with for the comparisons.

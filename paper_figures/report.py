@@ -188,13 +188,9 @@ def steadiness_section(root) -> list[str]:
 
 def _realisation_groups(root) -> list[list[str]]:
     """DEM-fields entries that differ only in their seed (two or more), with honest errors."""
-    from granflow import catalog
-
     groups: dict = {}
     for name, e in data.entries(root, "dem_fields").items():
-        with catalog.open_entry(name, root, labelled=False) as ds:  # attributes only: lazy
-            averaging = json.loads(ds.attrs.get("time_averaging", "{}"))
-        if "se_method" not in averaging:  # the blocking errors of older files
+        if not data.autocorrelation_errors(root, name):
             continue
         key = (e.geometry, e.scale, tuple(sorted((k, float(v)) for k, v in e.params.items()
                                                  if k != "seed")))
@@ -308,11 +304,10 @@ def _area_lines(root, small_runs, large_run, area_ratio) -> list[str]:
     large = data.open_file(root, large_run)
     rows = []
     for name in small_runs:
-        small = data.open_file(root, name)
-        if "se_method" not in json.loads(small.attrs.get("time_averaging", "{}")):
+        if not data.autocorrelation_errors(root, name):
             continue
         try:
-            got = error_against_area(small, large, area_ratio)
+            got = error_against_area(data.open_file(root, name), large, area_ratio)
         except ValueError:  # another averaging window: no like-for-like comparison
             continue
         cells = [f"{fmt(float(got['se_ratio_median'].sel(field=f)), '.2f')} "
