@@ -82,9 +82,12 @@ def test_a_run_records_a_breakdown_that_adds_up_to_its_measured_loop_time(tmp_pa
     assert set(timing["seconds"]) == {"Pair", "Neigh", "Comm", "Output", "Modify", "Other"}
     assert sum(timing["percent"].values()) == pytest.approx(100.0, abs=0.01)
     # LAMMPS's loop time against the runner's own clock around each run command, which also
-    # holds the setup of runs after a change of fixes and the end-of-run statistics
+    # holds each command's setup (a neighbour build and a force evaluation) and end-of-run
+    # statistics: a cost per command, not per step, so the gap is bounded per command (measured
+    # 0.9 ms idle, 3.5 ms with a DEM run beside; 10 ms leaves room for a loaded machine)
     measured = ds.attrs["lammps_run_time_s"]
-    assert 0.9 * measured <= timing["loop_s"] <= measured
+    assert timing["runs"] > 100
+    assert measured - 0.010 * timing["runs"] <= timing["loop_s"] <= measured
     assert timing["atom_steps_per_s"] == pytest.approx(
         ds.attrs["atom_steps_per_s"] * measured / timing["loop_s"], rel=1e-9)
     assert timing["atom_steps_per_cpu_s"] >= 0.99 * timing["atom_steps_per_s"]
