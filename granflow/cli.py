@@ -123,8 +123,9 @@ def run(scene, scale, sets, out, resume, overwrite, n_ranks, omp_threads, checkp
         halt_after_checkpoint):
     """Run SCENE in LAMMPS and write its particle trajectory (netCDF).
 
-    Exit status: 0 done (or, with --resume, already complete), 2 refused or failed, 130
-    interrupted (Ctrl-C; --resume continues).
+    Exit status: 0 done (or, with --resume, already complete), 2 refused or failed, 4 the
+    flow jammed (nothing sampled; with --np >= 2 this reads 2), 130 interrupted (Ctrl-C;
+    --resume continues).
     """
     from granflow.dem import RunComplete, Runner
     from granflow.dem.mpi import choose_layout, run_scene_mpi

@@ -82,7 +82,34 @@ def test_vertical_chute_is_a_plug_sheared_at_the_walls(tiny_run):
 
 
 def test_tilted_chute_flows_down_the_slope(tiny_run):
-    assert np.all(binned(tiny_run("tilted_chute"), "vx") > 0)
+    ds = tiny_run("tilted_chute")
+    assert np.all(binned(ds, "vx") > 0)
+    # and the jam check, which stops a run whose layer came to rest, let this one pass
+    assert json.loads(ds.attrs["steady_state"])["jammed"] is False
+
+
+def test_a_jammed_chute_stops_with_its_own_exit_status_and_a_checkpoint(tmp_path):
+    """At P_wall = 10 the walls' friction carries the tiny tilted chute's weight: the layer
+    stays at rest, passes the plateau test, and must stop instead of being sampled."""
+    from click.testing import CliRunner
+
+    from granflow.cli import main
+
+    out = tmp_path / "jam.nc"
+    result = CliRunner().invoke(main, ["run", "tilted_chute", "--scale", "tiny", "--set",
+                                       "P_wall=10", "--set", "require_steady=True",
+                                       "--out", str(out)])
+    assert result.exit_code == 4, result.output
+    assert "jammed" in result.output and "--resume" in result.output
+    assert not out.exists()
+    work = out.parent / (out.name + ".work")
+    history = json.loads((work / "jammed.json").read_text())
+    scene = make_scene("tilted_chute", "tiny", P_wall=10.0)
+    m = scene.material.rho_s * math.pi * scene.material.d_mean**3 / 6.0
+    # kinetic energy per particle over the steady window, against 1e-2 m G d computed here
+    ke = np.asarray(history["values"]["ke"])
+    assert ke[-5:].mean() < 1e-2 * m * scene.G * scene.material.d_mean
+    assert json.loads((work / "state.json").read_text())["steady"]["jammed"] is True
 
 
 def test_chute_middle_zone_moves_forward_and_outer_zones_back(tiny_run):

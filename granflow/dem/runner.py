@@ -99,6 +99,13 @@ class NotSteadyError(RunError):
     """The flow did not reach steady state within ``t_steady_max``."""
 
 
+class JammedError(NotSteadyError):
+    """The flow came to rest: its kinetic energy per particle fell below the scene's
+    :meth:`~granflow.scenes.base.Scene.jam_threshold` (exit status 4)."""
+
+    exit_status = 4
+
+
 class RunInterrupted(RunError):
     """Ctrl-C stopped the run between two pieces; the last checkpoint stays (exit status 130,
     the shell's for SIGINT)."""
@@ -422,17 +429,31 @@ class Runner:
         self.checkpoint(force=True)
 
     def _end_flow(self, steady: bool, det: SteadyStateDetector, diag: dict) -> None:
-        """Record the steady-state decision; the flow goes on to the next frame step."""
+        """Record the steady-state decision; the flow goes on to the next frame step.
+
+        A scene that requires a steady state stops here, with a report and a checkpoint, when
+        the flow jammed (kinetic energy below its jam threshold: a jammed layer passes the
+        plateau test too) or found no plateau within ``t_steady_max``.
+        """
         sc = self.scene
+        ke = diag["ke"]["mean"] if "ke" in diag else det.values["ke"][-1]
+        jam = sc.jam_threshold()
+        jammed = jam is not None and ke < jam
         self.state.steady = {"reached": bool(steady), "time": self.sim_time,
                              "criterion": det.to_dict() | {"times": None, "values": None},
-                             "diagnostics": diag}
-        if not steady and sc.require_steady:
-            report = self.work / "not_steady.json"
+                             "diagnostics": diag, "jammed": jammed}
+        if sc.require_steady and (jammed or not steady):
+            report = self.work / ("jammed.json" if jammed else "not_steady.json")
             if self.rank == 0:
                 self.work.mkdir(parents=True, exist_ok=True)
                 report.write_text(json.dumps(self.state.detector, indent=1))
             self.checkpoint(force=True)
+            if jammed:
+                raise JammedError(
+                    f"{sc.name}: the flow jammed by t = {self.sim_time:.4g}: kinetic energy "
+                    f"{ke:.3g} per particle, below the jam threshold {jam:.3g} "
+                    f"({type(sc).jam_ke:g} m G d); monitor history in {report}. "
+                    "Nothing was sampled")
             raise NotSteadyError(
                 f"{sc.name}: no steady state within t_steady_max = {sc.t_steady_max} "
                 f"(monitors {diag}); monitor history in {report}. Nothing was sampled")

@@ -141,6 +141,10 @@ class Scene:
     family: ClassVar[str] = "scene"
     #: LAMMPS atom types: 1 mobile, 2 bottom wall or frozen base, 3 top wall (planar only).
     n_types: ClassVar[int] = 2
+    #: Kinetic energy per particle, in m G d, below which a flow that only gravity drives
+    #: counts as jammed when its steady state is reached (a jammed layer is steady too; the
+    #: flowing quick-scale chutes hold tens of m G d, a jammed one held 1.9e-4).
+    jam_ke: ClassVar[float] = 1e-2
 
     scale: str = "quick"
     seed: int = 12345
@@ -311,6 +315,11 @@ class Scene:
     def settle_threshold(self) -> float:
         """Kinetic energy per particle below which the settling pile counts as at rest."""
         return self.settle_ke * self.material.mass * self.settle_gravity() * self.material.d_mean
+
+    def jam_threshold(self) -> float | None:
+        """Kinetic energy per particle below which the steady flow counts as jammed, or None
+        where a moving wall drives the flow and it cannot stop (scene-specific)."""
+        return None
 
     def settle_gravity(self) -> float:
         """Gravity of the settling phase (scene-specific)."""

@@ -102,6 +102,10 @@ class InclinedChute(Scene):
     def ylo(self) -> float:
         return -0.5 * self.Ly
 
+    def jam_threshold(self) -> float:
+        """``jam_ke`` x m G d: only gravity drives the chute."""
+        return self.jam_ke * self.material.mass * self.G * self.material.d_mean
+
     def settle_gravity(self) -> float:
         return self.G
 

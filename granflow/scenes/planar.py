@@ -163,6 +163,12 @@ class PlanarShear(Scene):
         return self.V_wall * self.flow_time_max() / self.Lx + 1.0
 
     # ---- phases (see granflow.dem.runner for the order) ---------------------------------
+    def jam_threshold(self) -> float | None:
+        """``jam_ke`` x m G d for the gravity chutes (walls at rest); None with a moving wall."""
+        if self.V_wall != 0.0 or self.G <= 0.0:
+            return None
+        return self.jam_ke * self.material.mass * self.G * self.material.d_mean
+
     def settle_gravity(self) -> float:
         """Settling gravity that gives the pile's bottom a pressure of ``p_max_estimate``."""
         return self.p_max_estimate() / (self.phi_guess * self.pile_height())
