@@ -76,7 +76,7 @@ def free_surface(ds: xr.Dataset, phi_surface: float = 0.3) -> xr.DataArray:
     h = np.where(inside.any(axis=1), ds["z"].values[top], np.nan)
     return xr.DataArray(h, coords={"y": ds["y"]}, dims="y", name="free_surface",
                         attrs={"long_name": f"highest point with phi > {phi_surface:g}",
-                               "units": "d"})
+                               "units": "1", "comment": "reduced: length in units of d"})
 
 
 def free_surface_height(ds: xr.Dataset, phi_surface: float = 0.3) -> float:

@@ -123,6 +123,28 @@ def test_open_is_lazy_and_views_label_what_they_pool(tmp_path, root):
     assert list(catalog.planar_fields(root)) == ["simple_shear_V1.0"]
 
 
+def test_stacked_chutes_keep_each_angles_base_height(tmp_path, root):
+    """Stacking drops attributes that differ between files; the base heights that the solver's
+    z_min needs stay, as variables on angle, and give each angle's own bounds."""
+    from granflow.solver.api import chute_bounds
+
+    for name, tan, shift in (("b", 0.6, 0.0), ("c", 0.47, 0.5)):
+        ds = xr.load_dataset(synthetic_fields(tmp_path, name, scene="inclined_chute",
+                                              tan_theta=tan))
+        ds.attrs["z_lowest_mobile"] = 3.5 + shift
+        path = tmp_path / f"{name}.shifted.nc"
+        ds.to_netcdf(path)
+        catalog.add(path, root=root)
+    chute = catalog.chute_fields(root)
+    assert "z_lowest_mobile" not in chute.attrs
+    assert list(chute["z_lowest_mobile"].values) == [4.0, 3.5]
+    for tan, z_lowest in ((0.47, 4.0), (0.6, 3.5)):
+        one = catalog.chute_fields(root, angles=[tan]).isel(angle=0)
+        assert one.attrs["z_lowest_mobile"] == z_lowest
+        assert chute_bounds(chute.sel(angle=tan)) == chute_bounds(one)
+        assert chute_bounds(one)[0] == z_lowest + 2.0
+
+
 def test_a_snapshot_is_its_own_entry(tmp_path, root):
     from granflow.dem.snapshot import snapshot
 

@@ -148,6 +148,15 @@ def chute_entries(root: Path = CATALOG_DIR, angles=None, scale: str | None = Non
     return {a: by_angle[a] for a in wanted}
 
 
+#: Global attributes of a chute file that differ between runs and are kept when stacking.
+PER_ANGLE_ATTRS = {
+    "z_lowest_mobile": {"long_name": "mean height of the lowest mobile particles",
+                        "units": "1", "comment": "reduced: length in units of d"},
+    "z_base_top": {"long_name": "top of the frozen rough base", "units": "1",
+                   "comment": "reduced: length in units of d"},
+}
+
+
 def planar_fields(root: Path = CATALOG_DIR, scale: str | None = None, verify: bool = False,
                   **params) -> dict[str, xr.Dataset]:
     """Time-averaged planar DEM fields by entry name (lazy, labelled), chosen as
@@ -165,9 +174,18 @@ def chute_fields(root: Path = CATALOG_DIR, angles=None, scale: str | None = None
     chosen = chute_entries(root, angles, scale, **params)
     parts = [_open(root, e, verify) for e in chosen.values()]
     try:
-        return xr.concat(parts, dim="angle", data_vars="all", coords="different",
-                         compat="equals", join="exact", combine_attrs="drop_conflicts")
+        stacked = xr.concat(parts, dim="angle", data_vars="all", coords="different",
+                            compat="equals", join="exact", combine_attrs="drop_conflicts")
     except ValueError as exc:
         names = ", ".join(e.name for e in chosen.values())
         raise CatalogError(f"chute entries {names} do not stack on one (y, z) grid: "
                            f"{exc}") from None
+    return stacked.assign(_per_angle_attributes(parts, stacked))
+
+
+def _per_angle_attributes(parts: list[xr.Dataset], stacked: xr.Dataset) -> dict:
+    """The heights of each run's base (:data:`PER_ANGLE_ATTRS`) that stacking drops where the
+    angles' files differ, as variables on ``angle`` (the solver's ``z_min`` needs them)."""
+    return {name: xr.DataArray([float(p.attrs[name]) for p in parts], dims="angle", attrs=attrs)
+            for name, attrs in PER_ANGLE_ATTRS.items()
+            if name not in stacked.attrs and all(name in p.attrs for p in parts)}

@@ -100,14 +100,18 @@ def chute_bounds(ds: xr.Dataset, y_side: float = 10.0, phi_threshold: float = 0.
     """``(z_min, z_max)`` as in the paper (Section 3.2).
 
     ``z_min`` is ``bottom_gap`` (2 d) above the mean height of the lowest mobile particles
-    (``z_lowest``, else the attribute ``z_lowest_mobile`` of ``ds``); ``z_max`` is the highest grid
-    point with ``phi > phi_threshold`` along the line ``y = y_side``.
+    (``z_lowest``, else ``z_lowest_mobile`` of ``ds``: its attribute, or the scalar variable
+    of one angle of :func:`granflow.catalog.chute_fields`); ``z_max`` is the highest grid point
+    with ``phi > phi_threshold`` along the line ``y = y_side``.
     """
     if z_lowest is None:
-        if "z_lowest_mobile" not in ds.attrs:
+        if "z_lowest_mobile" in ds.attrs:
+            z_lowest = float(ds.attrs["z_lowest_mobile"])
+        elif "z_lowest_mobile" in ds.variables and ds["z_lowest_mobile"].ndim == 0:
+            z_lowest = float(ds["z_lowest_mobile"])
+        else:
             raise ValueError("z_min needs the mean height of the lowest mobile particles: pass "
                              "z_lowest or set the attribute z_lowest_mobile")
-        z_lowest = float(ds.attrs["z_lowest_mobile"])
     column = ds["phi"].sel(y=y_side, method="nearest")
     full = ds["z"].values[column.values > phi_threshold]
     if full.size == 0:
