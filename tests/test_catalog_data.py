@@ -190,3 +190,25 @@ def test_committed_solver_entries_stack_along_angle(top):
         n = own.sizes["iteration"]
         np.testing.assert_array_equal(one["history_residual_max"].values[:n],
                                       own["history_residual_max"].values)
+
+
+@pytest.mark.parametrize("name", sorted(
+    n for n, e in INDEX.items() if e.kind == "dem_fields"
+    and e.geometry in ("inclined_chute", "tilted_chute", "vertical_chute")))
+def test_every_flowing_run_is_well_above_its_scenes_jam_threshold(name):
+    """The runner stops a gravity-driven run whose kinetic energy per particle falls below its
+    scene's jam threshold; every catalogued run flowed, so its kinetic energy, from its fields
+    (phi-weighted mean of |v|^2 / 2 + 3 T / 2 per unit mass), is at least 10x above it."""
+    from granflow.scenes import make_scene
+
+    e = INDEX[name]
+    ds = load(e)
+    # the driving of the run (the recorded parameters also hold derived values)
+    driving = {k: v for k, v in json.loads(ds.attrs["scene_params"]).items()
+               if k in ("G", "V_wall", "P_wall", "tan_theta")}
+    scene = make_scene(e.scene, e.scale, **driving)
+    threshold = scene.jam_threshold()
+    ke = 0.5 * (ds["v_x"] ** 2 + ds["v_y"] ** 2 + ds["v_z"] ** 2) + 1.5 * ds["T"]
+    w = ds["phi"].where(np.isfinite(ke), 0.0).fillna(0.0)
+    per_particle = float((w * ke.fillna(0.0)).sum() / w.sum()) * scene.material.mass
+    assert per_particle > 10 * threshold, (per_particle, threshold)

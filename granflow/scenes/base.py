@@ -141,10 +141,6 @@ class Scene:
     family: ClassVar[str] = "scene"
     #: LAMMPS atom types: 1 mobile, 2 bottom wall or frozen base, 3 top wall (planar only).
     n_types: ClassVar[int] = 2
-    #: Kinetic energy per particle, in m G d, below which a flow that only gravity drives
-    #: counts as jammed when its steady state is reached (a jammed layer is steady too; the
-    #: flowing quick-scale chutes hold tens of m G d, a jammed one held 1.9e-4).
-    jam_ke: ClassVar[float] = 1e-2
 
     scale: str = "quick"
     seed: int = 12345

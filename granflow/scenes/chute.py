@@ -51,6 +51,10 @@ class InclinedChute(Scene):
     family = "chute"
     #: Steady-state tolerances ``(rtol, atol)`` of the ``mon_*`` monitors.
     monitor_tolerances = {"ke": (0.10, 0.0), "vx_middle": (0.05, 0.005)}
+    #: Kinetic energy per particle (m G d) below which the chute counts as jammed: the
+    #: catalog's slowest flowing chute (tan 0.47, mostly creeping) holds 3.3e-3, a tiny chute
+    #: at tan 0.1 at rest 3e-7.
+    jam_ke = 1e-4
 
     Ly: float = 40.0
     tan_theta: float = 0.60

@@ -70,6 +70,10 @@ class PlanarShear(Scene):
     n_types = 3
     #: Steady-state tolerances ``(rtol, atol)`` of the ``mon_*`` monitors.
     monitor_tolerances = {"ke": (0.10, 0.0), "wall_z": (0.0, 0.1)}
+    #: Kinetic energy per particle (m G d) below which a gravity chute with walls at rest
+    #: counts as jammed (a jammed layer passes the plateau test): the catalog's flowing ones
+    #: hold 2.9-69 m G d, the jammed paper-box tilted chute held 3.6e-4.
+    jam_ke = 1e-2
 
     geometry: str = "simple_shear"
     H: float = 20.0
