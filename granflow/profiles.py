@@ -16,6 +16,9 @@ Free functions on one angle's time-averaged chute fields (``docs/DATA_MODEL.md``
   (``mask_wall``).
 * The secondary flow (Fig. 1C): :func:`secondary_flow_resolution` is the largest transverse
   speed ``|(v_y, v_z)|`` inside the material and its standard error there.
+* The bulk: :func:`bulk_packing` is the centre plane's mean ``phi`` from the solver's ``z_min``
+  to 2 d below the free surface; :func:`creeping_pressure_noise` the rms of ``P`` about a
+  straight line in ``z`` in the creeping zone, where frozen force chains dominate the noise.
 """
 
 from __future__ import annotations
@@ -145,3 +148,41 @@ def secondary_flow_resolution(ds: xr.Dataset, phi_dense: float = 0.3,
     return {"speed": speed, "speed_se": speed_se, "snr": speed / speed_se,
             "y": float(ds["y"][at["y"]]), "z": float(ds["z"][at["z"]]),
             "median_snr": float((u / se).where(keep).median()), "n_points": n}
+
+
+def bulk_packing(ds: xr.Dataset, z_min: float, skin: float = 2.0,
+                 phi_surface: float = 0.3) -> float:
+    """Mean ``phi`` on the centre plane over ``z_min <= z <= h(0) - skin`` (NaN if empty)."""
+    phi = centre_profile(ds, "phi").values
+    z = ds["z"].values
+    sel = np.isfinite(phi) & (z >= z_min) & (z <= free_surface_height(ds, phi_surface) - skin)
+    return float(phi[sel].mean()) if sel.any() else np.nan
+
+
+def creeping_pressure_noise(ds: xr.Dataset, z_min: float, fraction: float = 0.1,
+                            phi_surface: float = 0.3, half_width: float = 10.0) -> dict:
+    """Scatter of ``P`` about a straight line in ``z`` in the creeping zone.
+
+    In every column ``|y| <= half_width`` a least-squares line ``P = a + b z`` is fitted over
+    ``z_min <= z <= z_f`` (``z_f``: the bottom of the centre plane's flowing layer, see
+    :func:`flowing_layer_thickness`); the residuals of all columns are pooled.
+
+    Returns
+    -------
+    dict
+        ``rms`` of the residuals, ``p_bottom`` (the mean ``P`` at the lowest height used),
+        ``n_points``; NaN values when the flowing layer is not measured or a column has fewer
+        than 3 points.
+    """
+    z_f = flowing_layer_thickness(ds, fraction, phi_surface)["z_fraction"]
+    z = ds["z"].values
+    rows = np.abs(ds["y"].values) <= half_width
+    pressure = ds["P"].transpose("y", "z").values[rows]
+    sel = (z >= z_min) & (z <= z_f)
+    if not np.isfinite(z_f) or sel.sum() < 3 or not np.isfinite(pressure[:, sel]).all():
+        return {"rms": np.nan, "p_bottom": np.nan, "n_points": 0}
+    zs, ps = z[sel], pressure[:, sel]
+    coef = np.polynomial.polynomial.polyfit(zs, ps.T, 1)
+    resid = ps - np.polynomial.polynomial.polyval(zs, coef)
+    return {"rms": float(np.sqrt(np.mean(resid**2))), "p_bottom": float(ps[:, 0].mean()),
+            "n_points": int(resid.size)}

@@ -731,6 +731,98 @@ def smoothed_stress_section(root) -> list[str]:
     return lines
 
 
+#: The paper's chute (Section 3.1, Fig. 1): L_x = 120 d, k_n/(P d) above 1e5.
+PAPER_SURFACE_VX_060 = 2.5
+
+
+def chute_run_row(d, window_drift: dict) -> dict:
+    """The chute observables of one run's fields ``d`` (one angle, dims ``(y, z)``)."""
+    from granflow import profiles
+    from granflow.solver.api import chute_bounds
+    from granflow.solver.metrics import vortex_measure
+
+    z_min = chute_bounds(d)[0]
+    layer, fit = profiles.flowing_layer_thickness(d), profiles.creep_decay_length(d)
+    h = profiles.free_surface(d)
+    part = d.sel(y=slice(0.0, 10.0), z=slice(z_min, None))
+    vortex = vortex_measure(part["phi"].transpose("y", "z").values,
+                            part["v_z"].transpose("y", "z").values, part["y"].values,
+                            part["z"].values)
+    noise = profiles.creeping_pressure_noise(d, z_min)
+    h0, h10 = (float(h.sel(y=v, method="nearest")) for v in (0.0, 10.0))
+    return {"stationary_vx": window_drift.get("v_x", {}).get("fraction_beyond_3se", np.nan),
+            "v_max": layer["v_max"], "layer": layer["thickness"], "decay": fit["length"],
+            "decay_se": fit["length_se"], "h0": h0, "h10": h10, "bulge": h0 - h10,
+            "psi": vortex["psi_extremum"], "psi_y": vortex["y"], "psi_z": vortex["z"],
+            "phi_bulk": profiles.bulk_packing(d, z_min), "p_noise": noise["rms"],
+            "p_bottom": noise["p_bottom"]}
+
+
+def chute_runs_section(root) -> list[str]:
+    """Every chute run (excluded ones too), one row each, and the spread between seeds at one
+    angle: the yardstick for the quick chute's differences from the paper's."""
+    lines = ["## Chute runs, one row each (DEM)", "",
+             ("Every chute entry of the catalog, excluded ones marked (their reason is in the "
+              "index), all at L_x = 10 d and k_n/(P d) = 1e4 (the paper: 120 d, above 1e5). "
+              "Stationarity: share of centre-plane v_x points whose first and second halves "
+              "differ by more than 3 SE.  Surface v_x: the largest on the centre plane; flowing "
+              "layer and decay length as in the section above; h(y): the highest point with "
+              "phi > 0.3 (resolution 0.25 d); psi: the extremum of the transverse mass flux's "
+              "streamfunction over 0 <= y <= 10 d above the solver's z_min and its centre; "
+              "bulk phi: centre-plane mean from z_min to 2 d below the surface; P noise: rms of "
+              "P about a straight line in z, per column |y| <= 10 d, from z_min to the bottom "
+              "of the flowing layer, beside the mean P at z_min (rho_s G d)."), "",
+             ("| run | window | v_x beyond 3 SE (%) | surface v_x | flowing layer | decay "
+              "length | h(0) | h(10) | bulge | psi (y, z) | bulk phi | P noise / P(z_min) |"),
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    by_angle: dict = {}
+    for name, e in data.entries(root, "dem_fields").items():
+        if e.geometry != "inclined_chute":
+            continue
+        d = data.open_file(root, name)
+        r = chute_run_row(d, json.loads(d.attrs.get("window_drift", "{}")))
+        by_angle.setdefault(float(e.params["tan_theta"]), []).append((name, e, r))
+        lines.append(
+            f"| {name}{' (excluded)' if e.excluded else ''} | "
+            f"{fmt(d.attrs.get('averaging_window'), '.0f')} | "
+            f"{fmt(100 * r['stationary_vx'], '.2g')} | {fmt(r['v_max'], '.3g')} | "
+            f"{fmt(r['layer'], '.3g')} | {fmt(r['decay'], '.3g')} ± {fmt(r['decay_se'], '.2g')}"
+            f" | {fmt(r['h0'], '.4g')} | {fmt(r['h10'], '.4g')} | {fmt(r['bulge'], '.3g')} | "
+            f"{fmt(r['psi'], '.3g')} ({fmt(r['psi_y'], '.3g')}, {fmt(r['psi_z'], '.3g')}) | "
+            f"{fmt(r['phi_bulk'], '.4f')} | {fmt(r['p_noise'], '.2g')} / "
+            f"{fmt(r['p_bottom'], '.3g')} |")
+    if not by_angle:
+        return lines[:2] + ["No chute fields in the catalog.", ""]
+    lines += ["", "Between seeds at one angle (largest minus smallest over their mean):", ""]
+    for angle, rows in sorted(by_angle.items()):
+        if len(rows) < 2:
+            continue
+        spread = {k: _relative_spread([r[k] for _, _, r in rows])
+                  for k in ("v_max", "layer", "decay", "psi", "phi_bulk", "p_noise")}
+        lines.append(f"- tan {angle:.2f} ({len(rows)} runs): surface v_x "
+                     f"{fmt(100 * spread['v_max'], '.2g')} %, flowing layer "
+                     f"{fmt(100 * spread['layer'], '.2g')} %, decay length "
+                     f"{fmt(100 * spread['decay'], '.2g')} %, psi "
+                     f"{fmt(100 * spread['psi'], '.2g')} %, bulk phi "
+                     f"{fmt(100 * spread['phi_bulk'], '.2g')} %, P noise "
+                     f"{fmt(100 * spread['p_noise'], '.2g')} %.")
+    steep = [r["v_max"] for _, _, r in by_angle.get(0.6, [])]
+    if steep:
+        lines += ["", (f"The paper's surface v_x at tan 0.60 is about {PAPER_SURFACE_VX_060} "
+                       f"sqrt(G d) (Fig. 1); the quick chute's runs give "
+                       f"{fmt(min(steep), '.3g')}-{fmt(max(steep), '.3g')}.  Seeds at one box "
+                       "and stiffness cannot tell a finite-size from a stiffness effect: that "
+                       "needs the L_x = 40 d and k_n/(P d) >= 5e4 runs of the scale study, "
+                       "not made.")]
+    return lines + [""]
+
+
+def _relative_spread(values) -> float:
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    return float((v.max() - v.min()) / abs(v.mean())) if v.size > 1 and v.mean() else np.nan
+
+
 def _vortex_cells(v: dict) -> str:
     se = f" (SE bound {fmt(v['se_bound'], '.2g')})" if "se_bound" in v else ""
     return (f"{fmt(v['psi_extremum'], '.4g')}{se} | ({fmt(v['y'], '.3g')}, {fmt(v['z'], '.3g')}) "
@@ -881,6 +973,7 @@ def report(root, out=None) -> str:
     lines += box_size_section(root, pts)
     lines += symmetry_section(root)
     lines += chute_section(root)
+    lines += chute_runs_section(root)
     lines += solver_section(root)
     lines += uncertainty_section(root)
     lines += smoothed_stress_section(root)

@@ -95,3 +95,33 @@ def test_free_surface_is_the_highest_dense_point_of_each_column():
     expected[0] = np.nan
     np.testing.assert_array_equal(got, expected)
     assert profiles.free_surface_height(ds) == 25.0
+
+
+def test_bulk_packing_and_pressure_noise_against_plain_numpy():
+    """Synthetic (not DEM) columns: phi 0.58 + 0.001 z below a surface at 25, and a hydrostatic
+    P = 0.6 (25 - z) with a known zig-zag of amplitude e added in the creeping zone (below the
+    flowing layer): the rms about each column's line is the zig-zag's own rms after a plain
+    numpy line fit, whatever the columns' slopes."""
+    y = np.arange(-12.0, 12.5, 0.5)
+    z = np.arange(0.0, 30.0, 0.25)
+    Y, Z = np.meshgrid(y, z, indexing="ij")
+    phi = np.where(Z <= 25.0, 0.58 + 0.001 * Z, 0.0)
+    v_x = np.where(Z <= 25.0, np.exp((Z - 25.0) / 2.0), np.nan)   # v_x falls to 0.1 at z = 20.4
+    e = 0.3
+    zigzag = e * np.where(np.arange(z.size) % 2 == 0, 1.0, -1.0)[None, :] * np.ones_like(Y)
+    P = 0.6 * (25.0 - Z) * (1.0 + 0.01 * Y) + zigzag
+    ds = xr.Dataset({"phi": (("y", "z"), phi), "v_x": (("y", "z"), v_x),
+                     "P": (("y", "z"), P)}, coords={"y": y, "z": z})
+    z_min = 5.0
+    assert profiles.bulk_packing(ds, z_min) == pytest.approx(
+        np.mean(0.58 + 0.001 * z[(z >= z_min) & (z <= 23.0)]))
+    got = profiles.creeping_pressure_noise(ds, z_min)
+    z_f = profiles.flowing_layer_thickness(ds)["z_fraction"]
+    assert z_f == pytest.approx(25.0 + 2.0 * np.log(0.1), abs=0.02)
+    sel = (z >= z_min) & (z <= z_f)
+    resid = [np.polyfit(z[sel], col[sel], 1) for col in P[np.abs(y) <= 10.0]]
+    expected = np.sqrt(np.mean([(col[sel] - np.polyval(c, z[sel])) ** 2
+                                for c, col in zip(resid, P[np.abs(y) <= 10.0])]))
+    assert got["rms"] == pytest.approx(expected, rel=1e-10)
+    assert 0.9 * e < got["rms"] <= e
+    assert got["n_points"] == int((np.abs(y) <= 10.0).sum() * sel.sum())
