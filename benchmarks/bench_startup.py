@@ -41,6 +41,8 @@ TRAJECTORY = OUT / "simple_shear_1058x192.traj.nc"
 SCENE = dict(Lx=8.0, Ly=8.0, H=11.0, t_steady_max=6.0, steady_window=3.0, require_steady=False,
              n_frames=192, frame_dt=0.1)
 REPEATS = 9
+#: Trajectories of one ``granflow coarse-grain`` call in the batch row (copies of the one).
+BATCH = 8
 FIRST_RUN_REPEATS = 3
 #: Goals: the coarse package's import within this factor of the floor; the whole coarse-graining
 #: process under this many seconds.
@@ -151,10 +153,16 @@ def run() -> str:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         cg = [*_granflow(), "coarse-grain", str(traj), "--out", str(tmp / "fields.nc")]
+        copies = [tmp / f"copy{k}.traj.nc" for k in range(BATCH)]
+        for copy in copies:
+            copy.symlink_to(traj)
+        batch = [*_granflow(), "coarse-grain", *map(str, copies)]
         load_before = other_load()
         first = first_and_cached(cg, tmp)
         commands = {
             "cg": ("`granflow coarse-grain` (phi, v, T, sigma)", cg),
+            "batch": (f"`granflow coarse-grain` of {BATCH} trajectories in one call, per file",
+                      batch),
             "pkg": ("`python -c \"import granflow.coarse\"`",
                     [python, "-c", "import granflow.coarse"]),
             "api": ("`python -c \"from granflow.coarse import coarse_grain_file\"`",
@@ -167,6 +175,7 @@ def run() -> str:
                        "`granflow.stats.standard_error`)", [python, "-c", NUMBA_START_UP]),
         }
         times = alternating({key: cmd for key, (_, cmd) in commands.items()}, tmp)
+        times["batch"] = tuple(t / BATCH for t in times["batch"])
         load_after = other_load()
     floor_wall, floor_cpu = times["floor"]
     rows = ["| command | wall (s) | CPU (s) | wall / floor | CPU / floor |",
@@ -206,5 +215,9 @@ def run() -> str:
         f"{floor_wall:.2f} s wall, {floor_cpu:.2f} s CPU; with numba's start-up "
         f"{times['kernel'][0]:.2f} s wall, {times['kernel'][1]:.2f} s CPU, which leaves "
         f"{cg_cpu - times['kernel'][1]:.2f} s CPU of the coarse-graining to granflow's modules, "
-        "netCDF4, the read, the kernels, the averages and the write).\n"
+        "netCDF4, the read, the kernels, the averages and the write).  Many files in one "
+        f"call: {times['batch'][0]:.2f} s wall, {times['batch'][1]:.2f} s CPU per file "
+        f"({cg_cpu / times['batch'][1]:.1f}x less CPU than a process each), under "
+        f"{PROCESS_GOAL_S} s {_verdict(times['batch'][1] < PROCESS_GOAL_S)}; the goal itself is "
+        "for one file in one process.\n"
     )

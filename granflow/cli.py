@@ -178,7 +178,8 @@ def plan(scene, scale, sets, target, cores, measurements):
 
 
 @main.command(name="coarse-grain")
-@click.argument("trajectory", type=click.Path(exists=True, dir_okay=False))
+@click.argument("trajectories", nargs=-1, required=True,
+                type=click.Path(exists=True, dir_okay=False))
 @click.option("--grid", default=None, metavar="SPEC",
               help="planes:z0=..,dz=..,nz=.. | planes:z0=..,dz=..,zmax=.. | lines[:y0=..,dy=..,"
                    "ny=..,z0=..,dz=..,nz=..] [default: the paper's grid for the scene]")
@@ -186,8 +187,8 @@ def plan(scene, scale, sets, target, cores, measurements):
               help="comma-separated subset of phi,v,T,sigma,sigma_a (sigma_a: antisymmetric "
                    "contact stress, from a trajectory with torques)")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
-              help="fields file, not the trajectory itself [default: TRAJECTORY with suffix "
-                   ".fields.nc]")
+              help="fields file, not the trajectory itself; one TRAJECTORY only [default: "
+                   "each TRAJECTORY with suffix .fields.nc]")
 @click.option("--kinds", default=None, help="particle kinds that contribute, e.g. 0 or 0,1,2 [default: all]")
 @click.option("--frames", default=None, metavar="START:STOP", help="frame positions of the steady window")
 @click.option("--mirror", is_flag=True, help="average the chute with its y -> -y mirror image")
@@ -196,25 +197,40 @@ def plan(scene, scale, sets, target, cores, measurements):
 @click.option("--scheduler", default=None, metavar="SPEC",
               help="threads | local[:N] (a dask.distributed LocalCluster of N processes) | "
                    "ADDRESS of a dask.distributed scheduler [default: dask's configuration]")
-def coarse_grain(trajectory, grid, fields, out, kinds, frames, mirror, n_blocks, per_frame,
+def coarse_grain(trajectories, grid, fields, out, kinds, frames, mirror, n_blocks, per_frame,
                  scheduler):
-    """Coarse-grain a particle TRAJECTORY into continuum fields (Eqs. 6-10)."""
+    """Coarse-grain particle TRAJECTORIES into continuum fields (Eqs. 6-10), one fields file
+    each, in one process (the start-up is paid once); prints each file as it is written.  On
+    a failure the files already written stay (each is complete) and the command stops."""
     from pathlib import Path
 
     from granflow.coarse import coarse_grain_file
     from granflow.coarse.grids import parse_grid
     from granflow.coarse.scheduler import open_scheduler
 
-    out = out or str(Path(trajectory).with_suffix("")).removesuffix(".traj") + ".fields.nc"
+    if out and len(trajectories) > 1:
+        raise click.UsageError("--out names one fields file: give one TRAJECTORY with it")
+    outs = [out or str(Path(t).with_suffix("")).removesuffix(".traj") + ".fields.nc"
+            for t in trajectories]
+    clash = [o for o in set(outs) if outs.count(o) > 1]
+    if clash:
+        raise click.UsageError(f"two trajectories would write one fields file: {clash[0]}")
     window = _frame_window(frames) if frames else None
     with open_scheduler(scheduler) as where:
-        path = coarse_grain_file(
-            trajectory, out, grid=parse_grid(grid) if grid else None,
-            fields=tuple(f for f in fields.split(",") if f),
-            kinds=_integers(kinds, ",", "--kinds") if kinds else None,
-            frames=window, mirror=mirror, n_blocks=n_blocks, per_frame=per_frame,
-            scheduler=where)
-    click.echo(str(path))
+        for i, (trajectory, target) in enumerate(zip(trajectories, outs)):
+            try:
+                path = coarse_grain_file(
+                    trajectory, target, grid=parse_grid(grid) if grid else None,
+                    fields=tuple(f for f in fields.split(",") if f),
+                    kinds=_integers(kinds, ",", "--kinds") if kinds else None,
+                    frames=window, mirror=mirror, n_blocks=n_blocks, per_frame=per_frame,
+                    scheduler=where)
+            except Exception:
+                if len(trajectories) > 1:
+                    click.echo(f"stopped at {trajectory} ({i} of {len(trajectories)} written)",
+                               err=True)
+                raise
+            click.echo(str(path))
 
 
 @main.command()

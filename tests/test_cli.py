@@ -52,6 +52,35 @@ def test_coarse_grain_command_refuses_a_missing_variable(tmp_path):
     assert not (tmp_path / "f.nc").exists()
 
 
+def test_coarse_grain_of_several_trajectories_equals_one_call_each(tmp_path):
+    """One process for many files gives each file the fields a call of its own gives; a bad
+    file stops the command, keeps the files before it and writes nothing for itself."""
+    srcs = []
+    for k in range(3):
+        srcs.append(tmp_path / f"r{k}.traj.nc")
+        synthetic_trajectory(n_frames=4 + k).to_netcdf(srcs[-1])
+    result = invoke("coarse-grain", *srcs, "--fields", "phi,v", "--n-blocks", "2")
+    assert result.exit_code == 0, result.output
+    outs = [tmp_path / f"r{k}.fields.nc" for k in range(3)]
+    assert result.stdout.split() == [str(o) for o in outs]
+    for src, out in zip(srcs, outs):
+        ref = coarse_grain_file(src, tmp_path / "ref.nc", fields=("phi", "v"), n_blocks=2)
+        a, b = xr.load_dataset(out), xr.load_dataset(ref)
+        for name in ("phi", "v_x", "phi_se", "v_x_se"):
+            np.testing.assert_array_equal(a[name].values, b[name].values)
+    bad = tmp_path / "bad.traj.nc"
+    synthetic_trajectory(n_frames=2).drop_vars("stress_xz").to_netcdf(bad)
+    for out in outs:
+        out.unlink()
+    result = invoke("coarse-grain", srcs[0], bad, srcs[1], "--fields", "sigma")
+    assert result.exit_code == 2 and "stress_xz" in result.stderr, result.output
+    assert f"stopped at {bad} (1 of 3 written)" in result.stderr
+    assert outs[0].exists() and not outs[1].exists()
+    assert not (tmp_path / "bad.fields.nc").exists()
+    result = invoke("coarse-grain", *srcs[:2], "--out", tmp_path / "x.nc")
+    assert result.exit_code == 2 and "--out" in result.output
+
+
 def test_catalog_add_of_a_bad_file_is_one_line_naming_it(tmp_path, catalog_at_root):
     from granflow import catalog
 
