@@ -22,6 +22,11 @@ Frame interval: if frames are independent, keeping every ``s``-th frame multipli
 ``sqrt(s)``; a ratio near 1 means neighbouring frames carry the same information (then fewer
 frames cost less I/O at the same error).
 
+Calibrated quantities (:func:`panel_error_against_time`): in each of the p2 panels of Fig. 5C
+(``0.9 I* < I < 1.1 I*`` of the whole-window average) the panel mean of ``mu1`` and ``mu2``
+(Eq. 15) over the valid points the panel holds, per block from the block-mean stresses, and its
+standard error over the same truncated windows: the error a run adds to a panel's intercept.
+
 Core-hours of a window come from the run's recorded throughput (the trajectory's
 ``lammps_timing`` attribute, atom-steps per CPU second; for runs recorded before it, the wall-clock
 ``atom_steps_per_s`` per MPI rank, which counts waiting for a shared core as work) and time step:
@@ -98,15 +103,20 @@ def representative_points(full: xr.Dataset, n_points: int, i_range=I_RANGE) -> d
     return {d: xr.DataArray(i, dims="point") for d, i in zip(grid_dims, index)}
 
 
-def _block_values(frames: dict, rho_s: float, n_blocks: int) -> dict:
-    """Per block (first axis) the quantities of the block means of the per-frame ``frames``
-    (frame, point); the frames after the last full block are left out, as in the time
-    average's errors."""
+def _block_means(frames: dict, n_blocks: int) -> dict:
+    """Per block (first axis) the means of the per-frame ``frames`` (frame, point); the frames
+    after the last full block are left out, as in the time average's errors."""
     n = next(iter(frames.values())).shape[0]
     length = block_length(n, n_blocks)
     count = n // length
-    means = {k: v[:count * length].reshape(count, length, -1).mean(axis=1)
-             for k, v in frames.items()}
+    return {k: v[:count * length].reshape(count, length, -1).mean(axis=1)
+            for k, v in frames.items()}
+
+
+def _block_values(frames: dict, rho_s: float, n_blocks: int) -> dict:
+    """Per block (first axis) the quantities of the block means of the per-frame ``frames``
+    (frame, point)."""
+    means = _block_means(frames, n_blocks)
     P = pressure(means)
     positive = np.where(P > 0, P, np.nan)
     return {"v_x": means["v_x"], "P": P, "mu": np.abs(means["sigma_xz"]) / positive,
@@ -159,6 +169,22 @@ def fit_inverse_sqrt(times, se, resolved) -> dict:
     return {"amplitude": np.exp(log_a), "exponent": slope, "residual": residual, "ok": ok}
 
 
+def _windows(traj: xr.Dataset, fractions) -> tuple[list[int], np.ndarray]:
+    """Frames and averaging times of the truncated windows ``fractions`` of ``traj``."""
+    fractions = [float(f) for f in fractions]
+    if not fractions or any(not 0 < f <= 1 for f in fractions) or fractions[-1] != 1.0 \
+            or any(b <= a for a, b in zip(fractions, fractions[1:])):
+        raise ValueError(f"fractions: need increasing values in (0, 1] ending at 1, got "
+                         f"{fractions}")
+    n = traj.sizes["frame"]
+    counts = [int(round(f * n)) for f in fractions]
+    if min(counts) < 2:
+        raise ValueError(f"fractions {fractions}: a window of {n} frames leaves fewer than two "
+                         "frames")
+    sim_time = np.asarray(traj.sim_time.values, dtype=float)
+    return counts, np.array([sim_time[c - 1] - sim_time[0] for c in counts])
+
+
 def error_against_time(traj: xr.Dataset, fractions=(0.125, 0.25, 0.5, 1.0), strides=(1, 2, 4),
                        n_points: int = 5, n_blocks: int = 32, grid=None,
                        i_range=I_RANGE) -> xr.Dataset:
@@ -199,19 +225,15 @@ def error_against_time(traj: xr.Dataset, fractions=(0.125, 0.25, 0.5, 1.0), stri
         For fractions outside (0, 1], not increasing or not ending at 1, a stride below 1, a
         window of fewer than two frames, or no valid point with I inside ``i_range``.
     """
-    fractions = [float(f) for f in fractions]
-    if not fractions or any(not 0 < f <= 1 for f in fractions) or fractions[-1] != 1.0 \
-            or any(b <= a for a, b in zip(fractions, fractions[1:])):
-        raise ValueError(f"fractions: need increasing values in (0, 1] ending at 1, got "
-                         f"{fractions}")
     strides = [int(s) for s in strides]
     if any(s < 1 for s in strides):
         raise ValueError(f"strides: each must be a whole number >= 1, got {strides}")
     n = traj.sizes["frame"]
-    counts = [int(round(f * n)) for f in fractions]
-    if min(counts) < 2 or n // max(strides) < 2:
-        raise ValueError(f"fractions {fractions} / strides {strides}: a window of {n} frames "
-                         f"leaves fewer than two frames")
+    counts, times = _windows(traj, fractions)
+    if n // max(strides) < 2:
+        raise ValueError(f"strides {strides}: a window of {n} frames leaves fewer than two "
+                         "frames")
+    fractions = [float(f) for f in fractions]
     full = coarse_grain_average(traj, grid, n_blocks=n_blocks)
     points = representative_points(full, n_points, i_range)
     per_frame = coarse_grain(traj, grid, fields=("v", "T", "sigma"))[list(_INPUTS)]
@@ -219,15 +241,13 @@ def error_against_time(traj: xr.Dataset, fractions=(0.125, 0.25, 0.5, 1.0), stri
     frames = {k: np.asarray(values[k].transpose("frame", "point").values, dtype=float)
               for k in _INPUTS}
     rho_s = float(json.loads(full.attrs["coarse_graining"])["rho_s"])
-    sim_time = np.asarray(traj.sim_time.values, dtype=float)
 
-    se, resolved, times = [], [], []
+    se, resolved = [], []
     for c in counts:
         e, r = _errors({k: v[:c] for k, v in frames.items()}, rho_s, n_blocks)
         se.append(e)
         resolved.append(r)
-        times.append(sim_time[c - 1] - sim_time[0])
-    se, resolved, times = np.stack(se, -1), np.stack(resolved, -1), np.array(times)
+    se, resolved = np.stack(se, -1), np.stack(resolved, -1)
     sub = [_errors({k: v[::s] for k, v in frames.items()}, rho_s, n_blocks) for s in strides]
     se_stride = np.stack([e for e, _ in sub], -1)
     fit = fit_inverse_sqrt(times, se, resolved)
@@ -314,3 +334,108 @@ def error_against_area(small: xr.Dataset, large: xr.Dataset, area_ratio: float,
          "se_ratio_expected": ((), area_ratio**-0.5,
                                {"long_name": "area^-1/2 law: area_ratio^(-1/2)", **one})},
         coords={"field": ("field", list(fields), {"long_name": "time-averaged field"})})
+
+
+#: Calibrated quantities of :func:`panel_error_against_time` (Eq. 15).
+PANEL_QUANTITIES = ("mu1", "mu2")
+#: Per-frame stresses they are derived from.
+_STRESSES = ("sigma_xx", "sigma_yy", "sigma_zz", "sigma_xz")
+
+
+def panel_block_errors(frames: dict, panel: np.ndarray, n_panels: int, counts,
+                       n_blocks: int) -> dict:
+    """Panel means of mu1 and mu2 and their standard errors over truncated windows.
+
+    Parameters
+    ----------
+    frames : dict of str to ndarray (frame, point)
+        Per-frame stresses ``sigma_xx, sigma_yy, sigma_zz, sigma_xz``.
+    panel : ndarray (point,) of int
+        Panel of each point (``0 .. n_panels - 1``; others are left out).
+    counts : sequence of int
+        Frames of each window (the first ``count`` frames).
+
+    Returns
+    -------
+    dict
+        ``se``, ``resolved`` and ``mean`` of shape (quantity, panel, window): per block the
+        quantities of the block-mean stresses (:func:`granflow.rheology.inversion.
+        planar_inversion`), averaged over the panel's points; the error of that series
+        (:func:`granflow.stats.standard_error`); NaN for a panel without points.
+    """
+    from granflow.rheology.inversion import planar_inversion
+
+    shape = (len(PANEL_QUANTITIES), n_panels, len(counts))
+    se, mean = np.full(shape, np.nan), np.full(shape, np.nan)
+    resolved = np.zeros(shape, dtype=bool)
+    for w, c in enumerate(counts):
+        means = _block_means({k: frames[k][:c] for k in _STRESSES}, n_blocks)
+        mus = planar_inversion(*(means[k] for k in _STRESSES), pressure(means))
+        for q, mu in enumerate(mus[:len(PANEL_QUANTITIES)]):
+            for k in range(n_panels):
+                if not (panel == k).any():
+                    continue
+                series = mu[:, panel == k].mean(axis=1)
+                e, r = standard_error(series[:, None], axis=0)
+                se[q, k, w], resolved[q, k, w], mean[q, k, w] = e[0], r[0], series.mean()
+    return {"se": se, "resolved": resolved, "mean": mean}
+
+
+def panel_error_against_time(traj: xr.Dataset, fractions=(0.125, 0.25, 0.5, 1.0),
+                             n_blocks: int = 32, grid=None, I_star=None,
+                             width: float = 0.1) -> xr.Dataset:
+    """Standard errors of the panel means of ``mu1`` and ``mu2`` against averaging time and
+    core-hours for one planar trajectory (module docstring).
+
+    Parameters
+    ----------
+    traj : Dataset
+        Particle trajectory of a planar run over its steady window.
+    fractions : sequence of float
+        Truncated windows as :func:`error_against_time` takes them.
+    I_star, width : optional
+        Panel centres (default the paper's, :data:`granflow.calibrate.PANEL_I_STAR`) and
+        half-width; each panel holds the valid points of the whole-window average inside it.
+
+    Returns
+    -------
+    Dataset
+        Variables ``se``, ``se_resolved``, ``mean`` (quantity, I_star, window), ``n_points``
+        (I_star), the fit of :func:`fit_inverse_sqrt` (``se_fit_*``, quantity and I_star);
+        coordinates as :func:`error_against_time`'s windows.
+
+    Raises
+    ------
+    ValueError
+        For bad fractions, or a trajectory whose valid points lie in no panel.
+    """
+    from granflow.calibrate.exponents import PANEL_I_STAR, panel_index
+
+    counts, times = _windows(traj, fractions)
+    I_star = PANEL_I_STAR if I_star is None else tuple(I_star)
+    full = coarse_grain_average(traj, grid, n_blocks=n_blocks)
+    index = panel_index(full.I.where(full.valid), I_star, width).values.ravel()
+    chosen = np.flatnonzero(index >= 0)
+    if chosen.size == 0:
+        raise ValueError(f"trajectory: no valid point lies in a panel around I* = {I_star}")
+    at = dict(zip(full.valid.dims, np.unravel_index(chosen, full.valid.shape)))
+    per_frame = coarse_grain(traj, grid, fields=("sigma",))[list(_STRESSES)]
+    values = per_frame.isel({d: xr.DataArray(i, dims="point") for d, i in at.items()}).compute()
+    frames = {k: np.asarray(values[k].transpose("frame", "point").values, dtype=float)
+              for k in _STRESSES}
+    got = panel_block_errors(frames, index[chosen], len(I_star), counts, n_blocks)
+    fit = fit_inverse_sqrt(times, got["se"], got["resolved"])
+    cost = run_cost(traj.attrs)
+    qkw, qk = ("quantity", "I_star", "window"), ("quantity", "I_star")
+    return xr.Dataset(
+        {"se": (qkw, got["se"]), "se_resolved": (qkw, got["resolved"]),
+         "mean": (qkw, got["mean"]),
+         "n_points": ("I_star", np.bincount(index[chosen], minlength=len(I_star))),
+         **{f"se_fit_{k}": (qk, fit[k]) for k in ("amplitude", "exponent", "residual", "ok")}},
+        coords={"quantity": list(PANEL_QUANTITIES), "I_star": list(I_star),
+                "window": np.arange(len(counts)), "fraction": ("window", list(fractions)),
+                "averaging_time": ("window", times),
+                "core_hours": ("window", times * cost["core_hours_per_time"]),
+                "n_frames": ("window", counts)},
+        attrs={"scene": str(traj.attrs.get("scene", "")), "n_blocks": n_blocks,
+               "panel_width": width, **cost})

@@ -15,6 +15,8 @@ from granflow.convergence import (
     error_against_area,
     error_against_time,
     fit_inverse_sqrt,
+    panel_block_errors,
+    panel_error_against_time,
     run_cost,
 )
 
@@ -145,3 +147,51 @@ def test_errors_against_area_refuse_unequal_windows():
                   window=600.0)
     with pytest.raises(ValueError, match="windows differ: 300 and 600"):
         error_against_area(a, b, 3.2, fields=("v_x", "P"))
+
+
+def test_panel_errors_of_ar1_stresses_match_the_known_standard_error():
+    """Synthetic (not DEM) stresses: P = 1, sigma_xz = -(0.3 + x) with x an AR(1) series of
+    coefficient a per point, independent between points: mu1 = 0.3 + x, mu2 = 0.  The SE of a
+    panel's mean over n points is sqrt(var x (1 + a) / (1 - a) / (frames n)) (the known
+    large-sample value).  One estimate from 32 block means scatters by about 20 %, so the bias
+    is checked on the mean over 40 one-point panels (within 10 %), a 40-point panel within 35 %;
+    an empty panel is NaN."""
+    rng = np.random.default_rng(7)
+    n_frames, n_points, a = 8192, 40, 0.8
+    noise = rng.normal(size=(n_frames, n_points))
+    x = np.empty_like(noise)
+    x[0] = noise[0] / np.sqrt(1 - a**2)
+    for t in range(1, n_frames):
+        x[t] = a * x[t - 1] + noise[t]
+    x *= 0.01
+    frames = {"sigma_xx": -np.ones_like(x), "sigma_yy": -np.ones_like(x),
+              "sigma_zz": -np.ones_like(x), "sigma_xz": -(0.3 + x)}
+    var = 0.01**2 / (1 - a**2)
+    counts = [n_frames // 4, n_frames]
+    one_each = panel_block_errors(frames, np.arange(n_points), n_points + 1, counts, 32)
+    for w, c in enumerate(counts):
+        expected = np.sqrt(var * (1 + a) / (1 - a) / c)
+        ratio = one_each["se"][0, :n_points, w] / expected
+        assert ratio.mean() == pytest.approx(1.0, abs=0.1)
+        assert one_each["resolved"][0, :n_points, w].all()
+    pooled = panel_block_errors(frames, np.zeros(n_points, int), 2, counts, 32)
+    expected = np.sqrt(var * (1 + a) / (1 - a) / (n_frames * n_points))
+    assert pooled["se"][0, 0, -1] == pytest.approx(expected, rel=0.35)
+    assert pooled["mean"][0, 0, -1] == pytest.approx(0.3 + x.mean(), rel=1e-12)
+    np.testing.assert_array_equal(pooled["se"][1, 0], 0.0)       # mu2 = 0 exactly
+    assert np.isnan(pooled["se"][:, 1]).all() and not pooled["resolved"][:, 1].any()
+
+
+def test_panel_errors_of_a_trajectory_count_the_points_and_fall_with_time(independent):
+    """On the synthetic independent frames, a panel around the I of valid points holds those
+    whose whole-window I lies within 10 % of I* (a plain numpy count), and its errors fall
+    about as t^-1/2."""
+    traj, _ = independent
+    full = coarse_grain_average(traj, n_blocks=N_BLOCKS)
+    I = full.I.where(full.valid).values
+    centre = float(np.nanmedian(I))
+    out = panel_error_against_time(traj, n_blocks=N_BLOCKS, I_star=[centre])
+    assert int(out.n_points[0]) == int(np.sum((I > 0.9 * centre) & (I < 1.1 * centre)))
+    assert out.se_fit_exponent.sel(quantity="mu1").item() == pytest.approx(-0.5, abs=0.2)
+    with pytest.raises(ValueError, match="no valid point lies in a panel"):
+        panel_error_against_time(traj, n_blocks=N_BLOCKS, I_star=[1e-9])
