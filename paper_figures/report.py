@@ -212,11 +212,14 @@ def seed_scatter_section(root) -> list[str]:
               "bounds where frame averages anticorrelate).  Neighbouring points are "
               "correlated, so an rms of n points scatters by more than 1/sqrt(2n)."), ""]
     rows = []
+    index = data.catalog.load_index(root)
+    mark = {n: " (excluded)" if e.excluded else "" for n, e in index.items()}
     for group in _realisation_groups(root):
         for a, b in combinations(group, 2):
             got = seed_scatter(data.open_file(root, a), data.open_file(root, b), SCATTER_FIELDS)
             cells = " | ".join(fmt(float(r), ".2f") for r in got["rms_z"].values)
-            rows.append(f"| {a} / {b} | {int(got['n_points'].max())} | {cells} |")
+            rows.append(f"| {a}{mark[a]} / {b}{mark[b]} | {int(got['n_points'].max())} | "
+                        f"{cells} |")
     if not rows:
         return lines + ["No pair of realisations with autocorrelation-time errors yet.", ""]
     return lines + ["| pair | points | " + " | ".join(SCATTER_FIELDS) + " |",
