@@ -281,8 +281,8 @@ def calibrate(out, table, scale, n_boot, seed, register):
               help="solver netCDF [default: runs/<its catalog entry name>.nc]")
 @click.option("--register", is_flag=True, help="also add the result to the catalog")
 @click.option("--missing", is_flag=True,
-              help="solve every catalog angle, figure variant and parameter source the catalog "
-                   "lacks or holds stale, and register them")
+              help="solve every catalog angle, figure variant, parameter source and top the "
+                   "catalog lacks or holds stale, and register them")
 @click.pass_context
 def solve(ctx, angle, solver, variant, ny, nz, top, gdot_reg, params, max_wall_time, out,
           register, missing):

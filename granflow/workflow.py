@@ -7,8 +7,8 @@ registers what they make:
 - :func:`pool_catalog_planar` pools the catalog's planar runs, :func:`calibrate_catalog` fits
   them and writes (and with ``register``, adds) the calibration ``calibration_<scale>``;
 - :func:`solve_case` solves one catalog angle, :func:`solve_to_file` writes (and registers) it,
-  :func:`solve_catalog` solves every (angle, granular variant, parameter source) the catalog
-  lacks or holds stale (what ``make figures`` runs first).
+  :func:`solve_catalog` solves every (angle, granular variant, parameter source, top) the
+  catalog lacks or holds stale (what ``make figures`` runs first).
 
 The solver's f1, f2, f3 come from the catalog's calibration (``calibration``, the result:
 entries ``solver_<variant>_t<tan theta>``, recording the calibration's entry and sha256) or
@@ -211,12 +211,35 @@ def _up_to_date(name: str, angle_tan: float, source: str, root: Path) -> bool:
     return current
 
 
+#: Parameter sources whose free-surface entries :func:`solve_catalog` makes where the catalog
+#: lacks them (the REPORT's free-surface table reads these); a free-surface entry of another
+#: source is kept up to date where it exists (the paper's parameters diverge at tan 0.60).
+FREE_SURFACE_SOURCES = ("calibration",)
+
+
+def _catalog_cases(variants, sources, tops, root: Path):
+    """``(name, angle, variant, source, top)`` of every entry :func:`solve_catalog` keeps: all
+    flat-top ones, the free-surface ones of :data:`FREE_SURFACE_SOURCES` and those that exist."""
+    index = catalog.load_index(root)
+    for source in sources:
+        for top in tops:
+            for angle in chute_angles(root):
+                for variant in variants:
+                    name = solver_entry_name(variant, angle, source, top)
+                    if top == "traction" or source in FREE_SURFACE_SOURCES or name in index:
+                        yield name, angle, variant, source, top
+
+
 def solve_catalog(variants=tuple(GRANULAR_VARIANTS), missing_only: bool = True,
                   root: Path = CATALOG_DIR, log=print, settings: SolverSettings | None = None,
-                  sources=PARAMETER_SOURCES) -> list[str]:
-    """Solve and register every (angle, variant, parameter source) the catalog lacks, or holds
-    from DEM fields or a calibration that have since been replaced, with ``settings`` (the
-    variant replaced by each of ``variants``); return the entry names.
+                  sources=PARAMETER_SOURCES, tops=TOPS) -> list[str]:
+    """Solve and register every (angle, variant, parameter source, top) the catalog lacks, or
+    holds from DEM fields or a calibration that have since been replaced, with ``settings`` (the
+    variant and top replaced by each of ``variants`` and ``tops``); return the entry names.
+
+    Under ``top = 'free_surface'`` (the steady solver's) the entries of
+    :data:`FREE_SURFACE_SOURCES` are made where missing, and those of the other sources redone
+    where they exist and are stale, so that no free-surface entry outlives its inputs.
 
     A case whose solver diverges is logged with its diagnostic and left out, its out-of-date
     entry (if any) removed, so that no view reads a solution of other inputs; it is tried again
@@ -225,23 +248,20 @@ def solve_catalog(variants=tuple(GRANULAR_VARIANTS), missing_only: bool = True,
     from granflow.solver.diagnostics import SolverDivergence
 
     settings, done = settings or SolverSettings(), []
-    for source in sources:
-        for angle in chute_angles(root):
-            for variant in variants:
-                name = solver_entry_name(variant, angle, source)
-                if missing_only and _up_to_date(name, angle, source, root):
-                    continue
-                try:
-                    ds = solve_case(angle, dataclasses.replace(settings, variant=variant),
-                                    source, root)
-                except SolverDivergence as exc:
-                    log(f"[solve] {name}: not solved, the solver diverged: {exc}")
-                    if name in catalog.load_index(root):  # stale: not what the case now is
-                        catalog.remove(name, root)
-                        log(f"[solve] {name}: its out-of-date entry removed")
-                    continue
-                register_solution(ds, name, root)
-                log(f"[solve] {name}: {float(ds.attrs['wall_time_s']):.1f} s, "
-                    f"converged {ds.attrs['converged']}")
-                done.append(name)
+    for name, angle, variant, source, top in list(_catalog_cases(variants, sources, tops, root)):
+        if missing_only and _up_to_date(name, angle, source, root):
+            continue
+        try:
+            ds = solve_case(angle, dataclasses.replace(settings, variant=variant, top=top),
+                            source, root)
+        except SolverDivergence as exc:
+            log(f"[solve] {name}: not solved, the solver diverged: {exc}")
+            if name in catalog.load_index(root):  # stale: not what the case now is
+                catalog.remove(name, root)
+                log(f"[solve] {name}: its out-of-date entry removed")
+            continue
+        register_solution(ds, name, root)
+        log(f"[solve] {name}: {float(ds.attrs['wall_time_s']):.1f} s, "
+            f"converged {ds.attrs['converged']}")
+        done.append(name)
     return done

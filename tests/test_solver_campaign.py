@@ -51,11 +51,12 @@ def test_missing_solver_entries_are_computed_once_and_redone_when_dem_changes(ro
 
 
 def test_own_calibration_is_the_default_and_a_new_calibration_makes_entries_stale(root, tmp_path):
+    flat = ("traction",)  # the free-surface entries: the test below
     add_synthetic_chute(root, tmp_path, 0.60)
     with pytest.raises(CatalogError, match="no calibration_quick.*granflow calibrate --register"):
         solve_catalog(("second_order",), root=root, log=quiet)
     cal = add_calibration(root, tmp_path)
-    done = solve_catalog(("second_order",), root=root, log=quiet)
+    done = solve_catalog(("second_order",), root=root, log=quiet, tops=flat)
     assert done == ["solver_second_order_t0.60", "solver_paper_second_order_t0.60"]
     own = xr.load_dataset(root / catalog.load_index(root)["solver_second_order_t0.60"].file)
     ref = xr.load_dataset(root / catalog.load_index(root)["solver_paper_second_order_t0.60"].file)
@@ -66,9 +67,10 @@ def test_own_calibration_is_the_default_and_a_new_calibration_makes_entries_stal
     planted = from_calibration(xr.load_dataset(root / cal.file))
     assert planted.f1.coefficients != PAPER.f1.coefficients
     assert float(abs(own["v_x"] - ref["v_x"]).max()) > 1e-3 * float(abs(ref["v_x"]).max())
-    assert solve_catalog(("second_order",), root=root, log=quiet) == []
+    assert solve_catalog(("second_order",), root=root, log=quiet, tops=flat) == []
     add_calibration(root, tmp_path, n_boot=5)  # another calibration: only its solutions redone
-    assert solve_catalog(("second_order",), root=root, log=quiet) == ["solver_second_order_t0.60"]
+    assert solve_catalog(("second_order",), root=root, log=quiet,
+                         tops=flat) == ["solver_second_order_t0.60"]
 
 
 def test_a_diverging_case_is_reported_its_stale_entry_removed_and_the_rest_solved(
@@ -94,4 +96,56 @@ def test_a_diverging_case_is_reported_its_stale_entry_removed_and_the_rest_solve
     assert any("solver_paper_first_order_t0.60: not solved" in m and "planted" in m
                for m in logged)
     assert "solver_paper_first_order_t0.60" not in catalog.load_index(root)
+    assert catalog.verify(root) == []
+
+
+def test_missing_asks_for_the_calibration_free_surfaces_beside_the_flat_tops(
+        root, tmp_path, monkeypatch):
+    import granflow.workflow as workflow
+    from granflow.solver.diagnostics import SolverDivergence
+
+    add_synthetic_chute(root, tmp_path, 0.60)
+    asked = []
+
+    def planted(angle, settings, source, root):
+        asked.append(entry_name(settings.variant, angle, source, settings.top))
+        raise SolverDivergence("planted", {})
+
+    monkeypatch.setattr(workflow, "solve_case", planted)
+    assert solve_catalog(("second_order", "first_order"), root=root, log=quiet) == []
+    assert asked == ["solver_second_order_t0.60", "solver_first_order_t0.60",
+                     "solver_free_surface_second_order_t0.60",
+                     "solver_free_surface_first_order_t0.60",
+                     "solver_paper_second_order_t0.60", "solver_paper_first_order_t0.60"]
+
+
+@pytest.mark.slow
+def test_free_surface_entries_follow_the_calibration_and_the_dem_fields(root, tmp_path):
+    from granflow.solver.settings import SolverSettings
+    from granflow.workflow import solve_to_file
+
+    # the bookkeeping is tested, not the solution: a small grid, a coarse regularisation
+    small = SolverSettings(ny=6, nz=10, gdot_reg=0.1, solver_options={"tol": 1e-6})
+    add_synthetic_chute(root, tmp_path, 0.60)
+    cal = add_calibration(root, tmp_path)
+    free = entry_name("second_order", 0.60, "calibration", "free_surface")
+    paper_free = entry_name("second_order", 0.60, "paper", "free_surface")
+    assert (free, paper_free) == ("solver_free_surface_second_order_t0.60",
+                                  "solver_paper_free_surface_second_order_t0.60")
+    solve = lambda: solve_catalog(("second_order",), root=root, log=quiet, settings=small)
+    done = solve()  # the calibration's free surface is made; the paper's only where it exists
+    assert done == ["solver_second_order_t0.60", free, "solver_paper_second_order_t0.60"]
+    ds = xr.load_dataset(root / catalog.load_index(root)[free].file)
+    assert ds.attrs["top"] == "free_surface" and "h" in ds
+    assert ds.attrs["calibration_sha256"] == cal.sha256
+    solve_to_file(0.60, dataclasses.replace(small, top="free_surface"), "paper",
+                  tmp_path / "paper_free.nc", register=True, root=root)
+    assert solve() == []
+    add_calibration(root, tmp_path, n_boot=5)  # a recalibration: both of its entries are stale
+    assert solve() == ["solver_second_order_t0.60", free]
+    assert xr.load_dataset(root / catalog.load_index(root)[free].file).attrs[
+        "calibration_sha256"] == catalog.load_index(root)["calibration_quick"].sha256
+    add_synthetic_chute(root, tmp_path, 0.60, scale=1.01)  # new DEM fields: every entry stale
+    assert solve() == ["solver_second_order_t0.60", free, "solver_paper_second_order_t0.60",
+                       paper_free]
     assert catalog.verify(root) == []
