@@ -14,8 +14,8 @@ rectangle and carried with each column as the surface moves; ``uniform``, its me
 each height of the rectangle (the same cross-section mass), under which a first-order fluid has
 a flat steady surface.  Theta is the DEM's in both.  Bulge: ``h(0) - h(10 d)``; the solver's
 from its cell columns by the even (mirror-plane) fit ``h(y) = A + B y^2`` at each end; the DEM's
-from :func:`granflow.profiles.free_surface` (the highest grid point with phi > 0.3, resolved to
-the 0.25 d grid), with the range given by the contours of phi -+ 2 phi_se.  Errors: the
+from :func:`granflow.profiles.free_surface_bulge` (the highest grid point with phi > 0.3,
+resolved to the 0.25 d grid), with the range given by the contours of phi -+ 2 phi_se.  Errors: the
 solver's ``vx_rel_l2_flowing`` and ``transverse_rel_l2``
 (:func:`granflow.solver.metrics.error_metrics`) against the DEM at the solver's cell centres
 (under the free surface, their mapped positions).  ``--json`` writes the rows, the grid and the
@@ -36,7 +36,7 @@ import numpy as np
 
 from granflow import catalog
 from granflow.io import replaced_atomically
-from granflow.profiles import free_surface
+from granflow.profiles import free_surface_bulge
 from granflow.solver.api import (
     build_problem,
     free_surface_problem,
@@ -49,25 +49,11 @@ from granflow.solver.metrics import error_metrics
 from granflow.solver.problem import Staggered
 from granflow.solver.settings import SolverSettings
 from granflow.solver.steady import solve_steady
+from granflow.solver.surface import end_heights
 from granflow.solver.variants import GRANULAR_VARIANTS
 from granflow.workflow import calibration_entry, chute_angles, dem_entry, parameter_functions
 
 DENSITIES = ("dem", "uniform")
-
-
-def dem_bulge(inputs, y_side: float = 10.0) -> tuple[float, float, float]:
-    """``(bulge, low, high)`` of the DEM surface: phi = 0.3 contour, and those of phi -+ 2 se."""
-    out = []
-    for shift in (0.0, -2.0, 2.0):
-        ds = inputs.assign(phi=inputs["phi"] + shift * inputs["phi_se"])
-        h = free_surface(ds)
-        out.append(float(h.sel(y=0.0, method="nearest") - h.sel(y=y_side, method="nearest")))
-    return out[0], min(out[1:]), max(out[1:])
-
-
-def end_heights(h: np.ndarray) -> tuple[float, float]:
-    """``h`` at y = 0 and y = y_max from the two nearest columns, ``h`` even about each end."""
-    return (9.0 * h[0] - h[1]) / 8.0, (9.0 * h[-1] - h[-2]) / 8.0
 
 
 def uniform_density(prob):
@@ -92,7 +78,7 @@ def solve_angle(inputs, angle: float, variant: str, params,
     flat, info = solve_steady(prob, initial_state(prob))
     g = prob.grid
     base = velocity_errors(inputs, flat, prob, *g.points("c"))
-    bulge, low, high = dem_bulge(inputs)
+    bulge, low, high = free_surface_bulge(inputs)
     rows = []
     for density in DENSITIES:
         fp = free_surface_problem(prob)

@@ -8,7 +8,7 @@ Usage::
 For each catalog chute angle, the second-order free-surface solve of
 ``analysis/free_surface_chute.py`` (catalog calibration, DEM phi carried with the columns, DEM
 Theta, 20 x 40 cells) is the reference row; every other row changes one ingredient and reports
-the bulge ``h(0) - h(10 d)`` (:func:`free_surface_chute.end_heights`) beside the DEM's, and the
+the bulge ``h(0) - h(10 d)`` (:func:`granflow.solver.surface.end_heights`) beside the DEM's, and the
 surface's drop over the outermost 2 d, ``h(8 d) - h(10 d)``, beside the DEM's (interpolated to
 those points from the columns, and on the DEM's 0.25 d grid), and the DEM's mass bulge
 and how much of its secondary flow crosses its surface (:func:`dem_shape`).  ``--json`` writes the rows and
@@ -41,7 +41,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from free_surface_chute import end_heights, provenance, uniform_density
+from free_surface_chute import provenance, uniform_density
 
 from granflow import catalog
 from granflow.io import replaced_atomically
@@ -59,6 +59,7 @@ from granflow.solver.metrics import vortex_measure
 from granflow.solver.problem import Staggered
 from granflow.solver.settings import SolverSettings
 from granflow.solver.steady import solve_steady
+from granflow.solver.surface import end_heights
 from granflow.workflow import parameter_functions
 
 #: Where the drop over the outer part of the half-width is measured (d).

@@ -5,7 +5,8 @@ Free functions on one angle's time-averaged chute fields (``docs/DATA_MODEL.md``
 ``(y, z)``), reduced units (lengths in d, speeds in sqrt(G d)).
 
 * The free surface :func:`free_surface`: at each y the highest point with ``phi > phi_surface``
-  (default 0.3).
+  (default 0.3); :func:`free_surface_bulge` its bulge ``h(0) - h(y_side)`` with a range from the
+  blocked standard error of phi.
 * The flowing layer: :func:`flowing_layer_thickness` is the depth below the free surface (on
   the centre plane) at which ``v_x`` has fallen to
   ``fraction`` (default 0.1) of its largest value, linearly interpolated between grid points.
@@ -80,6 +81,18 @@ def free_surface(ds: xr.Dataset, phi_surface: float = 0.3) -> xr.DataArray:
     return xr.DataArray(h, coords={"y": ds["y"]}, dims="y", name="free_surface",
                         attrs={"long_name": f"highest point with phi > {phi_surface:g}",
                                "units": "1", "comment": "reduced: length in units of d"})
+
+
+def free_surface_bulge(ds: xr.Dataset, y_side: float = 10.0, phi_surface: float = 0.3,
+                       n_se: float = 2.0) -> tuple[float, float, float]:
+    """``(bulge, low, high)``: the bulge ``h(0) - h(y_side)`` of :func:`free_surface`, and the
+    smallest and largest bulge of the contours of ``phi -+ n_se phi_se`` (``phi_se`` the standard
+    error of the time average from its averaging blocks); each resolved to the grid's spacing."""
+    out = []
+    for shift in (0.0, -n_se, n_se):
+        h = free_surface(ds.assign(phi=ds["phi"] + shift * ds["phi_se"]), phi_surface)
+        out.append(float(h.sel(y=0.0, method="nearest") - h.sel(y=y_side, method="nearest")))
+    return out[0], min(out[1:]), max(out[1:])
 
 
 def free_surface_height(ds: xr.Dataset, phi_surface: float = 0.3) -> float:

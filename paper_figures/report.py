@@ -14,9 +14,9 @@ units of the DEM's standard error, where the DEM resolves the field and where it
 noise-dominated; the pressure metric and the normal stresses against raw and Gaussian-smoothed
 DEM; the extremum of the streamfunction of the transverse mass flux per grid (the finer grids
 from ``<out>/grid_study.json`` of :mod:`grid_study`, where it is there and current); the
-free-surface bulge against the DEM's (:mod:`report_free_surface`, from the tables of
-``analysis/free_surface_chute.py`` and ``analysis/free_surface_ingredients.py`` in ``<out>``,
-where they are there and current).  Every
+free-surface bulge against the DEM's (:mod:`report_free_surface`, from the catalog's
+free-surface entries and the tables of ``analysis/free_surface_chute.py`` and
+``analysis/free_surface_ingredients.py`` in ``<out>``, where they are there and current).  Every
 number is read or computed from the catalog (the solver's metrics are its entries'
 ``dem_metrics``); the paper's numbers are its published fits and its p2 estimate.  No
 timestamps, so the file is reproducible.
@@ -36,7 +36,7 @@ import data
 import grid_study
 import numpy as np
 import paths
-from report_free_surface import free_surface_section
+from report_free_surface import entry_rows, free_surface_section
 
 from granflow.calibrate import CHUTES, comparison_table
 from granflow.calibrate.compare import PAPER_P2_PANEL
@@ -981,9 +981,11 @@ def report(root, out=None) -> str:
     lines += uncertainty_section(root)
     lines += smoothed_stress_section(root)
     lines += vortex_section(root, _grid_study(out))
+    index = data.catalog.load_index(root)
+    surfaces = entry_rows(data.solver_entries(root, top="free_surface"),
+                          data.solver_entries(root), data.chute(root)[0], index)
     lines += free_surface_section(_out_json(out, "free_surface_chute.json"),
-                                  _out_json(out, "free_surface_ingredients.json"),
-                                  data.catalog.load_index(root))
+                                  _out_json(out, "free_surface_ingredients.json"), index, surfaces)
     lines += error_budget_section()
     return "\n".join(lines)
 

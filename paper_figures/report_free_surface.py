@@ -1,15 +1,18 @@
 """The free-surface section of REPORT.md (issue #19): the predicted surface against the DEM's.
 
-:func:`free_surface_section` renders the table that ``analysis/free_surface_chute.py --json``
-writes (per angle, variant and density model: the solver's bulge ``h(0) - h(10 d)``, the DEM's
-with its range, the errors of v_x and of the transverse velocity against the DEM-traction
-baseline, the cost) and, where given, the one-change-at-a-time table of
+:func:`free_surface_section` renders the bulge table: its rows with DEM phi come from the
+catalog's free-surface entries ``solver_free_surface_<variant>_t<angle>`` (:func:`entry_rows`,
+made by ``granflow solve --missing``, so ``make figures`` needs no precompute for them), those
+with phi averaged over y from the table ``analysis/free_surface_chute.py --json`` writes where it
+is there and current.  Per angle, variant and density model: the solver's bulge ``h(0) -
+h(10 d)``, the DEM's with its range, the errors of v_x and of the transverse velocity against the
+DEM-traction baseline, the cost; and, where given, the one-change-at-a-time table of
 ``analysis/free_surface_ingredients.py --json``.  It judges what the issue asks: the bulge within
 :data:`BULGE_TOLERANCE` of the DEM's wherever the DEM resolves it (the range of its phi -+ 2 se
 contours excludes zero), of the DEM's sign; the first-order model flat (within
 :data:`FLAT_TOLERANCE`, the DEM surface's own grid spacing); the velocity errors at most
-:data:`ERROR_FACTOR` times the baseline's.  A table computed from other catalog entries than
-the catalog's current ones (sha256) is named as such, never shown as current.
+:data:`ERROR_FACTOR` times the baseline's.  An entry or a table computed from other catalog
+entries than the catalog's current ones (sha256) is named as such, never judged as current.
 
 Commands that make the tables (about 8 and 4 cpu-minutes)::
 
@@ -19,7 +22,11 @@ Commands that make the tables (about 8 and 4 cpu-minutes)::
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
+
+from granflow.solver.variants import GRANULAR_VARIANTS
 
 #: Largest relative difference of the bulge from the DEM's that counts as a match (the issue's).
 BULGE_TOLERANCE = 0.30
@@ -40,6 +47,61 @@ def _stale(table: dict, index) -> list[str]:
                   if u.get("entry") not in index or index[u["entry"]].sha256 != u.get("sha256"))
 
 
+def _entry_inputs(ds) -> dict:
+    """The catalog inputs a solver entry records, in the layout of the tables' ``inputs``."""
+    a = ds.attrs
+    used = {"dem": {"angle": {"entry": a.get("dem_entry"), "sha256": a.get("dem_sha256")}}}
+    if "calibration_entry" in a:
+        used["calibration"] = {"entry": a["calibration_entry"], "sha256": a.get("calibration_sha256")}
+    return {"inputs": used}
+
+
+def entry_rows(free: dict, flat: dict, dem, index=None) -> list[dict]:
+    """Rows of the bulge table (density ``dem``) from the catalog.
+
+    Parameters
+    ----------
+    free, flat : dict
+        The free-surface and the flat-top (DEM-traction baseline) solver entries,
+        ``{(variant, tan theta): Dataset}`` (:func:`data.solver_entries`).
+    dem : xr.Dataset or None
+        The DEM chute fields on (angle, y, z) (:func:`data.chute`); an angle it lacks has no row.
+    index : dict, optional
+        The catalog index: ``stale`` of a row names the inputs of its entry that the catalog has
+        replaced since (``granflow solve --missing`` remakes it).
+
+    Returns
+    -------
+    list of dict
+        By angle, then variant: the layout of ``analysis/free_surface_chute.py``'s rows, the
+        errors from the entries' ``dem_metrics``, the time the entry's (both solves).
+    """
+    import data  # the catalog readers (xarray): only where entries are read
+
+    from granflow.profiles import free_surface_bulge
+    from granflow.solver.surface import end_heights
+
+    order = list(GRANULAR_VARIANTS)
+    rows = []
+    for (variant, angle), ds in sorted(free.items(), key=lambda kv: (kv[0][1], order.index(kv[0][0]))):
+        fields = data.dem_angle(dem, angle)
+        if fields is None:
+            continue
+        bulge, low, high = free_surface_bulge(fields)
+        h0, h1 = end_heights(ds["h"].values)
+        errors = [data.metrics(e) for e in (ds, flat.get((variant, angle)))] if (
+            variant, angle) in flat else [data.metrics(ds), {}]
+        free_err, base_err = ({"vx": m.get("vx_rel_l2_flowing", np.nan),
+                               "transverse": m.get("transverse_rel_l2", np.nan)} for m in errors)
+        settings = json.loads(ds.attrs.get("settings", "{}"))
+        rows.append({"angle": angle, "variant": variant, "density": "dem", "bulge": h0 - h1,
+                     "grid": [settings.get("ny", "?"), settings.get("nz", "?")],
+                     "dem_bulge": bulge, "dem_low": low, "dem_high": high, "free": free_err,
+                     "base": base_err, "time": float(ds.attrs.get("wall_time_s", np.nan)),
+                     "stale": _stale(_entry_inputs(ds), index)})
+    return rows
+
+
 def _judge(r: dict) -> dict:
     """Bulge error, sign, flatness and error ratios of one row (module docstring)."""
     resolved = r["dem_low"] > 0.0
@@ -57,6 +119,9 @@ def _row(r: dict) -> str:
     dem = f"{r['dem_bulge']:.2f} [{r['dem_low']:.2f}, {r['dem_high']:.2f}]"
     if "error" in r:
         return f"{head} diverged | {dem} | | | | |"
+    if r.get("stale"):
+        return (f"{head} {r['bulge']:.2f} | {dem} | STALE: made from replaced "
+                f"{', '.join(r['stale'])} (`granflow solve --missing`) | | | |")
     j = _judge(r)
     if r["variant"] == "first_order":  # the issue asks it to stay flat, not to match
         verdict = "flat" if j["flat"] else f"not flat (> {FLAT_TOLERANCE:g} d)"
@@ -75,9 +140,10 @@ def _per_angle(rows: list[dict]) -> list[str]:
     lines = []
     for angle in sorted({r["angle"] for r in rows}):
         best = {r["density"]: r for r in rows if r["angle"] == angle
-                and r["variant"] == "second_order" and "error" not in r}
+                and r["variant"] == "second_order" and "error" not in r and not r.get("stale")}
         if not best:
-            lines.append(f"- tan theta {angle:.2f}: the second-order free-surface solve diverged.")
+            lines.append(f"- tan theta {angle:.2f}: no current second-order free-surface "
+                         "solution (it diverged, or its entry is stale).")
             continue
         parts = []
         for density, r in best.items():
@@ -149,19 +215,21 @@ def n2_exponent(rows: dict) -> float | None:
 
 
 def free_surface_section(table: dict | None, ingredients: dict | None = None,
-                         index=None) -> list[str]:
+                         index=None, entries: list[dict] | None = None) -> list[str]:
     """The REPORT.md section of the free-surface mode.
 
     Parameters
     ----------
     table : dict or None
         What ``analysis/free_surface_chute.py --json`` wrote; None: the section says how to
-        make it.
+        make it.  With ``entries`` only its rows of the other density models are shown.
     ingredients : dict, optional
         What ``analysis/free_surface_ingredients.py --json`` wrote.
     index : dict, optional
         The catalog index (:func:`granflow.catalog.load_index`): a table computed from other
         entries than these is reported as stale instead of shown.
+    entries : list of dict, optional
+        The rows of the catalog's free-surface entries (:func:`entry_rows`).
 
     Returns
     -------
@@ -170,19 +238,30 @@ def free_surface_section(table: dict | None, ingredients: dict | None = None,
     """
     lines = ["## The free surface: h(y) predicted under a traction-free top", ""]
     command = "`python analysis/free_surface_chute.py --json paper_figures/out/free_surface_chute.json`"
+    rows, note = list(entries or []), []
     if table is None:
-        return lines + [f"No free-surface table: run {command} (about 8 cpu-minutes).", ""]
-    stale = _stale(table, index)
-    if stale:
-        return lines + [f"The free-surface table was computed from other catalog entries than "
-                        f"the current {', '.join(stale)}: run {command} again.", ""]
-    ny, nz = table.get("grid", ("?", "?"))
-    lines += [(f"Steady solves on {ny} x {nz} cells with the catalog's calibration and the DEM's "
+        note = [f"No free-surface table of the analysis script: run {command} (about 8 "
+                "cpu-minutes)" + (" for the rows with phi averaged over y." if rows else "."), ""]
+    elif _stale(table, index):
+        note = [f"The free-surface table was computed from other catalog entries than the "
+                f"current {', '.join(_stale(table, index))}: run {command} again.", ""]
+    else:
+        rows += [{"grid": table.get("grid", ["?", "?"]), **r} for r in table["rows"]
+                 if not entries or r["density"] != "dem"]
+    if not rows:
+        return lines + note
+    grids = " and ".join(sorted({f"{r['grid'][0]} x {r['grid'][1]}" for r in rows}))
+    lines += [(f"Steady solves on {grids} cells with the catalog's calibration and the DEM's "
                "Theta: the flat top under the DEM traction (the baseline), then the surface h(y) "
                "solved for under a traction-free top, rho = rho_s phi carried with each column "
-               "(DEM phi) or averaged over y at each height (phi mean over y, under which a "
-               "first-order fluid stays flat).  Bulge: h(0) - h(10 d); the DEM's from its "
-               "phi = 0.3 contour, with the contours of phi -+ 2 se as its range.  Errors: "
+               "(DEM phi: the catalog's entries solver_free_surface_<variant>_t<angle>, errors "
+               "from their dem_metrics) or averaged over y at each height (phi mean over y, "
+               "under which a first-order fluid stays flat; analysis/free_surface_chute.py).  "
+               "Bulge: h(0) - h(10 d), the solver's from the end columns (h even about each "
+               "end).  The DEM's surface: at each y the highest point of its 0.25 d grid with "
+               "phi > 0.3; its range: the bulges of the contours of phi - 2 se and phi + 2 se, se "
+               "the standard error of the time average from its averaging blocks (resolved to "
+               "the grid's 0.25 d).  Errors: "
                "relative L2 of v_x in the flowing zone and of the transverse velocity against "
                "the DEM, with the ratio to the DEM-traction baseline's.  The issue asks for the "
                f"bulge within {BULGE_TOLERANCE:.0%} of the DEM's, of its sign, where the DEM "
@@ -192,11 +271,11 @@ def free_surface_section(table: dict | None, ingredients: dict | None = None,
               "bulge vs DEM | e_vx / e_t (x baseline) | errors <= "
               f"{ERROR_FACTOR:g}x | wall time (s) |",
               "|---|---|---|---|---|---|---|---|---|"]
-    lines += [_row(r) for r in table["rows"]] + [""]
+    lines += [_row(r) for r in rows] + [""] + note
     lines += ["How close the chute gets to fully predictive per angle (the second-order model "
               "with the surface predicted; phi and Theta are still the DEM's, so with Theta "
               "predicted as well phi stays the one DEM input):", ""]
-    lines += _per_angle(table["rows"]) + [""]
+    lines += _per_angle(rows) + [""]
     if ingredients:
         lines += ingredient_lines(ingredients, index)
     return lines

@@ -106,3 +106,58 @@ def test_stale_or_missing_tables_are_named(section):
     assert "| 0.60 |" in "\n".join(lines_of(section, [row(0.6, "second_order", "dem", 0.9)],
                                             index=current))
     assert "free_surface_chute.py --json" in "\n".join(section.free_surface_section(None))
+
+
+def _entry(h, vx, transverse, calibration="c1"):
+    """A SYNTHETIC free-surface (or, with h None, flat-top) solver entry."""
+    import json
+
+    import numpy as np
+    import xarray as xr
+
+    metrics = json.dumps({"vx_rel_l2_flowing": vx, "transverse_rel_l2": transverse})
+    ds = xr.Dataset(attrs={"dem_metrics": metrics, "wall_time_s": 4.5, "dem_entry":
+                           "inclined_chute_t0.60", "dem_sha256": "d1",
+                           "calibration_entry": "calibration_quick",
+                           "calibration_sha256": calibration,
+                           "settings": json.dumps({"ny": np.size(h), "nz": 40})})
+    return ds if h is None else ds.assign(h=("y", h))
+
+
+def test_rows_from_the_catalog_entries_against_a_hand_computed_bulge(section):
+    import numpy as np
+    import xarray as xr
+
+    # SYNTHETIC DEM fields: phi = 0.6 up to 4.0 d at y = 0 and to 3.0 d at y = 10 (bulge 1.0 d)
+    y, z = np.array([0.0, 5.0, 10.0]), np.arange(0.0, 6.0, 0.25)
+    top = np.array([4.0, 3.5, 3.0])
+    phi = np.where(z[None, :] <= top[:, None] + 1e-9, 0.6, 0.0)[None]
+    dem = xr.Dataset({"phi": (("angle", "y", "z"), phi),
+                      "phi_se": (("angle", "y", "z"), np.full(phi.shape, 0.01))},
+                     coords={"angle": [0.6], "y": y, "z": z})
+    yc = np.arange(20) * 0.5 + 0.25  # the solver's cell columns; h even about y = 0 and 10 d
+    h = 20.0 + 0.4 * np.cos(np.pi * yc / 10.0)  # bulge 0.8 d
+    free = {("second_order", 0.6): _entry(h, 0.2, 0.6), ("first_order", 0.6): _entry(h, 0.2, 0.6)}
+    flat = {("second_order", 0.6): _entry(None, 0.1, 0.5)}
+    index = {"calibration_quick": SimpleNamespace(sha256="c1"),
+             "inclined_chute_t0.60": SimpleNamespace(sha256="d1")}
+    rows = section.entry_rows(free, flat, dem, index)
+    assert [r["variant"] for r in rows] == ["second_order", "first_order"]
+    r = rows[0]
+    assert r["bulge"] == pytest.approx(0.8, abs=2e-3)
+    assert (r["dem_bulge"], r["dem_low"], r["dem_high"]) == (1.0, 1.0, 1.0)
+    assert r["free"] == {"vx": 0.2, "transverse": 0.6} and r["stale"] == []
+    assert np.isnan(rows[1]["base"]["vx"])  # no flat-top first-order entry: no ratio
+    text = section.free_surface_section(None, index=index, entries=rows)
+    body = [line for line in text if line.startswith("| 0.60")]
+    assert "| 0.80 | 1.00 [1.00, 1.00] | -20%, within 30% |" in body[0]
+    assert "0.200 (2.00x) / 0.600 (1.20x) | no | 4.5 |" in body[0]
+    assert "not flat" in body[1] and "| no |" in body[1]
+    assert any("for the rows with phi averaged over y" in line for line in text)
+    recalibrated = {**index, "calibration_quick": SimpleNamespace(sha256="c2")}
+    stale = section.entry_rows(free, flat, dem, recalibrated)
+    text = section.free_surface_section(None, index=recalibrated, entries=stale)
+    body = [line for line in text if line.startswith("| 0.60")]
+    assert len(body) == 2
+    assert all("STALE: made from replaced calibration_quick" in line for line in body)
+    assert "- tan theta 0.60: no current second-order free-surface solution" in "\n".join(text)

@@ -153,6 +153,12 @@ def split(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return x[:4], x[4, :, -1]
 
 
+def end_heights(h: np.ndarray) -> tuple[float, float]:
+    """``h`` at y = 0 and y = y_max from the two nearest cell columns, ``h`` even about each end
+    (the fit ``h = A + B y^2``); their difference is the bulge ``h(0) - h(y_max)``."""
+    return (9.0 * h[0] - h[1]) / 8.0, (9.0 * h[-1] - h[-2]) / 8.0
+
+
 def mass(prob: Problem, h: np.ndarray) -> float:
     """Cross-section mass per unit length, ``sum_jk rho_jk s_j hy hz``."""
     g = prob.grid
