@@ -38,3 +38,10 @@ def test_projection_time_step_far_above_limit():
 @pytest.mark.parametrize("angle_tan,grid,gdot_reg,noise,initial", full_sweep_cases())
 def test_full_sweep(angle_tan, grid, gdot_reg, noise, initial):
     check(steady_case(angle_tan, grid, gdot_reg, noise, initial))
+
+
+def test_free_surface_case_is_rechecked_with_its_surface():
+    row = steady_case(0.60, (10, 20), 1e-2, 0.05, "hydrostatic", top="free_surface")
+    check(row)
+    assert row["outcome"] == "converged" and row["top"] == "free_surface", row
+    assert row["residual"] < 1e-9 and "bulge" in row["detail"]

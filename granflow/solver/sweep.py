@@ -8,35 +8,47 @@ import time
 
 import numpy as np
 
-from granflow.solver.api import build_problem, initial_state
+from granflow.solver import surface
+from granflow.solver.api import build_problem, free_surface_problem, initial_state, run
 from granflow.solver.diagnostics import SolverDivergence
 from granflow.solver.equations import residual, residual_scales
 from granflow.solver.problems.synthetic_chute import synthetic_chute
 from granflow.solver.projection import solve_projection, stable_dt
 from granflow.solver.settings import SolverSettings
-from granflow.solver.steady import solve_steady
 
 
 def steady_case(angle_tan: float, grid: tuple[int, int], gdot_reg: float, noise: float,
-                initial: str, tol: float = 1e-9) -> dict:
-    """One steady solve of the synthetic chute; the outcome and its evidence as a row."""
+                initial: str, tol: float = 1e-9, top: str = "traction") -> dict:
+    """One steady solve of the synthetic chute; the outcome and its evidence as a row.
+
+    Under ``top = 'free_surface'`` the flat top's solve is followed by the free surface's
+    (:func:`granflow.solver.api.run`), whose residual (:func:`.surface.residual`, with ``h``) is
+    the one re-checked; the detail adds the bulge ``h(0) - h(y_max)``."""
     row = {"solver": "steady", "angle_tan": angle_tan, "grid": f"{grid[0]}x{grid[1]}",
-           "gdot_reg": gdot_reg, "noise": noise, "initial": initial}
+           "gdot_reg": gdot_reg, "noise": noise, "initial": initial, "top": top}
     prob = build_problem(synthetic_chute(angle_tan, noise=noise, seed=7), angle_tan,
                          SolverSettings(ny=grid[0], nz=grid[1], gdot_reg=gdot_reg))
     t0 = time.perf_counter()
     try:
-        u, info = solve_steady(prob, initial_state(prob, initial), tol=tol)
+        u, info = run(prob, "steady", initial, top, tol=tol)
     except SolverDivergence as exc:
         return {**row, "outcome": "diagnosed", "time_s": time.perf_counter() - t0,
                 "iterations": exc.info.get("iteration"), "detail": str(exc)}
-    r = residual(u, prob) / residual_scales(prob)[:, None, None]
+    detail = ""
+    if top == "free_surface":
+        prob = free_surface_problem(prob)
+        x = surface.initial_state(prob, u, info["h"])
+        r = surface.residual(x, prob) / surface.scales(prob)[:, None, None]
+        h0, h1 = surface.end_heights(info["h"])
+        detail, u = f", bulge {h0 - h1:.3g}", x
+    else:
+        r = residual(u, prob) / residual_scales(prob)[:, None, None]
     finite = bool(np.all(np.isfinite(u)))
     ok = finite and float(np.max(np.abs(r))) < tol
     return {**row, "outcome": "converged" if ok else "GARBAGE", "time_s": info["wall_time"],
             "iterations": info["iterations"], "residual": float(np.max(np.abs(r))),
             "detail": f"levels {len(info['levels'])}, max v_x {np.max(u[0]):.3g}, "
-                      f"max transverse speed {np.max(np.hypot(u[1], u[2])):.3g}"}
+                      f"max transverse speed {np.max(np.hypot(u[1], u[2])):.3g}" + detail}
 
 
 def projection_dt_cases(angle_tan: float = 0.6, grid=(10, 20), gdot_reg: float = 0.1,
