@@ -115,3 +115,36 @@ def test_vortex_measure_converges_to_the_analytic_extremum(layout):
                           * np.sin(np.pi * (got["z"] - 4.0) / 16.0)))
     assert errors[-1] < 1e-3 * 0.02
     assert errors[0] / errors[1] > 3.5 and errors[1] / errors[2] > 3.5
+
+
+def test_streamfunction_under_a_free_surface_follows_the_mapped_cells():
+    """SYNTHETIC mapped cells under h(y) = 20 + cos(pi y / 10) (z_min = 0): the fields of the
+    analytic psi = sin(pi y / 10) z^2 (h - z) / h^3, zero on the mirror plane and on the surface,
+    with rho v_y = -d psi/dz and rho v_z = d psi/dy (numpy central differences of psi).  The
+    integration along the cell rows with their slope matches psi at the cells at second order;
+    the rectangle's integration (no slope) does not converge to it."""
+    from granflow.solver.metrics import streamfunction
+
+    def psi(Y, Z):
+        h = 20.0 + np.cos(np.pi * Y / 10.0)
+        return np.sin(np.pi * Y / 10.0) * Z**2 * (h - Z) / h**3
+
+    mapped, rectangle = [], []
+    for n in (20, 40, 80):
+        hy = 10.0 / n
+        y = (np.arange(n) + 0.5) * hy
+        zeta = (np.arange(2 * n) + 0.5) / (2 * n)  # fraction of the depth
+        Y = np.broadcast_to(y[:, None], (n, 2 * n))
+        Z = zeta[None, :] * (20.0 + np.cos(np.pi * y / 10.0))[:, None]
+        rho, eps = 0.5 + 0.01 * Z, 1e-6
+        vz = (psi(Y + eps, Z) - psi(Y - eps, Z)) / (2 * eps) / rho
+        vy = -(psi(Y, Z + eps) - psi(Y, Z - eps)) / (2 * eps) / rho
+        exact = psi(Y, Z)
+        slope = np.gradient(Z, hy, axis=0, edge_order=2)
+        got = streamfunction(rho, vz, hy, vy=vy, slope=slope)
+        mapped.append(np.max(np.abs(got - exact)) / np.max(np.abs(exact)))
+        rectangle.append(np.max(np.abs(streamfunction(rho, vz, hy) - exact))
+                         / np.max(np.abs(exact)))
+    assert mapped[-1] < 1e-3
+    assert mapped[0] / mapped[1] > 3.5 and mapped[1] / mapped[2] > 3.5
+    assert min(rectangle) > 20 * mapped[0]

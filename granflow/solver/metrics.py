@@ -7,12 +7,19 @@ import numpy as np
 from granflow.solver.settings import SolverSettings
 
 
-def streamfunction(rho, vz, hy: float, y_first: float | None = None) -> np.ndarray:
+def streamfunction(rho, vz, hy: float, y_first: float | None = None, vy=None,
+                   slope=None) -> np.ndarray:
     """Streamfunction of the transverse mass flux, ``d psi/dy = rho v_z``, ``psi = 0`` on the mirror
     plane y = 0, for fields at ``y_j = y_first + j hy`` (default ``hy / 2``: cell centres,
     midpoint integration from y = 0; ``y_first = 0``: grid points from the mirror plane on,
-    the trapezoidal rule; between y = 0 and the first point the flux counts as constant)."""
-    q = rho * vz * hy
+    the trapezoidal rule; between y = 0 and the first point the flux counts as constant).
+
+    Under a free surface the cells of a row lie on a line of constant ``zeta`` whose height rises
+    with ``slope = dz/dy|_zeta`` (ny, nz); along it ``d psi = rho (v_z - slope v_y) dy``, the mass
+    flux through the line (the mapped coordinate flux of :mod:`.surface`), so with ``vy`` and
+    ``slope`` given ``psi`` is the streamfunction at the cells' mapped heights."""
+    flux = vz if slope is None else vz - slope * vy
+    q = rho * flux * hy
     psi = np.cumsum(q, axis=0) - 0.5 * q
     if y_first is not None:
         psi = psi + (y_first / hy - 0.5) * q[:1]
@@ -58,7 +65,9 @@ def error_metrics(sol: dict, dem: dict, y, z, hy: float,
     sol, dem : dict
         ``v_x, v_y, v_z, P`` (and ``rho`` in ``dem``) arrays of shape (ny, nz).
     y, z : ndarray
-        Cell-centre coordinates: ``y`` (ny,), ``z`` (nz,) or, under a free surface, (ny, nz).
+        Cell-centre coordinates: ``y`` (ny,), ``z`` (nz,) or, under a free surface, (ny, nz)
+        (the streamfunction of the vortex centres then integrates along the cell rows, their
+        slope from ``z`` by second-order differences).
     flow_fraction : float
         The flowing zone is where DEM ``v_x > flow_fraction max(v_x)``.
     interior : ndarray of bool, shape (ny, nz), optional
@@ -81,8 +90,9 @@ def error_metrics(sol: dict, dem: dict, y, z, hy: float,
     t2 = dem["v_y"] ** 2 + dem["v_z"] ** 2
     p_bottom = float(np.mean(dem["P"][:, 0]))
     dp = sol["P"] - dem["P"]
-    cs = vortex_centre(streamfunction(dem["rho"], sol["v_z"], hy), y, z)
-    cd = vortex_centre(streamfunction(dem["rho"], dem["v_z"], hy), y, z)
+    slope = np.gradient(z, hy, axis=0, edge_order=2) if np.ndim(z) == 2 else None
+    cs, cd = (vortex_centre(streamfunction(dem["rho"], f["v_z"], hy, vy=f["v_y"], slope=slope),
+                            y, z) for f in (sol, dem))
     interior_errors = {} if interior is None or not np.any(interior) else {
         "pressure_max_rel_bottom_interior": float(np.max(np.abs(dp[interior])) / p_bottom),
         "pressure_rms_rel_bottom_interior": float(np.sqrt(np.mean(dp[interior] ** 2)) / p_bottom),
