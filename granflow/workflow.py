@@ -220,10 +220,10 @@ FREE_SURFACE_SOURCES = ("calibration",)
 def _catalog_cases(variants, sources, tops, root: Path):
     """``(name, angle, variant, source, top)`` of every entry :func:`solve_catalog` keeps: all
     flat-top ones, the free-surface ones of :data:`FREE_SURFACE_SOURCES` and those that exist."""
-    index = catalog.load_index(root)
+    index, angles = catalog.load_index(root), sorted(set(chute_angles(root)))  # one per angle
     for source in sources:
         for top in tops:
-            for angle in chute_angles(root):
+            for angle in angles:
                 for variant in variants:
                     name = solver_entry_name(variant, angle, source, top)
                     if top == "traction" or source in FREE_SURFACE_SOURCES or name in index:

@@ -99,12 +99,14 @@ def test_a_diverging_case_is_reported_its_stale_entry_removed_and_the_rest_solve
     assert catalog.verify(root) == []
 
 
-def test_missing_asks_for_the_calibration_free_surfaces_beside_the_flat_tops(
+def test_missing_asks_once_per_angle_for_the_calibration_free_surfaces_beside_the_flat_tops(
         root, tmp_path, monkeypatch):
     import granflow.workflow as workflow
     from granflow.solver.diagnostics import SolverDivergence
 
     add_synthetic_chute(root, tmp_path, 0.60)
+    second = write_netcdf(solver_chute_entry(0.60, 1.01), tmp_path / "seed2.nc")
+    catalog.add(second, name="inclined_chute_t0.60_seed2", root=root)  # two runs, one angle
     asked = []
 
     def planted(angle, settings, source, root):
