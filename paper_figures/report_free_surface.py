@@ -157,6 +157,23 @@ def _per_angle(rows: list[dict]) -> list[str]:
     return lines
 
 
+def first_order_lines(rows: list[dict]) -> list[str]:
+    """The issue's "first-order model flat" per density model: at how many angles its |bulge| is
+    within :data:`FLAT_TOLERANCE`, and the range of its bulges."""
+    parts = []
+    for density in dict.fromkeys(r["density"] for r in rows):
+        bulges = [r["bulge"] for r in rows if r["variant"] == "first_order"
+                  and r["density"] == density and "error" not in r and not r.get("stale")]
+        if bulges:
+            flat = sum(abs(b) <= FLAT_TOLERANCE for b in bulges)
+            parts.append(f"with {DENSITY_TITLES.get(density, density)} flat at {flat} of "
+                         f"{len(bulges)} angles (bulge {min(bulges):+.2f} ... {max(bulges):+.2f} d)")
+    if not parts:
+        return []
+    return [f"First-order model (the issue: flat, here |bulge| <= {FLAT_TOLERANCE:g} d): "
+            + "; ".join(parts) + ".", ""]
+
+
 def ingredient_lines(study: dict, index=None) -> list[str]:
     """The one-change-at-a-time table of ``free_surface_ingredients.py`` (stale: named)."""
     stale = _stale(study, index)
@@ -275,7 +292,7 @@ def free_surface_section(table: dict | None, ingredients: dict | None = None,
     lines += ["How close the chute gets to fully predictive per angle (the second-order model "
               "with the surface predicted; phi and Theta are still the DEM's, so with Theta "
               "predicted as well phi stays the one DEM input):", ""]
-    lines += _per_angle(rows) + [""]
+    lines += _per_angle(rows) + [""] + first_order_lines(rows)
     if ingredients:
         lines += ingredient_lines(ingredients, index)
     return lines

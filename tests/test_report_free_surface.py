@@ -56,6 +56,8 @@ def test_verdicts_follow_the_issue_thresholds(section):
     assert "wrong sign" in body[2]
     assert "flat" in body[3] and "not flat" not in body[3]
     assert "not flat (> 0.25 d)" in body[4]
+    assert ("with DEM phi flat at 0 of 1 angles (bulge -0.46 ... -0.46 d); with phi mean over y "
+            "flat at 1 of 1 angles (bulge +0.01 ... +0.01 d).") in " ".join(text)
     assert "DEM does not resolve it" in body[5]
     assert "0.200 (2.50x)" in body[6] and "| no |" in body[6]
     summary = next(line for line in text if line.startswith("- tan theta 0.60"))
@@ -154,6 +156,8 @@ def test_rows_from_the_catalog_entries_against_a_hand_computed_bulge(section):
     assert "0.200 (2.00x) / 0.600 (1.20x) | no | 4.5 |" in body[0]
     assert "not flat" in body[1] and "| no |" in body[1]
     assert any("for the rows with phi averaged over y" in line for line in text)
+    assert ("First-order model (the issue: flat, here |bulge| <= 0.25 d): with DEM phi flat at 0 "
+            "of 1 angles (bulge +0.80 ... +0.80 d).") in text
     recalibrated = {**index, "calibration_quick": SimpleNamespace(sha256="c2")}
     stale = section.entry_rows(free, flat, dem, recalibrated)
     text = section.free_surface_section(None, index=recalibrated, entries=stale)
