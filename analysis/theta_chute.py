@@ -30,7 +30,7 @@ import xarray as xr
 from granflow.catalog.views import chute_fields, planar_fields
 from granflow.closure import fit_energy, fit_packing, planar_profile
 from granflow.closure.chute import solve_energy_2d, solve_predictive
-from granflow.io import check_writable, replaced_atomically
+from granflow.io import check_writable, write_text
 from granflow.profiles import creep_decay_length
 from granflow.solver.api import build_problem, run, sample_inputs
 from granflow.solver.metrics import error_metrics
@@ -141,8 +141,7 @@ def main(argv=None) -> str:
     results = {a: compare_angle(chute_fields(angles=[a]).isel(angle=0).load(), a, closure, law,
                                 settings, params) for a in args.angles}
     text = report(results, closure, law, args.params)
-    with replaced_atomically(args.out) as tmp:
-        tmp.write_text(text)
+    write_text(args.out, text)
     print(text)
     return text
 

@@ -23,7 +23,7 @@ from granflow.catalog.views import planar_fields
 from granflow.closure import evaluate, packing_scores, planar_profile
 from granflow.closure.energy import fit_energy
 from granflow.closure.fluidity import fit_fluidity
-from granflow.io import check_writable, replaced_atomically
+from granflow.io import check_writable, write_text
 
 
 def _table(records, keys, formats) -> list[str]:
@@ -80,9 +80,7 @@ def main(argv=None) -> str:
     runs = planar_fields(scale=args.scale)
     profiles = [planar_profile(name, ds.load()) for name, ds in runs.items()]
     text = report(profiles)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    with replaced_atomically(args.out) as tmp:
-        tmp.write_text(text)
+    write_text(args.out, text)
     print(text)
     return text
 

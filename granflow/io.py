@@ -218,6 +218,15 @@ def replaced_atomically(path, suffix: str | None = None) -> Iterator[Path]:
         raise
 
 
+def write_text(path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (:func:`replaced_atomically`), making its folder."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with replaced_atomically(path) as tmp:
+        tmp.write_text(text)
+    return path
+
+
 def write_netcdf(ds: xr.Dataset, path, encoding: dict | None = None) -> Path:
     """Write ``ds`` to ``path`` atomically (temporary file in the same folder, then rename), with
     CF flag attributes on its boolean variables (:func:`with_cf_flags`)."""

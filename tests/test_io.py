@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from granflow.io import default_encoding, replaced_atomically, with_cf_flags, write_netcdf
+from granflow.io import (
+    default_encoding,
+    replaced_atomically,
+    with_cf_flags,
+    write_netcdf,
+    write_text,
+)
 
 
 def _dataset(rng):
@@ -135,3 +141,12 @@ def test_replaced_atomically_keeps_the_old_file_when_the_writer_fails(tmp_path):
     with replaced_atomically(target) as tmp:
         tmp.write_text("new")
     assert target.read_text() == "new" and len(list(tmp_path.iterdir())) == 1
+
+
+def test_write_text_makes_the_folder_and_leaves_only_the_file(tmp_path):
+    """write_text creates missing folders and leaves the text, replaced whole, and no temporary."""
+    target = tmp_path / "out" / "table.md"
+    assert write_text(target, "first") == target and target.read_text() == "first"
+    write_text(target, "second\n")
+    assert target.read_text() == "second\n" and [p.name for p in target.parent.iterdir()] == [
+        "table.md"]

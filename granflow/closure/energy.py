@@ -26,10 +26,8 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.sparse import diags
 
-from granflow.closure.terms import Profile, flux_divergence
+from granflow.closure.terms import PHI_REF, Profile, flux_divergence
 
-#: Reference packing fraction of the phi dependence of Gamma.
-PHI_REF = 0.6
 #: Stencil of the measured flux divergence in planes (4 x 0.25 d = 1 d).
 STEP = 4
 

@@ -24,10 +24,8 @@ from scipy.linalg import solve_banded
 from scipy.optimize import minimize_scalar
 
 from granflow.calibrate.regression import weighted_lstsq
-from granflow.closure.terms import Profile
+from granflow.closure.terms import PHI_REF, Profile
 
-#: Reference packing fraction of ln F(phi).
-PHI_REF = 0.6
 #: Floor of |mu - mu_s| in xi.
 MU_GAP = 1e-3
 #: Smallest I of the planes that calibrate the local law.

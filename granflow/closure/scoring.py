@@ -47,11 +47,7 @@ CANDIDATES: dict[str, tuple[Callable, Callable]] = {
 
 def theta_scores(theta, p: Profile) -> dict[str, float]:
     """Scores (module doc) of a predicted ``theta`` on the planes of ``p``."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        r = np.log(theta) - np.log(p.Theta)
-        zs = r / (p.Theta_se / p.Theta)
-    ok = np.isfinite(zs)
-    return _summary(r[ok], zs[ok])
+    return _summary(*_residuals(theta, p))
 
 
 def _summary(r, zs) -> dict[str, float]:

@@ -18,6 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+#: Reference packing fraction of the closures' phi dependences (Gamma of :mod:`.energy`, ln F
+#: of :mod:`.fluidity`).
+PHI_REF = 0.6
 #: Fields a planar run must hold for :func:`planar_profile`.
 REQUIRED = ("z", "phi", "phi_se", "P", "T", "T_se", "Theta", "Theta_se", "sigma_xz", "sigma_yz",
             "sigma_zz", "L_xz", "L_yz", "L_zz", "gdot", "gdot_se", "I", "mask_wall", "valid")
