@@ -25,49 +25,20 @@ import time
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
 
 from granflow.catalog.views import chute_fields, planar_fields
 from granflow.closure import fit_energy, fit_packing, planar_profile
-from granflow.closure.chute import solve_energy_2d, solve_predictive
+from granflow.closure.chute import (
+    base_theta,
+    centre_decay_length,
+    solve_predictive,
+    theta_on_dem_flow,
+)
 from granflow.io import check_writable, write_text
-from granflow.profiles import creep_decay_length
 from granflow.solver.api import build_problem, run, sample_inputs
 from granflow.solver.metrics import error_metrics
 from granflow.solver.settings import SolverSettings
 from granflow.workflow import parameter_functions
-
-
-def _centre_decay(v_x, phi, grid, v_x_se=None) -> float:
-    """Creeping-zone decay length of ``v_x`` on the centre plane (granflow.profiles)."""
-    ds = xr.Dataset({"v_x": (("y", "z"), v_x), "phi": (("y", "z"), phi)},
-                    coords={"y": grid.y - grid.y[0], "z": grid.z})
-    if v_x_se is not None:
-        ds["v_x_se"] = (("y", "z"), v_x_se)
-    return creep_decay_length(ds)["length"]
-
-
-#: DEM fields whose product sigma : L is the measured shear work on the chute cells.
-WORK_TERMS = (("sigma_xy", "L_xy"), ("sigma_xz", "L_xz"), ("sigma_yy", "L_yy"),
-              ("sigma_yz", "L_yz"), ("sigma_yz", "L_zy"), ("sigma_zz", "L_zz"))
-
-
-def base_theta(inputs, grid) -> dict:
-    """DEM Theta on the base face centres, the one Theta boundary datum of the predictive
-    solve (as the top traction is for the momentum balance)."""
-    return {"z_lo": sample_inputs(inputs, ("Theta",), grid.y,
-                                  np.full(grid.ny, grid.z_min))["Theta"]}
-
-
-def closure_on_dem_flow(inputs, grid, closure, theta_bc, dem) -> float:
-    """rms ln(Theta_closure / Theta_DEM) with the DEM shear work, P and phi as inputs: the
-    closure alone on the held-out chute, without the momentum coupling."""
-    Y, Z = grid.points("c")
-    f = sample_inputs(inputs, sorted({n for pair in WORK_TERMS for n in pair}), Y, Z)
-    work = sum(f[a] * f[b] for a, b in WORK_TERMS)
-    fixed = {k: v * dem["P"][:, 0] for k, v in theta_bc.items()}
-    T = solve_energy_2d(closure, grid, work, dem["P"], dem["phi"], 1e-3 * dem["P"], fixed)
-    return float(np.sqrt(np.mean(np.log(T / dem["P"] / dem["Theta"]) ** 2)))
 
 
 def compare_angle(inputs, angle, closure, law, settings, params) -> dict:
@@ -77,7 +48,8 @@ def compare_angle(inputs, angle, closure, law, settings, params) -> dict:
     dem = sample_inputs(inputs, ("v_x", "v_y", "v_z", "P", "phi", "Theta", "v_x_se"), Y, Z)
     dem["rho"] = dem["phi"]
     bc = base_theta(inputs, base.grid)
-    out = {"closure on DEM flow": closure_on_dem_flow(inputs, base.grid, closure, bc, dem)}
+    alone = theta_on_dem_flow(inputs, base.grid, closure)
+    out = {"closure on DEM flow": float(np.sqrt(np.mean(np.log(alone / dem["Theta"]) ** 2)))}
     t0 = time.perf_counter()
     u_base, _ = run(base, settings.solver, settings.initial, **settings.solver_options)
     t1 = time.perf_counter()
@@ -89,12 +61,12 @@ def compare_angle(inputs, angle, closure, law, settings, params) -> dict:
         sol = dict(zip(("v_x", "v_y", "v_z", "P"), u))
         m = error_metrics(sol, dem, base.grid.y, base.grid.z, base.grid.hy)
         out[name] = m | {
-            "decay_length": _centre_decay(u[0], phi, base.grid),
+            "decay_length": centre_decay_length(u[0], phi, base.grid.y, base.grid.z),
             "theta_rms_log": float(np.sqrt(np.mean(np.log(theta / dem["Theta"]) ** 2))),
             "phi_rms": float(np.sqrt(np.mean((phi - dem["phi"]) ** 2))),
             "wall_s": wall}
-    out["DEM"] = {"decay_length": _centre_decay(dem["v_x"], dem["phi"], base.grid,
-                                                dem["v_x_se"])}
+    out["DEM"] = {"decay_length": centre_decay_length(dem["v_x"], dem["phi"], base.grid.y,
+                                                      base.grid.z, dem["v_x_se"])}
     out["outer"] = info
     return out
 

@@ -279,19 +279,22 @@ def calibrate(out, table, scale, n_boot, seed, register):
               help="wall-time limit of --solver projection; not steady by then: exit 3")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="solver netCDF [default: runs/<its catalog entry name>.nc]")
+@click.option("--theta", type=click.Choice(["dem", "closure"]), default="dem", show_default=True,
+              help="Theta and phi from DEM, or predicted by the energy closure fitted on the "
+                   "planar runs (issue #18; entry solver_theta_closure_VARIANT_tANGLE)")
 @click.option("--register", is_flag=True, help="also add the result to the catalog")
 @click.option("--missing", is_flag=True,
               help="solve every catalog angle, figure variant, parameter source and top the "
                    "catalog lacks or holds stale, and register them")
 @click.pass_context
 def solve(ctx, angle, solver, variant, ny, nz, top, gdot_reg, params, max_wall_time, out,
-          register, missing):
+          theta, register, missing):
     """Solve the chute cross-section (Section 3.2) with DEM inputs from the catalog."""
     from granflow.solver.settings import SolverSettings
     from granflow.workflow import solve_catalog, solve_to_file
 
     if missing:
-        solve_catalog(log=click.echo)
+        solve_catalog(log=click.echo, thetas=("dem", "closure"))
         return
     if angle is None:
         raise click.UsageError("give --angle (or --missing)")
@@ -302,7 +305,7 @@ def solve(ctx, angle, solver, variant, ny, nz, top, gdot_reg, params, max_wall_t
         raise click.BadParameter("a free surface needs --solver steady", param_hint="--top")
     settings = SolverSettings(solver=solver, variant=variant, ny=ny, nz=nz, gdot_reg=gdot_reg,
                               solver_options=options, top=top)
-    path, entry = solve_to_file(angle, settings, params, out, register)
+    path, entry = solve_to_file(angle, settings, params, out, register, theta=theta)
     if entry is not None:
         click.echo(f"registered {entry.name}")
     click.echo(str(path))

@@ -14,7 +14,11 @@ The solver's f1, f2, f3 come from the catalog's calibration (``calibration``, th
 entries ``solver_<variant>_t<tan theta>``, recording the calibration's entry and sha256) or
 from the paper (``paper``, the reference: ``solver_paper_<variant>_t<tan theta>``).  A solve
 under a free surface (``SolverSettings.top = 'free_surface'``) is named with ``free_surface_``
-before the variant (``solver_free_surface_second_order_t0.60``).
+before the variant (``solver_free_surface_second_order_t0.60``).  A solve with Theta and phi
+predicted by the energy closure of issue #18 rather than taken from DEM (``theta='closure'``,
+:func:`granflow.closure.chute.solve_chute_predictive`, the closure fitted on the catalog's
+planar runs) is named with ``theta_closure_`` (``solver_theta_closure_second_order_t0.50``) and
+records the planar entries it was fitted on (``closure_planar_sha256``).
 """
 
 from __future__ import annotations
@@ -90,14 +94,23 @@ def calibrate_catalog(out, table=None, scale: str = "quick", settings=None,
 PARAMETER_SOURCES = ("calibration", "paper")
 
 
+#: Where the solver's Theta and phi come from: the DEM fields (the paper's way) or the energy
+#: closure and phi(I) fitted on the catalog's planar runs (issue #18).
+THETA_SOURCES = ("dem", "closure")
+
+
 def solver_entry_name(variant: str, angle_tan: float, source: str = "calibration",
-                      top: str = "traction") -> str:
+                      top: str = "traction", theta: str = "dem") -> str:
     """The catalog name of the solution of ``variant`` at tan(theta) = ``angle_tan`` with the
-    parameters of ``source`` under the top boundary ``top`` (:data:`.solver.settings.TOPS`)."""
+    parameters of ``source`` under the top boundary ``top`` (:data:`.solver.settings.TOPS`),
+    Theta and phi from ``theta`` (:data:`THETA_SOURCES`)."""
     if top not in TOPS:
         raise ValueError(f"unknown top {top!r}; choose from {TOPS}")
+    if theta not in THETA_SOURCES:
+        raise ValueError(f"unknown Theta source {theta!r}; choose from {THETA_SOURCES}")
     prefix = "solver_" if source == "calibration" else f"solver_{_source(source)}_"
-    mode = "" if top == "traction" else f"{top}_"
+    mode = ("theta_closure_" if theta == "closure" else "") + ("" if top == "traction"
+                                                               else f"{top}_")
     return f"{prefix}{mode}{variant}_t{number_text(angle_tan, 2)}"
 
 
@@ -135,9 +148,35 @@ def parameter_functions(source: str, root: Path = CATALOG_DIR, scale: str = "qui
 
 
 def chute_angles(root: Path = CATALOG_DIR) -> list[float]:
-    """tan(theta) of every chute run in the catalog (four decimals), in increasing order."""
-    return sorted(round(float(e.params["tan_theta"]), 4) for e in catalog.load_index(root).values()
-                  if e.kind == "dem_fields" and e.geometry == CHUTE)
+    """tan(theta) of the catalog's chute runs in use (four decimals, each once), increasing."""
+    return sorted({round(float(e.params["tan_theta"]), 4) for e in catalog.load_index(root).values()
+                   if e.kind == "dem_fields" and e.geometry == CHUTE and not e.excluded})
+
+
+def closure_planar(root: Path = CATALOG_DIR) -> dict:
+    """sha256 of each planar entry the Theta closure is fitted on, by name."""
+    entries = catalog.planar_entries(root)
+    if not entries:
+        raise CatalogError(f"the catalog at {root} has no planar DEM fields to fit the Theta "
+                           "closure on")
+    return {name: e.sha256 for name, e in entries.items()}
+
+
+def _planar_attr(root: Path) -> str:
+    """:func:`closure_planar` as the JSON attribute ``closure_planar_sha256``."""
+    from granflow.io import json_attr
+
+    return json_attr(closure_planar(root))
+
+
+def fit_theta_closure(root: Path = CATALOG_DIR):
+    """The energy closure (with a conductivity) and phi(I) fitted on every planar run of the
+    catalog (:func:`granflow.closure.fit_energy`, :func:`granflow.closure.fit_packing`)."""
+    from granflow.closure import fit_energy, fit_packing, planar_profile
+
+    closure_planar(root)
+    profiles = [planar_profile(n, ds.load()) for n, ds in catalog.planar_fields(root).items()]
+    return fit_energy(profiles), fit_packing(profiles, "I")
 
 
 def dem_entry(angle_tan: float, root: Path = CATALOG_DIR):
@@ -146,10 +185,13 @@ def dem_entry(angle_tan: float, root: Path = CATALOG_DIR):
 
 
 def solve_case(angle_tan: float, settings: SolverSettings | None = None,
-               params: str = "calibration", root: Path = CATALOG_DIR):
+               params: str = "calibration", root: Path = CATALOG_DIR, theta: str = "dem"):
     """Solve one angle of the catalog's chute fields; returns the labelled solver Dataset,
     with the DEM entry it read (``dem_entry``, ``dem_sha256``), ``parameter_source`` and, for
     ``calibration``, the calibration it used (``calibration_entry``, ``calibration_sha256``).
+    With ``theta='closure'`` Theta and phi are predicted (:func:`fit_theta_closure`,
+    :func:`granflow.closure.chute.solve_chute_predictive`), with ``theta_source`` and
+    ``closure_planar_sha256`` (JSON: the planar entries fitted on).
 
     Raises
     ------
@@ -163,10 +205,18 @@ def solve_case(angle_tan: float, settings: SolverSettings | None = None,
         raise CatalogError(f"the catalog at {root} has no chute run at tan(theta) = {angle_tan}; "
                            f"it has {', '.join(f'{a:g}' for a in angles) or 'none'}")
     inputs = catalog.chute_fields(root, angles=[angle_tan]).isel(angle=0).load()
-    out = solve_chute(inputs, angle_tan, settings or SolverSettings(),
-                      parameter_functions(params, root))
+    settings, functions = settings or SolverSettings(), parameter_functions(params, root)
+    if theta == "closure":
+        from granflow.closure.chute import solve_chute_predictive
+
+        out = solve_chute_predictive(inputs, angle_tan, *fit_theta_closure(root), settings,
+                                     functions)
+        out.attrs["closure_planar_sha256"] = _planar_attr(root)
+    else:
+        out = solve_chute(inputs, angle_tan, settings, functions)
     dem = dem_entry(angle_tan, root)
-    out.attrs.update(parameter_source=params, dem_entry=dem.name, dem_sha256=dem.sha256)
+    out.attrs.update(parameter_source=params, dem_entry=dem.name, dem_sha256=dem.sha256,
+                     theta_source=theta)
     if params == "calibration":
         cal = calibration_entry(root)
         out.attrs.update(calibration_entry=cal.name, calibration_sha256=cal.sha256)
@@ -184,22 +234,24 @@ def register_solution(ds, name: str, root: Path = CATALOG_DIR):
 
 def solve_to_file(angle_tan: float, settings: SolverSettings | None = None,
                   params: str = "calibration", out=None, register: bool = False,
-                  root: Path = CATALOG_DIR):
+                  root: Path = CATALOG_DIR, theta: str = "dem"):
     """:func:`solve_case`, written to ``out`` (default ``runs/<entry name>.nc``) and, with
     ``register``, added to the catalog; returns ``(path, entry or None)``."""
     from granflow.io import check_writable, write_netcdf
 
     settings = settings or SolverSettings()
-    name = solver_entry_name(settings.variant, angle_tan, params, settings.top)
+    name = solver_entry_name(settings.variant, angle_tan, params, settings.top, theta)
     out = check_writable(out or f"runs/{name}.nc")
-    ds = solve_case(angle_tan, settings, params, root)
+    ds = solve_case(angle_tan, settings, params, root, theta)
     write_netcdf(ds, out)
     return out, (register_solution(ds, name, root) if register else None)
 
 
-def _up_to_date(name: str, angle_tan: float, source: str, root: Path) -> bool:
+def _up_to_date(name: str, angle_tan: float, source: str, root: Path,
+                theta: str = "dem") -> bool:
     """A solver entry exists and was computed with ``source``'s parameters from the catalog's
-    current DEM fields and, for ``calibration``, from its current calibration."""
+    current DEM fields and, for ``calibration``, from its current calibration (and, for
+    ``theta='closure'``, with the closure fitted on its current planar runs)."""
     if name not in catalog.load_index(root):
         return False
     with catalog.open_entry(name, root, labelled=False) as ds:
@@ -208,6 +260,8 @@ def _up_to_date(name: str, angle_tan: float, source: str, root: Path) -> bool:
                and attrs.get("parameter_source") == source)
     if source == "calibration":
         current = current and attrs.get("calibration_sha256") == calibration_entry(root).sha256
+    if theta == "closure":
+        current = current and attrs.get("closure_planar_sha256") == _planar_attr(root)
     return current
 
 
@@ -217,29 +271,38 @@ def _up_to_date(name: str, angle_tan: float, source: str, root: Path) -> bool:
 FREE_SURFACE_SOURCES = ("calibration",)
 
 
-def _catalog_cases(variants, sources, tops, root: Path):
-    """``(name, angle, variant, source, top)`` of every entry :func:`solve_catalog` keeps: all
-    flat-top ones, the free-surface ones of :data:`FREE_SURFACE_SOURCES` and those that exist."""
-    index, angles = catalog.load_index(root), sorted(set(chute_angles(root)))  # one per angle
+def _catalog_cases(variants, sources, tops, thetas, root: Path):
+    """``(name, angle, variant, source, top, theta)`` of every entry :func:`solve_catalog`
+    keeps: all flat-top ones, the free-surface ones of :data:`FREE_SURFACE_SOURCES` and those
+    that exist; with ``'closure'`` in ``thetas`` the calibration's second-order Theta-closure
+    solve of every angle."""
+    index, angles = catalog.load_index(root), chute_angles(root)
     for source in sources:
         for top in tops:
             for angle in angles:
                 for variant in variants:
                     name = solver_entry_name(variant, angle, source, top)
                     if top == "traction" or source in FREE_SURFACE_SOURCES or name in index:
-                        yield name, angle, variant, source, top
+                        yield name, angle, variant, source, top, "dem"
+    if "closure" in thetas and "calibration" in sources:
+        for angle in angles:
+            yield (solver_entry_name("second_order", angle, theta="closure"), angle,
+                   "second_order", "calibration", "traction", "closure")
 
 
 def solve_catalog(variants=tuple(GRANULAR_VARIANTS), missing_only: bool = True,
                   root: Path = CATALOG_DIR, log=print, settings: SolverSettings | None = None,
-                  sources=PARAMETER_SOURCES, tops=TOPS) -> list[str]:
+                  sources=PARAMETER_SOURCES, tops=TOPS, thetas=("dem",)) -> list[str]:
     """Solve and register every (angle, variant, parameter source, top) the catalog lacks, or
     holds from DEM fields or a calibration that have since been replaced, with ``settings`` (the
     variant and top replaced by each of ``variants`` and ``tops``); return the entry names.
 
     Under ``top = 'free_surface'`` (the steady solver's) the entries of
     :data:`FREE_SURFACE_SOURCES` are made where missing, and those of the other sources redone
-    where they exist and are stale, so that no free-surface entry outlives its inputs.
+    where they exist and are stale, so that no free-surface entry outlives its inputs.  With
+    ``'closure'`` in ``thetas``, also the second-order Theta-closure solve of every angle with
+    the calibration (when ``'calibration'`` is in ``sources``), stale too when a planar run
+    changed.
 
     A case whose solver diverges is logged with its diagnostic and left out, its out-of-date
     entry (if any) removed, so that no view reads a solution of other inputs; it is tried again
@@ -248,12 +311,13 @@ def solve_catalog(variants=tuple(GRANULAR_VARIANTS), missing_only: bool = True,
     from granflow.solver.diagnostics import SolverDivergence
 
     settings, done = settings or SolverSettings(), []
-    for name, angle, variant, source, top in list(_catalog_cases(variants, sources, tops, root)):
-        if missing_only and _up_to_date(name, angle, source, root):
+    cases = list(_catalog_cases(variants, sources, tops, thetas, root))
+    for name, angle, variant, source, top, theta in cases:
+        if missing_only and _up_to_date(name, angle, source, root, theta):
             continue
         try:
             ds = solve_case(angle, dataclasses.replace(settings, variant=variant, top=top),
-                            source, root)
+                            source, root, theta)
         except SolverDivergence as exc:
             log(f"[solve] {name}: not solved, the solver diverged: {exc}")
             if name in catalog.load_index(root):  # stale: not what the case now is

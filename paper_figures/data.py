@@ -202,12 +202,14 @@ def particle_slice(ds, axis: str, at: float | None = None):
     return out
 
 
-def solver_entries(root: Path, source: str = "calibration",
-                   top: str = "traction") -> dict[tuple[str, float], xr.Dataset]:
+def solver_entries(root: Path, source: str = "calibration", top: str = "traction",
+                   theta: str = "dem") -> dict[tuple[str, float], xr.Dataset]:
     """Solver outputs with the parameters of ``source`` (``calibration``: the catalog's own, the
     result; ``paper``: the reference; the entry's ``parameter_source``) under the top boundary
     ``top`` (``traction``: the flat top under the DEM traction; ``free_surface``; the file's
-    ``top``, ``traction`` where it has none) by ``(variant, tan theta)``.
+    ``top``, ``traction`` where it has none), with Theta and phi from ``theta`` (``dem`` or
+    ``closure``, issue #18; the file's ``theta_source``, ``dem`` where it has none) by
+    ``(variant, tan theta)``.
 
     Raises
     ------
@@ -218,7 +220,8 @@ def solver_entries(root: Path, source: str = "calibration",
     for name, e in entries(root, "solver").items():
         ds = open_file(root, name)
         if (ds.attrs.get("parameter_source") != source
-                or ds.attrs.get("top", "traction") != top):
+                or ds.attrs.get("top", "traction") != top
+                or ds.attrs.get("theta_source", "dem") != theta):
             continue
         key = (str(ds.attrs.get("variant", "second_order")),
                round(float(ds.attrs.get("angle_tan", e.params.get("tan_theta", np.nan))), 2))

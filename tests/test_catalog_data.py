@@ -168,14 +168,16 @@ def test_committed_chute_entries_stack_with_plain_xarray():
     xr.testing.assert_equal(stacked[["v_x", "P"]], catalog.chute_fields()[["v_x", "P"]])
 
 
-@pytest.mark.parametrize("top", ["traction", "free_surface"])
-def test_committed_solver_entries_stack_along_angle(top):
-    """The solver outputs of one variant, parameter source and top boundary on (angle, y,
-    zeta): each angle's z cells, domain and convergence history are its file's."""
+@pytest.mark.parametrize(("top", "theta"), [("traction", "dem"), ("free_surface", "dem"),
+                                           ("traction", "closure")])
+def test_committed_solver_entries_stack_along_angle(top, theta):
+    """The solver outputs of one variant, parameter source, top boundary and Theta source on
+    (angle, y, zeta): each angle's z cells, domain and convergence history are its file's."""
     second = {n: e for n, e in SOLVER.items()
               if load(e).attrs.get("variant") == "second_order"
               and load(e).attrs.get("parameter_source") == "calibration"
-              and load(e).attrs.get("top", "traction") == top}
+              and load(e).attrs.get("top", "traction") == top
+              and load(e).attrs.get("theta_source", "dem") == theta}
     if len(second) < 2:
         pytest.skip("fewer than two second-order solver entries in the catalog")
     stacked = xr.concat([catalog.open_entry(n) for n in sorted(second)], dim="angle", join="outer")

@@ -84,10 +84,10 @@ def test_a_diverging_case_is_reported_its_stale_entry_removed_and_the_rest_solve
     add_synthetic_chute(root, tmp_path, 0.60, scale=1.01)  # both entries now out of date
     real = workflow.solve_case
 
-    def diverges_for_first_order(angle, settings, source, root):
+    def diverges_for_first_order(angle, settings, source, root, theta="dem"):
         if settings.variant == "first_order":
             raise SolverDivergence("Newton stopped (planted)", {})
-        return real(angle, settings, source, root)
+        return real(angle, settings, source, root, theta)
 
     monkeypatch.setattr(workflow, "solve_case", diverges_for_first_order)
     logged = []

@@ -21,18 +21,22 @@ against 2.7x with the base held at DEM's values; rms ln Theta 1.48 against 1.11)
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import numpy as np
+import xarray as xr
 from scipy.interpolate import RegularGridInterpolator
 from scipy.optimize import least_squares
 from scipy.sparse import diags, identity, kron
 
 from granflow.closure.energy import EnergyClosure
 from granflow.closure.packing import PackingLaw
+from granflow.io import json_attr
+from granflow.profiles import creep_decay_length
 from granflow.rheology.parameters import PAPER
 from granflow.solver import operators as op
-from granflow.solver.api import build_problem, run
+from granflow.solver.api import build_problem, run, sample_inputs, solution_dataset
 from granflow.solver.diagnostics import SolverDivergence
 from granflow.solver.equations import state_at
 from granflow.solver.grid import GhostRule, Grid, pad
@@ -115,13 +119,13 @@ def on_faces(grid: Grid, cells: np.ndarray, log: bool = False) -> Staggered:
 
 def _momentum(prob: Problem, s, u):
     """The momentum solve warm-started from ``u`` at the target regularisation alone (the
-    previous outer iterate is close), else afresh with the full continuation."""
+    previous outer iterate is close), else afresh with the full continuation; ``(u, info)``."""
     if isinstance(u, np.ndarray) and s.solver == "steady":
         try:
-            return run(prob, s.solver, u, **(s.solver_options | {"reg_start": s.gdot_reg}))[0]
+            return run(prob, s.solver, u, **(s.solver_options | {"reg_start": s.gdot_reg}))
         except SolverDivergence:
             pass
-    return run(prob, s.solver, s.initial, **s.solver_options)[0]
+    return run(prob, s.solver, s.initial, **s.solver_options)
 
 
 def solve_predictive(inputs, angle_tan: float, closure: EnergyClosure, phi_law: PackingLaw,
@@ -157,9 +161,12 @@ def solve_predictive(inputs, angle_tan: float, closure: EnergyClosure, phi_law: 
     -------
     u : ndarray, shape (4, ny, nz)
     prob : Problem
-        The last momentum problem (its ``theta`` and ``rho`` the predicted fields).
+        The problem ``u`` solves: its ``theta`` and ``rho`` the predicted fields of the last
+        outer iterate, within ``tol`` in ln Theta of the energy balance's Theta on ``u`` when
+        converged.
     info : dict
-        ``outer`` iterations, ``changes`` (largest |d ln Theta| per iteration), ``converged``.
+        ``outer`` iterations, ``changes`` (largest |d ln Theta| per iteration), ``converged``,
+        ``momentum`` (the last momentum solve's info).
     """
     if closure.b is None:
         raise ValueError("the predictive chute needs an energy closure with a conductivity")
@@ -171,18 +178,111 @@ def solve_predictive(inputs, angle_tan: float, closure: EnergyClosure, phi_law: 
     u, changes = s.initial, []
     for _ in range(max_outer):
         prob = replace(base, rho=on_faces(g, phi), theta=on_faces(g, theta, log=True))
-        u = _momentum(prob, s, u)
+        u, momentum = _momentum(prob, s, u)
         P = np.maximum(u[3], s.p_floor)
         I = state_at(u, prob, "c").gdot / np.sqrt(P)
         phi = phi_law(I=I, Theta=theta)
         fixed = {k: v * P[:, 0 if k == "z_lo" else -1] for k, v in (theta_bc or {}).items()}
         T = solve_energy_2d(closure, g, shear_work(u, prob), P, phi, theta * P, fixed)
         new = np.clip(T / P, *theta_range)
-        change = float(np.max(np.abs(np.log(new / theta))))
-        changes.append(change)
-        theta = np.exp((1 - relax) * np.log(theta) + relax * np.log(new))
-        if change < tol:
+        changes.append(float(np.max(np.abs(np.log(new / theta)))))
+        if changes[-1] < tol:
             break
-    prob = replace(base, rho=on_faces(g, phi), theta=on_faces(g, theta, log=True))
+        theta = np.exp((1 - relax) * np.log(theta) + relax * np.log(new))
     return u, prob, {"outer": len(changes), "changes": changes,
-                     "converged": bool(changes and changes[-1] < tol)}
+                     "converged": bool(changes and changes[-1] < tol), "momentum": momentum}
+
+
+def fixed_point_gap(u: np.ndarray, prob: Problem, closure: EnergyClosure, phi_law: PackingLaw,
+                    theta_bc: dict | None = None, p_floor: float = SolverSettings.p_floor,
+                    theta_range: tuple[float, float] = (1e-8, THETA_MAX)) -> float:
+    """Largest |ln(Theta_balance / Theta)| over the cells: ``Theta_balance`` the energy
+    balance's Theta (clipped to ``theta_range``) on the flow ``u`` with the Theta of
+    ``prob``, the check that a predictive solution is the closure's fixed point (at most
+    the outer ``tol`` when :func:`solve_predictive` converged)."""
+    theta = prob.theta.c
+    P = np.maximum(u[3], p_floor)
+    phi = phi_law(I=state_at(u, prob, "c").gdot / np.sqrt(P), Theta=theta)
+    fixed = {k: v * P[:, 0 if k == "z_lo" else -1] for k, v in (theta_bc or {}).items()}
+    T = solve_energy_2d(closure, prob.grid, shear_work(u, prob), P, phi, theta * P, fixed)
+    return float(np.max(np.abs(np.log(np.clip(T / P, *theta_range) / theta))))
+
+
+def base_theta(inputs, grid: Grid, symmetrise: bool = True) -> dict:
+    """DEM Theta on the base face centres, as ``theta_bc`` of :func:`solve_predictive`: the one
+    Theta boundary datum of the predictive chute (as the top traction is for momentum)."""
+    z = np.full(grid.ny, grid.z_min)
+    return {"z_lo": sample_inputs(inputs, ("Theta",), grid.y, z, symmetrise)["Theta"]}
+
+
+def solve_chute_predictive(inputs, angle_tan: float, closure: EnergyClosure,
+                           phi_law: PackingLaw, settings=None, params=None,
+                           **options) -> xr.Dataset:
+    """:func:`solve_predictive` with Theta held at DEM's on the base (:func:`base_theta`),
+    labelled as :func:`granflow.solver.solve_chute` labels a solution.
+
+    ``Theta`` and ``rho`` of the Dataset are the predicted fields the momentum balance was
+    last solved with; ``wall_time_s`` is the whole coupled solve's, ``converged`` 1 when both
+    the outer iteration and its last momentum solve converged, ``iterations`` and the
+    history those of that last momentum solve.  The attribute ``theta_closure`` (JSON) holds
+    the closure's coefficients, the phi law, the Theta range, the boundary conditions and the
+    outer iteration's ``outer``, ``changes`` and ``converged``.  ``options`` go to
+    :func:`solve_predictive` (``max_outer``, ``relax``, ``tol``, ``theta_range``).
+    """
+    s = settings or SolverSettings()
+    if s.top != "traction":
+        raise ValueError(f"the predictive chute has the flat top under the DEM traction; got "
+                         f"top = {s.top!r}")
+    bc = base_theta(inputs, build_problem(inputs, angle_tan, s, params or PAPER).grid,
+                    s.symmetrise)
+    start = time.perf_counter()
+    u, prob, info = solve_predictive(inputs, angle_tan, closure, phi_law, s, params,
+                                     theta_bc=bc, **options)
+    momentum = info.pop("momentum")
+    run_info = momentum | {"wall_time": time.perf_counter() - start,
+                           "converged": bool(momentum["converged"] and info["converged"])}
+    ds = solution_dataset(u, prob, run_info, inputs, angle_tan, s)
+    ds["Theta"].attrs["long_name"] = "dimensionless temperature (predicted: energy closure)"
+    ds["rho"].attrs["long_name"] = "density rho_s phi (predicted: phi law)"
+    theta_range = options.get("theta_range", (1e-8, THETA_MAX))
+    ds.attrs["theta_closure"] = json_attr({
+        "closure": {"a": [float(v) for v in closure.a], "b": [float(v) for v in closure.b]},
+        "phi_law": {"name": phi_law.name, "c0": float(phi_law.c0),
+                    "coefficients": [float(v) for v in phi_law.coefficients],
+                    "exponents": [float(v) for v in phi_law.exponents]},
+        "theta_range": [float(v) for v in theta_range],
+        "boundary_conditions": {"z_lo": "Theta held at DEM's on the base faces",
+                                "z_hi": "zero flux", "y_lo": "zero flux (symmetry plane)",
+                                "y_hi": "zero flux (symmetry plane)"},
+        **info})
+    return ds
+
+
+#: DEM fields whose product sigma : L is the measured shear work on the chute cells.
+WORK_TERMS = (("sigma_xy", "L_xy"), ("sigma_xz", "L_xz"), ("sigma_yy", "L_yy"),
+              ("sigma_yz", "L_yz"), ("sigma_yz", "L_zy"), ("sigma_zz", "L_zz"))
+
+
+def theta_on_dem_flow(inputs, grid: Grid, closure: EnergyClosure,
+                      symmetrise: bool = True) -> np.ndarray:
+    """Theta on the cells of ``grid`` from the 2-d energy balance (:func:`solve_energy_2d`)
+    with DEM's shear work ``sigma : L``, P and phi, Theta held at DEM's on the base
+    (:func:`base_theta`): the closure alone on a chute, without the momentum coupling."""
+    Y, Z = grid.points("c")
+    names = sorted({n for pair in WORK_TERMS for n in pair} | {"P", "phi"})
+    f = sample_inputs(inputs, names, Y, Z, symmetrise)
+    work = sum(f[a] * f[b] for a, b in WORK_TERMS)
+    fixed = {k: v * f["P"][:, 0] for k, v in base_theta(inputs, grid, symmetrise).items()}
+    T = solve_energy_2d(closure, grid, work, f["P"], f["phi"], 1e-3 * f["P"], fixed)
+    return T / f["P"]
+
+
+def centre_decay_length(v_x, phi, y, z, v_x_se=None) -> float:
+    """Creeping-zone decay length of ``v_x`` (ny, nz) on the cells ``y`` (ny,), ``z`` (nz,)
+    at the centre plane, the first column (:func:`granflow.profiles.creep_decay_length`)."""
+    y, z = np.asarray(y, dtype=float), np.asarray(z, dtype=float)
+    ds = xr.Dataset({"v_x": (("y", "z"), v_x), "phi": (("y", "z"), phi)},
+                    coords={"y": y - y[0], "z": z})
+    if v_x_se is not None:
+        ds["v_x_se"] = (("y", "z"), v_x_se)
+    return creep_decay_length(ds)["length"]

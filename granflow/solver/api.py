@@ -270,6 +270,13 @@ def solve_chute(inputs: xr.Dataset, angle_tan: float, settings: SolverSettings |
     u, info = run(prob, s.solver, s.initial, s.top, **s.solver_options)
     if s.top == "free_surface":
         prob = free_surface_problem(prob)
+    return solution_dataset(u, prob, info, inputs, angle_tan, s)
+
+
+def solution_dataset(u: np.ndarray, prob: Problem, info: dict, inputs: xr.Dataset,
+                     angle_tan: float, s: SolverSettings) -> xr.Dataset:
+    """:func:`to_dataset` with the ``settings`` attribute and, where ``inputs`` hold the DEM
+    velocities and pressure, the ``dem_metrics`` (:func:`dem_metrics`)."""
     ds = to_dataset(u, prob, info, s.solver, angle_tan)
     ds.attrs["settings"] = json_attr(s.as_dict())
     if all(k in inputs for k in ("v_x", "v_y", "v_z", "P")):
