@@ -2,14 +2,20 @@
 
 Command::
 
-    .venv/bin/python analysis/theta_closure.py --out out/theta_closure.md [--scale quick]
+    .venv/bin/python analysis/theta_closure.py [--out out/theta_closure.md]
+                                               [--json paper_figures/out/theta_closure.json]
+                                               [--scale quick]
 
 Reads the planar DEM fields (simple_shear, shear_gravity, vertical_chute, tilted_chute,
 concave; the inclined chute is not planar and takes no part), fits each candidate of
 :data:`granflow.closure.CANDIDATES` on all of them and leave-one-geometry-out, and writes the
 comparison (per geometry: rms of the ln Theta residual in units of its SE, fractions of planes
 within 1 and 2 SE, rms of the ln Theta residual; per run in a second table; the phi laws) as
-markdown, atomically, to ``--out``; the same text goes to stdout.
+markdown, atomically, to ``--out``; the same text goes to stdout.  ``--json`` writes the
+per-geometry records, the phi laws' scores, the energy closure's coefficients, the range of
+the planar runs' Theta (``theta_range``, the planes clear of the walls) and the planar
+entries read with their sha256 (``inputs``), which ``paper_figures/report_theta_closure.py``
+renders in REPORT.md while they are the catalog's current entries.
 
 Cost: about 90 cpu-seconds, under 300 MB.
 """
@@ -19,11 +25,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from granflow.catalog.views import planar_fields
+import numpy as np
+
+from granflow.catalog.views import planar_entries, planar_fields
 from granflow.closure import evaluate, packing_scores, planar_profile
 from granflow.closure.energy import fit_energy
 from granflow.closure.fluidity import fit_fluidity
-from granflow.io import check_writable, write_text
+from granflow.io import check_writable, json_attr, write_text
 
 
 def _table(records, keys, formats) -> list[str]:
@@ -37,9 +45,9 @@ def _values(xs) -> str:
     return "(" + ", ".join(f"{float(x):.4g}" for x in xs) + ")"
 
 
-def report(profiles) -> str:
-    """The markdown comparison of the closures on ``profiles`` (module doc)."""
-    records = evaluate(profiles)
+def report(profiles, records) -> str:
+    """The markdown comparison of the closures on ``profiles`` (module doc), ``records`` their
+    scores (:func:`granflow.closure.evaluate`)."""
     score_keys = ["planes", "rms_z", "within_1se", "within_2se", "rms_log"]
     score_fmt = ["{}", "{:.2f}", "{:.2f}", "{:.2f}", "{:.3f}"]
     pooled = [r for r in records if r["run"] == "all"]
@@ -71,16 +79,37 @@ def report(profiles) -> str:
     return "\n".join(lines) + "\n"
 
 
+def table(profiles, records, entries) -> dict:
+    """What ``--json`` writes (module doc); ``entries`` the catalog entries of ``profiles``."""
+    energy = fit_energy(profiles)
+    return {"geometries": [r for r in records if r["run"] == "all"],
+            "packing": packing_scores(profiles),
+            "energy": {"a": [float(v) for v in energy.a], "b": [float(v) for v in energy.b]},
+            "theta_range": [float(f(np.concatenate([p.Theta[np.isfinite(p.Theta)]
+                                                   for p in profiles]))) for f in (np.min, np.max)],
+            "inputs": {"planar": {n: {"entry": n, "sha256": e.sha256}
+                                  for n, e in entries.items()}}}
+
+
 def main(argv=None) -> str:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, required=True, help="markdown file to write")
+    parser.add_argument("--out", type=Path, default=None, help="markdown file to write")
+    parser.add_argument("--json", type=Path, default=None, help="JSON table to write")
     parser.add_argument("--scale", default=None, help="catalog scale of the planar runs")
     args = parser.parse_args(argv)
-    check_writable(args.out)
+    if args.out is None and args.json is None:
+        parser.error("give --out, --json or both")
+    for path in (args.out, args.json):
+        if path is not None:
+            check_writable(path)
     runs = planar_fields(scale=args.scale)
     profiles = [planar_profile(name, ds.load()) for name, ds in runs.items()]
-    text = report(profiles)
-    write_text(args.out, text)
+    records = evaluate(profiles)
+    text = report(profiles, records)
+    if args.out is not None:
+        write_text(args.out, text)
+    if args.json is not None:
+        write_text(args.json, json_attr(table(profiles, records, planar_entries(scale=args.scale))))
     print(text)
     return text
 

@@ -23,10 +23,11 @@ CAL_FIGS    := fig04_mu1 fig05_mu2 fig06_mu3 fig07_theta_anisotropy fig09_n1_n2_
 # `all` only once it has one, so that `make` stays a no-op until then.
 SOLVER_FIGS := fig11_transverse_velocity fig12_vx_and_I fig13_pressure_normal_stress \
                fig14_shear_stress_ratios figS1_transverse_variants
-FIGS := $(CHUTE_FIGS) $(SNAP_FIGS) $(PLANAR_FIGS) $(CAL_FIGS) $(if $(SOLVERS),$(SOLVER_FIGS))
+THETA_FIGS  := fig_theta_closure
+FIGS := $(CHUTE_FIGS) $(SNAP_FIGS) $(PLANAR_FIGS) $(CAL_FIGS) $(if $(SOLVERS),$(SOLVER_FIGS) $(THETA_FIGS))
 OUTPUTS := $(foreach f,$(FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf)
 
-.PHONY: all figures report grid-study free-surface help
+.PHONY: all figures report grid-study free-surface theta-closure help
 all: $(OUTPUTS) $(OUT)/REPORT.md  ## every figure (PNG and PDF) and REPORT.md
 	@$(if $(SOLVERS),true,echo "paper_figures: no solver entry in $(CATALOG): figures 11-14 and S1 not drawn")
 
@@ -46,13 +47,13 @@ $(foreach f,$(CHUTE_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS)
 $(foreach f,$(SNAP_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(SNAPS)
 $(foreach f,$(PLANAR_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS)
 $(foreach f,$(CAL_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(CALS)
-$(foreach f,$(SOLVER_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(SOLVERS)
+$(foreach f,$(SOLVER_FIGS) $(THETA_FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf): $(INDEX) $(FIELDS) $(SOLVERS)
 $(OUT)/figS1_transverse_variants.png $(OUT)/figS1_transverse_variants.pdf: fig11_transverse_velocity.py
 
 # REPORT.md shows the grid study where out/ holds one of the current entries (else it says how
 # to make one).  The study is no prerequisite: new solver entries would otherwise rerun it
 # (over an hour) in `make figures`; `make grid-study` rewrites the report after it.
-$(OUT)/REPORT.md: report.py report_free_surface.py grid_study.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) | $(OUT)
+$(OUT)/REPORT.md: report.py report_free_surface.py report_theta_closure.py grid_study.py $(COMMON) $(INDEX) $(FIELDS) $(CALS) $(SOLVERS) | $(OUT)
 	$(RUN)
 
 # The solver's vortex on finer grids, for REPORT.md, on request: it solves the own-calibration
@@ -71,6 +72,13 @@ $(OUT)/grid_study.json: grid_study.py $(COMMON) \
 free-surface: | $(OUT)  ## the free-surface tables (about 20 cpu-minutes), then REPORT.md
 	cd .. && $(abspath $(PYTHON)) analysis/free_surface_chute.py --json paper_figures/$(OUT)/free_surface_chute.json
 	cd .. && $(abspath $(PYTHON)) analysis/free_surface_ingredients.py --json paper_figures/$(OUT)/free_surface_ingredients.json
+	rm -f $(OUT)/REPORT.md
+	$(MAKE) report
+
+# The Theta closures on the planar runs for REPORT.md, on request (about 90 cpu-seconds); the
+# chute table is read from the Theta-closure solver entries.
+theta-closure: | $(OUT)  ## the planar Theta-closure table (about 90 cpu-seconds), then REPORT.md
+	cd .. && $(abspath $(PYTHON)) analysis/theta_closure.py --json paper_figures/$(OUT)/theta_closure.json
 	rm -f $(OUT)/REPORT.md
 	$(MAKE) report
 

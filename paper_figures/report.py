@@ -16,7 +16,10 @@ DEM; the extremum of the streamfunction of the transverse mass flux per grid (th
 from ``<out>/grid_study.json`` of :mod:`grid_study`, where it is there and current); the
 free-surface bulge against the DEM's (:mod:`report_free_surface`, from the catalog's
 free-surface entries and the tables of ``analysis/free_surface_chute.py`` and
-``analysis/free_surface_ingredients.py`` in ``<out>``, where they are there and current).  Every
+``analysis/free_surface_ingredients.py`` in ``<out>``, where they are there and current); Theta
+and phi predicted by the energy closure of issue #18 (:mod:`report_theta_closure`: the planar
+table from ``<out>/theta_closure.json``, the chute table from the Theta-closure solver
+entries).  Every
 number is read or computed from the catalog (the solver's metrics are its entries'
 ``dem_metrics``); the paper's numbers are its published fits and its p2 estimate.  No
 timestamps, so the file is reproducible.
@@ -37,6 +40,7 @@ import grid_study
 import numpy as np
 import paths
 from report_free_surface import entry_rows, free_surface_section
+from report_theta_closure import theta_closure_section
 
 from granflow.calibrate import CHUTES, comparison_table
 from granflow.calibrate.compare import PAPER_P2_PANEL
@@ -986,6 +990,7 @@ def report(root, out=None) -> str:
                           data.solver_entries(root), data.chute(root)[0], index)
     lines += free_surface_section(_out_json(out, "free_surface_chute.json"),
                                   _out_json(out, "free_surface_ingredients.json"), index, surfaces)
+    lines += theta_closure_section(root, _out_json(out, "theta_closure.json"), index)
     lines += error_budget_section()
     return "\n".join(lines)
 

@@ -1,0 +1,254 @@
+"""The Theta-closure section of REPORT.md (issue #18): Theta and phi predicted, not DEM inputs.
+
+:func:`theta_closure_section` renders two tables.  The planar one comes from the JSON that
+``analysis/theta_closure.py --json`` writes (about 90 cpu-seconds, so not part of the
+report's own run): per candidate closure and geometry, the rms of ln(Theta_model /
+Theta_DEM) and the share of planes within 2 standard errors, fitted on all planar runs and
+leave-one-geometry-out (LOGO); a table computed from other planar entries than the catalog's
+current ones (sha256) is named as such, never shown.  The chute one is computed here from the
+catalog's ``solver_theta_closure_second_order_t*`` entries (``granflow solve --theta closure
+--register``) beside the DEM-Theta baseline ``solver_second_order_t*`` and the DEM fields, per
+angle: v_x and transverse relative L2 errors and the vortex-centre distance (the entries'
+``dem_metrics``), the rms pressure error over the bottom pressure, the creeping zone's decay
+length on the centre plane against the DEM's, and the rms of ln Theta and of phi against DEM
+on the cells; where it fails: the closure alone on DEM's flow (the energy balance with DEM's
+shear work, P and phi) against the coupled solve, and the cell of the largest Theta error per
+angle with DEM's Theta there.  It judges the issue's goals: the v_x error within :data:`VX_FACTOR` times the
+baseline's at tan theta >= :data:`VX_FROM`, the vortex centre within :data:`VORTEX_TOLERANCE`
+of the DEM's, the decay length within :data:`DECAY_TOLERANCE` of the DEM's.
+
+Command that makes the planar table::
+
+    python analysis/theta_closure.py --json paper_figures/out/theta_closure.json
+"""
+
+from __future__ import annotations
+
+import json
+
+import data
+import numpy as np
+
+from granflow.catalog.labels import CHUTE
+
+#: The issue's goals: v_x error at most this times the baseline's ...
+VX_FACTOR = 2.0
+#: ... at tan theta from this angle on;
+VX_FROM = 0.50
+#: vortex centre within this distance (d) of the DEM's;
+VORTEX_TOLERANCE = 2.0
+#: decay length within this fraction of the DEM's.
+DECAY_TOLERANCE = 0.25
+#: Cells within this height (d) of the base count as "at the base" in where-it-fails.
+BASE_BAND = 3.0
+COMMAND = "`python analysis/theta_closure.py --json paper_figures/out/theta_closure.json`"
+
+
+def _fmt(x, spec=".3g") -> str:
+    return "n/a" if x is None or not np.isfinite(x) else format(float(x), spec)
+
+
+def _stale(table: dict, index) -> list[str]:
+    """Planar entries of ``table``'s inputs that ``index`` lacks or holds changed, and current
+    planar entries that the table did not read."""
+    used = table.get("inputs", {}).get("planar", {})
+    if index is None:
+        return []
+    changed = [n for n, u in used.items() if n not in index or index[n].sha256 != u.get("sha256")]
+    new = [n for n, e in index.items() if e.kind == "dem_fields" and e.geometry != CHUTE
+           and not e.excluded and n not in used]
+    return sorted(changed + new)
+
+
+def planar_lines(table: dict | None, index=None) -> list[str]:
+    """The per-geometry table of the candidate closures on the planar runs (module doc)."""
+    if table is None:
+        return [f"No planar table: run {COMMAND} (about 90 cpu-seconds).", ""]
+    stale = _stale(table, index)
+    if stale:
+        return [f"The planar table was computed from other planar entries than the current "
+                f"{', '.join(stale)}: run {COMMAND} again.", ""]
+    rows = {(r["candidate"], r["geometry"], r["mode"]): r for r in table["geometries"]}
+    lines = ["Planar runs (where the closures were fitted): rms of ln(Theta_model / "
+             "Theta_DEM) over the planes clear of the walls with a finite DEM Theta and SE, and "
+             "the share of those planes within 2 SE; fit: trained on all planar runs, LOGO: "
+             "trained without the geometry it is scored on.", "",
+             "| candidate | geometry | planes | rms ln Theta, fit | rms ln Theta, LOGO | "
+             "within 2 SE, fit | within 2 SE, LOGO |", "|---|---|---|---|---|---|---|"]
+    for cand, geo in dict.fromkeys((c, g) for c, g, _ in rows):
+        fit, logo = rows.get((cand, geo, "fit"), {}), rows.get((cand, geo, "logo"), {})
+        lines.append(f"| {cand} | {geo} | {fit.get('planes', 0)} | "
+                     f"{_fmt(fit.get('rms_log', np.nan))} | {_fmt(logo.get('rms_log', np.nan))} "
+                     f"| {_fmt(100 * fit.get('within_2se', np.nan), '.0f')} % | "
+                     f"{_fmt(100 * logo.get('within_2se', np.nan), '.0f')} % |")
+    a, b = table["energy"]["a"], table["energy"]["b"]
+    lines += ["", "Energy closure on all planar runs (the one the chute uses): Gamma = T^1.5 "
+              f"exp({a[0]:.3f} {a[1]:+.3f} ln Theta {a[2]:+.3f} (phi - 0.6)), k = T^0.5 "
+              f"exp({b[0]:.3f} {b[1]:+.3f} ln Theta) (reduced units)."]
+    if "theta_range" in table:
+        lo, hi = table["theta_range"]
+        lines.append(f"The planar runs' Theta spans {lo:.2g} to {hi:.2g}.")
+    return lines + [""]
+
+
+def _centre_decay(v_x, phi, sol, v_x_se=None) -> float:
+    from granflow.closure.chute import centre_decay_length
+
+    return centre_decay_length(v_x, phi, sol["y"].values, sol["z"].values, v_x_se)
+
+
+def _closure_alone(d, sol) -> np.ndarray:
+    """Theta of the closure the entry records on DEM's flow (shear work, P, phi) on the
+    entry's cells (:func:`granflow.closure.chute.theta_on_dem_flow`)."""
+    from granflow.closure import EnergyClosure
+    from granflow.closure.chute import theta_on_dem_flow
+    from granflow.solver.grid import Grid
+
+    g = json.loads(sol.attrs["grid"])
+    c = json.loads(sol.attrs["theta_closure"])["closure"]
+    symmetrise = json.loads(sol.attrs.get("settings", "{}")).get("symmetrise", True)
+    return theta_on_dem_flow(d, Grid(g["ny"], g["nz"], g["y_max"], g["z_min"], g["z_max"]),
+                             EnergyClosure(a=tuple(c["a"]), b=tuple(c["b"])), symmetrise)
+
+
+def _rms_log(a, b) -> float:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.log(a / b)
+    return float(np.sqrt(np.mean(r[np.isfinite(r)] ** 2)))
+
+
+def chute_rows(root) -> list[dict]:
+    """Per angle with a Theta-closure entry: its metrics, the baseline's, the DEM's decay
+    length, the closure alone on DEM's flow and where Theta is furthest from the DEM's."""
+    closure = data.solver_entries(root, "calibration", theta="closure")
+    baseline = data.solver_entries(root, "calibration")
+    dem, _ = data.chute(root)
+    rows = []
+    for (variant, a), sol in sorted(closure.items()):
+        d = data.dem_angle(dem, a)
+        if variant != "second_order" or d is None:
+            continue
+        on = data.dem_on_cells(d, sol, ("v_x", "v_x_se", "phi", "Theta"))
+        row = {"angle": a, "dem_decay": _centre_decay(on["v_x"], on["phi"], sol, on["v_x_se"]),
+               "alone_rms_log": _rms_log(_closure_alone(d, sol), on["Theta"]),
+               "outer": json.loads(sol.attrs.get("theta_closure", "{}")).get("outer"),
+               "grid": (sol.sizes["y"], sol.sizes["z"])}
+        for name, s in (("closure", sol), ("baseline", baseline.get(("second_order", a)))):
+            if s is None:
+                continue
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = np.log(s["Theta"].values / on["Theta"])
+            ok = np.isfinite(r)
+            row[name] = data.metrics(s) | {
+                "decay": _centre_decay(s["v_x"].values, s["rho"].values, s),
+                "theta_rms_log": _rms_log(s["Theta"].values, on["Theta"]),
+                "phi_rms": float(np.sqrt(np.nanmean((s["rho"].values - on["phi"]) ** 2))),
+                "wall_time_s": float(s.attrs.get("wall_time_s", np.nan)),
+                "converged": int(s.attrs.get("converged", 0))}
+            if name == "closure":
+                i, k = np.unravel_index(np.argmax(np.where(ok, np.abs(r), -1)), r.shape)
+                row["worst"] = {"y": float(s["y"][i]), "z": float(s["z"][k] - s["z"][0]),
+                                "height": float(s["z"][-1] - s["z"][0]),
+                                "log_ratio": float(r[i, k]), "dem": float(on["Theta"][i, k])}
+        rows.append(row)
+    return rows
+
+
+def _judge(row: dict) -> dict:
+    c, b = row["closure"], row.get("baseline", {})
+    ratio = c.get("vx_rel_l2_flowing", np.nan) / b.get("vx_rel_l2_flowing", np.nan)
+    decay = c["decay"] / row["dem_decay"] - 1
+    return {"ratio": ratio, "vx_goal": row["angle"] >= VX_FROM - 1e-9,
+            "vx_ok": ratio <= VX_FACTOR,
+            "vortex_ok": c.get("vortex_centre_distance", np.inf) <= VORTEX_TOLERANCE,
+            "decay": decay, "decay_ok": abs(decay) <= DECAY_TOLERANCE}
+
+
+def _run_cells(m: dict, dem_decay: float, inputs: bool) -> str:
+    fields = ("DEM (input) | DEM (input)" if inputs
+              else f"{_fmt(m['theta_rms_log'])} | {_fmt(m['phi_rms'], '.2g')}")
+    return (f"{_fmt(m.get('vx_rel_l2_flowing', np.nan))} | "
+            f"{_fmt(m.get('transverse_rel_l2', np.nan))} | "
+            f"{_fmt(m.get('vortex_centre_distance', np.nan))} | "
+            f"{_fmt(m.get('pressure_rms_rel_bottom', np.nan))} | {_fmt(m['decay'])} "
+            f"({_fmt(dem_decay)}) | {fields} | {_fmt(m['wall_time_s'])} | {m['converged']} |")
+
+
+def chute_lines(rows: list[dict]) -> list[str]:
+    """The per-angle chute table, the verdicts and where the closure fails (module doc)."""
+    if not rows:
+        return ["No Theta-closure solver entry: make them with `granflow solve --angle A "
+                "--theta closure --register` (or `granflow solve --missing`).", ""]
+    grids = " or ".join(sorted({f"{ny} x {nz}" for ny, nz in (r["grid"] for r in rows)}))
+    lines = [f"Chute, held out (second order, the catalog's calibration, {grids} cells): Theta from the energy closure and phi from phi(I), "
+             "both fitted on the planar runs only, Theta held at DEM's on the base faces, zero "
+             "flux elsewhere, the top traction from DEM; beside the baseline, which takes DEM "
+             "Theta and phi.  Errors against DEM on the solver cells; decay length of v_x on "
+             "the centre plane, the DEM's in brackets; P: rms error over the bottom pressure.",
+             "", "| tan theta | run | v_x rel L2 | (v_y, v_z) rel L2 | vortex-centre distance "
+             "(d) | rms P error / P_bottom | decay length (DEM) (d) | rms ln Theta | rms phi | "
+             "wall time (s) | converged |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for row in rows:
+        for name in ("baseline", "closure"):
+            if name in row:
+                title = "DEM Theta, phi" if name == "baseline" else "Theta closure"
+                lines.append(f"| {row['angle']:.2f} | {title} | "
+                             + _run_cells(row[name], row["dem_decay"], name == "baseline"))
+    lines += ["", f"Against the issue's goals (v_x error within {VX_FACTOR:g}x the baseline's "
+              f"at tan theta >= {VX_FROM:.2f}, vortex centre within {VORTEX_TOLERANCE:g} d, "
+              f"decay length within {DECAY_TOLERANCE:.0%}):", ""]
+    for row in rows:
+        if "baseline" not in row:
+            lines.append(f"- tan theta {row['angle']:.2f}: no baseline entry to compare with.")
+            continue
+        j = _judge(row)
+        vx = (f"v_x error {j['ratio']:.2f}x the baseline's"
+              + ((": met" if j["vx_ok"] else ": MISSED") if j["vx_goal"] else " (no goal here)"))
+        lines.append(f"- tan theta {row['angle']:.2f}: {vx}; vortex "
+                     + ("met" if j["vortex_ok"] else "MISSED") + f"; decay length {j['decay']:+.0%}: "
+                     + ("met" if j["decay_ok"] else "MISSED") + ".")
+    alone = [r["alone_rms_log"] for r in rows]
+    coupled = [r["closure"]["theta_rms_log"] for r in rows]
+    gain = [c / a for a, c in zip(alone, coupled)]
+    low = sum(r["worst"]["z"] < r["worst"]["height"] / 3 for r in rows)
+    lines += ["", f"Where it fails: the closure alone, the energy balance solved with DEM's "
+              f"shear work, P and phi (no coupling to the momentum balance), is off by rms ln "
+              f"Theta {min(alone):.2f}-{max(alone):.2f}; coupled, by {min(coupled):.2f}-"
+              f"{max(coupled):.2f}: the feedback through the flow multiplies it by "
+              f"{min(gain):.1f}-{max(gain):.1f}.  At {low} of {len(rows)} angles the largest "
+              "error lies in the lowest third of the layer (the creeping zone), where DEM's "
+              "Theta is smallest (below, with DEM's Theta there; compare the planar runs' "
+              "range above).", ""]
+    lines += ["Per angle: the cell of the largest |ln(Theta / Theta_DEM)| (height above the "
+              "lowest cell), the rms ln Theta of the closure alone and coupled:", ""]
+    for row in rows:
+        w = row["worst"]
+        where = ("at the base" if w["z"] < BASE_BAND else "at the top"
+                 if w["z"] > w["height"] - BASE_BAND else "in the bulk")
+        lines.append(f"- tan theta {row['angle']:.2f}: Theta {np.exp(w['log_ratio']):.3g}x "
+                     f"DEM's ({w['dem']:.2g}) at y = {w['y']:.2f}, {w['z']:.2f} d up of "
+                     f"{w['height']:.1f} ({where}); rms ln Theta {row['alone_rms_log']:.2f} "
+                     f"alone, {row['closure']['theta_rms_log']:.2f} coupled; "
+                     f"{row['outer']} outer iterations.")
+    return lines + [""]
+
+
+def theta_closure_section(root, table: dict | None = None, index=None) -> list[str]:
+    """The REPORT.md section of issue #18.
+
+    Parameters
+    ----------
+    root : path
+        The catalog folder (the chute table's entries).
+    table : dict or None
+        What ``analysis/theta_closure.py --json`` wrote; None: the section says how to make it.
+    index : dict, optional
+        The catalog index: a planar table of other entries is reported as stale, not shown.
+
+    Returns
+    -------
+    list of str
+        Markdown lines.
+    """
+    lines = ["## Theta and phi predicted: the energy closure (issue #18)", ""]
+    return lines + planar_lines(table, index) + chute_lines(chute_rows(root))

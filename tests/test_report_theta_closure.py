@@ -1,0 +1,86 @@
+"""The Theta-closure section of REPORT.md (paper_figures/report_theta_closure.py) on SYNTHETIC
+tables and rows: verdicts against the issue's thresholds computed by hand, a planar table of
+other entries refused, a missing table named with its command."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import pytest
+
+FIGDIR = Path(__file__).resolve().parent.parent / "paper_figures"
+
+
+@pytest.fixture(scope="module")
+def section():
+    if str(FIGDIR) not in sys.path:
+        sys.path.insert(0, str(FIGDIR))
+    import report_theta_closure
+
+    return report_theta_closure
+
+
+def planar_table():
+    rec = lambda mode, rms, w2: {"candidate": "energy", "geometry": "concave",  # noqa: E731
+                                 "mode": mode, "planes": 161, "rms_log": rms, "rms_z": 1.0,
+                                 "run": "all", "within_1se": 0.5, "within_2se": w2}
+    return {"geometries": [rec("fit", 0.0962, 0.7453), rec("logo", 0.108, 0.689)],
+            "packing": [], "energy": {"a": [0.486, -0.803, -3.2], "b": [-0.381, -0.958]},
+            "theta_range": [1e-5, 0.03],
+            "inputs": {"planar": {"concave_G0.005": {"entry": "concave_G0.005", "sha256": "p1"}}}}
+
+
+def entry(sha, kind="dem_fields", geometry="concave"):
+    return SimpleNamespace(sha256=sha, kind=kind, geometry=geometry, excluded="")
+
+
+def run(vx, decay, vortex=1.0, rms=1.0):
+    return {"vx_rel_l2_flowing": vx, "transverse_rel_l2": 0.5, "vortex_centre_distance": vortex,
+            "pressure_rms_rel_bottom": 0.05, "decay": decay, "theta_rms_log": rms,
+            "phi_rms": 0.03, "wall_time_s": 90.0, "converged": 1}
+
+
+def chute_row(angle, vx, decay, vortex=1.0):
+    return {"angle": angle, "dem_decay": 2.0, "alone_rms_log": 0.5, "outer": 25,
+            "grid": (20, 40), "baseline": run(0.1, 2.0, 0.5, 0.0),
+            "closure": run(vx, decay, vortex, 1.5),
+            "worst": {"y": 1.25, "z": 3.0, "height": 18.5, "log_ratio": 2.0, "dem": 1e-7}}
+
+
+def test_planar_table_rendered_while_its_entries_are_current(section):
+    index = {"concave_G0.005": entry("p1")}
+    text = "\n".join(section.planar_lines(planar_table(), index))
+    assert "| energy | concave | 161 | 0.0962 | 0.108 | 75 % | 69 % |" in text
+    assert "spans 1e-05 to 0.03" in text
+
+
+def test_planar_table_of_changed_or_missing_entries_is_refused(section):
+    for index in ({"concave_G0.005": entry("p2")},
+                  {"concave_G0.005": entry("p1"), "concave_G0.010": entry("p3")}):
+        text = "\n".join(section.planar_lines(planar_table(), index))
+        assert "other planar entries" in text and "| energy |" not in text
+    text = "\n".join(section.planar_lines(None))
+    assert "analysis/theta_closure.py --json" in text
+
+
+def test_verdicts_follow_the_issues_thresholds(section):
+    # v_x 0.2 / 0.1 = 2.0x: met (at the limit); 0.21: missed; decay 1.5 / 2.0 = -25 %: met,
+    # 1.49: missed; vortex 2.0 d: met, 2.1: missed; at 0.47 the v_x goal does not apply
+    rows = [chute_row(0.47, 0.5, 2.0), chute_row(0.50, 0.2, 1.5, 2.0),
+            chute_row(0.55, 0.21, 1.49, 2.1)]
+    text = "\n".join(section.chute_lines(rows))
+    assert "- tan theta 0.47: v_x error 5.00x the baseline's (no goal here); vortex met" in text
+    assert ("- tan theta 0.50: v_x error 2.00x the baseline's: met; vortex met; decay length "
+            "-25%: met.") in text
+    assert ("- tan theta 0.55: v_x error 2.10x the baseline's: MISSED; vortex MISSED; decay "
+            "length -26%: MISSED.") in text
+    assert "| 0.50 | DEM Theta, phi | 0.1 | 0.5 | 0.5 | 0.05 | 2 (2) | DEM (input) |" in text
+    assert "rms ln Theta 0.50-0.50; coupled, by 1.50-1.50" in text
+    assert "At 3 of 3 angles the largest error lies in the lowest third" in text
+
+
+def test_no_closure_entry_names_the_command(section):
+    assert "granflow solve --angle A --theta closure --register" in "\n".join(
+        section.chute_lines([]))
