@@ -8,7 +8,9 @@ then give phi from the fitted law and T from the steady 2-d energy balance
 iteration, under-relaxed in ln Theta, rather than as extra Newton fields: the momentum solver
 is kept as it is (its continuation in gdot_reg and its Jacobian), and the energy balance, a
 scalar diffusion-reaction equation, is cheap to solve on its own.  Only the grid, gravity and
-the top traction come from the DEM inputs.
+the top traction come from the DEM inputs.  :func:`solve_chute_predictive` labels the result
+as :func:`granflow.solver.solve_chute` does (``granflow solve --theta closure``), and
+:func:`fixed_point_gap` re-checks that a solution's Theta is the closure's on its flow.
 
 Theta boundary conditions: y = 0 and y = y_max are symmetry planes of the chute, T even
 there (zero flux).  The top z_max: zero flux, the choice that injects nothing (the model has
