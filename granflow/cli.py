@@ -303,6 +303,8 @@ def solve(ctx, angle, solver, variant, ny, nz, top, gdot_reg, params, max_wall_t
         raise click.BadParameter("applies to --solver projection only", param_hint="--max-wall-time")
     if top == "free_surface" and solver != "steady":
         raise click.BadParameter("a free surface needs --solver steady", param_hint="--top")
+    if top == "free_surface" and theta == "closure":
+        raise click.BadParameter("the Theta closure has the flat top only", param_hint="--top")
     settings = SolverSettings(solver=solver, variant=variant, ny=ny, nz=nz, gdot_reg=gdot_reg,
                               solver_options=options, top=top)
     path, entry = solve_to_file(angle, settings, params, out, register, theta=theta)

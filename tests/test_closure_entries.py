@@ -163,3 +163,13 @@ def test_committed_closure_entries_are_the_fixed_point_of_their_closure(name):
     assert meta["converged"] and gap < 1e-3
     dem = sample_inputs(inputs, ("Theta",), *g.points("c"))["Theta"]
     assert np.sqrt(np.mean(np.log(ds["Theta"].values / dem) ** 2)) > 0.1
+
+
+def test_the_command_refuses_the_closure_under_a_free_surface():
+    from click.testing import CliRunner
+
+    from granflow.cli import main
+
+    got = CliRunner().invoke(main, ["solve", "--angle", "0.6", "--theta", "closure", "--top",
+                                    "free_surface"])
+    assert got.exit_code == 2 and "the Theta closure has the flat top only" in got.output
