@@ -161,8 +161,8 @@ def test_bad_grid_specs_are_refused_naming_the_key(tmp_path, spec, culprit):
 
 def test_solve_at_an_angle_the_catalog_lacks_lists_the_angles_it_has():
     index = json.loads((CATALOG / "index.json").read_text())["entries"]
-    angles = sorted(e["params"]["tan_theta"] for e in index
-                    if e["kind"] == "dem_fields" and e["geometry"] == "inclined_chute")
+    angles = sorted({e["params"]["tan_theta"] for e in index if e["kind"] == "dem_fields"
+                     and e["geometry"] == "inclined_chute" and not e["excluded"]})
     assert angles, "the committed catalog holds chute runs"
     result = invoke("solve", "--angle", 0.7)
     assert result.exit_code == 2

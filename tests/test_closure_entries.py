@@ -114,7 +114,7 @@ def test_missing_makes_the_closure_entry_and_remakes_it_when_a_planar_run_change
     # closure one alone when a planar run the closure was fitted on changes
     cheap = SolverSettings(ny=4, nz=8, gdot_reg=0.1)
     run = lambda: solve_catalog(("second_order",), root=root, log=lambda *_: None,  # noqa: E731
-                                settings=cheap, sources=("calibration",),
+                                settings=cheap, sources=("calibration",), tops=("traction",),
                                 thetas=("dem", "closure"))
     assert run() == ["solver_second_order_t0.60", "solver_theta_closure_second_order_t0.60"]
     assert seen == [(CLOSURE, LAW)]
@@ -126,7 +126,7 @@ def test_missing_makes_the_closure_entry_and_remakes_it_when_a_planar_run_change
     planted["planar_run"] = "1" * 64
     assert run() == ["solver_theta_closure_second_order_t0.60"]
     assert solve_catalog(("second_order",), root=root, log=lambda *_: None, settings=cheap,
-                         sources=("calibration",)) == []  # without "closure": left alone
+                         sources=("calibration",), tops=("traction",)) == []  # no "closure"
     assert catalog.verify(root) == []
 
 

@@ -109,8 +109,8 @@ def test_missing_asks_once_per_angle_for_the_calibration_free_surfaces_beside_th
     catalog.add(second, name="inclined_chute_t0.60_seed2", root=root)  # two runs, one angle
     asked = []
 
-    def planted(angle, settings, source, root):
-        asked.append(entry_name(settings.variant, angle, source, settings.top))
+    def planted(angle, settings, source, root, theta="dem"):
+        asked.append(entry_name(settings.variant, angle, source, settings.top, theta))
         raise SolverDivergence("planted", {})
 
     monkeypatch.setattr(workflow, "solve_case", planted)
