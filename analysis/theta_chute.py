@@ -109,9 +109,9 @@ def main(argv=None) -> str:
     profiles = [planar_profile(n, ds.load()) for n, ds in planar_fields().items()]
     closure, law = fit_energy(profiles), fit_packing(profiles, "I")
     settings, params = SolverSettings(), parameter_functions(args.params)
-    # one angle at a time: stacking drops the per-angle attributes (z_lowest_mobile)
-    results = {a: compare_angle(chute_fields(angles=[a]).isel(angle=0).load(), a, closure, law,
-                                settings, params) for a in args.angles}
+    chutes = chute_fields(angles=args.angles).load()
+    results = {a: compare_angle(chutes.sel(angle=a), a, closure, law, settings, params)
+               for a in args.angles}
     text = report(results, closure, law, args.params)
     write_text(args.out, text)
     print(text)
