@@ -163,3 +163,12 @@ def test_a_snapshot_is_its_own_entry(tmp_path, root):
     assert ds["z"].dims == ("particle",)
     assert float(abs(ds["z"] - traj["z"].isel(frame=-1)).max()) == 0.0
     assert catalog.verify(root) == []
+    # excluding the run's fields leaves its snapshot out too (the same run); including the
+    # fields brings both back; a snapshot named alone goes alone
+    got = catalog.exclude(["simple_shear_V1.0"], "drifts", root=root)
+    assert [e.name for e in got] == ["simple_shear_V1.0", "simple_shear_V1.0_snapshot"]
+    assert catalog.load_index(root)["simple_shear_V1.0_snapshot"].excluded == "drifts"
+    catalog.exclude(["simple_shear_V1.0"], "", root=root)
+    assert not any(e.excluded for e in catalog.load_index(root).values())
+    catalog.exclude(["simple_shear_V1.0_snapshot"], "blurred", root=root)
+    assert not catalog.load_index(root)["simple_shear_V1.0"].excluded

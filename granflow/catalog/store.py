@@ -168,7 +168,9 @@ def remove(name: str, root: Path = CATALOG_DIR) -> Entry:
 def exclude(names, reason: str, root: Path = CATALOG_DIR) -> list[Entry]:
     """Leave the entries ``names`` out of every view, with ``reason`` recorded in the index (or,
     with ``reason=""``, bring them back); one atomic index update under the catalog's lock.
-    Returns the entries as changed.  A later :func:`add` that replaces an entry clears it.
+    A run's fields entry takes its snapshot (``<name>_snapshot``, the last frame of the same
+    run) along.  Returns the entries as changed.  A later :func:`add` that replaces an entry
+    clears it.
 
     Raises
     ------
@@ -182,6 +184,10 @@ def exclude(names, reason: str, root: Path = CATALOG_DIR) -> list[Entry]:
         if unknown:
             raise CatalogError(f"the catalog at {root} has no entry {unknown[0]!r}; "
                                "nothing excluded")
+        names = list(dict.fromkeys(
+            m for n in names for m in (n, f"{n}_snapshot")
+            if m == n or (entries[n].kind == "dem_fields" and m in entries
+                          and entries[m].kind == "dem_snapshot")))
         for n in names:
             entries[n] = dataclasses.replace(entries[n], excluded=reason.strip())
         save_index(entries, root)
