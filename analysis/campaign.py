@@ -112,8 +112,11 @@ RUNS = [
     ("simple_shear_V1.0_Lx20_Ly16_seed2", "simple_shear",
      {"V_wall": 1.0, "t_steady_max": 600, "frame_dt": 1.5, "Lx": 20, "Ly": 16, "seed": 2}),
     # A third tan 0.50 seed: seed 2 fails the stationarity check (v_x), and 0.50 had no
-    # stationary run.  Then seed 3 of the tilted chute at P_wall 6 in the quick box (it jammed in
-    # the 20 x 16 box): box or seed, and p2's low-I panels (1725-unit window).
+    # stationary run.  Then seed 3 of the tilted chute at P_wall 6 in the quick box, where it
+    # flows (dense-region mean v_x 2.34-2.38 over the quarters of its 1725-unit window, steady
+    # from t = 140) while seed 3 in the 20 x 16 box jammed: in the quick box three seeds of three
+    # flow at P_wall 6, in the paper's box one of one jammed (another packing: box and seed are
+    # not separated).
     ("inclined_chute_t0.50_seed3", "inclined_chute",
      {"tan_theta": 0.50, "fields": TORQUE, "seed": 3, "frame_dt": 1.5}),
     ("tilted_chute_P6_seed3", "tilted_chute",
