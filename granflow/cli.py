@@ -215,16 +215,15 @@ def coarse_grain(trajectories, grid, fields, out, kinds, frames, mirror, n_block
     clash = [o for o in set(outs) if outs.count(o) > 1]
     if clash:
         raise click.UsageError(f"two trajectories would write one fields file: {clash[0]}")
-    window = _frame_window(frames) if frames else None
+    options = dict(grid=parse_grid(grid) if grid else None,
+                   fields=tuple(f for f in fields.split(",") if f),
+                   kinds=_integers(kinds, ",", "--kinds") if kinds else None,
+                   frames=_frame_window(frames) if frames else None, mirror=mirror,
+                   n_blocks=n_blocks, per_frame=per_frame)
     with open_scheduler(scheduler) as where:
         for i, (trajectory, target) in enumerate(zip(trajectories, outs)):
             try:
-                path = coarse_grain_file(
-                    trajectory, target, grid=parse_grid(grid) if grid else None,
-                    fields=tuple(f for f in fields.split(",") if f),
-                    kinds=_integers(kinds, ",", "--kinds") if kinds else None,
-                    frames=window, mirror=mirror, n_blocks=n_blocks, per_frame=per_frame,
-                    scheduler=where)
+                path = coarse_grain_file(trajectory, target, scheduler=where, **options)
             except Exception:
                 if len(trajectories) > 1:
                     click.echo(f"stopped at {trajectory} ({i} of {len(trajectories)} written)",

@@ -1,7 +1,22 @@
 """Shared pytest fixtures."""
 
+import importlib
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
+
+#: The figure scripts' folder: they import each other as top-level modules.
+FIGDIR = Path(__file__).resolve().parent.parent / "paper_figures"
+
+
+@pytest.fixture(scope="session")
+def figure_module():
+    """Import a module of ``paper_figures/`` by name (``figure_module("report")``)."""
+    if str(FIGDIR) not in sys.path:
+        sys.path.insert(0, str(FIGDIR))
+    return importlib.import_module
 
 
 @pytest.fixture

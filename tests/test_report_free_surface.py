@@ -4,22 +4,14 @@ thresholds computed by hand, stale tables refused, a missing table named with it
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 
-FIGDIR = Path(__file__).resolve().parent.parent / "paper_figures"
-
 
 @pytest.fixture(scope="module")
-def section():
-    if str(FIGDIR) not in sys.path:
-        sys.path.insert(0, str(FIGDIR))
-    import report_free_surface
-
-    return report_free_surface
+def section(figure_module):
+    return figure_module("report_free_surface")
 
 
 def row(angle, variant, density, bulge, dem=(1.0, 0.75, 1.25), free=(0.1, 0.6),

@@ -4,22 +4,14 @@ other entries refused, a missing table named with its command."""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 
-FIGDIR = Path(__file__).resolve().parent.parent / "paper_figures"
-
 
 @pytest.fixture(scope="module")
-def section():
-    if str(FIGDIR) not in sys.path:
-        sys.path.insert(0, str(FIGDIR))
-    import report_theta_closure
-
-    return report_theta_closure
+def section(figure_module):
+    return figure_module("report_theta_closure")
 
 
 def planar_table():
