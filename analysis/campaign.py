@@ -121,6 +121,8 @@ RUNS = [
      {"tan_theta": 0.50, "fields": TORQUE, "seed": 3, "frame_dt": 1.5}),
     ("tilted_chute_P6_seed3", "tilted_chute",
      {"P_wall": 6.0, "seed": 3, "frame_dt": 7.5, "n_frames": 230}),
+    ("shear_gravity_V2.0_seed3", "shear_gravity",
+     {"V_wall": 2.0, "seed": 3, "frame_dt": 7.5, "n_frames": 260}),
 ]
 
 
