@@ -78,6 +78,22 @@ def test_chute_fields_never_mixes_in_another_scale_or_a_second_entry(fields, roo
         catalog.chute_entries(root, angles=[0.6], scale="quick")
 
 
+def test_a_chute_in_another_box_is_read_only_when_asked_for(fields, root, tmp_path):
+    """A scale-study chute at tan 0.60 with L_x = 20 d does not compete with the scale's own
+    box for the angle; ``Lx=`` reads it."""
+    own = catalog.add(run_file(fields["chute"], tmp_path / "a.nc", tan_theta=0.6), root=root)
+    long = catalog.add(run_file(fields["chute"], tmp_path / "b.nc", factor=0.5, tan_theta=0.6,
+                                Lx=20.0), root=root)
+    assert long.name == "inclined_chute_t0.60_Lx20" and long.params["Lx"] == 20.0
+    assert [e.name for e in catalog.chute_entries(root).values()] == [own.name]
+    assert [e.name for e in catalog.chute_entries(root, Lx=20.0).values()] == [long.name]
+    got = catalog.chute_fields(root, Lx=20.0)
+    assert float(got["v_x"].max()) == pytest.approx(
+        0.5 * float(catalog.chute_fields(root)["v_x"].max()))
+    with pytest.raises(CatalogError, match=r"no chute dem_fields for tan\(theta\)"):
+        catalog.chute_entries(root, Lx=40.0)
+
+
 def test_planar_views_refuse_two_entries_for_one_run(fields, root, tmp_path):
     catalog.add(run_file(fields["planar"], tmp_path / "a.nc", V_wall=1.0), root=root)
     catalog.add(run_file(fields["planar"], tmp_path / "b.nc", V_wall=2.0), root=root)

@@ -8,7 +8,8 @@ parameters -- must be held by one entry: two entries that compete for it are an 
 names both, never a silent choice.  An entry without a ``seed`` is the default realisation
 (:data:`~granflow.catalog.naming.DEFAULT_SEED`); the planar views pool every realisation as a
 run of its own, the chute views read the one realisation of each angle (two compete unless
-``seed=`` picks one).  Entries excluded with a reason (:func:`granflow.catalog.exclude`) are in
+``seed=`` picks one) in the scale's own box (a run in another box, with ``Lx`` or ``Ly`` among
+its parameters, is read when ``Lx=`` or ``Ly=`` asks for it).  Entries excluded with a reason (:func:`granflow.catalog.exclude`) are in
 no view.
 
 Opening an entry checks that its file exists and has the size the index records (cheap) and,
@@ -25,6 +26,7 @@ import xarray as xr
 from granflow.catalog.index import CATALOG_DIR, CatalogError, Entry, load_index, sha256
 from granflow.catalog.labels import CHUTE, label
 from granflow.catalog.naming import DEFAULT_SEED
+from granflow.catalog.store import BOX_PARAMS
 
 
 def open_entry(name: str, root: Path = CATALOG_DIR, verify: bool = False,
@@ -127,10 +129,14 @@ def chute_entries(root: Path = CATALOG_DIR, angles=None, scale: str | None = Non
     """The chute entry of ``kind`` (DEM fields or snapshots) of each angle (tan theta, rounded
     to 4 decimals), in the order of ``angles`` (all the catalog's, ascending, if ``None``): one
     scale, one entry per angle, of realisation ``seed`` (``None``: any, so that two seeds of one
-    angle compete)."""
+    angle compete), in the scale's box unless ``params`` give ``Lx`` or ``Ly``."""
     root = Path(root)
-    found = _select(root, lambda e: e.kind == kind and e.geometry == CHUTE, scale,
-                    {**params, "seed": seed})
+
+    def keep(e: Entry) -> bool:
+        own_box = all(k in params or k not in e.params for k in BOX_PARAMS)
+        return e.kind == kind and e.geometry == CHUTE and own_box
+
+    found = _select(root, keep, scale, {**params, "seed": seed})
 
     def angle(e: Entry) -> float:
         return round(float(e.params["tan_theta"]), 4)
