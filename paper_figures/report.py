@@ -757,7 +757,11 @@ def chute_run_row(d, window_drift: dict) -> dict:
                             part["z"].values)
     noise = profiles.creeping_pressure_noise(d, z_min)
     h0, h10 = (float(h.sel(y=v, method="nearest")) for v in (0.0, 10.0))
+    dense = part["phi"] > 0.3
+    se = {f"{v}_se": float(part[f"{v}_se"].where(dense).median()) if f"{v}_se" in part
+          else np.nan for v in ("v_x", "P")}
     return {"stationary_vx": window_drift.get("v_x", {}).get("fraction_beyond_3se", np.nan),
+            "window": float(d.attrs.get("averaging_window", np.nan)), **se,
             "v_max": layer["v_max"], "layer": layer["thickness"], "decay": fit["length"],
             "decay_se": fit["length_se"], "h0": h0, "h10": h10, "bulge": h0 - h10,
             "psi": vortex["psi_extremum"], "psi_y": vortex["y"], "psi_z": vortex["z"],
@@ -768,9 +772,11 @@ def chute_run_row(d, window_drift: dict) -> dict:
 def chute_runs_section(root) -> list[str]:
     """Every chute run (excluded ones too), one row each, and the spread between seeds at one
     angle: the yardstick for the quick chute's differences from the paper's."""
+    from granflow.calibrate.box_size import run_box
+
     lines = ["## Chute runs, one row each (DEM)", "",
              ("Every chute entry of the catalog, excluded ones marked (their reason is in the "
-              "index), all at L_x = 10 d and k_n/(P d) = 1e4 (the paper: 120 d, above 1e5). "
+              "index), at the L_x listed and k_n/(P d) = 1e4 (the paper: 120 d, above 1e5). "
               "Stationarity: share of centre-plane v_x points whose first and second halves "
               "differ by more than 3 SE.  Surface v_x: the largest on the centre plane; flowing "
               "layer and decay length as in the section above; h(y): the highest point with "
@@ -779,18 +785,19 @@ def chute_runs_section(root) -> list[str]:
               "bulk phi: centre-plane mean from z_min to 2 d below the surface; P noise: rms of "
               "P about a straight line in z, per column |y| <= 10 d, from z_min to the bottom "
               "of the flowing layer, beside the mean P at z_min (rho_s G d)."), "",
-             ("| run | window | v_x beyond 3 SE (%) | surface v_x | flowing layer | decay "
+             ("| run | L_x | window | v_x beyond 3 SE (%) | surface v_x | flowing layer | decay "
               "length | h(0) | h(10) | bulge | psi (y, z) | bulk phi | P noise / P(z_min) |"),
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     by_angle: dict = {}
     for name, e in data.entries(root, "dem_fields").items():
         if e.geometry != "inclined_chute":
             continue
         d = data.open_file(root, name)
         r = chute_run_row(d, json.loads(d.attrs.get("window_drift", "{}")))
-        by_angle.setdefault(float(e.params["tan_theta"]), []).append((name, e, r))
+        box = run_box(e.scene, e.scale, e.params)[0]
+        by_angle.setdefault((float(e.params["tan_theta"]), box), []).append((name, e, r))
         lines.append(
-            f"| {name}{' (excluded)' if e.excluded else ''} | "
+            f"| {name}{' (excluded)' if e.excluded else ''} | {fmt(box, '.3g')} | "
             f"{fmt(d.attrs.get('averaging_window'), '.0f')} | "
             f"{fmt(100 * r['stationary_vx'], '.2g')} | {fmt(r['v_max'], '.3g')} | "
             f"{fmt(r['layer'], '.3g')} | {fmt(r['decay'], '.3g')} ± {fmt(r['decay_se'], '.2g')}"
@@ -800,28 +807,61 @@ def chute_runs_section(root) -> list[str]:
             f"{fmt(r['p_bottom'], '.3g')} |")
     if not by_angle:
         return lines[:2] + ["No chute fields in the catalog.", ""]
-    lines += ["", "Between seeds at one angle (largest minus smallest over their mean):", ""]
-    for angle, rows in sorted(by_angle.items()):
+    lines += ["", ("Between seeds at one angle and box (largest minus smallest over their "
+                   "mean):"), ""]
+    for (angle, box), rows in sorted(by_angle.items()):
         if len(rows) < 2:
             continue
         spread = {k: _relative_spread([r[k] for _, _, r in rows])
                   for k in ("v_max", "layer", "decay", "psi", "phi_bulk", "p_noise")}
-        lines.append(f"- tan {angle:.2f} ({len(rows)} runs): surface v_x "
+        lines.append(f"- tan {angle:.2f}, L_x {box:.3g} d ({len(rows)} runs): surface v_x "
                      f"{fmt(100 * spread['v_max'], '.2g')} %, flowing layer "
                      f"{fmt(100 * spread['layer'], '.2g')} %, decay length "
                      f"{fmt(100 * spread['decay'], '.2g')} %, psi "
                      f"{fmt(100 * spread['psi'], '.2g')} %, bulk phi "
                      f"{fmt(100 * spread['phi_bulk'], '.2g')} %, P noise "
                      f"{fmt(100 * spread['p_noise'], '.2g')} %.")
-    steep = [r["v_max"] for _, _, r in by_angle.get(0.6, [])]
-    if steep:
-        lines += ["", (f"The paper's surface v_x at tan 0.60 is about {PAPER_SURFACE_VX_060} "
-                       f"sqrt(G d) (Fig. 1); the quick chute's runs give "
-                       f"{fmt(min(steep), '.3g')}-{fmt(max(steep), '.3g')}.  Seeds at one box "
-                       "and stiffness cannot tell a finite-size from a stiffness effect: that "
-                       "needs the L_x = 40 d and k_n/(P d) >= 5e4 runs of the scale study, "
-                       "not made.")]
-    return lines + [""]
+    return lines + box_length_lines(by_angle) + [""]
+
+
+def box_length_lines(by_angle: dict) -> list[str]:
+    """The tan 0.60 runs of each box length beside each other: the scale study's finite-size
+    comparison, with the P noise against the L_x^(-1/2) of averaging over a longer box."""
+    rows = {box: [r for _, e, r in runs if not e.excluded]
+            for (angle, box), runs in by_angle.items() if angle == 0.6}
+    rows = {box: r for box, r in sorted(rows.items()) if r}
+    steep = [r["v_max"] for runs in rows.values() for r in runs]
+    if not steep:
+        return []
+    lines = ["", (f"The paper's surface v_x at tan 0.60 is about {PAPER_SURFACE_VX_060} sqrt(G d) "
+                  f"(Fig. 1); the quick chute's runs in the catalog's view give "
+                  f"{fmt(min(steep), '.3g')}-{fmt(max(steep), '.3g')}.")]
+    if len(rows) < 2:
+        return lines + [("One box length only: seeds at one box and stiffness cannot tell a "
+                         "finite-size from a stiffness effect.")]
+    (small, a), *_, (large, b) = rows.items()
+
+    def span(runs, k, spec=".3g"):
+        v = [r[k] for r in runs]
+        return fmt(v[0], spec) if len(v) == 1 else f"{fmt(min(v), spec)}-{fmt(max(v), spec)}"
+
+    def ratio(k):
+        return np.mean([r[k] for r in b]) / np.mean([r[k] for r in a])
+
+    exposure = np.mean([r["window"] for r in a]) * small / (np.mean([r["window"] for r in b])
+                                                           * large)
+    lines.append(
+        f"Box length at tan 0.60, L_x = {small:.3g} d ({len(a)} runs) against {large:.3g} d "
+        f"({len(b)}): surface v_x {span(a, 'v_max')} against {span(b, 'v_max')}, flowing "
+        f"layer {span(a, 'layer')} against {span(b, 'layer')}, decay length "
+        f"{span(a, 'decay')} against {span(b, 'decay')}, bulk phi {span(a, 'phi_bulk', '.4f')} "
+        f"against {span(b, 'phi_bulk', '.4f')}; creeping-zone P noise {fmt(ratio('p_noise'), '.2g')}x "
+        f"the short box's (averaging over the longer box alone: "
+        f"{fmt(np.sqrt(small / large), '.2g')}x); median standard error of v_x and P in the "
+        f"dense region {fmt(ratio('v_x_se'), '.2g')}x and {fmt(ratio('P_se'), '.2g')}x the "
+        f"short box's (independent samples in box length times window: "
+        f"{fmt(np.sqrt(exposure), '.2g')}x).  Stiffness (k_n/(P d) >= 5e4) is not varied.")
+    return lines
 
 
 def _relative_spread(values) -> float:

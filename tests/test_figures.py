@@ -342,3 +342,31 @@ def test_report_sets_runs_in_two_boxes_side_by_side(synthetic_catalog, tmp_path)
         assert n_small == n_large
         for k in (2, 5, 8):  # mu1, mu2, Theta: the same in both boxes
             assert cells[k] == cells[k + 1] and float(cells[k + 2]) == 0.0
+
+
+def test_chute_box_lengths_are_set_side_by_side_with_the_noise_ratio():
+    """SYNTHETIC rows: two L_x = 10 d seeds and one 20 d run at tan 0.60; the line quotes each
+    box's range and the P-noise ratio of the means beside sqrt(10/20); an excluded run and
+    another angle stay out."""
+    from types import SimpleNamespace
+
+    keep, drop = SimpleNamespace(excluded=""), SimpleNamespace(excluded="drifts")
+
+    def row(v, noise, se=0.01, window=300.0):
+        return {"v_max": v, "layer": 8.0, "decay": 1.5, "phi_bulk": 0.6, "p_noise": noise,
+                "v_x_se": se, "P_se": 2 * se, "window": window}
+
+    by_angle = {(0.6, 10.0): [("a", keep, row(3.9, 0.4)), ("b", keep, row(4.1, 0.2, 0.03)),
+                              ("c", drop, row(9.0, 9.0))],
+                (0.6, 20.0): [("d", keep, row(3.0, 0.15, 0.01, 240.0))],
+                (0.5, 20.0): [("e", keep, row(1.0, 5.0))]}
+    text = "\n".join(script("report").box_length_lines(by_angle))
+    assert "runs in the catalog's view give 3-4.1" in text
+    assert "L_x = 10 d (2 runs) against 20 d (1): surface v_x 3.9-4.1 against 3" in text
+    assert f"P noise {0.15 / 0.3:.2g}x the short box's" in text
+    assert f"longer box alone: {np.sqrt(0.5):.2g}x" in text
+    assert f"dense region {0.01 / 0.02:.2g}x and {0.02 / 0.04:.2g}x" in text
+    assert f"window: {np.sqrt(300 * 10 / (240 * 20)):.2g}x)" in text
+    one = "\n".join(script("report").box_length_lines({k: v for k, v in by_angle.items()
+                                                       if k[1] == 10.0}))
+    assert "One box length only" in one
