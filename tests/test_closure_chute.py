@@ -5,10 +5,17 @@ import numpy as np
 import pytest
 
 from granflow.closure import EnergyClosure
-from granflow.closure.chute import on_faces, shear_work, solve_energy_2d, solve_predictive
+from granflow.closure.chute import (
+    heat_flux_divergence,
+    on_faces,
+    shear_work,
+    solve_energy_2d,
+    solve_predictive,
+)
 from granflow.solver.grid import Grid
 from granflow.solver.model import make_law
 from granflow.solver.problem import Problem, Staggered, gravity
+from granflow.solver.surface import Mapping
 
 
 def test_shear_work_of_a_newtonian_shear_flow_is_eta_gammadot_squared():
@@ -79,3 +86,78 @@ def test_on_faces_reproduces_linear_fields_and_log_linear_ones():
 def test_predictive_chute_refuses_a_local_closure():
     with pytest.raises(ValueError, match="needs an energy closure with a conductivity"):
         solve_predictive(None, 0.6, EnergyClosure(a=(0.0, 0.0, 0.0)), None)
+
+
+def test_energy_2d_under_a_flat_surface_is_the_rectangles_to_round_off():
+    """The mapped operator with h = z_max is the rectangle's exactly; with a flat h below
+    z_max it is the rectangle [z_min, h]'s (the same cells, shrunk) to round-off."""
+    closure, grid, work, P, phi, T = _manufactured(8)
+    flat = Mapping.of(grid, np.full(grid.ny, grid.z_max), "mirror")
+    k = closure.conductivity(T, P)
+    np.testing.assert_array_equal(heat_flux_divergence(T, k, grid, surface=flat),
+                                  heat_flux_divergence(T, k, grid))
+    low = Grid(grid.ny, grid.nz, grid.y_max, grid.z_min, 15.0)
+    shrunk = Mapping.of(grid, np.full(grid.ny, 15.0), "mirror")
+    ends = {"z_lo": np.full(grid.ny, 1.3)}
+    np.testing.assert_allclose(heat_flux_divergence(T, k, grid, ends, shrunk),
+                               heat_flux_divergence(T, k, low, ends), rtol=1e-12, atol=1e-14)
+    got = solve_energy_2d(closure, grid, work, P, phi, np.ones_like(T), ends, shrunk)
+    want = solve_energy_2d(closure, low, work, P, phi, np.ones_like(T), ends)
+    np.testing.assert_allclose(got, want, rtol=1e-9)
+
+
+def _surface(y):
+    """A bulged surface, even about y = 0 and y = 10 (h' = 0 on both side planes)."""
+    return 20.0 + 1.5 * np.cos(np.pi * y / 10.0)
+
+
+def _mapped_exact(y, z):
+    """S(y, z) with zero normal flux on the base, the sides and the curved surface but a
+    gradient along the surface: ``S = 2 + A + c (z - h) w + 0.3 cos(pi zeta)``, ``zeta = z/h``,
+    ``A = cos(pi y/10)/2``, ``c = h' A' / (1 + h'^2)`` (so ``S_z - h' S_y = 0`` on z = h) and
+    ``w = 3 zeta^2 - 2 zeta^3`` (so ``S_z = 0`` on the base)."""
+    h, zeta = _surface(y), z / _surface(y)
+    dh = -0.15 * np.pi * np.sin(np.pi * y / 10.0)
+    A, dA = 0.5 * np.cos(np.pi * y / 10.0), -0.05 * np.pi * np.sin(np.pi * y / 10.0)
+    w = 3 * zeta**2 - 2 * zeta**3
+    return 2 + A + dh * dA / (1 + dh**2) * (z - h) * w + 0.3 * np.cos(np.pi * zeta)
+
+
+def test_manufactured_field_has_no_flux_through_the_surface_but_flows_along_it():
+    y = np.linspace(0.5, 9.5, 7)
+    h, e = _surface(y), 1e-5
+    gy = (_mapped_exact(y + e, h) - _mapped_exact(y - e, h)) / (2 * e)
+    gz = (_mapped_exact(y, h + e) - _mapped_exact(y, h - e)) / (2 * e)
+    dh = (_surface(y + e) - _surface(y - e)) / (2 * e)
+    np.testing.assert_allclose(gz - dh * gy, 0.0, atol=1e-9)
+    assert np.max(np.abs(gy)) > 0.1
+
+
+def test_energy_2d_under_a_curved_surface_converges_at_second_order():
+    """T^(m+1) = S of :func:`_mapped_exact` on the domain under h(y) = 20 + 1.5 cos(pi y/10),
+    zero flux on every side, the Laplacian of S the plain 5-point one of the exact function
+    at the cells' physical points (step 1e-3, error ~1e-7)."""
+    closure = EnergyClosure(a=(1.0, -0.5, 0.0), b=(0.5, -0.2))
+    m, c, e = 0.5 - 0.2, np.exp(0.5), 1e-3
+    errors = []
+    for n in (8, 16):
+        grid = Grid(n, 2 * n, 10.0, 0.0, 20.0)
+        surface = Mapping.of(grid, _surface(grid.y), "mirror")
+        Y = grid.points("c")[0]
+        Z = (grid.z - grid.z_min)[None, :] * surface.s_c[:, None] + grid.z_min
+        S = _mapped_exact(Y, Z)
+        lap = (_mapped_exact(Y + e, Z) + _mapped_exact(Y - e, Z) + _mapped_exact(Y, Z + e)
+               + _mapped_exact(Y, Z - e) - 4 * S) / e**2
+        T = S ** (1 / (m + 1))
+        P, phi = np.ones_like(T), np.full_like(T, 0.6)
+        work = closure.dissipation(T, P, phi) - c / (m + 1) * lap
+        assert np.all(work > 0)
+        got = solve_energy_2d(closure, grid, work, P, phi, np.ones_like(T), surface=surface)
+        errors.append(np.max(np.abs(got / T - 1)))
+        # the rectangle's operator on the same cells is not this one (the test can fail)
+        rect = solve_energy_2d(closure, grid, work, P, phi, np.ones_like(T))
+        assert np.max(np.abs(rect / T - 1)) > 5 * errors[-1]
+    # 1.0e-3, 3.0e-4 (7.6e-5 on 32 x 64); an even ghost above the surface gave 1.3e-3,
+    # 7.2e-4, 4.4e-4 (first order at best)
+    assert errors[1] < 4e-4
+    assert 3.3 < errors[0] / errors[1] < 4.7, errors

@@ -44,9 +44,14 @@ from granflow.solver.equations import state_at
 from granflow.solver.grid import GhostRule, Grid, pad
 from granflow.solver.problem import Problem, Staggered
 from granflow.solver.settings import SolverSettings
+from granflow.solver.surface import Mapping
 
 #: Zero-flux ghosts on all four sides (module doc).
 NO_FLUX = GhostRule(y_lo="even", y_hi="even", z_lo="even", z_hi="even")
+#: Under a free surface T extrapolated above the top row: zero flux through h(y) leaves a
+#: gradient along the surface, which the cross terms of the top cells read (an even ghost
+#: halves it there, and the error then falls at first order only).
+SURFACE_GHOSTS = GhostRule(y_lo="even", y_hi="even", z_lo="even", z_hi="extrap")
 #: Largest Theta passed to the momentum law: above the largest of the planar runs (0.03,
 #: simple shear at I = 0.3) the fitted closure is an extrapolation, and unclipped it ran away
 #: in the top corner at y = y_max (Theta 2.2 and growing after 10 outer iterations at
@@ -56,9 +61,10 @@ THETA_MAX = 0.05
 THETA_START, PHI_START = 1e-3, 0.6
 
 
-def shear_work(u: np.ndarray, prob: Problem) -> np.ndarray:
-    """``sigma : D`` at the cell centres (``sigma = -P 1 + sigma'``, L_ij = dv_i/dx_j)."""
-    s = state_at(u, prob, "c")
+def shear_work(u: np.ndarray, prob: Problem, surface: Mapping | None = None) -> np.ndarray:
+    """``sigma : D`` at the cell centres (``sigma = -P 1 + sigma'``, L_ij = dv_i/dx_j; under a
+    free surface with the mapped gradient of ``surface``)."""
+    s = state_at(u, prob, "c", surface=surface)
     idx = "xyz"
     total = np.zeros(prob.grid.shape)
     for i in range(3):
@@ -69,38 +75,72 @@ def shear_work(u: np.ndarray, prob: Problem) -> np.ndarray:
     return total
 
 
-def solve_energy_2d(closure: EnergyClosure, grid: Grid, work, P, phi, T0,
-                    fixed: dict | None = None) -> np.ndarray:
-    """T on the cells from ``div(k grad T) + work - Gamma = 0``.
+def heat_flux_divergence(T, k, grid: Grid, fixed: dict | None = None,
+                         surface: Mapping | None = None) -> np.ndarray:
+    """``div(k grad T)`` on the cells from the cell fields ``T`` and ``k`` (finite volumes: face
+    conductivity the mean of the two cells, face-normal gradient compact, the tangential one
+    the mean of the neighbouring centred differences).
 
     Zero flux on every side except those in ``fixed`` (``"z_lo"``, ``"z_hi"`` to T on that
-    boundary's face centres, shape (ny,)), where T is held (ghost ``2 T_b - T_1``).  Finite
-    volumes: face conductivity the mean of the two cells, face gradient compact; solved for
-    ln T by least squares (5-point sparsity) from ``T0``, each cell's residual scaled by the
-    work plus the dissipation at ``T0``.  Raises if it does not converge.
+    boundary's face centres, shape (ny,)), where T is held (ghost ``2 T_b - T_1``).  Under a
+    free surface (``surface``, the :class:`~granflow.solver.surface.Mapping` of the momentum
+    solve) the cells follow the surface: the physical gradient ``(d/dy|_z, d/dz)`` on the
+    faces and the conservative divergence ``(1/s) [d/dy (s q_y) + d/dzeta (q_z - o s' q_y)]``
+    of :mod:`granflow.solver.surface`; the top row of faces is then the surface, and zero flux
+    there means ``q . N = 0`` (no flux through h(y)), set as the top coordinate flux, with T
+    extrapolated above the top row for the gradient along the surface
+    (:data:`SURFACE_GHOSTS`).  With a flat surface at the reference top it is the rectangle's
+    operator exactly.
     """
-    work = np.maximum(work, 0.0)
-    scale = work + closure.dissipation(T0, P, phi)
     fixed = fixed or {}
     unknown = set(fixed) - {"z_lo", "z_hi"}
     if unknown:
         raise ValueError(f"fixed T only on z_lo or z_hi, got {sorted(unknown)}")
+    rule = NO_FLUX if surface is None or "z_hi" in fixed else SURFACE_GHOSTS
+    Tp, kp = pad(T, rule), pad(k, NO_FLUX)
+    if "z_lo" in fixed:
+        Tp[1:-1, 0] = 2 * fixed["z_lo"] - T[:, 0]
+    if "z_hi" in fixed:
+        Tp[1:-1, -1] = 2 * fixed["z_hi"] - T[:, -1]
+    Tp[[0, -1]] = Tp[[1, -2]]  # corners even in y again (the mapped cross terms read them)
+    kfy, kfz = op.avg_fy(kp), op.avg_fz(kp)
+    if surface is None:
+        fy = kfy * op.ddy_fy(Tp, grid.hy)
+        fz = kfz * op.ddz_fz(Tp, grid.hz)
+        return op.div_faces(fy, fz, grid.hy, grid.hz)
+    gy_fy, _ = surface.physical(op.ddy_fy(Tp, grid.hy), op.ddz_fy(Tp, grid.hz), "fy")
+    gy_fz, gz_fz = surface.physical(op.ddy_fz(Tp, grid.hy), op.ddz_fz(Tp, grid.hz), "fz")
+    fy, fz = surface.fluxes(kfy * gy_fy, kfz * gz_fz, kfz * gy_fz)
+    if "z_hi" not in fixed:
+        fz[:, -1] = 0.0
+    return op.div_faces(fy, fz, grid.hy, grid.hz) / surface.s_c[:, None]
+
+
+def solve_energy_2d(closure: EnergyClosure, grid: Grid, work, P, phi, T0,
+                    fixed: dict | None = None, surface: Mapping | None = None) -> np.ndarray:
+    """T on the cells from ``div(k grad T) + work - Gamma = 0``.
+
+    The flux divergence and its boundary conditions (``fixed``; zero flux elsewhere) are
+    :func:`heat_flux_divergence`'s, on the rectangle or, with ``surface``, on the cells under
+    a free surface.  Solved for ln T by least squares (5-point sparsity; 9-point under a
+    surface, whose cross terms reach the diagonal neighbours) from ``T0``, each cell's
+    residual scaled by the work plus the dissipation at ``T0``.  Raises if it does not
+    converge.
+    """
+    work = np.maximum(work, 0.0)
+    scale = work + closure.dissipation(T0, P, phi)
 
     def residual(x):
         T = np.exp(x.reshape(grid.shape))
-        Tp, kp = pad(T, NO_FLUX), pad(closure.conductivity(T, P), NO_FLUX)
-        if "z_lo" in fixed:
-            Tp[1:-1, 0] = 2 * fixed["z_lo"] - T[:, 0]
-        if "z_hi" in fixed:
-            Tp[1:-1, -1] = 2 * fixed["z_hi"] - T[:, -1]
-        fy = op.avg_fy(kp) * op.ddy_fy(Tp, grid.hy)
-        fz = op.avg_fz(kp) * op.ddz_fz(Tp, grid.hz)
-        div = op.div_faces(fy, fz, grid.hy, grid.hz)
+        div = heat_flux_divergence(T, closure.conductivity(T, P), grid, fixed, surface)
         return ((div + work - closure.dissipation(T, P, phi)) / scale).ravel()
 
     ny, nz = grid.shape
     band = lambda n: diags([1.0, 1.0, 1.0], [-1, 0, 1], shape=(n, n))  # noqa: E731
-    sparsity = kron(band(ny), identity(nz)) + kron(identity(ny), band(nz))
+    if surface is None:
+        sparsity = kron(band(ny), identity(nz)) + kron(identity(ny), band(nz))
+    else:
+        sparsity = kron(band(ny), band(nz))
     sol = least_squares(residual, np.log(T0).ravel(), jac_sparsity=sparsity != 0, method="trf",
                         xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=1000)
     if not sol.success or np.max(np.abs(sol.fun)) > 1e-6:
