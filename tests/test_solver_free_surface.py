@@ -93,6 +93,21 @@ def test_cross_section_mass_is_conserved_to_round_off():
     assert abs(surface.mass(prob, h) - m0) < 1e-13 * m0
 
 
+def test_a_given_mass_is_kept_instead_of_the_rectangles():
+    """Problem.mass 10 % above the reference rectangle's (uniform rho): the surface keeps it to
+    round-off, so the cross-section's area is 1.1 times the rectangle's."""
+    prob = free(second_order_fluid.problem(16, 16, alpha2=1.0, alpha3=0.0))
+    g = prob.grid
+    assert np.ptp(prob.rho.c) == 0.0
+    m0 = surface.mass(prob, np.full(g.ny, g.z_max))
+    heavier = replace(prob, mass=1.1 * m0)
+    _, h, _ = solve_free(heavier)
+    assert abs(surface.mass(heavier, h) - 1.1 * m0) < 1e-13 * m0
+    area = np.sum(h - g.z_min) * g.hy
+    assert abs(area - 1.1 * g.y_max * (g.z_max - g.z_min)) < 1e-12 * area
+    assert heavier.describe()["mass"] == 1.1 * m0
+
+
 def test_folded_surface_and_imposed_traction_are_refused():
     prob = free(open_channel.problem(8, 8))
     g = prob.grid

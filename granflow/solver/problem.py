@@ -54,6 +54,10 @@ class Problem:
     free_surface : bool
         The top is a traction-free steady free surface ``h(y)``, an unknown of the steady solve
         (:mod:`.surface`; ``traction`` must then be zero); False: the flat top ``z_max``.
+    mass : float, optional
+        Cross-section mass per unit length the free surface keeps; default that of the
+        reference rectangle with ``rho`` (:func:`.surface.target_mass`).  Set where ``rho`` is
+        not the density the mass was measured with (the predicted phi of the Theta closure).
     """
 
     grid: Grid
@@ -67,6 +71,7 @@ class Problem:
     source: np.ndarray | None = field(default=None)
     side: str = "mirror"
     free_surface: bool = False
+    mass: float | None = None
 
     def with_reg(self, gdot_reg: float) -> Problem:
         return replace(self, gdot_reg=float(gdot_reg))
@@ -77,6 +82,8 @@ class Problem:
                "gravity": [float(g) for g in self.gravity]}
         if self.free_surface:
             out["top"] = "free surface"
+        if self.mass is not None:
+            out["mass"] = float(self.mass)
         return out
 
 

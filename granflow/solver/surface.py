@@ -35,8 +35,9 @@ through the surface with the normal ``N = (0, -h', 1)`` (``|N|`` times the unit 
   the discretisation of the bottom wall), so one kinematic equation is redundant; the last
   column's is replaced by the mass of the cross-section, ``y_max`` times the ``rho``-weighted
   depth, ``sum_jk rho_jk s_j hy hz``, fixed at that of the reference rectangle
-  ``[0, y_max] x [z_min, z_max]`` (for uniform ``rho`` the cross-section area).  It is linear in
-  ``h`` and holds to round-off at every Newton iterate.
+  ``[0, y_max] x [z_min, z_max]`` (for uniform ``rho`` the cross-section area), or at the given
+  ``Problem.mass`` (:func:`target_mass`).  It is linear in ``h`` and holds to round-off at every
+  Newton iterate.
 
 Side planes.  ``h`` lives at the cell columns; its ghost at y = 0 is even (mirror plane, so
 ``h' = 0``), at y = y_max even on the chute's antisymmetry plane (the outer zone's surface is the
@@ -166,6 +167,13 @@ def mass(prob: Problem, h: np.ndarray) -> float:
     return float(np.sum(prob.rho.c * s[:, None]) * g.hy * g.hz)
 
 
+def target_mass(prob: Problem) -> float:
+    """The mass the surface keeps: ``prob.mass``, else that of the reference rectangle."""
+    if prob.mass is not None:
+        return float(prob.mass)
+    return mass(prob, np.full(prob.grid.ny, prob.grid.z_max))
+
+
 def _mass_weights(prob: Problem) -> np.ndarray:
     """``d mass / d h_j`` (ny,), over the mass row's scale ``y_max (z_max - z_min)``."""
     g = prob.grid
@@ -191,7 +199,7 @@ def residual(x: np.ndarray, prob: Problem) -> np.ndarray:
     top = mass_flux(u, prob, surface)[1][:, -1]
     damping = prob.rho.fz[:, -1] * SURFACE_DAMPING * np.sqrt(-prob.gravity[2] * depth) * g.hy
     r[4, :-1, -1] = (top + damping * _short_wave_part(h, g.hy, prob.side))[:-1] / depth
-    r[4, -1, -1] = (mass(prob, h) - mass(prob, np.full(g.ny, g.z_max))) / (g.y_max * depth)
+    r[4, -1, -1] = (mass(prob, h) - target_mass(prob)) / (g.y_max * depth)
     r[4, :, :-1] = x[4, :, :-1]
     return r
 
