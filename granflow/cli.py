@@ -280,7 +280,9 @@ def calibrate(out, table, scale, n_boot, seed, register):
               help="solver netCDF [default: runs/<its catalog entry name>.nc]")
 @click.option("--theta", type=click.Choice(["dem", "closure"]), default="dem", show_default=True,
               help="Theta and phi from DEM, or predicted by the energy closure fitted on the "
-                   "planar runs (issue #18; entry solver_theta_closure_VARIANT_tANGLE)")
+                   "planar runs (issue #18; entry solver_theta_closure_VARIANT_tANGLE; with "
+                   "--top free_surface the fully predictive chute, issue #19, entry "
+                   "solver_theta_closure_free_surface_VARIANT_tANGLE)")
 @click.option("--register", is_flag=True, help="also add the result to the catalog")
 @click.option("--missing", is_flag=True,
               help="solve every catalog angle, figure variant, parameter source and top the "
@@ -302,8 +304,6 @@ def solve(ctx, angle, solver, variant, ny, nz, top, gdot_reg, params, max_wall_t
         raise click.BadParameter("applies to --solver projection only", param_hint="--max-wall-time")
     if top == "free_surface" and solver != "steady":
         raise click.BadParameter("a free surface needs --solver steady", param_hint="--top")
-    if top == "free_surface" and theta == "closure":
-        raise click.BadParameter("the Theta closure has the flat top only", param_hint="--top")
     settings = SolverSettings(solver=solver, variant=variant, ny=ny, nz=nz, gdot_reg=gdot_reg,
                               solver_options=options, top=top)
     path, entry = solve_to_file(angle, settings, params, out, register, theta=theta)

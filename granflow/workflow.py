@@ -18,7 +18,8 @@ before the variant (``solver_free_surface_second_order_t0.60``).  A solve with T
 predicted by the energy closure of issue #18 rather than taken from DEM (``theta='closure'``,
 :func:`granflow.closure.chute.solve_chute_predictive`, the closure fitted on the catalog's
 planar runs) is named with ``theta_closure_`` (``solver_theta_closure_second_order_t0.50``) and
-records the planar entries it was fitted on (``closure_planar_sha256``).
+records the planar entries it was fitted on (``closure_planar_sha256``); both together, the fully
+predictive chute of issue #19, ``solver_theta_closure_free_surface_second_order_t0.50``.
 """
 
 from __future__ import annotations
@@ -275,7 +276,7 @@ def _catalog_cases(variants, sources, tops, thetas, root: Path):
     """``(name, angle, variant, source, top, theta)`` of every entry :func:`solve_catalog`
     keeps: all flat-top ones, the free-surface ones of :data:`FREE_SURFACE_SOURCES` and those
     that exist; with ``'closure'`` in ``thetas`` the calibration's second-order Theta-closure
-    solve of every angle."""
+    solve of every angle under each of ``tops``."""
     index, angles = catalog.load_index(root), chute_angles(root)
     for source in sources:
         for top in tops:
@@ -285,9 +286,10 @@ def _catalog_cases(variants, sources, tops, thetas, root: Path):
                     if top == "traction" or source in FREE_SURFACE_SOURCES or name in index:
                         yield name, angle, variant, source, top, "dem"
     if "closure" in thetas and "calibration" in sources:
-        for angle in angles:
-            yield (solver_entry_name("second_order", angle, theta="closure"), angle,
-                   "second_order", "calibration", "traction", "closure")
+        for top in tops:
+            for angle in angles:
+                yield (solver_entry_name("second_order", angle, top=top, theta="closure"), angle,
+                       "second_order", "calibration", top, "closure")
 
 
 def solve_catalog(variants=tuple(GRANULAR_VARIANTS), missing_only: bool = True,
@@ -301,8 +303,8 @@ def solve_catalog(variants=tuple(GRANULAR_VARIANTS), missing_only: bool = True,
     :data:`FREE_SURFACE_SOURCES` are made where missing, and those of the other sources redone
     where they exist and are stale, so that no free-surface entry outlives its inputs.  With
     ``'closure'`` in ``thetas``, also the second-order Theta-closure solve of every angle with
-    the calibration (when ``'calibration'`` is in ``sources``), stale too when a planar run
-    changed.
+    the calibration (when ``'calibration'`` is in ``sources``) under each top (under the free
+    surface the fully predictive chute), stale too when a planar run changed.
 
     A case whose solver diverges is logged with its diagnostic and left out, its out-of-date
     entry (if any) removed, so that no view reads a solution of other inputs; it is tried again

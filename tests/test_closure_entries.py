@@ -6,7 +6,9 @@ cheap) and, slow, the registered entry against a direct :func:`solve_predictive`
 Theta the closure's fixed point on its own flow.  The closure is planted there (the
 coefficients the catalog's planar runs gave, session 12) in place of the fit on the catalog's
 planar runs, which a synthetic catalog does not hold.  On the committed catalog: each
-Theta-closure entry's Theta is the fixed point of the closure it records on its own flow."""
+Theta-closure entry's Theta is the fixed point of the closure it records on its own flow.
+Under a free surface (issue #19, cheap): the entry is the closure's fixed point and keeps DEM's
+mass, and the solve reads neither DEM's traction nor its Theta away from the base."""
 
 import json
 from dataclasses import replace
@@ -28,6 +30,7 @@ from granflow.closure.chute import (
 )
 from granflow.io import write_netcdf
 from granflow.rheology.parameters import PAPER
+from granflow.solver import surface
 from granflow.solver.api import build_problem, sample_inputs
 from granflow.solver.settings import SolverSettings
 
@@ -165,11 +168,88 @@ def test_committed_closure_entries_are_the_fixed_point_of_their_closure(name):
     assert np.sqrt(np.mean(np.log(ds["Theta"].values / dem) ** 2)) > 0.1
 
 
-def test_the_command_refuses_the_closure_under_a_free_surface():
+def test_the_command_solves_the_closure_under_a_free_surface(monkeypatch):
     from click.testing import CliRunner
 
+    import granflow.workflow as workflow
     from granflow.cli import main
 
+    seen = []
+    monkeypatch.setattr(workflow, "solve_to_file", lambda angle, settings, params, out, register,
+                        theta: seen.append((angle, settings.top, theta)) or ("x.nc", None))
     got = CliRunner().invoke(main, ["solve", "--angle", "0.6", "--theta", "closure", "--top",
                                     "free_surface"])
-    assert got.exit_code == 2 and "the Theta closure has the flat top only" in got.output
+    assert got.exit_code == 0, got.output
+    assert seen == [(0.6, "free_surface", "closure")]
+
+
+FREE = replace(SETTINGS, ny=4, nz=8, gdot_reg=5e-2, top="free_surface")
+
+
+def test_the_fully_predictive_entry_is_the_closures_fixed_point_and_keeps_dems_mass(
+        planted, root, tmp_path):
+    """Under the free surface (issue #19): rebuilt from the entry's cells and surface, the
+    energy balance gives back the stored Theta within the outer tolerance, and the
+    cross-section holds DEM's mass (rho_s phi over the reference rectangle) to round-off,
+    which the predicted phi on the rectangle does not."""
+    from granflow.workflow import solve_to_file
+
+    path, entry = solve_to_file(ANGLE, FREE, "paper", tmp_path / "out.nc", register=True,
+                                root=root, theta="closure")
+    assert entry.name == "solver_paper_theta_closure_free_surface_second_order_t0.60"
+    ds = xr.load_dataset(path)
+    meta = json.loads(ds.attrs["theta_closure"])
+    assert ds.attrs["converged"] == 1 and meta["converged"] and ds.attrs["top"] == "free_surface"
+    assert "free surface" in meta["boundary_conditions"]["z_hi"]
+    inputs = catalog.chute_fields(root, angles=[ANGLE]).isel(angle=0).load()
+    dem = build_problem(inputs, ANGLE, FREE, PAPER)
+    g, h = dem.grid, ds["h"].values
+    stored = replace(dem, rho=on_faces(g, ds["rho"].values),
+                     theta=on_faces(g, ds["Theta"].values, log=True))
+    v = np.stack([ds[k].values for k in ("v_x", "v_y", "v_z", "P")])
+    gap = fixed_point_gap(v, stored, CLOSURE, LAW, base_theta(inputs, g), FREE.p_floor, h=h)
+    assert gap < 1e-3  # 8.1e-4
+    flat = np.full(g.ny, g.z_max)
+    m_dem = surface.mass(dem, flat)
+    assert abs(surface.mass(stored, h) - m_dem) < 1e-12 * m_dem
+    assert abs(surface.mass(stored, flat) / m_dem - 1) > 1e-3  # predicted phi: 0.58 % more
+    assert np.ptp(h) > 0.5  # the surface bulges (1.3 d)
+
+
+def test_the_fully_predictive_solve_reads_no_dem_traction_nor_bulk_theta(planted, root):
+    """Two outer iterations (the first momentum solve from the flat top, an energy balance,
+    the warm-started free-surface solve) are the same bit for bit when DEM's traction fields
+    and Theta are changed: only the domain, phi's mass and the base Theta enter."""
+    inputs = catalog.chute_fields(root, angles=[ANGLE]).isel(angle=0).load()
+    bc = base_theta(inputs, build_problem(inputs, ANGLE, FREE, PAPER).grid)
+    other = inputs.assign({k: 2.0 * inputs[k] + 0.1 for k in ("sigma_xz", "sigma_yz",
+                                                              "sigma_zz")}
+                          | {"Theta": 3.0 * inputs["Theta"]})
+    runs = [solve_predictive(ds, ANGLE, CLOSURE, LAW, FREE, PAPER, theta_bc=bc, max_outer=2)
+            for ds in (inputs, other)]
+    (u, prob, info), (u2, _, info2) = runs
+    assert info["outer"] == 2 and not info["converged"]
+    np.testing.assert_array_equal(u, u2)
+    np.testing.assert_array_equal(info["momentum"]["h"], info2["momentum"]["h"])
+    np.testing.assert_array_equal(prob.traction, 0.0)
+
+
+def test_missing_lists_the_fully_predictive_entry_of_every_angle(planted, root):
+    from granflow.workflow import _catalog_cases
+
+    cases = _catalog_cases(("second_order",), ("calibration",), ("traction", "free_surface"),
+                           ("dem", "closure"), root)
+    assert [(c[0], c[4]) for c in cases if c[5] == "closure"] == [
+        ("solver_theta_closure_second_order_t0.60", "traction"),
+        ("solver_theta_closure_free_surface_second_order_t0.60", "free_surface")]
+
+
+def test_an_outer_iteration_that_does_not_converge_stops_with_a_diagnostic(planted, root):
+    from granflow.closure.chute import solve_chute_predictive
+    from granflow.solver.diagnostics import SolverDivergence
+
+    inputs = catalog.chute_fields(root, angles=[ANGLE]).isel(angle=0).load()
+    with pytest.raises(SolverDivergence, match="did not converge in 2 iterations") as err:
+        solve_chute_predictive(inputs, ANGLE, CLOSURE, LAW, replace(FREE, top="traction"), PAPER,
+                               max_outer=2)
+    assert len(err.value.info["changes"]) == 2 and err.value.info["angle_tan"] == ANGLE

@@ -7,14 +7,25 @@ then give phi from the fitted law and T from the steady 2-d energy balance
 :mod:`.energy`), and ``Theta = rho_s T / P``.  The two are coupled by an outer fixed-point
 iteration, under-relaxed in ln Theta, rather than as extra Newton fields: the momentum solver
 is kept as it is (its continuation in gdot_reg and its Jacobian), and the energy balance, a
-scalar diffusion-reaction equation, is cheap to solve on its own.  Only the grid, gravity and
-the top traction come from the DEM inputs.  :func:`solve_chute_predictive` labels the result
-as :func:`granflow.solver.solve_chute` does (``granflow solve --theta closure``), and
-:func:`fixed_point_gap` re-checks that a solution's Theta is the closure's on its flow.
+scalar diffusion-reaction equation, is cheap to solve on its own.  Only the grid, gravity,
+the top traction and Theta on the base (below) come from the DEM inputs.
+:func:`solve_chute_predictive` labels the result as :func:`granflow.solver.solve_chute` does
+(``granflow solve --theta closure``), and :func:`fixed_point_gap` re-checks that a solution's
+Theta is the closure's on its flow.
+
+Under a free surface (``SolverSettings.top = 'free_surface'``, issue #19; ``granflow solve
+--theta closure --top free_surface``) each momentum solve finds the traction-free surface
+h(y) too, and the energy balance is solved on the cells that follow it (the boundary-fitted
+map of :mod:`granflow.solver.surface`): no DEM traction either, the fully predictive chute.
+The surface keeps DEM's cross-section mass (``rho_s phi`` of the DEM fields over the reference
+rectangle, the amount of material the experiment fixes), not that of the predicted phi, which
+changes between outer iterations; the first momentum solve starts from the flat top free of
+traction.
 
 Theta boundary conditions: y = 0 and y = y_max are symmetry planes of the chute, T even
-there (zero flux).  The top z_max: zero flux, the choice that injects nothing (the model has
-no kinetic-theory surface condition).  The base z_min, 2 d above the frozen particles: zero
+there (zero flux).  The top z_max, or the free surface h(y): zero flux (through the surface,
+``q . N = 0``), the choice that injects nothing (the model has no kinetic-theory surface
+condition).  The base z_min, 2 d above the frozen particles: zero
 flux, or Theta held at given values (``theta_bc``, e.g. DEM's on the base faces, a boundary
 datum as the top traction is).  The frozen base absorbs fluctuation energy, and zero flux
 there over-predicts Theta near it (at tan = 0.60, Theta 41x DEM on the lowest cells at y = 0
@@ -38,13 +49,20 @@ from granflow.io import json_attr
 from granflow.profiles import creep_decay_length
 from granflow.rheology.parameters import PAPER
 from granflow.solver import operators as op
-from granflow.solver.api import build_problem, run, sample_inputs, solution_dataset
+from granflow.solver.api import (
+    build_problem,
+    free_surface_problem,
+    run,
+    sample_inputs,
+    solution_dataset,
+    solve_free_surface,
+)
 from granflow.solver.diagnostics import SolverDivergence
 from granflow.solver.equations import state_at
 from granflow.solver.grid import GhostRule, Grid, pad
 from granflow.solver.problem import Problem, Staggered
 from granflow.solver.settings import SolverSettings
-from granflow.solver.surface import Mapping
+from granflow.solver.surface import Mapping, target_mass
 
 #: Zero-flux ghosts on all four sides (module doc).
 NO_FLUX = GhostRule(y_lo="even", y_hi="even", z_lo="even", z_hi="even")
@@ -57,8 +75,13 @@ SURFACE_GHOSTS = GhostRule(y_lo="even", y_hi="even", z_lo="even", z_hi="extrap")
 #: in the top corner at y = y_max (Theta 2.2 and growing after 10 outer iterations at
 #: tan = 0.60, where DEM has 0.35), until the momentum solve failed.
 THETA_MAX = 0.05
+#: The Theta condition on the top of the domain, by top (:data:`granflow.solver.settings.TOPS`).
+TOP_THETA_BC = {"traction": "zero flux",
+                "free_surface": "zero flux through the free surface h(y) (the cells follow it)"}
 #: Uniform start of the outer iteration.
 THETA_START, PHI_START = 1e-3, 0.6
+#: Outer iteration's tolerance: the largest change of ln Theta in an iteration.
+OUTER_TOL = 1e-3
 
 
 def shear_work(u: np.ndarray, prob: Problem, surface: Mapping | None = None) -> np.ndarray:
@@ -159,27 +182,54 @@ def on_faces(grid: Grid, cells: np.ndarray, log: bool = False) -> Staggered:
     return Staggered(*(np.exp(a) for a in (out.c, out.fy, out.fz))) if log else out
 
 
-def _momentum(prob: Problem, s, u):
-    """The momentum solve warm-started from ``u`` at the target regularisation alone (the
-    previous outer iterate is close), else afresh with the full continuation; ``(u, info)``."""
+def _momentum(prob: Problem, s, u, h=None):
+    """The momentum solve warm-started from ``u`` (and under a free surface from its surface
+    ``h``) at the target regularisation alone (the previous outer iterate is close), else
+    afresh with the full continuation (a free surface from the flat-top start of
+    :func:`granflow.solver.api.run`); ``(u, info)``, ``info["h"]`` the surface under a free
+    surface."""
     if isinstance(u, np.ndarray) and s.solver == "steady":
         try:
-            return run(prob, s.solver, u, **(s.solver_options | {"reg_start": s.gdot_reg}))
+            if s.top != "free_surface":
+                return run(prob, s.solver, u, **(s.solver_options | {"reg_start": s.gdot_reg}))
+            u, h, info = solve_free_surface(free_surface_problem(prob), u, h, **s.solver_options)
+            return u, info | {"h": h}
         except SolverDivergence:
             pass
-    return run(prob, s.solver, s.initial, **s.solver_options)
+    return run(prob, s.solver, s.initial, s.top, **s.solver_options)
+
+
+def _balance_theta(u, prob: Problem, closure: EnergyClosure, phi_law: PackingLaw,
+                   theta_bc: dict | None, p_floor: float, theta_range, surface=None):
+    """Theta of the energy balance (clipped to ``theta_range``) on the flow ``u`` with phi
+    from the law at the I of ``u`` and the Theta of ``prob``; ``(Theta, phi)`` on the cells."""
+    theta = prob.theta.c
+    P = np.maximum(u[3], p_floor)
+    phi = phi_law(I=state_at(u, prob, "c", surface=surface).gdot / np.sqrt(P), Theta=theta)
+    fixed = {k: v * P[:, 0 if k == "z_lo" else -1] for k, v in (theta_bc or {}).items()}
+    T = solve_energy_2d(closure, prob.grid, shear_work(u, prob, surface), P, phi, theta * P,
+                        fixed, surface)
+    return np.clip(T / P, *theta_range), phi
 
 
 def solve_predictive(inputs, angle_tan: float, closure: EnergyClosure, phi_law: PackingLaw,
                      settings=None, params=None, theta_bc: dict | None = None,
-                     max_outer: int = 40, relax: float = 0.5, tol: float = 1e-3,
+                     max_outer: int = 40, relax: float = 0.5, tol: float = OUTER_TOL,
                      theta_range: tuple[float, float] = (1e-8, THETA_MAX)):
     """The chute solved with Theta and phi predicted (module doc).
+
+    Under ``settings.top = 'free_surface'`` the momentum solve of every outer iteration has
+    the traction-free top on the unknown surface h(y) (:mod:`granflow.solver.surface`), and
+    the energy balance is solved on the same cells, which follow that surface (zero flux
+    through it; :func:`heat_flux_divergence`): then no DEM field enters but the domain, the
+    cross-section mass (``Problem.mass``) and ``theta_bc``.
 
     Parameters
     ----------
     inputs : xarray.Dataset
-        Chute fields of one angle; only the domain bounds and the top traction are read.
+        Chute fields of one angle; only the domain bounds and the top traction are read
+        (under a free surface the domain bounds and the mass of ``rho_s phi`` over the
+        reference rectangle, no traction).
     angle_tan : float
         tan(theta).
     closure : EnergyClosure
@@ -203,30 +253,33 @@ def solve_predictive(inputs, angle_tan: float, closure: EnergyClosure, phi_law: 
     -------
     u : ndarray, shape (4, ny, nz)
     prob : Problem
-        The problem ``u`` solves: its ``theta`` and ``rho`` the predicted fields of the last
-        outer iterate, within ``tol`` in ln Theta of the energy balance's Theta on ``u`` when
-        converged.
+        The problem ``u`` solves (under a free surface the free-surface problem): its
+        ``theta`` and ``rho`` the predicted fields of the last outer iterate, within ``tol``
+        in ln Theta of the energy balance's Theta on ``u`` when converged.
     info : dict
         ``outer`` iterations, ``changes`` (largest |d ln Theta| per iteration), ``converged``,
-        ``momentum`` (the last momentum solve's info).
+        ``momentum`` (the last momentum solve's info, with the surface ``h`` under a free
+        surface).
     """
     if closure.b is None:
         raise ValueError("the predictive chute needs an energy closure with a conductivity")
     s = settings or SolverSettings()
     base = build_problem(inputs, angle_tan, s, params or PAPER)
     g = base.grid
+    if s.top == "free_surface":  # DEM's amount of material, no DEM traction (module doc)
+        base = replace(base, traction=np.zeros_like(base.traction), mass=target_mass(base))
     theta = np.full(g.shape, THETA_START)
     phi = np.full(g.shape, PHI_START)
-    u, changes = s.initial, []
+    u, h, changes = s.initial, None, []
     for _ in range(max_outer):
         prob = replace(base, rho=on_faces(g, phi), theta=on_faces(g, theta, log=True))
-        u, momentum = _momentum(prob, s, u)
-        P = np.maximum(u[3], s.p_floor)
-        I = state_at(u, prob, "c").gdot / np.sqrt(P)
-        phi = phi_law(I=I, Theta=theta)
-        fixed = {k: v * P[:, 0 if k == "z_lo" else -1] for k, v in (theta_bc or {}).items()}
-        T = solve_energy_2d(closure, g, shear_work(u, prob), P, phi, theta * P, fixed)
-        new = np.clip(T / P, *theta_range)
+        u, momentum = _momentum(prob, s, u, h)
+        h = momentum.get("h")
+        surface = None if h is None else Mapping.of(g, h, prob.side)
+        if surface is not None:
+            prob = free_surface_problem(prob)
+        new, phi = _balance_theta(u, prob, closure, phi_law, theta_bc, s.p_floor, theta_range,
+                                  surface)
         changes.append(float(np.max(np.abs(np.log(new / theta)))))
         if changes[-1] < tol:
             break
@@ -237,17 +290,16 @@ def solve_predictive(inputs, angle_tan: float, closure: EnergyClosure, phi_law: 
 
 def fixed_point_gap(u: np.ndarray, prob: Problem, closure: EnergyClosure, phi_law: PackingLaw,
                     theta_bc: dict | None = None, p_floor: float = SolverSettings.p_floor,
-                    theta_range: tuple[float, float] = (1e-8, THETA_MAX)) -> float:
+                    theta_range: tuple[float, float] = (1e-8, THETA_MAX),
+                    h: np.ndarray | None = None) -> float:
     """Largest |ln(Theta_balance / Theta)| over the cells: ``Theta_balance`` the energy
     balance's Theta (clipped to ``theta_range``) on the flow ``u`` with the Theta of
     ``prob``, the check that a predictive solution is the closure's fixed point (at most
-    the outer ``tol`` when :func:`solve_predictive` converged)."""
-    theta = prob.theta.c
-    P = np.maximum(u[3], p_floor)
-    phi = phi_law(I=state_at(u, prob, "c").gdot / np.sqrt(P), Theta=theta)
-    fixed = {k: v * P[:, 0 if k == "z_lo" else -1] for k, v in (theta_bc or {}).items()}
-    T = solve_energy_2d(closure, prob.grid, shear_work(u, prob), P, phi, theta * P, fixed)
-    return float(np.max(np.abs(np.log(np.clip(T / P, *theta_range) / theta))))
+    the outer ``tol`` when :func:`solve_predictive` converged); ``h`` the surface (ny,) the
+    cells follow, for a solution under a free surface."""
+    surface = None if h is None else Mapping.of(prob.grid, h, prob.side)
+    new, _ = _balance_theta(u, prob, closure, phi_law, theta_bc, p_floor, theta_range, surface)
+    return float(np.max(np.abs(np.log(new / prob.theta.c))))
 
 
 def base_theta(inputs, grid: Grid, symmetrise: bool = True) -> dict:
@@ -269,18 +321,28 @@ def solve_chute_predictive(inputs, angle_tan: float, closure: EnergyClosure,
     history those of that last momentum solve.  The attribute ``theta_closure`` (JSON) holds
     the closure's coefficients, the phi law, the Theta range, the boundary conditions and the
     outer iteration's ``outer``, ``changes`` and ``converged``.  ``options`` go to
-    :func:`solve_predictive` (``max_outer``, ``relax``, ``tol``, ``theta_range``).
+    :func:`solve_predictive` (``max_outer``, ``relax``, ``tol``, ``theta_range``).  Under
+    ``settings.top = 'free_surface'`` (the fully predictive chute) the Dataset is on
+    ``(y, zeta)`` with the surface ``h``, as :func:`granflow.solver.solve_chute` makes it.
+
+    Raises
+    ------
+    SolverDivergence
+        When the outer iteration has not converged in ``max_outer`` iterations (its
+        ``changes`` in the info), so that no entry holds a Theta that is not the closure's.
     """
     s = settings or SolverSettings()
-    if s.top != "traction":
-        raise ValueError(f"the predictive chute has the flat top under the DEM traction; got "
-                         f"top = {s.top!r}")
     bc = base_theta(inputs, build_problem(inputs, angle_tan, s, params or PAPER).grid,
                     s.symmetrise)
     start = time.perf_counter()
     u, prob, info = solve_predictive(inputs, angle_tan, closure, phi_law, s, params,
                                      theta_bc=bc, **options)
     momentum = info.pop("momentum")
+    if not info["converged"]:
+        raise SolverDivergence(
+            f"the Theta closure's outer iteration did not converge in {info['outer']} "
+            f"iterations (last largest |d ln Theta| {info['changes'][-1]:.2e}, tolerance "
+            f"{options.get('tol', OUTER_TOL):g})", info | {"angle_tan": float(angle_tan)})
     run_info = momentum | {"wall_time": time.perf_counter() - start,
                            "converged": bool(momentum["converged"] and info["converged"])}
     ds = solution_dataset(u, prob, run_info, inputs, angle_tan, s)
@@ -294,7 +356,7 @@ def solve_chute_predictive(inputs, angle_tan: float, closure: EnergyClosure,
                     "exponents": [float(v) for v in phi_law.exponents]},
         "theta_range": [float(v) for v in theta_range],
         "boundary_conditions": {"z_lo": "Theta held at DEM's on the base faces",
-                                "z_hi": "zero flux", "y_lo": "zero flux (symmetry plane)",
+                                "z_hi": TOP_THETA_BC[s.top], "y_lo": "zero flux (symmetry plane)",
                                 "y_hi": "zero flux (symmetry plane)"},
         **info})
     return ds

@@ -207,11 +207,13 @@ def free_surface_problem(prob: Problem) -> Problem:
     return replace(prob, traction=np.zeros_like(prob.traction), free_surface=True)
 
 
-def solve_free_surface(prob: Problem, start: np.ndarray, **options):
+def solve_free_surface(prob: Problem, start: np.ndarray, h: np.ndarray | None = None,
+                       **options):
     """Steady free-surface solve of ``prob`` (a free-surface problem) from the flat-top solution
-    ``start`` (4, ny, nz) and the flat surface ``z_max``, at the target regularisation directly
-    (``start`` is converged there); returns ``(u, h, info)``."""
-    x, info = solve_steady(prob, surface.initial_state(prob, start),
+    ``start`` (4, ny, nz) and the flat surface ``z_max`` (or from a free-surface solution and
+    its surface ``h``), at the target regularisation directly (``start`` is converged there);
+    returns ``(u, h, info)``."""
+    x, info = solve_steady(prob, surface.initial_state(prob, start, h),
                            **{**options, "reg_start": prob.gdot_reg})
     return (*surface.split(x), info)
 
