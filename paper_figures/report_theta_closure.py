@@ -17,6 +17,14 @@ angle with DEM's Theta there.  It judges the issue's goals: the v_x error within
 baseline's at tan theta >= :data:`VX_FROM`, the vortex centre within :data:`VORTEX_TOLERANCE`
 of the DEM's, the decay length within :data:`DECAY_TOLERANCE` of the DEM's.
 
+The fully predictive chute (issues #18 and #19 together, the catalog's
+``solver_theta_closure_free_surface_second_order_t*``, ``granflow solve --missing``): per angle
+beside the DEM-Theta free-surface entry and the Theta-closure entry under the DEM traction, the
+v_x and transverse errors, the bulge ``h(0) - h(10 d)`` against the DEM's, the vortex centre,
+the creeping zone's decay length and the surface v_x against the DEM's
+(:func:`predictive_rows`, :func:`predictive_lines`), judged by the same goals and the free
+surface's bulge tolerance.
+
 Command that makes the planar table::
 
     python analysis/theta_closure.py --json paper_figures/out/theta_closure.json
@@ -233,6 +241,156 @@ def chute_lines(rows: list[dict]) -> list[str]:
     return lines + [""]
 
 
+#: The runs of the fully predictive table, by title: (top, Theta source) of their entries.
+PREDICTIVE_RUNS = {"DEM Theta, phi; free surface": ("free_surface", "dem"),
+                   "Theta closure; DEM traction": ("traction", "closure"),
+                   "Theta closure; free surface": ("free_surface", "closure")}
+#: The title of the fully predictive run.
+FULL = "Theta closure; free surface"
+
+
+def _cell_heights(sol) -> np.ndarray:
+    """The heights of the centre-plane column of cells (nz,): ``z`` of a flat-top entry, the
+    first column of ``z (y, zeta)`` under a free surface."""
+    z = sol["z"].values
+    return z[0] if z.ndim == 2 else z
+
+
+def _observables(sol) -> dict:
+    """The fully predictive table's columns of one solver entry (module doc)."""
+    from granflow.closure.chute import centre_decay_length
+    from granflow.solver.surface import end_heights
+
+    m = data.metrics(sol)
+    h0, h1 = end_heights(sol["h"].values) if "h" in sol else (np.nan, np.nan)
+    return {"vx": m.get("vx_rel_l2_flowing", np.nan),
+            "transverse": m.get("transverse_rel_l2", np.nan), "bulge": h0 - h1,
+            "vortex": m.get("vortex_centre_solver", [np.nan, np.nan]),
+            "vortex_distance": m.get("vortex_centre_distance", np.nan),
+            "dem_vortex": m.get("vortex_centre_dem", [np.nan, np.nan]),
+            "decay": centre_decay_length(sol["v_x"].values, sol["rho"].values,
+                                         sol["y"].values, _cell_heights(sol)),
+            "surface_vx": float(np.max(sol["v_x"].values[0])),
+            "wall_time_s": float(sol.attrs.get("wall_time_s", np.nan)),
+            "converged": int(sol.attrs.get("converged", 0))}
+
+
+def _dem_observables(d, sol) -> dict:
+    """The DEM's bulge (with its phi -+ 2 se range), its decay length on the cells of the
+    entry's reference rectangle (as the solver samples its inputs) and its surface v_x (the
+    largest on the centre plane)."""
+    from granflow import profiles
+    from granflow.closure.chute import centre_decay_length
+    from granflow.solver.api import sample_inputs
+    from granflow.solver.grid import Grid
+
+    g = json.loads(sol.attrs["grid"])
+    grid = Grid(g["ny"], g["nz"], g["y_max"], g["z_min"], g["z_max"])
+    symmetrise = json.loads(sol.attrs.get("settings", "{}")).get("symmetrise", True)
+    on = sample_inputs(d, ("v_x", "v_x_se", "phi"), *grid.points("c"), symmetrise, finite=False)
+    bulge, low, high = profiles.free_surface_bulge(d)
+    return {"bulge": bulge, "bulge_range": (low, high),
+            "decay": centre_decay_length(on["v_x"], on["phi"], grid.y, grid.z, on["v_x_se"]),
+            "surface_vx": profiles.flowing_layer_thickness(d)["v_max"]}
+
+
+def predictive_rows(root) -> list[dict]:
+    """Per angle with a fully predictive second-order entry: the DEM's observables and those of
+    each run of :data:`PREDICTIVE_RUNS` the catalog holds (module doc)."""
+    runs = {title: data.solver_entries(root, "calibration", top=top, theta=theta)
+            for title, (top, theta) in PREDICTIVE_RUNS.items()}
+    dem, _ = data.chute(root)
+    rows = []
+    for (variant, a), sol in sorted(runs[FULL].items()):
+        d = data.dem_angle(dem, a)
+        if variant != "second_order" or d is None:
+            continue
+        found = {t: e[("second_order", a)] for t, e in runs.items() if ("second_order", a) in e}
+        rows.append({"angle": a, "dem": _dem_observables(d, sol),
+                     "runs": {t: _observables(s) for t, s in found.items()},
+                     "outer": json.loads(sol.attrs.get("theta_closure", "{}")).get("outer"),
+                     "grid": (sol.sizes["y"], sol.sizes["zeta"])})
+    return rows
+
+
+def _relative(a, b) -> float:
+    return a / b - 1 if b else np.nan
+
+
+def _verdict(value, limit) -> str:
+    """``met`` where ``|value| <= limit``, ``MISSED`` beyond, ``n/a`` where not finite."""
+    return "n/a" if not np.isfinite(value) else "met" if abs(value) <= limit else "MISSED"
+
+
+def _predictive_cells(r: dict) -> str:
+    bulge = "flat top" if not np.isfinite(r["bulge"]) else _fmt(r["bulge"])
+    y, z = r["vortex"]
+    return (f"{_fmt(r['vx'])} | {_fmt(r['transverse'])} | {bulge} | ({_fmt(y, '.2f')}, "
+            f"{_fmt(z, '.2f')}), {_fmt(r['vortex_distance'], '.2f')} | {_fmt(r['decay'])} | "
+            f"{_fmt(r['surface_vx'])} | {_fmt(r['wall_time_s'])} | {r['converged']} |")
+
+
+def predictive_lines(rows: list[dict]) -> list[str]:
+    """The fully predictive chute's table per angle and how close it gets (module doc)."""
+    from report_free_surface import BULGE_TOLERANCE
+
+    head = ["### The fully predictive chute: Theta closure under the free surface", ""]
+    if not rows:
+        return head + ["No fully predictive solver entry: make them with `granflow solve "
+                       "--missing` (or `granflow solve --angle A --theta closure --top "
+                       "free_surface --register`).", ""]
+    grids = " or ".join(sorted({f"{ny} x {nz}" for ny, nz in (r["grid"] for r in rows)}))
+    lines = head + [
+        f"Second order, the catalog's calibration, {grids} cells.  Theta from the energy "
+        "closure and phi from phi(I), both fitted on the planar runs only, the surface h(y) "
+        "solved for under a traction-free top: of the DEM only the domain (base and reference "
+        "rectangle), the cross-section's mass (rho_s phi over that rectangle) and Theta on the "
+        "base faces enter.  Beside it the DEM-Theta free-surface solve (DEM Theta and phi) and "
+        "the Theta closure under the DEM traction (flat top).  Errors against DEM on the solver "
+        "cells (v_x: flowing zone); bulge h(0) - h(10 d) from the end columns, the DEM's the "
+        "phi > 0.3 surface with its phi -+ 2 se range; vortex centre (y, z) of the transverse "
+        "mass flux's streamfunction and its distance from the DEM's (d); decay length of v_x "
+        "on the centre plane; surface v_x the largest on the centre plane.", "",
+        "| tan theta | run | v_x rel L2 | (v_y, v_z) rel L2 | bulge (d) | vortex centre (y, z), "
+        "distance (d) | decay length (d) | surface v_x | wall time (s) | converged |",
+        "|---|---|---|---|---|---|---|---|---|---|"]
+    for row in rows:
+        dem, full = row["dem"], row["runs"][FULL]
+        y, z = full["dem_vortex"]
+        lo, hi = dem["bulge_range"]
+        lines.append(f"| {row['angle']:.2f} | DEM | | | {_fmt(dem['bulge'])} [{_fmt(lo)}, "
+                     f"{_fmt(hi)}] | ({_fmt(y, '.2f')}, {_fmt(z, '.2f')}) | "
+                     f"{_fmt(dem['decay'])} | {_fmt(dem['surface_vx'])} | | |")
+        for title in PREDICTIVE_RUNS:
+            if title in row["runs"]:
+                lines.append(f"| {row['angle']:.2f} | {title} | "
+                             + _predictive_cells(row["runs"][title]))
+    lines += ["", "How close the chute gets to fully predictive from the planar calibration "
+              f"alone, per angle (goals: v_x error within {VX_FACTOR:g}x the DEM-Theta "
+              f"free surface's, bulge within {BULGE_TOLERANCE:.0%} of the DEM's, vortex centre "
+              f"within {VORTEX_TOLERANCE:g} d, decay length within {DECAY_TOLERANCE:.0%}):", ""]
+    for row in rows:
+        full, dem = row["runs"][FULL], row["dem"]
+        ref = row["runs"].get("DEM Theta, phi; free surface", {})
+        flat = row["runs"].get("Theta closure; DEM traction", {})
+        ratio = full["vx"] / ref.get("vx", np.nan)
+        bulge = _relative(full["bulge"], dem["bulge"])
+        decay = _relative(full["decay"], dem["decay"])
+        lines.append(
+            f"- tan theta {row['angle']:.2f}: v_x error {_fmt(full['vx'])} "
+            f"({_fmt(ratio, '.2f')}x the DEM-Theta free surface's: {_verdict(ratio, VX_FACTOR)}"
+            f"; {_fmt(full['vx'] / flat.get('vx', np.nan), '.2f')}x the Theta closure's under "
+            f"the DEM traction), transverse {_fmt(full['transverse'])}; bulge {_fmt(full['bulge'])} d against "
+            f"{_fmt(dem['bulge'])} d ({_fmt(100 * bulge, '+.0f')} %: "
+            f"{_verdict(bulge, BULGE_TOLERANCE)}); vortex centre "
+            f"{_fmt(full['vortex_distance'], '.2f')} d off "
+            f"({_verdict(full['vortex_distance'], VORTEX_TOLERANCE)}); decay length "
+            f"{_fmt(100 * decay, '+.0f')} % ({_verdict(decay, DECAY_TOLERANCE)}); surface v_x "
+            f"{_fmt(100 * _relative(full['surface_vx'], dem['surface_vx']), '+.0f')} %; "
+            f"{row['outer']} outer iterations.")
+    return lines + [""]
+
+
 def theta_closure_section(root, table: dict | None = None, index=None) -> list[str]:
     """The REPORT.md section of issue #18.
 
@@ -251,4 +409,5 @@ def theta_closure_section(root, table: dict | None = None, index=None) -> list[s
         Markdown lines.
     """
     lines = ["## Theta and phi predicted: the energy closure (issue #18)", ""]
-    return lines + planar_lines(table, index) + chute_lines(chute_rows(root))
+    return (lines + planar_lines(table, index) + chute_lines(chute_rows(root))
+            + predictive_lines(predictive_rows(root)))

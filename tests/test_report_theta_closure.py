@@ -1,11 +1,13 @@
 """The Theta-closure section of REPORT.md (paper_figures/report_theta_closure.py) on SYNTHETIC
 tables and rows: verdicts against the issue's thresholds computed by hand, a planar table of
-other entries refused, a missing table named with its command."""
+other entries refused, a missing table named with its command; the fully predictive chute's
+table (issues #18 and #19) likewise, and its absence named with the command."""
 
 from __future__ import annotations
 
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 
@@ -76,3 +78,39 @@ def test_verdicts_follow_the_issues_thresholds(section):
 def test_no_closure_entry_names_the_command(section):
     assert "granflow solve --angle A --theta closure --register" in "\n".join(
         section.chute_lines([]))
+
+
+def predictive_run(vx, bulge, decay, vortex=1.0, surface_vx=2.0):
+    return {"vx": vx, "transverse": 0.6, "bulge": bulge, "vortex": [4.0, 18.0],
+            "vortex_distance": vortex, "dem_vortex": [5.0, 17.5], "decay": decay,
+            "surface_vx": surface_vx, "wall_time_s": 70.0, "converged": 1}
+
+
+def predictive_row(angle, vx, bulge, decay, vortex=1.0):
+    return {"angle": angle, "outer": 23, "grid": (20, 40),
+            "dem": {"bulge": 1.0, "bulge_range": (0.75, 1.25), "decay": 2.0, "surface_vx": 2.5},
+            "runs": {"DEM Theta, phi; free surface": predictive_run(0.1, 0.9, 2.1),
+                     "Theta closure; DEM traction": predictive_run(0.15, np.nan, 1.8),
+                     "Theta closure; free surface": predictive_run(vx, bulge, decay, vortex)}}
+
+
+def test_fully_predictive_verdicts_follow_the_goals(section):
+    # v_x 0.2 / 0.1 = 2.0x: met, 0.21: missed; bulge 1.25 / 1.0 = +25 %: met, 0.69: -31 %,
+    # missed; decay 1.5 / 2.0 = -25 %: met, 2.52: +26 %, missed; vortex 2.0: met, 2.1: missed
+    text = "\n".join(section.predictive_lines([predictive_row(0.50, 0.2, 1.25, 1.5, 2.0),
+                                               predictive_row(0.60, 0.21, 0.69, 2.52, 2.1)]))
+    assert ("- tan theta 0.50: v_x error 0.2 (2.00x the DEM-Theta free surface's: met; 1.33x "
+            "the Theta closure's under the DEM traction), transverse 0.6; bulge 1.25 d against 1 d (+25 %: met); vortex centre 2.00 d off "
+            "(met); decay length -25 % (met); surface v_x -20 %; 23 outer iterations.") in text
+    assert ("- tan theta 0.60: v_x error 0.21 (2.10x the DEM-Theta free surface's: MISSED; "
+            "1.40x the Theta closure's under the DEM traction), transverse 0.6; bulge 0.69 d against 1 d (-31 %: MISSED); vortex centre 2.10 d off "
+            "(MISSED); decay length +26 % (MISSED)") in text
+    assert "| 0.50 | DEM | | | 1 [0.75, 1.25] | (5.00, 17.50) | 2 | 2.5 | | |" in text
+    assert ("| 0.50 | Theta closure; DEM traction | 0.15 | 0.6 | flat top | (4.00, 18.00), "
+            "1.00 | 1.8 | 2 | 70 | 1 |") in text
+    assert text.count("| 0.60 |") == 4
+
+
+def test_no_fully_predictive_entry_names_the_command(section):
+    text = "\n".join(section.predictive_lines([]))
+    assert "granflow solve --missing" in text and "--top free_surface" in text
