@@ -7,6 +7,7 @@ import pytest
 from granflow.closure import EnergyClosure
 from granflow.closure.chute import (
     heat_flux_divergence,
+    jacobian_pattern,
     on_faces,
     shear_work,
     solve_energy_2d,
@@ -131,6 +132,25 @@ def test_manufactured_field_has_no_flux_through_the_surface_but_flows_along_it()
     dh = (_surface(y + e) - _surface(y - e)) / (2 * e)
     np.testing.assert_allclose(gz - dh * gy, 0.0, atol=1e-9)
     assert np.max(np.abs(gy)) > 0.1
+
+
+@pytest.mark.parametrize("curved", [False, True])
+def test_jacobian_pattern_is_the_operators_dependencies(curved):
+    """The declared pattern against the dense finite-difference Jacobian of
+    :func:`heat_flux_divergence` on random T: every dependency declared, none to spare."""
+    closure = EnergyClosure(a=(1.0, -0.5, 0.0), b=(0.5, -0.2))
+    grid = Grid(5, 7, 10.0, 0.0, 20.0)
+    surface = Mapping.of(grid, _surface(grid.y), "mirror") if curved else None
+    T = 1.0 + 0.3 * np.random.default_rng(1).random(grid.shape)
+
+    def div(x):
+        x = x.reshape(grid.shape)
+        return heat_flux_divergence(x, closure.conductivity(x, 1.0), grid, None, surface).ravel()
+
+    f0, e = div(T), 1e-6
+    dense = np.stack([(div(T.ravel() + e * np.eye(T.size)[i]) - f0) / e
+                      for i in range(T.size)], axis=1)
+    np.testing.assert_array_equal(np.abs(dense) > 1e-8, jacobian_pattern(grid, surface).toarray())
 
 
 def test_energy_2d_under_a_curved_surface_converges_at_second_order():

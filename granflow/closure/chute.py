@@ -41,7 +41,7 @@ import numpy as np
 import xarray as xr
 from scipy.interpolate import RegularGridInterpolator
 from scipy.optimize import least_squares
-from scipy.sparse import diags, identity, kron
+from scipy.sparse import csr_matrix, diags, identity, kron
 
 from granflow.closure.energy import EnergyClosure
 from granflow.closure.packing import PackingLaw
@@ -139,16 +139,28 @@ def heat_flux_divergence(T, k, grid: Grid, fixed: dict | None = None,
     return op.div_faces(fy, fz, grid.hy, grid.hz) / surface.s_c[:, None]
 
 
+def jacobian_pattern(grid: Grid, surface: Mapping | None = None):
+    """Which cells each cell's :func:`heat_flux_divergence` reads, (ny nz, ny nz) boolean sparse:
+    the 5-point neighbours on the rectangle; under a surface the 9-point ones (the cross terms
+    reach the diagonal neighbours) and, for the top row, the third row down of its own and the
+    neighbouring columns (through the extrapolated ghost, :data:`SURFACE_GHOSTS`)."""
+    ny, nz = grid.shape
+    band = lambda n: diags([1.0, 1.0, 1.0], [-1, 0, 1], shape=(n, n))  # noqa: E731
+    if surface is None:
+        return (kron(band(ny), identity(nz)) + kron(identity(ny), band(nz))) != 0
+    top = csr_matrix(([1.0], ([nz - 1], [nz - 3])), shape=(nz, nz))
+    return (kron(band(ny), band(nz)) + kron(band(ny), top)) != 0
+
+
 def solve_energy_2d(closure: EnergyClosure, grid: Grid, work, P, phi, T0,
                     fixed: dict | None = None, surface: Mapping | None = None) -> np.ndarray:
     """T on the cells from ``div(k grad T) + work - Gamma = 0``.
 
     The flux divergence and its boundary conditions (``fixed``; zero flux elsewhere) are
     :func:`heat_flux_divergence`'s, on the rectangle or, with ``surface``, on the cells under
-    a free surface.  Solved for ln T by least squares (5-point sparsity; 9-point under a
-    surface, whose cross terms reach the diagonal neighbours) from ``T0``, each cell's
-    residual scaled by the work plus the dissipation at ``T0``.  Raises if it does not
-    converge.
+    a free surface.  Solved for ln T by least squares (the sparsity of
+    :func:`jacobian_pattern`) from ``T0``, each cell's residual scaled by the work plus the
+    dissipation at ``T0``.  Raises if it does not converge.
     """
     work = np.maximum(work, 0.0)
     scale = work + closure.dissipation(T0, P, phi)
@@ -158,14 +170,8 @@ def solve_energy_2d(closure: EnergyClosure, grid: Grid, work, P, phi, T0,
         div = heat_flux_divergence(T, closure.conductivity(T, P), grid, fixed, surface)
         return ((div + work - closure.dissipation(T, P, phi)) / scale).ravel()
 
-    ny, nz = grid.shape
-    band = lambda n: diags([1.0, 1.0, 1.0], [-1, 0, 1], shape=(n, n))  # noqa: E731
-    if surface is None:
-        sparsity = kron(band(ny), identity(nz)) + kron(identity(ny), band(nz))
-    else:
-        sparsity = kron(band(ny), band(nz))
-    sol = least_squares(residual, np.log(T0).ravel(), jac_sparsity=sparsity != 0, method="trf",
-                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=1000)
+    sol = least_squares(residual, np.log(T0).ravel(), jac_sparsity=jacobian_pattern(grid, surface),
+                        method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=1000)
     if not sol.success or np.max(np.abs(sol.fun)) > 1e-6:
         raise RuntimeError("the 2-d energy balance did not converge (max scaled residual "
                            f"{np.max(np.abs(sol.fun)):.2e}, {sol.message})")
