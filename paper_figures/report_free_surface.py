@@ -290,8 +290,8 @@ def free_surface_section(table: dict | None, ingredients: dict | None = None,
               "|---|---|---|---|---|---|---|---|---|"]
     lines += [_row(r) for r in rows] + [""] + note
     lines += ["How close the chute gets to fully predictive per angle (the second-order model "
-              "with the surface predicted; phi and Theta are still the DEM's, so with Theta "
-              "predicted as well phi stays the one DEM input):", ""]
+              "with the surface predicted; phi and Theta are still the DEM's here: with both "
+              "predicted too, see the fully predictive chute in the Theta-closure section):", ""]
     lines += _per_angle(rows) + [""] + first_order_lines(rows)
     if ingredients:
         lines += ingredient_lines(ingredients, index)

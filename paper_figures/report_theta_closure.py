@@ -349,8 +349,10 @@ def predictive_lines(rows: list[dict]) -> list[str]:
         "the Theta closure under the DEM traction (flat top).  Errors against DEM on the solver "
         "cells (v_x: flowing zone); bulge h(0) - h(10 d) from the end columns, the DEM's the "
         "phi > 0.3 surface with its phi -+ 2 se range; vortex centre (y, z) of the transverse "
-        "mass flux's streamfunction and its distance from the DEM's (d); decay length of v_x "
-        "on the centre plane; surface v_x the largest on the centre plane.", "",
+        "mass flux's streamfunction and its distance (d) from the DEM's on the same cells (the "
+        "DEM row: on the fully predictive run's cells); decay length of v_x on the centre "
+        "plane (the DEM's on the reference rectangle's cells); surface v_x the largest on the "
+        "centre plane.", "",
         "| tan theta | run | v_x rel L2 | (v_y, v_z) rel L2 | bulge (d) | vortex centre (y, z), "
         "distance (d) | decay length (d) | surface v_x | wall time (s) | converged |",
         "|---|---|---|---|---|---|---|---|---|---|"]
