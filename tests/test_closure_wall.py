@@ -1,12 +1,29 @@
 """Wall laws for Theta (issue #18): samples against plain numpy on synthetic planar runs, fits
-recover planted laws, the Robin face value against an analytic 1-d solution at second order."""
+recover planted laws, the Robin face value against an analytic 1-d solution at second order,
+alone and as the base of the chute's 2-d energy balance; the Theta(I) base against the I and P
+of a shear flow; on SYNTHETIC chute fields, a predictive solve with a wall law at the base is
+the closure's fixed point."""
+
+import json
 
 import numpy as np
 import pytest
 import xarray as xr
 
-from granflow.closure import EnergyClosure, WallLaw, fit_wall, wall_samples, wall_scores
+from granflow.closure import EnergyClosure, PackingLaw, WallLaw, fit_wall, wall_samples, wall_scores
+from granflow.closure.chute import (
+    boundary_temperature,
+    fixed_point_gap,
+    solve_chute_predictive,
+    solve_energy_2d,
+    solve_predictive,
+)
 from granflow.closure.wall import BASE_DISTANCE, wall_residual
+from granflow.rheology.parameters import PAPER
+from granflow.solver.grid import Grid
+from granflow.solver.model import make_law
+from granflow.solver.problem import Problem, Staggered, gravity
+from granflow.solver.settings import SolverSettings
 
 CLOSURE = EnergyClosure(a=(0.5, -0.8, -3.0), b=(-0.4, -0.9))
 #: Planted laws: Theta_w = exp(C0) I_w^C1 at every wall; d ln T / dn = G_W at the slow ones.
@@ -122,3 +139,66 @@ def test_bad_input_names_the_culprit():
         wall_samples("run_x", synthetic_run(1e-6).drop_vars("wall_surface_top"), CLOSURE)
     with pytest.raises(ValueError, match="fewer than 3 wall samples"):
         fit_wall(planted_samples()[-2:], "robin")
+
+
+def _shear_problem(nz, z_min=2.0, z_max=6.0):
+    """A Newtonian problem on 3 x nz cells and the simple shear v_x = a (z - z_min), P = p0
+    (v = 0 on the base face; the last column sees the side's odd ghost of v_x)."""
+    grid = Grid(3, nz, 10.0, z_min, z_max)
+    ones = Staggered.sample(grid, lambda Y, Z: np.ones_like(Y))
+    prob = Problem(grid=grid, rho=ones, theta=ones, traction=np.zeros((3, grid.ny)),
+                   gravity=gravity(0.5), law=make_law("newtonian", eta=0.7), gdot_reg=1e-12)
+    Y, Z = grid.points("c")
+    return prob, np.stack([0.02 * (Z - z_min), 0 * Y, 0 * Y, 3.0 + 0 * Y])
+
+
+def test_theta_law_base_reads_I_and_P_of_the_flow_on_the_base_faces():
+    prob, u = _shear_problem(8)
+    law = WallLaw("theta_I", (C0, C1))
+    got = boundary_temperature(law, u, prob)["z_lo"]
+    expected = 3.0 * np.exp(C0) * (0.02 / np.sqrt(3.0)) ** C1  # gdot = a, I = a / sqrt(P)
+    np.testing.assert_allclose(got[:-1], expected, rtol=1e-9)
+    held = boundary_temperature({"z_lo": np.full(3, 2e-3)}, u, prob)["z_lo"]
+    np.testing.assert_allclose(held, 2e-3 * 3.0, rtol=1e-12)  # Theta P of the lowest cells
+
+
+def test_robin_base_of_the_2d_energy_balance_converges_to_the_analytic_profile():
+    """k T'' = c T (k = e^b0 and Gamma = e^a0 T at P = 1, no work), Robin d ln T/dz = g at
+    z_min, T = 1 held at z_max: T = A (cosh m x + (g/m) sinh m x), m^2 = c / k."""
+    closure = EnergyClosure(a=(0.2, -0.5, 0.0), b=(0.0, -0.5))
+    g, m = 0.6, np.exp(0.1)
+    law = WallLaw("robin", (g,))
+    errors = []
+    for nz in (8, 16, 32):
+        prob, u = _shear_problem(nz)
+        grid = prob.grid
+        ones = np.ones(grid.shape)
+        fixed = boundary_temperature(law, u, prob) | {"z_hi": np.ones(grid.ny)}
+        got = solve_energy_2d(closure, grid, 0 * ones, ones, 0.6 * ones, ones, fixed)
+        x, L = grid.z - grid.z_min, grid.z_max - grid.z_min
+        exact = (np.cosh(m * x) + g / m * np.sinh(m * x)) / (np.cosh(m * L) + g / m * np.sinh(m * L))
+        errors.append(np.max(np.abs(got / exact[None, :] - 1)))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert errors[-1] < 3e-3 and np.all(orders > 1.8), (errors, orders)  # 2.3e-3; 1.87, 1.95
+
+
+@pytest.mark.slow
+def test_predictive_chute_with_a_wall_law_base_is_the_closures_fixed_point():
+    """SYNTHETIC chute fields; the closure and phi law planted (the catalog's planar fit of
+    session 12), the Robin law the planar walls' (this session)."""
+    from granflow.solver.problems.synthetic_chute import synthetic_chute
+
+    closure = EnergyClosure(a=(0.4862, -0.8029, -3.1996), b=(-0.3806, -0.9584))
+    phi_law = PackingLaw("I", 0.6807, (0.1603,), (0.1818,))
+    settings = SolverSettings(ny=6, nz=12, gdot_reg=1e-2)
+    inputs = synthetic_chute(0.6)
+    law = WallLaw("robin", (0.3646,))
+    u, prob, info = solve_predictive(inputs, 0.6, closure, phi_law, settings, PAPER,
+                                     theta_bc=law)
+    assert info["converged"]
+    assert fixed_point_gap(u, prob, closure, phi_law, law, settings.p_floor) < 1e-3
+    ds = solve_chute_predictive(inputs, 0.6, closure, phi_law, settings, PAPER, base=law)
+    meta = json.loads(ds.attrs["theta_closure"])
+    assert meta["wall_law"] == law.as_dict() and "robin" in meta["boundary_conditions"]["z_lo"]
+    np.testing.assert_allclose(ds["Theta"].values, prob.theta.c, rtol=1e-8)
+

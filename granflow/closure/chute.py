@@ -25,11 +25,13 @@ traction.
 Theta boundary conditions: y = 0 and y = y_max are symmetry planes of the chute, T even
 there (zero flux).  The top z_max, or the free surface h(y): zero flux (through the surface,
 ``q . N = 0``), the choice that injects nothing (the model has no kinetic-theory surface
-condition).  The base z_min, 2 d above the frozen particles: zero
-flux, or Theta held at given values (``theta_bc``, e.g. DEM's on the base faces, a boundary
-datum as the top traction is).  The frozen base absorbs fluctuation energy, and zero flux
-there over-predicts Theta near it (at tan = 0.60, Theta 41x DEM on the lowest cells at y = 0
-against 2.7x with the base held at DEM's values; rms ln Theta 1.48 against 1.11).
+condition).  The base z_min, 2 d above the frozen particles: zero flux, Theta held at given
+values (``theta_bc``, e.g. DEM's on the base faces, a boundary datum as the top traction is),
+or a wall law measured on the planar runs' walls (:class:`~granflow.closure.wall.WallLaw`:
+Theta from I on the base faces, or a Robin condition), which takes no DEM chute field.  The
+frozen base absorbs fluctuation energy, and zero flux there over-predicts Theta near it (at
+tan = 0.60, Theta 41x DEM on the lowest cells at y = 0 against 2.7x with the base held at
+DEM's values; rms ln Theta 1.48 against 1.11).
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ from scipy.sparse import csr_matrix, diags, identity, kron
 
 from granflow.closure.energy import EnergyClosure
 from granflow.closure.packing import PackingLaw
+from granflow.closure.wall import FORMS, WallLaw
 from granflow.io import json_attr
 from granflow.profiles import creep_decay_length
 from granflow.rheology.parameters import PAPER
@@ -105,7 +108,9 @@ def heat_flux_divergence(T, k, grid: Grid, fixed: dict | None = None,
     the mean of the neighbouring centred differences).
 
     Zero flux on every side except those in ``fixed`` (``"z_lo"``, ``"z_hi"`` to T on that
-    boundary's face centres, shape (ny,)), where T is held (ghost ``2 T_b - T_1``).  Under a
+    boundary's face centres, shape (ny,), or to a function of the adjacent cells' T giving
+    it: a Robin condition, :meth:`~granflow.closure.wall.WallLaw.face_temperature`), ghost
+    ``2 T_b - T_1``.  Under a
     free surface (``surface``, the :class:`~granflow.solver.surface.Mapping` of the momentum
     solve) the cells follow the surface: the physical gradient ``(d/dy|_z, d/dz)`` on the
     faces and the conservative divergence ``(1/s) [d/dy (s q_y) + d/dzeta (q_z - o s' q_y)]``
@@ -121,10 +126,10 @@ def heat_flux_divergence(T, k, grid: Grid, fixed: dict | None = None,
         raise ValueError(f"fixed T only on z_lo or z_hi, got {sorted(unknown)}")
     rule = NO_FLUX if surface is None or "z_hi" in fixed else SURFACE_GHOSTS
     Tp, kp = pad(T, rule), pad(k, NO_FLUX)
-    if "z_lo" in fixed:
-        Tp[1:-1, 0] = 2 * fixed["z_lo"] - T[:, 0]
-    if "z_hi" in fixed:
-        Tp[1:-1, -1] = 2 * fixed["z_hi"] - T[:, -1]
+    for side, row, ghost in (("z_lo", T[:, 0], 0), ("z_hi", T[:, -1], -1)):
+        if side in fixed:
+            face = fixed[side](row) if callable(fixed[side]) else fixed[side]
+            Tp[1:-1, ghost] = 2 * face - row
     Tp[[0, -1]] = Tp[[1, -2]]  # corners even in y again (the mapped cross terms read them)
     kfy, kfz = op.avg_fy(kp), op.avg_fz(kp)
     if surface is None:
@@ -206,20 +211,21 @@ def _momentum(prob: Problem, s, u, h=None):
 
 
 def _balance_theta(u, prob: Problem, closure: EnergyClosure, phi_law: PackingLaw,
-                   theta_bc: dict | None, p_floor: float, theta_range, surface=None):
+                   theta_bc: dict | WallLaw | None, p_floor: float, theta_range,
+                   surface=None):
     """Theta of the energy balance (clipped to ``theta_range``) on the flow ``u`` with phi
     from the law at the I of ``u`` and the Theta of ``prob``; ``(Theta, phi)`` on the cells."""
     theta = prob.theta.c
     P = np.maximum(u[3], p_floor)
     phi = phi_law(I=state_at(u, prob, "c", surface=surface).gdot / np.sqrt(P), Theta=theta)
-    fixed = {k: v * P[:, 0 if k == "z_lo" else -1] for k, v in (theta_bc or {}).items()}
+    fixed = boundary_temperature(theta_bc, u, prob, p_floor, surface)
     T = solve_energy_2d(closure, prob.grid, shear_work(u, prob, surface), P, phi, theta * P,
                         fixed, surface)
     return np.clip(T / P, *theta_range), phi
 
 
 def solve_predictive(inputs, angle_tan: float, closure: EnergyClosure, phi_law: PackingLaw,
-                     settings=None, params=None, theta_bc: dict | None = None,
+                     settings=None, params=None, theta_bc: dict | WallLaw | None = None,
                      max_outer: int = 40, relax: float = 0.5, tol: float = OUTER_TOL,
                      theta_range: tuple[float, float] = (1e-8, THETA_MAX)):
     """The chute solved with Theta and phi predicted (module doc).
@@ -245,9 +251,10 @@ def solve_predictive(inputs, angle_tan: float, closure: EnergyClosure, phi_law: 
     settings : SolverSettings, optional
     params : ParameterFunctions, optional
         Default the paper's.
-    theta_bc : dict, optional
+    theta_bc : dict or WallLaw, optional
         Theta held on the base (``"z_lo"``) and/or top (``"z_hi"``) face centres, shape (ny,)
-        (e.g. DEM boundary values, as the top traction is); zero flux elsewhere (module doc).
+        (e.g. DEM boundary values, as the top traction is), or a wall law for the base
+        (:func:`boundary_temperature`); zero flux elsewhere (module doc).
     max_outer, relax, tol : int, float, float
         Outer iterations at most, under-relaxation of ln Theta, stop when the largest change
         of ln Theta in an iteration is below ``tol``.
@@ -295,7 +302,7 @@ def solve_predictive(inputs, angle_tan: float, closure: EnergyClosure, phi_law: 
 
 
 def fixed_point_gap(u: np.ndarray, prob: Problem, closure: EnergyClosure, phi_law: PackingLaw,
-                    theta_bc: dict | None = None, p_floor: float = SolverSettings.p_floor,
+                    theta_bc: dict | WallLaw | None = None, p_floor: float = SolverSettings.p_floor,
                     theta_range: tuple[float, float] = (1e-8, THETA_MAX),
                     h: np.ndarray | None = None) -> float:
     """Largest |ln(Theta_balance / Theta)| over the cells: ``Theta_balance`` the energy
@@ -308,6 +315,28 @@ def fixed_point_gap(u: np.ndarray, prob: Problem, closure: EnergyClosure, phi_la
     return float(np.max(np.abs(np.log(new / prob.theta.c))))
 
 
+def boundary_temperature(theta_bc: dict | WallLaw | None, u: np.ndarray, prob: Problem,
+                         p_floor: float = SolverSettings.p_floor,
+                         surface: Mapping | None = None) -> dict:
+    """``fixed`` of :func:`solve_energy_2d` on the flow ``u`` from ``theta_bc``.
+
+    A dict of Theta on boundary face centres gives T = Theta P there (P of the adjacent
+    cells).  A :class:`~granflow.closure.wall.WallLaw` sets the base z_lo from the flow alone:
+    ``"theta_I"`` T = P Theta_w(I) with I and P of the momentum solution on the base faces
+    (under a free surface with the mapped gradient of ``surface``), ``"robin"`` the function
+    of the lowest cells' T that gives its Robin condition.
+    """
+    if isinstance(theta_bc, WallLaw):
+        sz = state_at(u, prob, "fz", surface=surface)
+        P = np.maximum(sz.P[:, 0], p_floor)
+        I = sz.gdot[:, 0] / np.sqrt(P)
+        if theta_bc.form == "robin":
+            return {"z_lo": lambda T1: theta_bc.face_temperature(T1, P, I, prob.grid.hz)}
+        return {"z_lo": theta_bc.face_temperature(None, P, I, prob.grid.hz)}
+    P = np.maximum(u[3], p_floor)
+    return {k: v * P[:, 0 if k == "z_lo" else -1] for k, v in (theta_bc or {}).items()}
+
+
 def base_theta(inputs, grid: Grid, symmetrise: bool = True) -> dict:
     """DEM Theta on the base face centres, as ``theta_bc`` of :func:`solve_predictive`: the one
     Theta boundary datum of the predictive chute (as the top traction is for momentum)."""
@@ -317,16 +346,18 @@ def base_theta(inputs, grid: Grid, symmetrise: bool = True) -> dict:
 
 def solve_chute_predictive(inputs, angle_tan: float, closure: EnergyClosure,
                            phi_law: PackingLaw, settings=None, params=None,
-                           **options) -> xr.Dataset:
-    """:func:`solve_predictive` with Theta held at DEM's on the base (:func:`base_theta`),
-    labelled as :func:`granflow.solver.solve_chute` labels a solution.
+                           base: WallLaw | None = None, **options) -> xr.Dataset:
+    """:func:`solve_predictive` with Theta held at DEM's on the base (:func:`base_theta`), or
+    with the wall law ``base`` there (no DEM chute field), labelled as
+    :func:`granflow.solver.solve_chute` labels a solution.
 
     ``Theta`` and ``rho`` of the Dataset are the predicted fields the momentum balance was
     last solved with; ``wall_time_s`` is the whole coupled solve's, ``converged`` 1 when both
     the outer iteration and its last momentum solve converged, ``iterations`` and the
     history those of that last momentum solve.  The attribute ``theta_closure`` (JSON) holds
-    the closure's coefficients, the phi law, the Theta range, the boundary conditions and the
-    outer iteration's ``outer``, ``changes`` and ``converged``.  ``options`` go to
+    the closure's coefficients, the phi law, the Theta range, the boundary conditions (with
+    ``wall_law``, :meth:`~granflow.closure.wall.WallLaw.as_dict`, where ``base`` is given) and
+    the outer iteration's ``outer``, ``changes`` and ``converged``.  ``options`` go to
     :func:`solve_predictive` (``max_outer``, ``relax``, ``tol``, ``theta_range``).  Under
     ``settings.top = 'free_surface'`` (the fully predictive chute) the Dataset is on
     ``(y, zeta)`` with the surface ``h``, as :func:`granflow.solver.solve_chute` makes it.
@@ -338,8 +369,8 @@ def solve_chute_predictive(inputs, angle_tan: float, closure: EnergyClosure,
         ``changes`` in the info), so that no entry holds a Theta that is not the closure's.
     """
     s = settings or SolverSettings()
-    bc = base_theta(inputs, build_problem(inputs, angle_tan, s, params or PAPER).grid,
-                    s.symmetrise)
+    bc = base if base is not None else base_theta(
+        inputs, build_problem(inputs, angle_tan, s, params or PAPER).grid, s.symmetrise)
     start = time.perf_counter()
     u, prob, info = solve_predictive(inputs, angle_tan, closure, phi_law, s, params,
                                      theta_bc=bc, **options)
@@ -361,10 +392,11 @@ def solve_chute_predictive(inputs, angle_tan: float, closure: EnergyClosure,
                     "coefficients": [float(v) for v in phi_law.coefficients],
                     "exponents": [float(v) for v in phi_law.exponents]},
         "theta_range": [float(v) for v in theta_range],
-        "boundary_conditions": {"z_lo": "Theta held at DEM's on the base faces",
+        "boundary_conditions": {"z_lo": ("Theta held at DEM's on the base faces" if base is None
+                                         else f"wall law {base.form}: {FORMS[base.form]}"),
                                 "z_hi": TOP_THETA_BC[s.top], "y_lo": "zero flux (symmetry plane)",
                                 "y_hi": "zero flux (symmetry plane)"},
-        **info})
+        **({} if base is None else {"wall_law": base.as_dict()}), **info})
     return ds
 
 
