@@ -278,11 +278,13 @@ def calibrate(out, table, scale, n_boot, seed, register):
               help="wall-time limit of --solver projection; not steady by then: exit 3")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="solver netCDF [default: runs/<its catalog entry name>.nc]")
-@click.option("--theta", type=click.Choice(["dem", "closure"]), default="dem", show_default=True,
+@click.option("--theta", type=click.Choice(["dem", "closure", "closure_wall"]), default="dem",
+              show_default=True,
               help="Theta and phi from DEM, or predicted by the energy closure fitted on the "
                    "planar runs (issue #18; entry solver_theta_closure_VARIANT_tANGLE; with "
                    "--top free_surface the fully predictive chute, issue #19, entry "
-                   "solver_theta_closure_free_surface_VARIANT_tANGLE)")
+                   "solver_theta_closure_free_surface_VARIANT_tANGLE), or with the planar walls' "
+                   "law at the base (closure_wall, flat top; solver_theta_wall_VARIANT_tANGLE)")
 @click.option("--register", is_flag=True, help="also add the result to the catalog")
 @click.option("--missing", is_flag=True,
               help="solve every catalog angle, figure variant, parameter source and top the "
@@ -295,7 +297,7 @@ def solve(ctx, angle, solver, variant, ny, nz, top, gdot_reg, params, max_wall_t
     from granflow.workflow import solve_catalog, solve_to_file
 
     if missing:
-        solve_catalog(log=click.echo, thetas=("dem", "closure"))
+        solve_catalog(log=click.echo, thetas=("dem", "closure", "closure_wall"))
         return
     if angle is None:
         raise click.UsageError("give --angle (or --missing)")

@@ -19,7 +19,9 @@ predicted by the energy closure of issue #18 rather than taken from DEM (``theta
 :func:`granflow.closure.chute.solve_chute_predictive`, the closure fitted on the catalog's
 planar runs) is named with ``theta_closure_`` (``solver_theta_closure_second_order_t0.50``) and
 records the planar entries it was fitted on (``closure_planar_sha256``); both together, the fully
-predictive chute of issue #19, ``solver_theta_closure_free_surface_second_order_t0.50``.
+predictive chute of issue #19, ``solver_theta_closure_free_surface_second_order_t0.50``.  With the
+planar walls' law at the base instead of DEM's base Theta (``theta='closure_wall'``,
+:func:`fit_wall_law`), ``theta_wall_`` (``solver_theta_wall_second_order_t0.50``).
 """
 
 from __future__ import annotations
@@ -96,8 +98,10 @@ PARAMETER_SOURCES = ("calibration", "paper")
 
 
 #: Where the solver's Theta and phi come from: the DEM fields (the paper's way) or the energy
-#: closure and phi(I) fitted on the catalog's planar runs (issue #18).
-THETA_SOURCES = ("dem", "closure")
+#: closure and phi(I) fitted on the catalog's planar runs (issue #18), with Theta held at DEM's
+#: on the base or (``closure_wall``) the planar walls' law there; by the entry name's mode.
+THETA_MODES = {"dem": "", "closure": "theta_closure_", "closure_wall": "theta_wall_"}
+THETA_SOURCES = tuple(THETA_MODES)
 
 
 def solver_entry_name(variant: str, angle_tan: float, source: str = "calibration",
@@ -110,8 +114,7 @@ def solver_entry_name(variant: str, angle_tan: float, source: str = "calibration
     if theta not in THETA_SOURCES:
         raise ValueError(f"unknown Theta source {theta!r}; choose from {THETA_SOURCES}")
     prefix = "solver_" if source == "calibration" else f"solver_{_source(source)}_"
-    mode = ("theta_closure_" if theta == "closure" else "") + ("" if top == "traction"
-                                                               else f"{top}_")
+    mode = THETA_MODES[theta] + ("" if top == "traction" else f"{top}_")
     return f"{prefix}{mode}{variant}_t{number_text(angle_tan, 2)}"
 
 
@@ -180,6 +183,19 @@ def fit_theta_closure(root: Path = CATALOG_DIR):
     return fit_energy(profiles), fit_packing(profiles, "I")
 
 
+def fit_wall_law(root: Path = CATALOG_DIR, closure=None):
+    """The chute's base law (:data:`granflow.closure.wall.CHUTE_FORM`) fitted on the walls of
+    every planar run of the catalog, with ``closure`` (default :func:`fit_theta_closure`'s)
+    giving k (:func:`granflow.closure.fit_wall`)."""
+    from granflow.closure import fit_wall, wall_samples
+    from granflow.closure.wall import CHUTE_FORM
+
+    closure = closure if closure is not None else fit_theta_closure(root)[0]
+    runs = {n: ds.load() for n, ds in catalog.planar_fields(root).items()}
+    return fit_wall([s for n, ds in runs.items() for s in wall_samples(n, ds, closure)],
+                    CHUTE_FORM)
+
+
 def dem_entry(angle_tan: float, root: Path = CATALOG_DIR):
     """The chute entry the solver reads at ``angle_tan`` (the one the chute view stacks)."""
     return next(iter(catalog.chute_entries(root, angles=[angle_tan]).values()))
@@ -192,7 +208,8 @@ def solve_case(angle_tan: float, settings: SolverSettings | None = None,
     ``calibration``, the calibration it used (``calibration_entry``, ``calibration_sha256``).
     With ``theta='closure'`` Theta and phi are predicted (:func:`fit_theta_closure`,
     :func:`granflow.closure.chute.solve_chute_predictive`), with ``theta_source`` and
-    ``closure_planar_sha256`` (JSON: the planar entries fitted on).
+    ``closure_planar_sha256`` (JSON: the planar entries fitted on); with
+    ``theta='closure_wall'`` the base condition is the planar walls' law (:func:`fit_wall_law`).
 
     Raises
     ------
@@ -207,11 +224,13 @@ def solve_case(angle_tan: float, settings: SolverSettings | None = None,
                            f"it has {', '.join(f'{a:g}' for a in angles) or 'none'}")
     inputs = catalog.chute_fields(root, angles=[angle_tan]).isel(angle=0).load()
     settings, functions = settings or SolverSettings(), parameter_functions(params, root)
-    if theta == "closure":
+    if theta in ("closure", "closure_wall"):
         from granflow.closure.chute import solve_chute_predictive
 
-        out = solve_chute_predictive(inputs, angle_tan, *fit_theta_closure(root), settings,
-                                     functions)
+        closure, law = fit_theta_closure(root)
+        base = {} if theta == "closure" else {"base": fit_wall_law(root, closure)}
+        out = solve_chute_predictive(inputs, angle_tan, closure, law, settings, functions,
+                                     **base)
         out.attrs["closure_planar_sha256"] = _planar_attr(root)
     else:
         out = solve_chute(inputs, angle_tan, settings, functions)
@@ -261,7 +280,7 @@ def _up_to_date(name: str, angle_tan: float, source: str, root: Path,
                and attrs.get("parameter_source") == source)
     if source == "calibration":
         current = current and attrs.get("calibration_sha256") == calibration_entry(root).sha256
-    if theta == "closure":
+    if theta in ("closure", "closure_wall"):
         current = current and attrs.get("closure_planar_sha256") == _planar_attr(root)
     return current
 
@@ -276,7 +295,8 @@ def _catalog_cases(variants, sources, tops, thetas, root: Path):
     """``(name, angle, variant, source, top, theta)`` of every entry :func:`solve_catalog`
     keeps: all flat-top ones, the free-surface ones of :data:`FREE_SURFACE_SOURCES` and those
     that exist; with ``'closure'`` in ``thetas`` the calibration's second-order Theta-closure
-    solve of every angle under each of ``tops``."""
+    solve of every angle under each of ``tops``, with ``'closure_wall'`` that with the planar
+    walls' base law under the flat top."""
     index, angles = catalog.load_index(root), chute_angles(root)
     for source in sources:
         for top in tops:
@@ -290,6 +310,10 @@ def _catalog_cases(variants, sources, tops, thetas, root: Path):
             for angle in angles:
                 yield (solver_entry_name("second_order", angle, top=top, theta="closure"), angle,
                        "second_order", "calibration", top, "closure")
+    if "closure_wall" in thetas and "calibration" in sources and "traction" in tops:
+        for angle in angles:
+            yield (solver_entry_name("second_order", angle, theta="closure_wall"), angle,
+                   "second_order", "calibration", "traction", "closure_wall")
 
 
 def solve_catalog(variants=tuple(GRANULAR_VARIANTS), missing_only: bool = True,
@@ -304,7 +328,8 @@ def solve_catalog(variants=tuple(GRANULAR_VARIANTS), missing_only: bool = True,
     where they exist and are stale, so that no free-surface entry outlives its inputs.  With
     ``'closure'`` in ``thetas``, also the second-order Theta-closure solve of every angle with
     the calibration (when ``'calibration'`` is in ``sources``) under each top (under the free
-    surface the fully predictive chute), stale too when a planar run changed.
+    surface the fully predictive chute), stale too when a planar run changed; likewise with
+    ``'closure_wall'`` under the flat top, the base condition from the planar walls.
 
     A case whose solver diverges is logged with its diagnostic and left out, its out-of-date
     entry (if any) removed, so that no view reads a solution of other inputs; it is tried again

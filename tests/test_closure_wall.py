@@ -202,3 +202,46 @@ def test_predictive_chute_with_a_wall_law_base_is_the_closures_fixed_point():
     assert meta["wall_law"] == law.as_dict() and "robin" in meta["boundary_conditions"]["z_lo"]
     np.testing.assert_allclose(ds["Theta"].values, prob.theta.c, rtol=1e-8)
 
+
+def test_missing_makes_the_wall_law_entry_with_the_fitted_base_and_remakes_it_when_stale(
+        monkeypatch, root, tmp_path):
+    """SYNTHETIC chute entry; the closure, the wall law and the calibration planted, the
+    predictive solve replaced by a plain one that records the base it was given."""
+    from types import SimpleNamespace
+
+    from datasets import solver_chute_entry
+
+    import granflow.closure.chute as chute
+    import granflow.workflow as workflow
+    from granflow import catalog
+    from granflow.io import write_netcdf
+    from granflow.solver import solve_chute
+
+    catalog.add(write_netcdf(solver_chute_entry(0.6), tmp_path / "dem.nc"), root=root)
+    closure = EnergyClosure(a=(0.4862, -0.8029, -3.1996), b=(-0.3806, -0.9584))
+    phi_law = PackingLaw("I", 0.6807, (0.1603,), (0.1818,))
+    law = WallLaw("robin", (0.3646,))
+    shas, seen = {"planar_run": "0" * 64}, []
+    monkeypatch.setattr(workflow, "fit_theta_closure", lambda root: (closure, phi_law))
+    monkeypatch.setattr(workflow, "closure_planar", lambda root: dict(shas))
+    monkeypatch.setattr(workflow, "fit_wall_law", lambda root, c: seen.append(c) or law)
+    monkeypatch.setattr(workflow, "parameter_functions", lambda source, root: PAPER)
+    monkeypatch.setattr(workflow, "calibration_entry", lambda root: SimpleNamespace(
+        name="calibration_quick", sha256="c" * 64))
+
+    def plain(inputs, angle, c, p, settings, params, base):
+        seen.append(base)
+        return solve_chute(inputs, angle, settings, params)
+
+    monkeypatch.setattr(chute, "solve_chute_predictive", plain)
+    cheap = SolverSettings(ny=4, nz=8, gdot_reg=0.1)
+    run = lambda: workflow.solve_catalog(  # noqa: E731
+        ("second_order",), root=root, log=lambda *_: None, settings=cheap,
+        sources=("calibration",), tops=("traction",), thetas=("closure_wall",))
+    assert run() == ["solver_second_order_t0.60", "solver_theta_wall_second_order_t0.60"]
+    assert seen == [closure, law]
+    entry = catalog.load_index(root)["solver_theta_wall_second_order_t0.60"]
+    assert xr.load_dataset(root / entry.file).attrs["theta_source"] == "closure_wall"
+    assert run() == []
+    shas["planar_run"] = "1" * 64
+    assert run() == ["solver_theta_wall_second_order_t0.60"]

@@ -46,6 +46,10 @@ SLIP_MAX = 0.05
 I_FLOOR = 1e-8
 #: The wall laws by name: what each one fits (module doc).
 FORMS = {"theta_I": "ln Theta_w = c0 + c1 ln I_w", "robin": "d ln T / dn = g_w"}
+#: The form the catalog's predictive chute takes at its base (``granflow solve --theta
+#: closure_wall``): on DEM's chute flow it brings the lowest cells' Theta closer to DEM's than
+#: ``"theta_I"`` at every angle, and it does not feed the flow's error in I back into the base.
+CHUTE_FORM = "robin"
 #: Fields a planar run must hold for :func:`wall_samples`.
 REQUIRED = ("z", "T", "P", "phi", "I", "v_x", "sigma_xz", "wall_surface_bottom",
             "wall_surface_top")
