@@ -7,7 +7,9 @@ Theta_DEM) and the share of planes within 2 standard errors, fitted on all plana
 leave-one-geometry-out (LOGO); a table computed from other planar entries than the catalog's
 current ones (sha256) is named as such, never shown.  The chute one is computed here from the
 catalog's ``solver_theta_closure_second_order_t*`` entries (``granflow solve --theta closure
---register``) beside the DEM-Theta baseline ``solver_second_order_t*`` and the DEM fields, per
+--register``) and, where the catalog has them, the ``solver_theta_wall_second_order_t*`` ones
+(``--theta closure_wall``: the base condition the planar walls' law, no DEM chute field but the
+top traction) beside the DEM-Theta baseline ``solver_second_order_t*`` and the DEM fields, per
 angle: v_x and transverse relative L2 errors and the vortex-centre distance (the entries'
 ``dem_metrics``), the rms pressure error over the bottom pressure, the creeping zone's decay
 length on the centre plane against the DEM's, and the rms of ln Theta and of phi against DEM
@@ -130,6 +132,7 @@ def chute_rows(root) -> list[dict]:
     length, the closure alone on DEM's flow and where Theta is furthest from the DEM's."""
     closure = data.solver_entries(root, "calibration", theta="closure")
     baseline = data.solver_entries(root, "calibration")
+    wall = data.solver_entries(root, "calibration", theta="closure_wall")
     dem, _ = data.chute(root)
     rows = []
     for (variant, a), sol in sorted(closure.items()):
@@ -141,7 +144,8 @@ def chute_rows(root) -> list[dict]:
                "alone_rms_log": _rms_log(_closure_alone(d, sol), on["Theta"]),
                "outer": json.loads(sol.attrs.get("theta_closure", "{}")).get("outer"),
                "grid": (sol.sizes["y"], sol.sizes["z"])}
-        for name, s in (("closure", sol), ("baseline", baseline.get(("second_order", a)))):
+        for name, s in (("closure", sol), ("baseline", baseline.get(("second_order", a))),
+                        ("wall", wall.get(("second_order", a)))):
             if s is None:
                 continue
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -162,8 +166,8 @@ def chute_rows(root) -> list[dict]:
     return rows
 
 
-def _judge(row: dict) -> dict:
-    c, b = row["closure"], row.get("baseline", {})
+def _judge(row: dict, run: str = "closure") -> dict:
+    c, b = row[run], row.get("baseline", {})
     ratio = c.get("vx_rel_l2_flowing", np.nan) / b.get("vx_rel_l2_flowing", np.nan)
     decay = c["decay"] / row["dem_decay"] - 1
     return {"ratio": ratio, "vx_goal": row["angle"] >= VX_FROM - 1e-9,
@@ -182,6 +186,11 @@ def _run_cells(m: dict, dem_decay: float, inputs: bool) -> str:
             f"({_fmt(dem_decay)}) | {fields} | {_fmt(m['wall_time_s'])} | {m['converged']} |")
 
 
+#: The runs of the chute table, by their key in :func:`chute_rows`' rows.
+RUN_TITLES = {"baseline": "DEM Theta, phi", "closure": "Theta closure",
+              "wall": "Theta closure, planar wall law at the base"}
+
+
 def chute_lines(rows: list[dict]) -> list[str]:
     """The per-angle chute table, the verdicts and where the closure fails (module doc)."""
     if not rows:
@@ -190,16 +199,17 @@ def chute_lines(rows: list[dict]) -> list[str]:
     grids = " or ".join(sorted({f"{ny} x {nz}" for ny, nz in (r["grid"] for r in rows)}))
     lines = [f"Chute, held out (second order, the catalog's calibration, {grids} cells): Theta from the energy closure and phi from phi(I), "
              "both fitted on the planar runs only, Theta held at DEM's on the base faces, zero "
-             "flux elsewhere, the top traction from DEM; beside the baseline, which takes DEM "
-             "Theta and phi.  Errors against DEM on the solver cells; decay length of v_x on "
+             "flux elsewhere, the top traction from DEM (with the planar wall law at the base: "
+             "Theta's base condition the law fitted on the planar runs' rough walls, "
+             "granflow.closure.wall, instead of DEM's base Theta); beside the baseline, which "
+             "takes DEM Theta and phi.  Errors against DEM on the solver cells; decay length of v_x on "
              "the centre plane, the DEM's in brackets; P: rms error over the bottom pressure.",
              "", "| tan theta | run | v_x rel L2 | (v_y, v_z) rel L2 | vortex-centre distance "
              "(d) | rms P error / P_bottom | decay length (DEM) (d) | rms ln Theta | rms phi | "
              "wall time (s) | converged |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in rows:
-        for name in ("baseline", "closure"):
+        for name, title in RUN_TITLES.items():
             if name in row:
-                title = "DEM Theta, phi" if name == "baseline" else "Theta closure"
                 lines.append(f"| {row['angle']:.2f} | {title} | "
                              + _run_cells(row[name], row["dem_decay"], name == "baseline"))
     lines += ["", f"Against the issue's goals (v_x error within {VX_FACTOR:g}x the baseline's "
@@ -209,12 +219,17 @@ def chute_lines(rows: list[dict]) -> list[str]:
         if "baseline" not in row:
             lines.append(f"- tan theta {row['angle']:.2f}: no baseline entry to compare with.")
             continue
-        j = _judge(row)
-        vx = (f"v_x error {j['ratio']:.2f}x the baseline's"
-              + ((": met" if j["vx_ok"] else ": MISSED") if j["vx_goal"] else " (no goal here)"))
-        lines.append(f"- tan theta {row['angle']:.2f}: {vx}; vortex "
-                     + ("met" if j["vortex_ok"] else "MISSED") + f"; decay length {j['decay']:+.0%}: "
-                     + ("met" if j["decay_ok"] else "MISSED") + ".")
+        for run in ("closure", "wall"):
+            if run not in row:
+                continue
+            j = _judge(row, run)
+            vx = (f"v_x error {j['ratio']:.2f}x the baseline's"
+                  + ((": met" if j["vx_ok"] else ": MISSED") if j["vx_goal"]
+                     else " (no goal here)"))
+            lines.append(f"- tan theta {row['angle']:.2f}, {RUN_TITLES[run]}: {vx}; vortex "
+                         + ("met" if j["vortex_ok"] else "MISSED")
+                         + f"; decay length {j['decay']:+.0%}: "
+                         + ("met" if j["decay_ok"] else "MISSED") + ".")
     alone = [r["alone_rms_log"] for r in rows]
     coupled = [r["closure"]["theta_rms_log"] for r in rows]
     gain = [c / a for a, c in zip(alone, coupled)]

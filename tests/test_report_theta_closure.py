@@ -65,14 +65,28 @@ def test_verdicts_follow_the_issues_thresholds(section):
     rows = [chute_row(0.47, 0.5, 2.0), chute_row(0.50, 0.2, 1.5, 2.0),
             chute_row(0.55, 0.21, 1.49, 2.1)]
     text = "\n".join(section.chute_lines(rows))
-    assert "- tan theta 0.47: v_x error 5.00x the baseline's (no goal here); vortex met" in text
-    assert ("- tan theta 0.50: v_x error 2.00x the baseline's: met; vortex met; decay length "
-            "-25%: met.") in text
-    assert ("- tan theta 0.55: v_x error 2.10x the baseline's: MISSED; vortex MISSED; decay "
-            "length -26%: MISSED.") in text
+    assert ("- tan theta 0.47, Theta closure: v_x error 5.00x the baseline's (no goal here); "
+            "vortex met") in text
+    assert ("- tan theta 0.50, Theta closure: v_x error 2.00x the baseline's: met; vortex met; "
+            "decay length -25%: met.") in text
+    assert ("- tan theta 0.55, Theta closure: v_x error 2.10x the baseline's: MISSED; vortex "
+            "MISSED; decay length -26%: MISSED.") in text
+    assert "planar wall law" not in "\n".join(text.splitlines()[4:])  # no wall-law entry
     assert "| 0.50 | DEM Theta, phi | 0.1 | 0.5 | 0.5 | 0.05 | 2 (2) | DEM (input) |" in text
     assert "rms ln Theta 0.50-0.50; coupled, by 1.50-1.50" in text
     assert "At 3 of 3 angles the largest error lies in the lowest third" in text
+
+
+def test_the_wall_law_run_gets_its_row_and_verdict(section):
+    """A row with the planar-wall-law run: its line in the table and its own verdict, judged
+    against the same baseline (0.3 / 0.1 = 3x: missed; decay 2.1 / 2.0: +5 %, met)."""
+    row = chute_row(0.60, 0.25, 1.6) | {"wall": run(0.3, 2.1, 1.2, 1.4)}
+    text = "\n".join(section.chute_lines([row]))
+    assert ("| 0.60 | Theta closure, planar wall law at the base | 0.3 | 0.5 | 1.2 | 0.05 | "
+            "2.1 (2) | 1.4 | 0.03 |") in text
+    assert ("- tan theta 0.60, Theta closure, planar wall law at the base: v_x error 3.00x the "
+            "baseline's: MISSED; vortex met; decay length +5%: met.") in text
+    assert "- tan theta 0.60, Theta closure: v_x error 2.50x" in text
 
 
 def test_no_closure_entry_names_the_command(section):
