@@ -142,9 +142,10 @@ CLOSURE_ENTRIES = {n: e for n, e in catalog.load_index().items()
     pytest.param(n, marks=[] if n == max(CLOSURE_ENTRIES) else [pytest.mark.slow])
     for n in sorted(CLOSURE_ENTRIES)])
 def test_committed_closure_entries_are_the_fixed_point_of_their_closure(name):
-    """Rebuilt from the entry's cells, the DEM inputs it names and the closure and phi law it
-    records, the energy balance gives back the stored Theta within the outer tolerance (1e-3
-    in ln Theta), and that Theta is not DEM's."""
+    """Rebuilt from the entry's cells (under a free surface, the cells that follow its
+    surface h), the DEM inputs it names and the closure and phi law it records, the energy
+    balance gives back the stored Theta within the outer tolerance (1e-3 in ln Theta), and that
+    Theta is not DEM's."""
     from granflow.workflow import dem_entry, parameter_functions
 
     ds = xr.load_dataset(catalog.CATALOG_DIR / CLOSURE_ENTRIES[name].file)
@@ -161,8 +162,9 @@ def test_committed_closure_entries_are_the_fixed_point_of_their_closure(name):
     stored = replace(prob, rho=on_faces(g, ds["rho"].values),
                      theta=on_faces(g, ds["Theta"].values, log=True))
     v = np.stack([ds[k].values for k in ("v_x", "v_y", "v_z", "P")])
+    h = ds["h"].values if settings.top == "free_surface" else None
     gap = fixed_point_gap(v, stored, closure, law, base_theta(inputs, g), settings.p_floor,
-                          tuple(meta["theta_range"]))
+                          tuple(meta["theta_range"]), h=h)
     assert meta["converged"] and gap < 1e-3
     dem = sample_inputs(inputs, ("Theta",), *g.points("c"))["Theta"]
     assert np.sqrt(np.mean(np.log(ds["Theta"].values / dem) ** 2)) > 0.1
