@@ -9,15 +9,16 @@ trajectory, cached in ``benchmarks/out/startup/``.
   (1,058 particles), 192 frames 0.1 apart after a 6-unit flow phase, written by the DEM writer.
 - First run against cached run: ``granflow coarse-grain`` with ``NUMBA_CACHE_DIR`` set to an
   empty folder (numba compiles and writes its cache), then again on that cache; numba's cache log
-  (``NUMBA_DEBUG_CACHE``) says what each run saved and loaded.
+  (``NUMBA_DEBUG_CACHE``) says what each run saved and loaded.  A trajectory this small takes the
+  plain-numpy path (:mod:`granflow.coarse.plain`), which compiles and loads nothing.
 - Whole processes, alternating (the order rotates every round), median of ``REPEATS``, with
   Python's default bytecode cache: the coarse-graining (numba cache where it lives by default,
   warmed first), ``import granflow.coarse``, the coarse-graining API's import, the floor, the
   floor with numba imported and the floor with numba's start-up (one cached kernel's first call:
   numba initialises its compiler's typing and target contexts, which import scipy.linalg, before
-  it loads a kernel from the cache), the part of a coarse-graining that neither granflow nor the
-  floor decides.  Wall and CPU (user + system, from the children's resource usage) times: the
-  machine is shared, and CPU time is the less load-sensitive of the two.
+  it loads a kernel from the cache), what the plain-numpy path saves a small coarse-graining.
+  Wall and CPU (user + system, from the children's resource usage) times: the machine is
+  shared, and CPU time is the less load-sensitive of the two.
 """
 
 from __future__ import annotations
@@ -48,9 +49,10 @@ FIRST_RUN_REPEATS = 3
 #: process under this many seconds.
 IMPORT_RATIO_GOAL = 1.3
 PROCESS_GOAL_S = 2.0
-#: The floor and numba's start-up: one kernel of granflow's loaded from numba's cache and run.
-NUMBA_START_UP = ("import xarray, dask.array; from granflow.stats import standard_error; "
-                  "standard_error([[0.0], [1.0], [2.0]])")
+#: The floor and numba's start-up: one kernel of granflow's loaded from numba's cache and run
+#: (forced: a series this small would take the plain-numpy path).
+NUMBA_START_UP = ("import xarray, dask.array; from granflow import stats; stats.PLAIN_VALUES = -1; "
+                  "stats.standard_error([[0.0], [1.0], [2.0]])")
 
 
 def trajectory() -> Path:
@@ -187,7 +189,10 @@ def run() -> str:
     (cg_wall, cg_cpu), (pkg_wall, _), (api_wall, api_cpu) = (times[k] for k in ("cg", "pkg", "api"))
     f_wall, f_cpu, f_saved, f_loaded = first["first"]
     c_wall, c_cpu, c_saved, c_loaded = first["cached"]
-    cache_ok = c_saved == 0 and c_loaded > 0
+    # nothing compiled on the second run; with kernels in use, they came from the cache
+    cache_ok = c_saved == 0 and (c_loaded > 0 or f_saved == 0)
+    kernels_used = ("" if f_saved or f_loaded else
+                    " (no compiled kernel is used: the sums and errors take the plain-numpy path)")
     return (
         "## startup: whole-process start-up cost\n\n"
         "Machine of this section:\n\n" + machine_facts() + "\n"
@@ -199,8 +204,8 @@ def run() -> str:
         f"First run against cached run (`NUMBA_CACHE_DIR` on an empty folder, median of "
         f"{FIRST_RUN_REPEATS} pairs): first {f_wall:.2f} s wall / {f_cpu:.2f} s CPU "
         f"({f_saved:.0f} cache entries saved, {f_loaded:.0f} loaded), cached {c_wall:.2f} s wall "
-        f"/ {c_cpu:.2f} s CPU ({c_saved:.0f} saved, {c_loaded:.0f} loaded): compiled kernels from "
-        f"the disk cache after the first run {_verdict(cache_ok)}.\n\n"
+        f"/ {c_cpu:.2f} s CPU ({c_saved:.0f} saved, {c_loaded:.0f} loaded){kernels_used}: "
+        f"nothing compiled after the first run {_verdict(cache_ok)}.\n\n"
         f"Whole processes, numba cache warm, Python's bytecode cache on, median of {REPEATS} "
         "alternating rounds:\n\n"
         + "\n".join(rows) + "\n\n"
@@ -212,11 +217,11 @@ def run() -> str:
         f"{_verdict(api_cpu / floor_cpu <= IMPORT_RATIO_GOAL)}.  Whole-process coarse-graining "
         f"under {PROCESS_GOAL_S} s: {cg_wall:.2f} s wall {_verdict(cg_wall < PROCESS_GOAL_S)}, "
         f"{cg_cpu:.2f} s CPU {_verdict(cg_cpu < PROCESS_GOAL_S)} (the floor alone: "
-        f"{floor_wall:.2f} s wall, {floor_cpu:.2f} s CPU; with numba's start-up "
-        f"{times['kernel'][0]:.2f} s wall, {times['kernel'][1]:.2f} s CPU, which leaves "
-        f"{cg_cpu - times['kernel'][1]:.2f} s CPU of the coarse-graining to granflow's modules, "
-        "netCDF4, the read, the kernels, the averages and the write).  Many files in one "
-        f"call: {times['batch'][0]:.2f} s wall, {times['batch'][1]:.2f} s CPU per file "
+        f"{floor_wall:.2f} s wall, {floor_cpu:.2f} s CPU, which leaves "
+        f"{cg_cpu - floor_cpu:.2f} s CPU of the coarse-graining to granflow's modules, netCDF4, "
+        "the read, the sums, the averages and the write; numba's start-up, which the plain-numpy "
+        f"path does without, would add {times['kernel'][1] - floor_cpu:.2f} s CPU).  Many files "
+        f"in one call: {times['batch'][0]:.2f} s wall, {times['batch'][1]:.2f} s CPU per file "
         f"({cg_cpu / times['batch'][1]:.1f}x less CPU than a process each), under "
         f"{PROCESS_GOAL_S} s {_verdict(times['batch'][1] < PROCESS_GOAL_S)}; the goal itself is "
         "for one file in one process.\n"

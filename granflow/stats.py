@@ -54,21 +54,27 @@ Anticorrelated samples get the error of independent samples, an upper bound: a f
 average whose lags sum to about zero (lag-1 autocorrelation -0.5) has a much smaller error.  A
 constant series has ``SE = 0`` and counts as resolved; a series with a NaN sample has
 ``SE = NaN``; two samples give the error of independent samples, not resolved.
+
+The estimator runs as a compiled kernel (numba, :mod:`granflow._stats_compiled`, imported on
+first use) or, for at most :data:`PLAIN_VALUES` values, as the same operations in the same order
+in plain numpy, with the same result to the bit: a process whose series are all small never pays
+numba's start-up.
 """
 
 from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 #: Wolff's ratio of the exponential to the integrated autocorrelation time in the window rule.
 S_TAU = 1.5
 #: Fewest independent samples for an error to count as resolved.
 MIN_INDEPENDENT = 10.0
-#: Series handled side by side by the kernel (its inner loops run over them).
-_TILE = 64
+#: Largest series (samples times series) whose errors are computed in plain numpy: there numpy's
+#: time is below the CPU time that importing numba and loading the cached kernel
+#: (:mod:`granflow._stats_compiled`) costs a process (about 0.5 s).
+PLAIN_VALUES = 2**16
 
 
 def method_attrs(s_tau: float = S_TAU, min_independent: float = MIN_INDEPENDENT) -> dict:
@@ -78,83 +84,55 @@ def method_attrs(s_tau: float = S_TAU, min_independent: float = MIN_INDEPENDENT)
             "se_s_tau": s_tau, "se_min_independent": min_independent}
 
 
-@numba.njit(cache=True, nogil=True)
-def _standard_error(x, s_tau, min_independent, se, resolved):
-    """Per column of ``x`` (samples, series) the error and the resolved flag (module docstring)
-    into ``se`` and ``resolved``.  Samples on the first axis, so that block means (block, grid...)
-    need no transposed copy; the columns are taken ``_TILE`` at a time with the innermost loops
-    over them (contiguous, vectorised), each column's sums in the order of its samples."""
+
+def _sequential_sum(a) -> np.ndarray:
+    """Sum over the first axis in the order of its entries, as the compiled kernel adds (a
+    running sum; numpy's own reductions may add pairwise).  The running sum starts at the first
+    entry rather than at +0.0: this differs only in the sign of an all-zero sum, which no result
+    of the estimator depends on."""
+    return np.add.accumulate(a, axis=0)[-1]
+
+
+def _elementwise(func, a) -> np.ndarray:
+    """``func`` (``math.log`` or ``math.exp``) of each value: the C library's function, as the
+    compiled kernel calls it (numpy's own may round differently on some CPUs)."""
+    return np.fromiter(map(func, a.tolist()), dtype=np.float64, count=a.size)
+
+
+def _plain_standard_error(x, s_tau, min_independent, se, resolved) -> None:
+    """The compiled kernel (:mod:`granflow._stats_compiled`) in plain numpy, all columns side by
+    side: the same operations in the same order, so the same bits."""
     m, ncols = x.shape
-    max_lag = (m - 1) // 2
-    dev = np.empty((m, _TILE))
-    mean, c0, total, lag = (np.empty(_TILE), np.empty(_TILE), np.empty(_TILE),
-                            np.empty(_TILE))
-    tau_exp = np.empty(_TILE)
-    window = np.empty(_TILE, dtype=np.int64)
-    found = np.empty(_TILE, dtype=np.bool_)
-    for first in range(0, ncols, _TILE):
-        w = min(_TILE, ncols - first)
-        mean[:w] = 0.0
-        for k in range(m):
-            for t in range(w):
-                mean[t] += x[k, first + t]
-        c0[:w] = 0.0
-        for t in range(w):
-            mean[t] /= m
-        for k in range(m):
-            for t in range(w):
-                d = x[k, first + t] - mean[t]
-                dev[k, t] = d
-                c0[t] += d * d
-        n_open = 0
-        for t in range(w):
-            c0[t] /= m
-            total[t] = c0[t]
-            tau_exp[t] = 0.0
-            window[t] = 0
-            found[t] = not c0[t] > 0.0     # constant or NaN: no window to find
-            if not found[t]:
-                n_open += 1
-        lag_w = 0
-        while n_open > 0 and lag_w < max_lag:
-            lag_w += 1
-            noise = 1.0 / math.sqrt(lag_w * m)
-            lag[:w] = 0.0
-            for k in range(m - lag_w):
-                for t in range(w):
-                    lag[t] += dev[k, t] * dev[k + lag_w, t]
-            for t in range(w):
-                if found[t]:
-                    continue
-                extended = total[t] + 2.0 * lag[t] / m
-                tau = extended / (2.0 * c0[t])
-                if tau <= 0.5:             # no positive correlation up to this lag: not taken
-                    found[t] = True
-                    n_open -= 1
-                    continue
-                total[t] = extended
-                window[t] = lag_w
-                rate = math.log((2.0 * tau + 1.0) / (2.0 * tau - 1.0)) / s_tau
-                tau_exp[t] = 1.0 / rate
-                if math.exp(-lag_w * rate) < tau_exp[t] * noise:
-                    found[t] = True
-                    n_open -= 1
-        for t in range(w):
-            c = c0[t]
-            if not c >= 0.0:               # a NaN sample
-                se[first + t] = np.nan
-                resolved[first + t] = False
-                continue
-            if c == 0.0:
-                se[first + t] = 0.0
-                resolved[first + t] = True
-                continue
-            lw = window[t]
-            v = total[t] / (m - (2 * lw + 1) + lw * (lw + 1) / m)   # > 0: S(W*) >= C(0)
-            se[first + t] = math.sqrt(v)
-            tau_int = m * v / (2.0 * (c + v))
-            resolved[first + t] = (found[t]
-                                   and m / (2.0 * max(tau_int, tau_exp[t])) >= min_independent)
+    mean = _sequential_sum(x) / m
+    dev = x - mean
+    c0 = _sequential_sum(dev * dev) / m
+    total, tau_exp, window = c0.copy(), np.zeros(ncols), np.zeros(ncols, dtype=np.int64)
+    found = ~(c0 > 0.0)                    # constant or NaN: no window to find
+    lag_w = 0
+    while not found.all() and lag_w < (m - 1) // 2:
+        lag_w += 1
+        noise = 1.0 / math.sqrt(lag_w * m)
+        cols = np.flatnonzero(~found)
+        d = dev[:, cols]
+        extended = total[cols] + 2.0 * _sequential_sum(d[:m - lag_w] * d[lag_w:]) / m
+        tau = extended / (2.0 * c0[cols])
+        stop = tau <= 0.5                  # no positive correlation up to this lag: not taken
+        found[cols[stop]] = True
+        cols, tau = cols[~stop], tau[~stop]
+        total[cols] = extended[~stop]
+        window[cols] = lag_w
+        rate = _elementwise(math.log, (2.0 * tau + 1.0) / (2.0 * tau - 1.0)) / s_tau
+        tau_exp[cols] = 1.0 / rate
+        found[cols[_elementwise(math.exp, -lag_w * rate) < tau_exp[cols] * noise]] = True
+    v = total / (m - (2 * window + 1) + window * (window + 1) / m)
+    with np.errstate(invalid="ignore"):
+        se[:] = np.sqrt(v)
+        tau_int = m * v / (2.0 * (c0 + v))
+        resolved[:] = found & (m / (2.0 * np.maximum(tau_int, tau_exp)) >= min_independent)
+    constant = c0 == 0.0
+    se[constant], resolved[constant] = 0.0, True
+    nan = ~(c0 >= 0.0)
+    se[nan], resolved[nan] = np.nan, False
 
 
 def standard_error(series, axis: int = 0, s_tau: float = S_TAU,
@@ -195,5 +173,10 @@ def standard_error(series, axis: int = 0, s_tau: float = S_TAU,
     columns = np.ascontiguousarray(x).reshape(x.shape[0], -1)   # a copy only if not samples-major
     se = np.empty(columns.shape[1])
     resolved = np.empty(columns.shape[1], dtype=bool)
-    _standard_error(columns, float(s_tau), float(min_independent), se, resolved)
+    if columns.size <= PLAIN_VALUES:
+        _plain_standard_error(columns, float(s_tau), float(min_independent), se, resolved)
+    else:
+        from granflow._stats_compiled import _standard_error
+
+        _standard_error(columns, float(s_tau), float(min_independent), se, resolved)
     return se.reshape(x.shape[1:]), resolved.reshape(x.shape[1:])

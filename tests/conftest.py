@@ -43,3 +43,17 @@ def catalog_at_root(monkeypatch, root):
     monkeypatch.setattr(catalog, "add", lambda *args, **kwargs: add(*args, **{**kwargs,
                                                                            "root": root}))
     return root
+
+
+@pytest.fixture(params=["compiled", "plain"])
+def kernel_path(request, monkeypatch):
+    """The test on numba's compiled kernels, then on their plain-numpy path
+    (:mod:`granflow.coarse.plain`, ``granflow.stats._plain_standard_error``), each forced by the
+    size thresholds that choose between them."""
+    from granflow import stats
+    from granflow.coarse import kernels
+
+    plain = request.param == "plain"
+    monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", 2**62 if plain else -1)
+    monkeypatch.setattr(stats, "PLAIN_VALUES", 2**62 if plain else -1)
+    return request.param

@@ -357,6 +357,41 @@ def test_eager_file_path_is_bit_identical_to_the_dask_path(tmp_path, monkeypatch
             assert a[name].values.tobytes() == b[name].values.tobytes(), name
 
 
+@pytest.mark.parametrize("chute", [False, True], ids=["planes", "mirrored-lines"])
+def test_plain_numpy_path_is_bit_identical_to_the_compiled_kernels(tmp_path, monkeypatch,
+                                                                    chute):
+    """A small trajectory's fields file from the plain-numpy sums and errors (no numba) against
+    the same file from numba's compiled kernels: every variable equal to the bit, every field
+    group, the antisymmetric stress too."""
+    from granflow import stats
+    from granflow.coarse import kernels, plain
+
+    if chute:
+        traj, grid = synthetic_chute(n_particles=400, n_frames=23, seed=4), LineGrid(
+            y0=-4.0, ny=33, z0=3.0, nz=17)
+    else:
+        traj, grid = synthetic_trajectory(n_particles=200, n_frames=23, seed=4), PLANES
+    rng = np.random.default_rng(4)
+    for c in ("xy", "xz", "yz"):
+        traj[f"stress_antisym_{c}"] = (("frame", "particle"),
+                                       rng.normal(0, 0.2, traj.x.shape).astype(np.float32))
+    path = tmp_path / "traj.nc"
+    traj.to_netcdf(path)
+    calls, fused = [], plain.field_sums
+    monkeypatch.setattr(plain, "field_sums", lambda *args: calls.append(1) or fused(*args))
+    options = dict(grid=grid, fields="phi,v,T,sigma,sigma_a", n_blocks=4, mirror=chute)
+    numpy_path = coarse_grain_file(path, tmp_path / "plain.nc", **options)
+    assert calls
+    monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", -1)
+    monkeypatch.setattr(stats, "PLAIN_VALUES", -1)
+    compiled = coarse_grain_file(path, tmp_path / "compiled.nc", **options)
+    with xr.open_dataset(numpy_path) as a, xr.open_dataset(compiled) as b:
+        assert set(a.variables) == set(b.variables) and len(a.data_vars) > 100
+        for name in a.variables:
+            assert a[name].dtype == b[name].dtype, name
+            assert a[name].values.tobytes() == b[name].values.tobytes(), name
+
+
 def test_frame_chunks_must_split_the_frames():
     traj = synthetic_trajectory(n_particles=50, n_frames=6)
     with pytest.raises(ValueError, match=r"frame_chunks \(2, 2\) do not split the 6 frames"):

@@ -1,10 +1,11 @@
 """Deposit kernels against spheres placed by hand and against the np.bincount reference; the
-compiled fields against plain numpy."""
+compiled fields against plain numpy; the fused sums' plain-numpy path against the compiled
+kernel, to the bit."""
 
 import numpy as np
 import pytest
 
-from granflow.coarse import kernels, reference
+from granflow.coarse import kernels, plain, reference
 from granflow.coarse.fields import ANTISYMMETRIC, TENSOR, FieldPlan
 
 PAIRS = FieldPlan.from_request("T").pairs
@@ -123,10 +124,11 @@ def test_finalize_equals_plain_numpy(fields):
 
 @pytest.mark.parametrize("geometry", ["planes", "lines"])
 @pytest.mark.parametrize("fields", ["phi", "phi,v", "T", "phi,v,T,sigma,sigma_a"])
-def test_field_sums_equal_deposit_finalize_accumulate(rng, geometry, fields):
-    """The fused sums over frames of the finite fields equal depositing each frame, computing its
-    fields and adding the finite ones (plain numpy), on grids wider than the particles so that
-    some points are empty in some frames (NaN fields, counted out)."""
+def test_field_sums_equal_deposit_finalize_accumulate(rng, geometry, fields, kernel_path):
+    """The fused sums over frames of the finite fields (compiled, and on the plain-numpy path)
+    equal depositing each frame, computing its fields and adding the finite ones (plain numpy),
+    on grids wider than the particles so that some points are empty in some frames (NaN fields,
+    counted out)."""
     plan = FieldPlan.from_request(fields)
     nf, n = 5, 400
     r = rng.uniform(0.4, 0.6, n)
@@ -163,3 +165,57 @@ def test_field_sums_equal_deposit_finalize_accumulate(rng, geometry, fields):
         with pytest.raises(ValueError, match="columns have shapes"):
             kernels.field_sums_planes(z, r, [c[:-1] for c in cols], plan.pairs, 0.5, 0.25, 48,
                                       **request)
+
+
+@pytest.mark.parametrize("geometry", ["planes", "lines", "lines-two-periods", "lines-open"])
+@pytest.mark.parametrize("fields", ["phi", "T", "phi,v,T,sigma,sigma_a"])
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_plain_path_is_bit_identical_to_the_compiled_kernel(rng, monkeypatch, geometry, fields,
+                                                          dtype):
+    """The fused sums in plain numpy (small inputs) equal the compiled kernel's to the bit:
+    particles left out (r = 0), empty points and an empty piece, particles whose periodic images
+    reach the grid on both sides of the box (and a grid two periods wide, where one particle
+    reaches a line through two images), float32 and float64 particle data."""
+    plan = FieldPlan.from_request(fields)
+    nf, n = 9, 300
+    r = rng.uniform(0.3, 0.7, n)
+    r[::17] = 0.0
+    y = rng.uniform(-8, 8, (nf, n)).astype(dtype)
+    z = rng.uniform(1, 9, (nf, n)).astype(dtype)
+    z[2] += 3.0
+    cols = list(rng.normal(size=(len(plan.columns), nf, n)).astype(dtype))
+    request = {"layout": plan.layout, "norm": 2.7, "rho_s": 1.3,
+               "pieces": [(0, 3), (3, 3), (3, 8), (8, 9)]}
+    if geometry == "planes":
+        def run():
+            return kernels.field_sums_planes(z, r, cols, plan.pairs, 0.3, 0.2, 60, **request)
+    else:
+        grid = {"lines": (-8.0, 0.4, 41, 0.5, 0.3, 34, 16.0),
+                "lines-two-periods": (-8.0, 0.35, 93, 0.5, 0.3, 34, 16.0),
+                "lines-open": (-9.0, 0.5, 37, 0.5, 0.3, 34, 0.0)}[geometry]
+
+        def run():
+            return kernels.field_sums_lines(y, z, r, cols, plan.pairs, *grid, **request)
+    monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", -1)
+    compiled = run()
+    monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", 2**62)
+    numpy_sums = run()
+    frames = np.diff(request["pieces"]).reshape((-1,) + (1,) * (compiled.ndim - 2))
+    assert (compiled[:, 1] < frames).any()          # some points empty in some frames
+    np.testing.assert_array_equal(numpy_sums, compiled)
+
+
+def test_inputs_choose_the_plain_path_by_their_candidates(monkeypatch):
+    """A fused input of at most PLAIN_CANDIDATES (frame, particle, grid point) candidates is
+    computed in numpy, a larger one by the compiled kernel."""
+    called = []
+    monkeypatch.setattr(plain, "field_sums", lambda *args: called.append(args[1].shape))
+    plan = FieldPlan.from_request("phi")
+    z, r = np.ones((4, 10)), np.full(10, 0.5)       # 5 planes 0.25 apart within 2 r
+    assert plain.stencil(r, kernels._plane_grid(0.0, 0.25, 40)) == 5
+    monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", 4 * 10 * 5)
+    kernels.field_sums_planes(z, r, [], plan.pairs, 0.0, 0.25, 40, plan.layout, 1.0, 1.0)
+    assert called == [(4, 10)]
+    monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", 4 * 10 * 5 - 1)
+    kernels.field_sums_planes(z, r, [], plan.pairs, 0.0, 0.25, 40, plan.layout, 1.0, 1.0)
+    assert called == [(4, 10)]

@@ -54,12 +54,14 @@ def test_coarse_graining_leaves_out_what_it_does_not_use(tmp_path):
     """The whole coarse-graining path (API import, a file coarse-grained with every field and
     the time average's standard errors, the fields written) leaves out scipy.stats and
     dask.distributed (which dask and xarray import to look for a Client that a command on
-    dask's default scheduler cannot have)."""
+    dask's default scheduler cannot have), and, for a small trajectory whose sums and errors
+    take the plain-numpy path, numba."""
     src = tmp_path / "run.traj.nc"
     synthetic_trajectory(n_frames=8).to_netcdf(src)
     modules = imported_modules("-m", "granflow", "coarse-grain", str(src), "--n-blocks", "4")
     assert "granflow.coarse.averaging" in modules and "granflow.stats" in modules
-    assert loaded(modules, ("scipy.stats", "distributed")) == []
+    assert "granflow.coarse.plain" in modules
+    assert loaded(modules, ("scipy.stats", "distributed", "numba")) == []
 
 
 def type_checking_imports(package: str) -> set[tuple[str, str, str]]:
@@ -95,11 +97,12 @@ def test_lazy_exports_resolve_and_match_the_type_checking_imports(package):
 CACHE_STATS = """
 import json, sys
 import numba
-from granflow import stats as se_stats
-from granflow.coarse import coarse_grain_file, kernels
+from granflow import _stats_compiled, stats as se_stats
+from granflow.coarse import _compiled, coarse_grain_file, kernels
+kernels.PLAIN_CANDIDATES = se_stats.PLAIN_VALUES = -1      # the compiled kernels, however small
 coarse_grain_file(sys.argv[1], sys.argv[2], n_blocks=4)
 stats = {}
-for module in (kernels, se_stats):
+for module in (_compiled, _stats_compiled):
     for name, obj in vars(module).items():
         if isinstance(obj, numba.core.registry.CPUDispatcher) and obj.stats.cache_path:
             s = obj.stats

@@ -1,10 +1,12 @@
 """The standard error of correlated means (granflow.stats) on synthetic AR(1) series, whose
-error is known exactly, and against a plain-numpy statement of the same estimator."""
+error is known exactly, and against a plain-numpy statement of the same estimator; its
+plain-numpy path against the compiled kernel, to the bit."""
 
 import numpy as np
 import pytest
 from scipy.signal import lfilter
 
+from granflow import stats
 from granflow.stats import standard_error
 
 N_FRAMES = 4096
@@ -116,19 +118,43 @@ def reference(x, s_tau=1.5, min_independent=10.0):
     return np.where(np.isnan(c0), np.nan, se), resolved & ~np.isnan(c0)
 
 
-@pytest.mark.parametrize("m", [2, 3, 4, 5, 7, 8, 31, 32, 33, 100, 1024])
-def test_kernel_matches_numpy_reference(rng, m):
-    """Independent, correlated and drifting columns, a constant one, one with a NaN sample; more
-    columns than one tile, and the samples on the last axis."""
+def mixed_series(rng, m):
+    """Independent, correlated and drifting columns, a constant one, one with a NaN sample, one
+    of negative zeros and one alternating; more columns than one tile of the kernel."""
     x = rng.normal(size=(m, 150)).cumsum(axis=0) * 0.3 + rng.normal(size=(m, 150))
     x[:, 50:100] = ar1(rng, 3.0, m, 50)
     x[:, 0] = 1.5
     x[m // 2, 1] = np.nan
+    x[:, 2] = -0.0
+    x[:, 3] = np.resize([1.0, -1.0], m)
+    return x
+
+
+@pytest.mark.parametrize("m", [2, 3, 4, 5, 7, 8, 31, 32, 33, 100, 1024])
+def test_kernel_matches_numpy_reference(rng, m, kernel_path):
+    """The mixed series (:func:`mixed_series`), with the samples on the last axis, compiled and
+    on the plain-numpy path."""
+    x = mixed_series(rng, m)
     ref_se, ref_resolved = reference(x)
     se, resolved = standard_error(x.T, axis=1)
     np.testing.assert_allclose(se, ref_se, rtol=1e-12, equal_nan=True)
     np.testing.assert_array_equal(resolved, ref_resolved)
     assert se[0] == 0.0 and resolved[0] and np.isnan(se[1]) and not resolved[1]
+
+
+@pytest.mark.parametrize("m", [2, 3, 5, 32, 33, 100, 1024])
+def test_plain_path_is_bit_identical_to_the_compiled_kernel(rng, monkeypatch, m):
+    """Small series take the plain-numpy path (at most ``PLAIN_VALUES`` values), larger ones the
+    compiled kernel; both give the same bits on the mixed series and on AR(1) series long enough
+    for wide windows."""
+    x = np.concatenate([mixed_series(rng, m), ar1(rng, 30.0, m, 40)], axis=1)
+    monkeypatch.setattr(stats, "PLAIN_VALUES", -1)
+    compiled = standard_error(x)
+    monkeypatch.setattr(stats, "PLAIN_VALUES", x.size)
+    plain = standard_error(x)
+    np.testing.assert_array_equal(plain[0], compiled[0])
+    np.testing.assert_array_equal(plain[1], compiled[1])
+    assert 0 < compiled[1].sum() < x.shape[1] or m < 32
 
 
 def test_short_series_and_bad_parameters():

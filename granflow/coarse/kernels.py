@@ -8,14 +8,12 @@ all the weighted sums the requested fields need::
     sums[2 + c]          = sum_i w_ki col_c,i                (Eqs. 7, 9: v_i, sigma_i)
     sums[2 + nc + p]     = sum_i w_ki col_a,i col_b,i        (Eq. 8 second moments, pair p = (a, b))
 
-each of shape (n_frames, *grid shape).  Within a frame the kernel accumulates into a point-major
-scratch buffer (all sums of a grid point side by side, so a particle's contributions stay in a
-few cache lines) and stores it sums-major at the end of the frame.
+each of shape (n_frames, *grid shape).
 
 The instantaneous fields of a grid point follow from its sums alone (:func:`finalize_fields`);
 :func:`field_sums_lines` and :func:`field_sums_planes` fuse the deposit, the fields and their sum
 over frames (the time average's numerators and counts) in one compiled pass, so that neither the
-sums nor the fields of a frame ever leave the point-major scratch buffers.
+sums nor the fields of a frame ever leave the kernel's scratch buffers.
 
 Weights (PHYSICS.md section 3):
 
@@ -26,122 +24,30 @@ Weights (PHYSICS.md section 3):
   at most one image touches a grid point).
 
 Particles with ``r_i <= 0`` are skipped: that is how a caller leaves out particle kinds.
-Heights are not periodic (every scene has walls or a free surface in z).  Kernels release the GIL,
-so dask's threads run frame chunks in parallel.
+Heights are not periodic (every scene has walls or a free surface in z).
 
-Compiled kernels are cached on disk (``cache=True``), so that only the first process compiles
-them: beside this file in ``__pycache__`` (a clone or an editable install), in numba's user-wide
-cache directory when the package directory is not writable, or in ``NUMBA_CACHE_DIR`` if set.
+This module checks the inputs; the compiled kernels (numba) are :mod:`granflow.coarse._compiled`,
+imported on first use.  The fused sums of a small input (at most :data:`PLAIN_CANDIDATES`
+particle-plane or particle-line pairs to test) are computed in plain numpy instead
+(:mod:`granflow.coarse.plain`), equal to the bit: a process that coarse-grains only small
+trajectories never pays numba's start-up.
 """
 
 from __future__ import annotations
 
-import math
-
-import numba
 import numpy as np
 
-
-@numba.njit(cache=True, inline="always")
-def _load(vals, columns, pairs, f, i):
-    """Fill ``vals`` with particle i's columns in frame f, then its pair products (Eq. 8)."""
-    nc = columns.shape[0]
-    for c in range(nc):
-        vals[c] = columns[c, f, i]
-    for p in range(pairs.shape[0]):
-        vals[nc + p] = vals[pairs[p, 0]] * vals[pairs[p, 1]]
+#: Largest fused input, in (frame, particle, grid point) candidates, computed in plain numpy:
+#: there numpy's extra time is below the CPU time that importing numba and loading its cached
+#: kernels costs a process (about 0.5 s).
+PLAIN_CANDIDATES = 2**21
 
 
-@numba.njit(cache=True, inline="always")
-def _accumulate(row, w, d, vals):
-    """Add one particle's weighted contributions to one grid point's sums ``row``."""
-    row[0] += w
-    row[1] += w * d
-    for c in range(vals.shape[0]):
-        row[2 + c] += w * vals[c]
+def _jit():
+    """The compiled kernels' module (imports numba on first use)."""
+    from granflow.coarse import _compiled
 
-
-@numba.njit(cache=True, inline="always")
-def _plane_span(zi, r, z0, dz, nz):
-    """First and last grid index k with ``|z0 + k dz - zi| <= r`` (``k1 < k0``: none)."""
-    return max(math.ceil((zi - r - z0) / dz), 0), min(math.floor((zi + r - z0) / dz), nz - 1)
-
-
-@numba.njit(cache=True, nogil=True)
-def _plane_frame(z, radius, columns, pairs, z0, dz, nz, f, vals, buf):
-    """Deposit frame f's particles on the planes into the zeroed point-major ``buf`` (nz, nq)."""
-    for i in range(z.shape[1]):
-        r = radius[i]
-        if r <= 0.0:
-            continue
-        zi = z[f, i]
-        k0, k1 = _plane_span(zi, r, z0, dz, nz)
-        if k1 < k0:
-            continue
-        _load(vals, columns, pairs, f, i)
-        for k in range(k0, k1 + 1):
-            s = zi - (z0 + k * dz)
-            w = math.pi * (r * r - s * s)
-            if w > 0.0:
-                _accumulate(buf[k], w, 2.0 * r, vals)
-
-
-@numba.njit(cache=True, nogil=True)
-def _line_frame(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f, vals, buf):
-    """Deposit frame f's particles on the lines into the zeroed point-major ``buf``
-    (ny * nz, nq; point ``j * nz + k``)."""
-    y_last = y0 + (ny - 1) * dy
-    for i in range(z.shape[1]):
-        r = radius[i]
-        if r <= 0.0:
-            continue
-        zi = z[f, i]
-        k0, k1 = _plane_span(zi, r, z0, dz, nz)
-        if k1 < k0:
-            continue
-        yi = y[f, i]
-        if period > 0.0:
-            m0 = math.ceil((y0 - r - yi) / period)
-            m1 = math.floor((y_last + r - yi) / period)
-        else:
-            m0, m1 = 0, 0
-        _load(vals, columns, pairs, f, i)
-        for m in range(m0, m1 + 1):
-            yc = yi + m * period
-            j0, j1 = _plane_span(yc, r, y0, dy, ny)
-            for j in range(j0, j1 + 1):
-                sy = yc - (y0 + j * dy)
-                for k in range(k0, k1 + 1):
-                    sz = zi - (z0 + k * dz)
-                    q = r * r - sy * sy - sz * sz
-                    if q > 0.0:
-                        _accumulate(buf[j * nz + k], 2.0 * math.sqrt(q), 2.0 * r, vals)
-
-
-@numba.njit(cache=True, nogil=True)
-def _deposit_frame(y, z, radius, columns, pairs, grid, f, vals, buf):
-    """Deposit frame f into the zeroed point-major ``buf`` (n_points, nq) on ``grid`` =
-    ``(lines, y0, dy, ny, z0, dz, nz, period)`` (planes when ``lines`` is false: ``y`` and the
-    y grid unused)."""
-    lines, y0, dy, ny, z0, dz, nz, period = grid
-    if lines:
-        _line_frame(y, z, radius, columns, pairs, y0, dy, ny, z0, dz, nz, period, f, vals, buf)
-    else:
-        _plane_frame(z, radius, columns, pairs, z0, dz, nz, f, vals, buf)
-
-
-@numba.njit(cache=True, nogil=True)
-def _deposit(y, z, radius, columns, pairs, grid, out):
-    """Sums of every frame into ``out`` (nq, n_frames, n_points), sums-major."""
-    nq, nf, npts = out.shape
-    vals = np.empty(columns.shape[0] + pairs.shape[0])
-    buf = np.empty((npts, nq))
-    for f in range(nf):
-        buf[:] = 0.0
-        _deposit_frame(y, z, radius, columns, pairs, grid, f, vals, buf)
-        for q in range(nq):
-            for p in range(npts):
-                out[q, f, p] = buf[p, q]
+    return _compiled
 
 
 def _plane_grid(z0, dz, nz) -> tuple:
@@ -226,7 +132,7 @@ def deposit_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int) -> 
     """
     (z,), radius, columns, nc, pairs = _inputs([z], radius, columns, pairs)
     out = np.empty((n_sums(nc, len(pairs)), z.shape[0], nz))
-    _deposit(z, z, radius, columns, pairs, _plane_grid(z0, dz, nz), out)
+    _jit()._deposit(z, z, radius, columns, pairs, _plane_grid(z0, dz, nz), out)
     return out
 
 
@@ -243,8 +149,8 @@ def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z
     """
     (y, z), radius, columns, nc, pairs = _inputs([y, z], radius, columns, pairs)
     out = np.empty((n_sums(nc, len(pairs)), z.shape[0], ny, nz))
-    _deposit(y, z, radius, columns, pairs, _line_grid(y0, dy, ny, z0, dz, nz, period_y),
-             out.reshape(out.shape[:2] + (-1,)))
+    _jit()._deposit(y, z, radius, columns, pairs, _line_grid(y0, dy, ny, z0, dz, nz, period_y),
+                    out.reshape(out.shape[:2] + (-1,)))
     return out
 
 
@@ -253,39 +159,6 @@ def deposit_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z
 #: field group starts in its fields (-1 for a group not computed), and the number of fields.
 (V_SUM, STRESS_SUM, ANTI_SUM, PAIR_SUM,
  V_OUT, T_OUT, SIGMA_C_OUT, SIGMA_K_OUT, SIGMA_OUT, ANTI_OUT, N_OUT) = range(11)
-
-
-@numba.njit(cache=True, inline="always")
-def _point_fields(row, pairs, layout, norm, rho_s, out):
-    """The fields of one grid point (``out``, in :func:`finalize_fields`'s order) from its sums
-    ``row``, at the offsets ``layout`` gives."""
-    w = row[0]
-    out[0] = w / norm
-    inv = 1.0 / w if w > 0 else math.nan
-    out[1] = row[1] * inv
-    v = layout[V_OUT]
-    if v >= 0:
-        for a in range(3):
-            out[v + a] = row[layout[V_SUM] + a] * inv
-    t = layout[T_OUT]
-    for q in range(pairs.shape[0]):
-        out[t + q] = row[layout[PAIR_SUM] + q] * inv - out[v + pairs[q, 0]] * out[v + pairs[q, 1]]
-    if layout[SIGMA_OUT] >= 0:
-        kinetic = -rho_s * out[0]
-        contact, kin, total = layout[SIGMA_C_OUT], layout[SIGMA_K_OUT], layout[SIGMA_OUT]
-        for c in range(6):
-            out[contact + c] = row[layout[STRESS_SUM] + c] / norm
-            out[kin + c] = kinetic * out[t + c]
-            out[total + c] = out[contact + c] + out[kin + c]
-    if layout[ANTI_OUT] >= 0:
-        for c in range(3):
-            out[layout[ANTI_OUT] + c] = row[layout[ANTI_SUM] + c] / norm
-
-
-@numba.njit(cache=True, nogil=True)
-def _finalize(sums, pairs, layout, norm, rho_s, out):
-    for p in range(sums.shape[1]):
-        _point_fields(sums[:, p], pairs, layout, norm, rho_s, out[:, p])
 
 
 def _layout(layout) -> tuple[int, ...]:
@@ -326,18 +199,10 @@ def finalize_fields(sums, pairs, layout, norm, rho_s, out) -> np.ndarray:
     if not (out.dtype == np.float64 and out.flags.c_contiguous and out.size == nout * npts):
         raise ValueError(f"finalize_fields: out must be a C-contiguous float64 array of {nout} x "
                          f"{npts} values")
-    _finalize(sums.reshape(-1, npts), np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2),
-              layout, float(norm), float(rho_s), out.reshape(nout, npts))
+    _jit()._finalize(sums.reshape(-1, npts),
+                     np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2), layout,
+                     float(norm), float(rho_s), out.reshape(nout, npts))
     return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _add_finite(values, total, count):
-    for i in range(values.size):
-        x = values[i]
-        if math.isfinite(x):
-            total[i] += x
-            count[i] += 1.0
 
 
 def accumulate_finite(values: np.ndarray, total: np.ndarray, count: np.ndarray) -> None:
@@ -354,94 +219,35 @@ def accumulate_finite(values: np.ndarray, total: np.ndarray, count: np.ndarray) 
     for name, a in (("total", total), ("count", count)):
         if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous):
             raise ValueError(f"accumulate_finite: {name} must be a C-contiguous float64 array")
-    _add_finite(np.ascontiguousarray(values, dtype=np.float64).reshape(-1), total.reshape(-1),
-                count.reshape(-1))
-
-
-@numba.njit(cache=True, inline="always")
-def _add_point_fields(buf, pairs, layout, norm, rho_s, vals, total, missing):
-    """Fields of every point of the point-major sums ``buf`` (n_points, nq) added to ``total``
-    where finite; ``missing`` counts the others (both (n_points, n_fields))."""
-    nout = vals.shape[0]
-    for p in range(buf.shape[0]):
-        _point_fields(buf[p], pairs, layout, norm, rho_s, vals)
-        finite = True
-        for c in range(nout):
-            finite &= math.isfinite(vals[c])
-        if finite:   # every point some particle reaches: one vectorised addition
-            for c in range(nout):
-                total[p, c] += vals[c]
-            continue
-        for c in range(nout):
-            x = vals[c]
-            if math.isfinite(x):
-                total[p, c] += x
-            else:
-                missing[p, c] += 1.0
-
-
-@numba.njit(cache=True, inline="always")
-def _store_sums(total, missing, nf, out):
-    """``out[0] = total``, ``out[1] = nf - missing``, transposed to fields-major (2, nout, np)
-    64 points at a time (a point-major tile stays in cache while each field's row is written)."""
-    npts = total.shape[0]
-    for p0 in range(0, npts, 64):
-        p1 = min(p0 + 64, npts)
-        for c in range(total.shape[1]):
-            for p in range(p0, p1):
-                out[0, c, p] = total[p, c]
-                out[1, c, p] = nf - missing[p, c]
-
-
-@numba.njit(cache=True, inline="always")
-def _stage(columns, nc, lo, hi, staged):
-    """Copy frames ``[lo, hi)`` of the tuple ``columns`` into ``staged`` (nc, hi - lo, n): the
-    deposit then reads one array (indexing the tuple per particle doubles its cost)."""
-    for c in range(nc):
-        col = columns[c]
-        for f in range(lo, hi):
-            for i in range(col.shape[1]):
-                staged[c, f - lo, i] = col[f, i]
-
-
-@numba.njit(cache=True, nogil=True)
-def _field_sums(y, z, radius, columns, nc, pairs, grid, layout, norm, rho_s, pieces, staged,
-                out):
-    """For each piece k of frames, the finite fields' sums and counts into ``out[k]`` (2, nout,
-    n_points); ``staged`` holds the piece's columns while it is deposited."""
-    npts, nout = out.shape[3], out.shape[2]
-    vals, fields = np.empty(nc + pairs.shape[0]), np.empty(nout)
-    buf = np.empty((npts, 2 + nc + pairs.shape[0]))
-    total, missing = np.empty((npts, nout)), np.empty((npts, nout))
-    for k in range(pieces.shape[0]):
-        lo, hi = pieces[k, 0], pieces[k, 1]
-        piece = staged[:, :hi - lo]
-        _stage(columns, nc, lo, hi, piece)
-        total[:] = 0.0
-        missing[:] = 0.0
-        for f in range(lo, hi):
-            buf[:] = 0.0
-            _deposit_frame(y[lo:hi], z[lo:hi], radius, piece, pairs, grid, f - lo, vals, buf)
-            _add_point_fields(buf, pairs, layout, norm, rho_s, fields, total, missing)
-        _store_sums(total, missing, hi - lo, out[k])
+    _jit()._add_finite(np.ascontiguousarray(values, dtype=np.float64).reshape(-1),
+                       total.reshape(-1), count.reshape(-1))
 
 
 def _fused(y, z, radius, columns, nc, pairs, grid, grid_shape, layout, norm, rho_s,
            pieces) -> np.ndarray:
-    """Run :func:`_field_sums` on checked inputs: the frame ranges (all frames as one piece by
-    default), the buffer a piece's columns are staged in, the output (n_pieces, 2, n_fields,
-    *grid_shape)."""
+    """The fused sums on checked inputs: the frame ranges (all frames as one piece by default),
+    the output (n_pieces, 2, n_fields, *grid_shape), computed by the compiled kernel (with a
+    buffer its pieces' columns are staged in) or, for at most :data:`PLAIN_CANDIDATES`
+    candidates, in plain numpy."""
+    from granflow.coarse import plain
+
     nf, n = z.shape
     pieces = np.array([(0, nf)] if pieces is None else pieces, dtype=np.int64).reshape(-1, 2)
     if np.any(pieces[:, 0] < 0) or np.any(pieces[:, 1] > nf) or \
             np.any(pieces[:, 1] < pieces[:, 0]):
         raise ValueError(f"pieces {pieces.tolist()} are not frame ranges inside the {nf} frames")
-    longest = int((pieces[:, 1] - pieces[:, 0]).max(initial=0))
-    staged = np.empty((nc, longest, n), dtype=columns[0].dtype)
     layout = _layout(layout)
     out = np.empty((len(pieces), 2, layout[N_OUT]) + grid_shape)
-    _field_sums(y, z, radius, columns, nc, pairs, grid, layout, float(norm), float(rho_s), pieces,
-                staged, out.reshape(out.shape[:3] + (-1,)))
+    flat = out.reshape(out.shape[:3] + (-1,))
+    frames = int((pieces[:, 1] - pieces[:, 0]).sum())
+    if frames * n * plain.stencil(radius, grid) <= PLAIN_CANDIDATES:
+        plain.field_sums(y, z, radius, columns[:nc], pairs, grid, layout, float(norm),
+                         float(rho_s), pieces, flat)
+        return out
+    longest = int((pieces[:, 1] - pieces[:, 0]).max(initial=0))
+    staged = np.empty((nc, longest, n), dtype=columns[0].dtype)
+    _jit()._field_sums(y, z, radius, columns, nc, pairs, grid, layout, float(norm),
+                       float(rho_s), pieces, staged, flat)
     return out
 
 
@@ -452,7 +258,8 @@ def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, 
     Equal to depositing every frame (:func:`deposit_planes`), computing its fields
     (:func:`finalize_fields`) and adding them where finite (:func:`accumulate_finite`), in one
     compiled pass whose sums and fields stay in point-major scratch buffers (allocated once per
-    call, however many pieces).
+    call, however many pieces); in plain numpy, to the same bits, for a small input (module
+    docstring).
 
     Parameters
     ----------
