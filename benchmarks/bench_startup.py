@@ -103,7 +103,8 @@ def first_and_cached(cg: list[str], tmp: Path) -> dict:
             wall, cpu, log = timed(cg, tmp, env)
             runs[label].append((wall, cpu, log.count("[cache] data saved"),
                                 log.count("[cache] data loaded")))
-        shutil.rmtree(cache)
+        if cache.exists():      # numba makes it only when a kernel is compiled
+            shutil.rmtree(cache)
     return {label: [statistics.median(r[i] for r in rows) for i in range(4)]
             for label, rows in runs.items()}
 

@@ -1,4 +1,5 @@
-"""Public names of a package imported on first use (PEP 562 module ``__getattr__``).
+"""Public names of a package imported on first use (PEP 562 module ``__getattr__``), and whether
+numba's start-up, which the plain-numpy paths of small inputs avoid, is already paid.
 
 A package lists its exports by defining module, as its import statements would, and repeats those
 imports under ``if TYPE_CHECKING:`` so that type checkers and IDEs see them (the tests check that
@@ -47,3 +48,13 @@ def lazy_exports(package: str, exports: dict[str, tuple[str, ...]]):
         return sorted(set(vars(sys.modules[package])) | set(where))
 
     return __getattr__, __dir__
+
+
+#: granflow's modules of compiled (numba) kernels, each imported on first use.
+COMPILED_MODULES = ("granflow.coarse._compiled", "granflow._stats_compiled")
+
+
+def numba_started() -> bool:
+    """Whether this process has loaded one of granflow's compiled kernel modules: numba's
+    start-up is then paid, and a plain-numpy path has nothing left to save."""
+    return any(name in sys.modules for name in COMPILED_MODULES)

@@ -56,9 +56,10 @@ constant series has ``SE = 0`` and counts as resolved; a series with a NaN sampl
 ``SE = NaN``; two samples give the error of independent samples, not resolved.
 
 The estimator runs as a compiled kernel (numba, :mod:`granflow._stats_compiled`, imported on
-first use) or, for at most :data:`PLAIN_VALUES` values, as the same operations in the same order
-in plain numpy, with the same result to the bit: a process whose series are all small never pays
-numba's start-up.
+first use) or, for at most :data:`PLAIN_VALUES` values while numba is not started
+(:func:`granflow._lazy.numba_started`), as the same operations in the same order in plain numpy,
+with the same result to the bit: a process whose series are all small never pays numba's
+start-up.
 """
 
 from __future__ import annotations
@@ -66,6 +67,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from granflow import _lazy
 
 #: Wolff's ratio of the exponential to the integrated autocorrelation time in the window rule.
 S_TAU = 1.5
@@ -173,7 +176,7 @@ def standard_error(series, axis: int = 0, s_tau: float = S_TAU,
     columns = np.ascontiguousarray(x).reshape(x.shape[0], -1)   # a copy only if not samples-major
     se = np.empty(columns.shape[1])
     resolved = np.empty(columns.shape[1], dtype=bool)
-    if columns.size <= PLAIN_VALUES:
+    if columns.size <= PLAIN_VALUES and not _lazy.numba_started():
         _plain_standard_error(columns, float(s_tau), float(min_independent), se, resolved)
     else:
         from granflow._stats_compiled import _standard_error

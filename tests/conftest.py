@@ -48,12 +48,19 @@ def catalog_at_root(monkeypatch, root):
 @pytest.fixture(params=["compiled", "plain"])
 def kernel_path(request, monkeypatch):
     """The test on numba's compiled kernels, then on their plain-numpy path
-    (:mod:`granflow.coarse.plain`, ``granflow.stats._plain_standard_error``), each forced by the
-    size thresholds that choose between them."""
-    from granflow import stats
+    (:mod:`granflow.coarse.plain`, ``granflow.stats._plain_standard_error``), each forced
+    (:func:`force_path`)."""
+    force_path(monkeypatch, request.param)
+    return request.param
+
+
+def force_path(monkeypatch, path: str) -> None:
+    """Send every fused sum and standard error to the ``"compiled"`` or the ``"plain"`` path,
+    whatever its size and whether numba is started in this process."""
+    from granflow import _lazy, stats
     from granflow.coarse import kernels
 
-    plain = request.param == "plain"
+    plain = path == "plain"
     monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", 2**62 if plain else -1)
     monkeypatch.setattr(stats, "PLAIN_VALUES", 2**62 if plain else -1)
-    return request.param
+    monkeypatch.setattr(_lazy, "numba_started", lambda: False)

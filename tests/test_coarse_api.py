@@ -8,6 +8,7 @@ import dask.array as da
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import force_path
 from datasets import (
     STRESS,
     hand_trajectory,
@@ -363,8 +364,7 @@ def test_plain_numpy_path_is_bit_identical_to_the_compiled_kernels(tmp_path, mon
     """A small trajectory's fields file from the plain-numpy sums and errors (no numba) against
     the same file from numba's compiled kernels: every variable equal to the bit, every field
     group, the antisymmetric stress too."""
-    from granflow import stats
-    from granflow.coarse import kernels, plain
+    from granflow.coarse import plain
 
     if chute:
         traj, grid = synthetic_chute(n_particles=400, n_frames=23, seed=4), LineGrid(
@@ -380,16 +380,36 @@ def test_plain_numpy_path_is_bit_identical_to_the_compiled_kernels(tmp_path, mon
     calls, fused = [], plain.field_sums
     monkeypatch.setattr(plain, "field_sums", lambda *args: calls.append(1) or fused(*args))
     options = dict(grid=grid, fields="phi,v,T,sigma,sigma_a", n_blocks=4, mirror=chute)
+    force_path(monkeypatch, "plain")
     numpy_path = coarse_grain_file(path, tmp_path / "plain.nc", **options)
     assert calls
-    monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", -1)
-    monkeypatch.setattr(stats, "PLAIN_VALUES", -1)
+    force_path(monkeypatch, "compiled")
     compiled = coarse_grain_file(path, tmp_path / "compiled.nc", **options)
     with xr.open_dataset(numpy_path) as a, xr.open_dataset(compiled) as b:
         assert set(a.variables) == set(b.variables) and len(a.data_vars) > 100
         for name in a.variables:
             assert a[name].dtype == b[name].dtype, name
             assert a[name].values.tobytes() == b[name].values.tobytes(), name
+
+
+def test_the_kernels_path_is_chosen_for_the_whole_trajectory(monkeypatch):
+    """A trajectory too large for the plain-numpy path takes the compiled kernels in every chunk,
+    however small each chunk is on its own; one small enough takes numpy in every chunk."""
+    from granflow import _lazy
+    from granflow.coarse import kernels, plain
+
+    traj = synthetic_trajectory(n_particles=200, n_frames=24, seed=5)
+    calls, fused = [], plain.field_sums
+    monkeypatch.setattr(plain, "field_sums", lambda *args: calls.append(1) or fused(*args))
+    monkeypatch.setattr(_lazy, "numba_started", lambda: False)
+    total = 24 * 200 * plain.stencil(traj.radius.values, kernels.grid_tuple(PLANES))
+    monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", total - 1)    # a chunk's quarter passes
+    compiled = coarse_grain_average(traj, PLANES, n_blocks=4, frame_chunks=(6, 6, 6, 6))
+    assert calls == []
+    monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", total)
+    numpy_path = coarse_grain_average(traj, PLANES, n_blocks=4, frame_chunks=(6, 6, 6, 6))
+    assert len(calls) == 4                   # a task per chunk (blocks of 6 frames)
+    xr.testing.assert_identical(numpy_path, compiled)
 
 
 def test_frame_chunks_must_split_the_frames():

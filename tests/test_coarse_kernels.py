@@ -4,7 +4,9 @@ kernel, to the bit."""
 
 import numpy as np
 import pytest
+from conftest import force_path
 
+from granflow import _lazy
 from granflow.coarse import kernels, plain, reference
 from granflow.coarse.fields import ANTISYMMETRIC, TENSOR, FieldPlan
 
@@ -196,9 +198,9 @@ def test_plain_path_is_bit_identical_to_the_compiled_kernel(rng, monkeypatch, ge
 
         def run():
             return kernels.field_sums_lines(y, z, r, cols, plan.pairs, *grid, **request)
-    monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", -1)
+    force_path(monkeypatch, "compiled")
     compiled = run()
-    monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", 2**62)
+    force_path(monkeypatch, "plain")
     numpy_sums = run()
     frames = np.diff(request["pieces"]).reshape((-1,) + (1,) * (compiled.ndim - 2))
     assert (compiled[:, 1] < frames).any()          # some points empty in some frames
@@ -207,7 +209,9 @@ def test_plain_path_is_bit_identical_to_the_compiled_kernel(rng, monkeypatch, ge
 
 def test_inputs_choose_the_plain_path_by_their_candidates(monkeypatch):
     """A fused input of at most PLAIN_CANDIDATES (frame, particle, grid point) candidates is
-    computed in numpy, a larger one by the compiled kernel."""
+    computed in numpy, a larger one by the compiled kernel, and so is a small one once numba is
+    started in this process."""
+    monkeypatch.setattr(_lazy, "numba_started", lambda: False)
     called = []
     monkeypatch.setattr(plain, "field_sums", lambda *args: called.append(args[1].shape))
     plan = FieldPlan.from_request("phi")
@@ -217,5 +221,9 @@ def test_inputs_choose_the_plain_path_by_their_candidates(monkeypatch):
     kernels.field_sums_planes(z, r, [], plan.pairs, 0.0, 0.25, 40, plan.layout, 1.0, 1.0)
     assert called == [(4, 10)]
     monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", 4 * 10 * 5 - 1)
+    kernels.field_sums_planes(z, r, [], plan.pairs, 0.0, 0.25, 40, plan.layout, 1.0, 1.0)
+    assert called == [(4, 10)]
+    monkeypatch.setattr(kernels, "PLAIN_CANDIDATES", 2**62)
+    monkeypatch.setattr(_lazy, "numba_started", lambda: True)
     kernels.field_sums_planes(z, r, [], plan.pairs, 0.0, 0.25, 40, plan.layout, 1.0, 1.0)
     assert called == [(4, 10)]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from granflow import stats
+from granflow import _lazy, stats
 from granflow.stats import standard_error
 
 N_FRAMES = 4096
@@ -144,14 +144,19 @@ def test_kernel_matches_numpy_reference(rng, m, kernel_path):
 
 @pytest.mark.parametrize("m", [2, 3, 5, 32, 33, 100, 1024])
 def test_plain_path_is_bit_identical_to_the_compiled_kernel(rng, monkeypatch, m):
-    """Small series take the plain-numpy path (at most ``PLAIN_VALUES`` values), larger ones the
-    compiled kernel; both give the same bits on the mixed series and on AR(1) series long enough
-    for wide windows."""
+    """Small series take the plain-numpy path (at most ``PLAIN_VALUES`` values while numba is
+    not started), larger ones the compiled kernel; both give the same bits on the mixed series
+    and on AR(1) series long enough for wide windows."""
     x = np.concatenate([mixed_series(rng, m), ar1(rng, 30.0, m, 40)], axis=1)
+    monkeypatch.setattr(_lazy, "numba_started", lambda: False)
     monkeypatch.setattr(stats, "PLAIN_VALUES", -1)
     compiled = standard_error(x)
     monkeypatch.setattr(stats, "PLAIN_VALUES", x.size)
+    calls, plain_error = [], stats._plain_standard_error
+    monkeypatch.setattr(stats, "_plain_standard_error",
+                        lambda *args: calls.append(1) or plain_error(*args))
     plain = standard_error(x)
+    assert calls
     np.testing.assert_array_equal(plain[0], compiled[0])
     np.testing.assert_array_equal(plain[1], compiled[1])
     assert 0 < compiled[1].sum() < x.shape[1] or m < 32

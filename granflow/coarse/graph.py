@@ -37,6 +37,8 @@ from granflow.coarse.kernels import (
     deposit_planes,
     field_sums_lines,
     field_sums_planes,
+    grid_tuple,
+    takes_plain,
 )
 from granflow.coarse.request import CoarseRequest, Particles, Window
 from granflow.coarse.scheduler import resolve
@@ -78,8 +80,8 @@ def chunk_fields(frames, *arrays, request: CoarseRequest, particles: Particles) 
     return out
 
 
-def chunk_sums(frames, *arrays, request: CoarseRequest, particles: Particles,
-               pieces) -> tuple[np.ndarray, ...]:
+def chunk_sums(frames, *arrays, request: CoarseRequest, particles: Particles, pieces,
+               numpy_path: bool | None = None) -> tuple[np.ndarray, ...]:
     """The sums over each piece of one chunk of frames of the finite fields and their counts.
 
     Parameters
@@ -89,6 +91,9 @@ def chunk_sums(frames, *arrays, request: CoarseRequest, particles: Particles,
     pieces : sequence of (int, int)
         Consecutive frame ranges ``[lo, hi)`` inside the chunk (the chunk's parts in each
         averaging block); only their frames are read.
+    numpy_path : bool, optional
+        The kernels' plain-numpy path or the compiled one
+        (:func:`granflow.coarse.kernels.field_sums_planes`), decided for the whole trajectory.
 
     Returns
     -------
@@ -101,7 +106,7 @@ def chunk_sums(frames, *arrays, request: CoarseRequest, particles: Particles,
     grid, plan = request.grid, request.plan
     positions, columns = arrays[:len(grid.dims)], arrays[len(grid.dims):]
     kernel_args = {"layout": plan.layout, "norm": request.normalisation,
-                   "rho_s": request.rho_s, "pieces": pieces}
+                   "rho_s": request.rho_s, "pieces": pieces, "numpy_path": numpy_path}
     if isinstance(grid, LineGrid):
         out = field_sums_lines(*positions, particles.radius, columns, plan.pairs, grid.y0, grid.dy,
                                grid.ny, grid.z0, grid.dz, grid.nz, request.period_y,
@@ -191,8 +196,12 @@ def trajectory_block_sums(traj: xr.Dataset, request: CoarseRequest, particles: P
                   for a in (traj[n].values for n in request.inputs)]
     else:
         blocks = [traj[n].data.to_delayed(optimize_graph=False)[:, 0] for n in request.inputs]
-    # the constant arguments bound once (dask would otherwise traverse them for every task)
-    task = _task(partial(chunk_sums, request=request, particles=particles), eager)
+    # the constant arguments bound once (dask would otherwise traverse them for every task); the
+    # kernels' path decided for all the frames, not chunk by chunk (each chunk may be small)
+    numpy_path = takes_plain(sum(chunks), particles.radius,
+                             grid_tuple(request.grid, request.period_y))
+    task = _task(partial(chunk_sums, request=request, particles=particles,
+                         numpy_path=numpy_path), eager)
     partials, piece_starts, piece_sizes, wall_sums = [], [], [], []
     for k, (s, c) in enumerate(zip(starts, chunks)):
         cuts = np.unique(np.concatenate([[s, s + c], edges[(edges > s) & (edges < s + c)]]))

@@ -29,13 +29,16 @@ Heights are not periodic (every scene has walls or a free surface in z).
 This module checks the inputs; the compiled kernels (numba) are :mod:`granflow.coarse._compiled`,
 imported on first use.  The fused sums of a small input (at most :data:`PLAIN_CANDIDATES`
 particle-plane or particle-line pairs to test) are computed in plain numpy instead
-(:mod:`granflow.coarse.plain`), equal to the bit: a process that coarse-grains only small
-trajectories never pays numba's start-up.
+(:mod:`granflow.coarse.plain`), equal to the bit, unless this process has paid numba's start-up
+already (:func:`granflow._lazy.numba_started`): a process that coarse-grains only small
+trajectories never pays it.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from granflow import _lazy
 
 #: Largest fused input, in (frame, particle, grid point) candidates, computed in plain numpy:
 #: there numpy's extra time is below the CPU time that importing numba and loading its cached
@@ -223,12 +226,33 @@ def accumulate_finite(values: np.ndarray, total: np.ndarray, count: np.ndarray) 
                        total.reshape(-1), count.reshape(-1))
 
 
+def takes_plain(n_frames: int, radius, grid) -> bool:
+    """Whether fused sums over ``n_frames`` frames of the particles ``radius`` on ``grid`` (the
+    kernels' grid tuple) are small enough for plain numpy: at most :data:`PLAIN_CANDIDATES`
+    (frame, particle, grid point) candidates, and numba not started in this process
+    (:func:`granflow._lazy.numba_started`: its start-up paid, numba is the faster)."""
+    from granflow.coarse import plain
+
+    radius = np.asarray(radius)
+    return (n_frames * radius.size * plain.stencil(radius, grid) <= PLAIN_CANDIDATES
+            and not _lazy.numba_started())
+
+
+def grid_tuple(grid, period_y: float = 0.0) -> tuple:
+    """The kernels' grid tuple of a :class:`~granflow.coarse.grids.PlaneGrid` or
+    :class:`~granflow.coarse.grids.LineGrid` (``period_y``: the box length ``L_y`` when y is
+    periodic, else 0)."""
+    if hasattr(grid, "ny"):
+        return _line_grid(grid.y0, grid.dy, grid.ny, grid.z0, grid.dz, grid.nz, period_y)
+    return _plane_grid(grid.z0, grid.dz, grid.nz)
+
+
 def _fused(y, z, radius, columns, nc, pairs, grid, grid_shape, layout, norm, rho_s,
-           pieces) -> np.ndarray:
+           pieces, numpy_path) -> np.ndarray:
     """The fused sums on checked inputs: the frame ranges (all frames as one piece by default),
     the output (n_pieces, 2, n_fields, *grid_shape), computed by the compiled kernel (with a
-    buffer its pieces' columns are staged in) or, for at most :data:`PLAIN_CANDIDATES`
-    candidates, in plain numpy."""
+    buffer its pieces' columns are staged in) or in plain numpy (``numpy_path``; ``None``:
+    :func:`takes_plain` of the pieces' frames)."""
     from granflow.coarse import plain
 
     nf, n = z.shape
@@ -239,8 +263,9 @@ def _fused(y, z, radius, columns, nc, pairs, grid, grid_shape, layout, norm, rho
     layout = _layout(layout)
     out = np.empty((len(pieces), 2, layout[N_OUT]) + grid_shape)
     flat = out.reshape(out.shape[:3] + (-1,))
-    frames = int((pieces[:, 1] - pieces[:, 0]).sum())
-    if frames * n * plain.stencil(radius, grid) <= PLAIN_CANDIDATES:
+    if numpy_path is None:
+        numpy_path = takes_plain(int((pieces[:, 1] - pieces[:, 0]).sum()), radius, grid)
+    if numpy_path:
         plain.field_sums(y, z, radius, columns[:nc], pairs, grid, layout, float(norm),
                          float(rho_s), pieces, flat)
         return out
@@ -252,7 +277,8 @@ def _fused(y, z, radius, columns, nc, pairs, grid, grid_shape, layout, norm, rho
 
 
 def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, layout,
-                      norm: float, rho_s: float, pieces=None) -> np.ndarray:
+                      norm: float, rho_s: float, pieces=None,
+                      numpy_path: bool | None = None) -> np.ndarray:
     """Sums over frames of the finite instantaneous fields on planes, and their counts.
 
     Equal to depositing every frame (:func:`deposit_planes`), computing its fields
@@ -269,6 +295,10 @@ def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, 
         The request's layout and the normalisation, as :func:`finalize_fields`.
     pieces : sequence of (int, int), optional
         Frame ranges ``[lo, hi)`` summed separately (default all frames as one).
+    numpy_path : bool, optional
+        Compute in plain numpy (true) or with the compiled kernel (false), to the same bits;
+        default: :func:`takes_plain` of the pieces' frames.  A caller that splits a large
+        computation into small calls decides once for all of them.
 
     Returns
     -------
@@ -278,12 +308,12 @@ def field_sums_planes(z, radius, columns, pairs, z0: float, dz: float, nz: int, 
     """
     (z,), radius, columns, nc, pairs = _inputs([z], radius, columns, pairs, in_place=True)
     return _fused(z, z, radius, columns, nc, pairs, _plane_grid(z0, dz, nz), (nz,), layout, norm,
-                  rho_s, pieces)
+                  rho_s, pieces, numpy_path)
 
 
 def field_sums_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int, z0: float,
                      dz: float, nz: int, period_y: float, layout, norm: float, rho_s: float,
-                     pieces=None) -> np.ndarray:
+                     pieces=None, numpy_path: bool | None = None) -> np.ndarray:
     """:func:`field_sums_planes` on x-parallel lines (parameters of :func:`deposit_lines`).
 
     Returns
@@ -292,4 +322,4 @@ def field_sums_lines(y, z, radius, columns, pairs, y0: float, dy: float, ny: int
     """
     (y, z), radius, columns, nc, pairs = _inputs([y, z], radius, columns, pairs, in_place=True)
     return _fused(y, z, radius, columns, nc, pairs, _line_grid(y0, dy, ny, z0, dz, nz, period_y),
-                  (ny, nz), layout, norm, rho_s, pieces)
+                  (ny, nz), layout, norm, rho_s, pieces, numpy_path)

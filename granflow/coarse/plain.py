@@ -64,8 +64,8 @@ def _offsets(first, last):
 
 
 def _contributions(y, z, radius, grid):
-    """Flat grid point (frame-local frame ``f`` times points plus point), particle index and
-    weight of every contribution of the frames ``z`` (frames, particles), in the kernels' order."""
+    """Every contribution of the frames ``z`` (frames, particles) in the kernels' order: its flat
+    grid point (frame in ``z`` times the points, plus the point), frame, particle and weight."""
     lines, y0, dy, ny, z0, dz, nz, period = grid
     nf = z.shape[0]
     r = radius[None, :]
