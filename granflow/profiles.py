@@ -109,7 +109,8 @@ def flowing_layer_thickness(ds: xr.Dataset, fraction: float = 0.1,
     -------
     dict
         ``thickness`` (d), ``surface_z``, ``z_fraction`` (the height where ``v_x`` crosses the
-        threshold), ``v_max``; NaN thickness when the profile never falls that low.
+        threshold), ``v_max`` and ``v_max_se`` (its standard error, NaN without ``v_x_se``);
+        NaN thickness when the profile never falls that low.
     """
     v = centre_profile(ds, "v_x").values
     z = ds["z"].values
@@ -117,9 +118,11 @@ def flowing_layer_thickness(ds: xr.Dataset, fraction: float = 0.1,
     below = np.isfinite(v) & (z <= surface)
     out = {"surface_z": surface, "fraction": fraction, "thickness": np.nan, "z_fraction": np.nan}
     if not below.any():
-        return out | {"v_max": np.nan}
+        return out | {"v_max": np.nan, "v_max_se": np.nan}
     v_max = float(np.max(v[below]))
     k_max = int(np.flatnonzero(below)[np.argmax(v[below])])
+    out["v_max_se"] = (float(centre_profile(ds, "v_x_se")[k_max]) if "v_x_se" in ds
+                       else np.nan)
     threshold = fraction * v_max
     for k in range(k_max, 0, -1):  # walk down from the fastest point to the first crossing
         if below[k - 1] and v[k - 1] <= threshold < v[k]:

@@ -762,7 +762,8 @@ def chute_run_row(d, window_drift: dict) -> dict:
           else np.nan for v in ("v_x", "P")}
     return {"stationary_vx": window_drift.get("v_x", {}).get("fraction_beyond_3se", np.nan),
             "window": float(d.attrs.get("averaging_window", np.nan)), **se,
-            "v_max": layer["v_max"], "layer": layer["thickness"], "decay": fit["length"],
+            "v_max": layer["v_max"], "v_max_se": layer["v_max_se"],
+            "layer": layer["thickness"], "decay": fit["length"],
             "decay_se": fit["length_se"], "h0": h0, "h10": h10, "bulge": h0 - h10,
             "psi": vortex["psi_extremum"], "psi_y": vortex["y"], "psi_z": vortex["z"],
             "phi_bulk": profiles.bulk_packing(d, z_min), "p_noise": noise["rms"],
@@ -848,13 +849,23 @@ def box_length_lines(by_angle: dict) -> list[str]:
     def ratio(k):
         return np.mean([r[k] for r in b]) / np.mean([r[k] for r in a])
 
+    def z(k):
+        """The change of the runs' mean between the boxes over its combined error."""
+        mean = [np.mean([r[k] for r in runs]) for runs in (a, b)]
+        se = [np.sqrt(np.sum([r[f"{k}_se"] ** 2 for r in runs])) / len(runs) for runs in (a, b)]
+        return (mean[1] - mean[0]) / np.hypot(*se)
+
+    def runs(n):
+        return f"{n} run{'s' if n != 1 else ''}"
+
     exposure = np.mean([r["window"] for r in a]) * small / (np.mean([r["window"] for r in b])
                                                            * large)
     lines.append(
-        f"Box length at tan 0.60, L_x = {small:.3g} d ({len(a)} runs) against {large:.3g} d "
-        f"({len(b)}): surface v_x {span(a, 'v_max')} against {span(b, 'v_max')}, flowing "
-        f"layer {span(a, 'layer')} against {span(b, 'layer')}, decay length "
-        f"{span(a, 'decay')} against {span(b, 'decay')}, bulk phi {span(a, 'phi_bulk', '.4f')} "
+        f"Box length at tan 0.60, L_x = {small:.3g} d ({runs(len(a))}) against {large:.3g} d "
+        f"({runs(len(b))}): surface v_x {span(a, 'v_max')} against {span(b, 'v_max')} "
+        f"({fmt(z('v_max'), '+.2g')} combined SE), flowing layer {span(a, 'layer')} against "
+        f"{span(b, 'layer')}, decay length {span(a, 'decay')} against {span(b, 'decay')} "
+        f"({fmt(z('decay'), '+.2g')} combined SE), bulk phi {span(a, 'phi_bulk', '.4f')} "
         f"against {span(b, 'phi_bulk', '.4f')}; creeping-zone P noise {fmt(ratio('p_noise'), '.2g')}x "
         f"the short box's (averaging over the longer box alone: "
         f"{fmt(np.sqrt(small / large), '.2g')}x); median standard error of v_x and P in the "

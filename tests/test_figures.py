@@ -353,8 +353,9 @@ def test_chute_box_lengths_are_set_side_by_side_with_the_noise_ratio():
     keep, drop = SimpleNamespace(excluded=""), SimpleNamespace(excluded="drifts")
 
     def row(v, noise, se=0.01, window=300.0):
-        return {"v_max": v, "layer": 8.0, "decay": 1.5, "phi_bulk": 0.6, "p_noise": noise,
-                "v_x_se": se, "P_se": 2 * se, "window": window}
+        return {"v_max": v, "v_max_se": 0.05, "layer": 8.0, "decay": 1.5, "decay_se": 0.1,
+                "phi_bulk": 0.6, "p_noise": noise, "v_x_se": se, "P_se": 2 * se,
+                "window": window}
 
     by_angle = {(0.6, 10.0): [("a", keep, row(3.9, 0.4)), ("b", keep, row(4.1, 0.2, 0.03)),
                               ("c", drop, row(9.0, 9.0))],
@@ -362,7 +363,10 @@ def test_chute_box_lengths_are_set_side_by_side_with_the_noise_ratio():
                 (0.5, 20.0): [("e", keep, row(1.0, 5.0))]}
     text = "\n".join(script("report").box_length_lines(by_angle))
     assert "runs in the catalog's view give 3-4.1" in text
-    assert "L_x = 10 d (2 runs) against 20 d (1): surface v_x 3.9-4.1 against 3" in text
+    assert "L_x = 10 d (2 runs) against 20 d (1 run): surface v_x 3.9-4.1 against 3 (" in text
+    # the mean 4.0 +- 0.05 sqrt(2) / 2 against 3.0 +- 0.05; decay unchanged
+    assert f"3 ({-1.0 / np.hypot(0.05 / np.sqrt(2), 0.05):+.2g} combined SE)" in text
+    assert "1.5 against 1.5 (+0 combined SE)" in text
     assert f"P noise {0.15 / 0.3:.2g}x the short box's" in text
     assert f"longer box alone: {np.sqrt(0.5):.2g}x" in text
     assert f"dense region {0.01 / 0.02:.2g}x and {0.02 / 0.04:.2g}x" in text
