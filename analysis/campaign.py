@@ -123,6 +123,12 @@ RUNS = [
      {"P_wall": 6.0, "seed": 3, "frame_dt": 7.5, "n_frames": 230}),
     ("shear_gravity_V2.0_seed3", "shear_gravity",
      {"V_wall": 2.0, "seed": 3, "frame_dt": 7.5, "n_frames": 260}),
+    # Chute scale study: tan 0.60 in a box twice as long (L_x = 20 d, 21,928 particles), seed 2
+    # as the quick box's stationary run; a 240-unit window (160 frames) to finish within one
+    # session on one core (the L_x = 40 d run of the issue, 4x the particles, did not fit).
+    ("inclined_chute_t0.60_Lx20_seed2", "inclined_chute",
+     {"tan_theta": 0.60, "fields": TORQUE, "seed": 2, "frame_dt": 1.5, "n_frames": 160,
+      "Lx": 20}),
 ]
 
 
