@@ -12,9 +12,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import xarray as xr
-from datasets import synthetic_chute
+from datasets import synthetic_chute, with_antisymmetric_stress
 
 from granflow.coarse import ALL_GROUPS, LineGrid, coarse_grain_file
 from granflow.io import default_encoding, write_netcdf
@@ -26,11 +25,7 @@ GRID = LineGrid(y0=-1.5, dy=0.5, ny=7, z0=3.0, dz=0.5, nz=7)
 
 def synthetic_chute_fields(workdir: Path) -> xr.Dataset:
     """Coarse-grain the regression's synthetic chute trajectory (written into ``workdir``)."""
-    traj = synthetic_chute(n_particles=400, n_frames=9, seed=11)
-    rng = np.random.default_rng(11)
-    for c in ("xy", "xz", "yz"):
-        traj[f"stress_antisym_{c}"] = (("frame", "particle"),
-                                       rng.normal(0, 0.2, traj.x.shape).astype(np.float32))
+    traj = with_antisymmetric_stress(synthetic_chute(n_particles=400, n_frames=9, seed=11), 11)
     src = Path(workdir) / "synthetic_chute.traj.nc"
     traj.to_netcdf(src)
     out = coarse_grain_file(src, Path(workdir) / "synthetic_chute.fields.nc", grid=GRID,

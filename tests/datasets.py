@@ -98,6 +98,17 @@ def synthetic_chute(n_particles=600, n_frames=4, seed=1, **kw) -> xr.Dataset:
                                 seed=seed, z_range=(0.5, 20.0), **kw)
 
 
+def with_antisymmetric_stress(traj: xr.Dataset, seed: int, scale: float = 0.2) -> xr.Dataset:
+    """``traj`` with SYNTHETIC per-particle antisymmetric stresses ``stress_antisym_xy, _xz,
+    _yz`` (float32, normal with standard deviation ``scale``, drawn in that order from
+    ``default_rng(seed)``), the columns that feed ``sigma_a``."""
+    rng = np.random.default_rng(seed)
+    for c in ("xy", "xz", "yz"):
+        traj[f"stress_antisym_{c}"] = (("frame", "particle"),
+                                       rng.normal(0, scale, traj.x.shape).astype(np.float32))
+    return traj
+
+
 def hand_trajectory(positions, radii, velocities, box=None, stress=None, scene="simple_shear"):
     """A one-frame trajectory of spheres placed by hand (all mobile)."""
     positions = np.asarray(positions, dtype=np.float64)[None]

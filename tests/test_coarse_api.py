@@ -15,6 +15,7 @@ from datasets import (
     raising_like,
     synthetic_chute,
     synthetic_trajectory,
+    with_antisymmetric_stress,
 )
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -303,10 +304,7 @@ def test_file_path_equals_in_memory_average_on_mirrored_lines(tmp_path, n_frames
     grid = LineGrid(y0=-4.0, ny=33, z0=3.0, nz=33)
     fields = "phi,v,T,sigma,sigma_a"
     traj = synthetic_chute(n_particles=500, n_frames=n_frames, seed=9)
-    rng = np.random.default_rng(9)
-    for c in ("xy", "xz", "yz"):
-        traj[f"stress_antisym_{c}"] = (("frame", "particle"),
-                                       rng.normal(0, 0.2, traj.x.shape).astype(np.float32))
+    traj = with_antisymmetric_stress(traj, 9)
     path = tmp_path / "chute.nc"
     traj.to_netcdf(path)
     out = coarse_grain_file(path, tmp_path / "f.nc", grid=grid, fields=fields, mirror=True,
@@ -371,10 +369,7 @@ def test_plain_numpy_path_is_bit_identical_to_the_compiled_kernels(tmp_path, mon
             y0=-4.0, ny=33, z0=3.0, nz=17)
     else:
         traj, grid = synthetic_trajectory(n_particles=200, n_frames=23, seed=4), PLANES
-    rng = np.random.default_rng(4)
-    for c in ("xy", "xz", "yz"):
-        traj[f"stress_antisym_{c}"] = (("frame", "particle"),
-                                       rng.normal(0, 0.2, traj.x.shape).astype(np.float32))
+    traj = with_antisymmetric_stress(traj, 4)
     path = tmp_path / "traj.nc"
     traj.to_netcdf(path)
     calls, fused = [], plain.field_sums
