@@ -66,6 +66,14 @@ def fmt(x, spec=".4g") -> str:
     return "n/a" if x is None or not np.isfinite(x) else format(float(x), spec)
 
 
+def fmt_power(x) -> str:
+    """``x`` to two figures as mantissa and power of ten: ``13170 -> "1.3e4"``."""
+    if x is None or not np.isfinite(x) or x == 0:
+        return fmt(x)
+    mantissa, exponent = f"{float(x):.1e}".split("e")
+    return f"{float(mantissa):g}e{int(exponent)}"
+
+
 def catalog_section(root) -> list[str]:
     from granflow import catalog
 
@@ -772,12 +780,16 @@ def chute_run_row(d, window_drift: dict) -> dict:
 
 def chute_runs_section(root) -> list[str]:
     """Every chute run (excluded ones too), one row each, and the spread between seeds at one
-    angle: the yardstick for the quick chute's differences from the paper's."""
+    angle, box and stiffness: the yardstick for the quick chute's differences from the
+    paper's."""
     from granflow.calibrate.box_size import run_box
+    from granflow.scenes import make_scene
 
     lines = ["## Chute runs, one row each (DEM)", "",
              ("Every chute entry of the catalog, excluded ones marked (their reason is in the "
-              "index), at the L_x listed and k_n/(P d) = 1e4 (the paper: 120 d, above 1e5). "
+              "index), at the L_x listed (the paper: 120 d) and the stiffness k_n/(P d) listed: "
+              "the scene's target over its pressure estimate, then the one reached over the "
+              "measured bottom pressure (the paper: above 1e5). "
               "Stationarity: share of centre-plane v_x points whose first and second halves "
               "differ by more than 3 SE.  Surface v_x: the largest on the centre plane; flowing "
               "layer and decay length as in the section above; h(y): the highest point with "
@@ -786,19 +798,24 @@ def chute_runs_section(root) -> list[str]:
               "bulk phi: centre-plane mean from z_min to 2 d below the surface; P noise: rms of "
               "P about a straight line in z, per column |y| <= 10 d, from z_min to the bottom "
               "of the flowing layer, beside the mean P at z_min (rho_s G d)."), "",
-             ("| run | L_x | window | v_x beyond 3 SE (%) | surface v_x | flowing layer | decay "
-              "length | h(0) | h(10) | bulge | psi (y, z) | bulk phi | P noise / P(z_min) |"),
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    by_angle: dict = {}
+             ("| run | L_x | k_n/(P d) | window | v_x beyond 3 SE (%) | surface v_x | flowing "
+              "layer | decay length | h(0) | h(10) | bulge | psi (y, z) | bulk phi | P noise / "
+              "P(z_min) |"),
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    by_run: dict = {}
     for name, e in data.entries(root, "dem_fields").items():
         if e.geometry != "inclined_chute":
             continue
         d = data.open_file(root, name)
         r = chute_run_row(d, json.loads(d.attrs.get("window_drift", "{}")))
         box = run_box(e.scene, e.scale, e.params)[0]
-        by_angle.setdefault((float(e.params["tan_theta"]), box), []).append((name, e, r))
+        stiffness = float(e.params.get("stiffness_number",
+                                       make_scene(e.scene, e.scale).stiffness_number))
+        by_run.setdefault((float(e.params["tan_theta"]), box, stiffness), []).append(
+            (name, e, r))
         lines.append(
             f"| {name}{' (excluded)' if e.excluded else ''} | {fmt(box, '.3g')} | "
+            f"{fmt_power(stiffness)}; {fmt_power(d.attrs.get('stiffness_number'))} | "
             f"{fmt(d.attrs.get('averaging_window'), '.0f')} | "
             f"{fmt(100 * r['stationary_vx'], '.2g')} | {fmt(r['v_max'], '.3g')} | "
             f"{fmt(r['layer'], '.3g')} | {fmt(r['decay'], '.3g')} ± {fmt(r['decay_se'], '.2g')}"
@@ -806,31 +823,36 @@ def chute_runs_section(root) -> list[str]:
             f"{fmt(r['psi'], '.3g')} ({fmt(r['psi_y'], '.3g')}, {fmt(r['psi_z'], '.3g')}) | "
             f"{fmt(r['phi_bulk'], '.4f')} | {fmt(r['p_noise'], '.2g')} / "
             f"{fmt(r['p_bottom'], '.3g')} |")
-    if not by_angle:
+    if not by_run:
         return lines[:2] + ["No chute fields in the catalog.", ""]
-    lines += ["", ("Between seeds at one angle and box (largest minus smallest over their "
-                   "mean):"), ""]
-    for (angle, box), rows in sorted(by_angle.items()):
+    lines += ["", ("Between seeds at one angle, box and stiffness (largest minus smallest over "
+                   "their mean):"), ""]
+    for (angle, box, stiffness), rows in sorted(by_run.items()):
         if len(rows) < 2:
             continue
         spread = {k: _relative_spread([r[k] for _, _, r in rows])
                   for k in ("v_max", "layer", "decay", "psi", "phi_bulk", "p_noise")}
-        lines.append(f"- tan {angle:.2f}, L_x {box:.3g} d ({len(rows)} runs): surface v_x "
+        lines.append(f"- tan {angle:.2f}, L_x {box:.3g} d, k_n/(P d) {fmt_power(stiffness)} "
+                     f"({len(rows)} runs): surface v_x "
                      f"{fmt(100 * spread['v_max'], '.2g')} %, flowing layer "
                      f"{fmt(100 * spread['layer'], '.2g')} %, decay length "
                      f"{fmt(100 * spread['decay'], '.2g')} %, psi "
                      f"{fmt(100 * spread['psi'], '.2g')} %, bulk phi "
                      f"{fmt(100 * spread['phi_bulk'], '.2g')} %, P noise "
                      f"{fmt(100 * spread['p_noise'], '.2g')} %.")
-    return lines + box_length_lines(by_angle) + [""]
+    return lines + scale_study_lines(by_run) + [""]
 
 
-def box_length_lines(by_angle: dict) -> list[str]:
-    """The tan 0.60 runs of each box length beside each other: the scale study's finite-size
-    comparison, with the P noise against the L_x^(-1/2) of averaging over a longer box."""
-    rows = {box: [r for _, e, r in runs if not e.excluded]
-            for (angle, box), runs in by_angle.items() if angle == 0.6}
-    rows = {box: r for box, r in sorted(rows.items()) if r}
+def scale_study_lines(by_run: dict) -> list[str]:
+    """The tan 0.60 runs of each box length and stiffness beside those of the smallest box and
+    stiffness: the scale study's finite-size and stiffness comparisons, with the P noise
+    against the L_x^(-1/2) of averaging over a longer box.
+
+    ``by_run`` maps ``(tan theta, L_x, stiffness target)`` to ``(name, entry, row)`` triples
+    (rows of :func:`chute_run_row`)."""
+    rows = {(box, stiffness): [r for _, e, r in runs if not e.excluded]
+            for (angle, box, stiffness), runs in by_run.items() if angle == 0.6}
+    rows = {key: r for key, r in sorted(rows.items()) if r}
     steep = [r["v_max"] for runs in rows.values() for r in runs]
     if not steep:
         return []
@@ -838,9 +860,20 @@ def box_length_lines(by_angle: dict) -> list[str]:
                   f"(Fig. 1); the quick chute's runs in the catalog's view give "
                   f"{fmt(min(steep), '.3g')}-{fmt(max(steep), '.3g')}.")]
     if len(rows) < 2:
-        return lines + [("One box length only: seeds at one box and stiffness cannot tell a "
+        return lines + [("One box length and stiffness only: seeds alone cannot tell a "
                          "finite-size from a stiffness effect.")]
-    (small, a), *_, (large, b) = rows.items()
+    ((small, soft), a), *others = rows.items()
+    lines += [_scale_comparison(a, b, small, box, soft, stiffness)
+              for (box, stiffness), b in others]
+    if all(stiffness == soft for box, stiffness in rows):
+        lines.append("Stiffness (k_n/(P d) >= 5e4) is not varied.")
+    return lines
+
+
+def _scale_comparison(a: list, b: list, small: float, large: float, soft: float,
+                      stiff: float) -> str:
+    """One sentence setting the runs ``b`` (box ``large``, stiffness ``stiff``) beside the
+    runs ``a`` (box ``small``, stiffness ``soft``)."""
 
     def span(runs, k, spec=".3g"):
         v = [r[k] for r in runs]
@@ -850,7 +883,7 @@ def box_length_lines(by_angle: dict) -> list[str]:
         return np.mean([r[k] for r in b]) / np.mean([r[k] for r in a])
 
     def z(k):
-        """The change of the runs' mean between the boxes over its combined error."""
+        """The change of the runs' mean between the sets over its combined error."""
         mean = [np.mean([r[k] for r in runs]) for runs in (a, b)]
         se = [np.sqrt(np.sum([r[f"{k}_se"] ** 2 for r in runs])) / len(runs) for runs in (a, b)]
         return (mean[1] - mean[0]) / np.hypot(*se)
@@ -860,19 +893,26 @@ def box_length_lines(by_angle: dict) -> list[str]:
 
     exposure = np.mean([r["window"] for r in a]) * small / (np.mean([r["window"] for r in b])
                                                            * large)
-    lines.append(
-        f"Box length at tan 0.60, L_x = {small:.3g} d ({runs(len(a))}) against {large:.3g} d "
-        f"({runs(len(b))}): surface v_x {span(a, 'v_max')} against {span(b, 'v_max')} "
-        f"({fmt(z('v_max'), '+.2g')} combined SE), flowing layer {span(a, 'layer')} against "
-        f"{span(b, 'layer')}, decay length {span(a, 'decay')} against {span(b, 'decay')} "
-        f"({fmt(z('decay'), '+.2g')} combined SE), bulk phi {span(a, 'phi_bulk', '.4f')} "
-        f"against {span(b, 'phi_bulk', '.4f')}; creeping-zone P noise {fmt(ratio('p_noise'), '.2g')}x "
-        f"the short box's (averaging over the longer box alone: "
-        f"{fmt(np.sqrt(small / large), '.2g')}x); median standard error of v_x and P in the "
-        f"dense region {fmt(ratio('v_x_se'), '.2g')}x and {fmt(ratio('P_se'), '.2g')}x the "
-        f"short box's (independent samples in box length times window: "
-        f"{fmt(np.sqrt(exposure), '.2g')}x).  Stiffness (k_n/(P d) >= 5e4) is not varied.")
-    return lines
+    what = [f"L_x = {small:.3g} d" if large != small else "",
+            f"k_n/(P d) = {fmt_power(soft)}" if stiff != soft else ""]
+    other = [f"{large:.3g} d" if large != small else "",
+             fmt_power(stiff) if stiff != soft else ""]
+    title = {(True, False): "Box length", (False, True): "Stiffness",
+             (True, True): "Box length and stiffness"}[(large != small, stiff != soft)]
+    first = "the short box's" if large != small else "the softer particles'"
+    box_noise = (f" (averaging over the longer box alone: {fmt(np.sqrt(small / large), '.2g')}x)"
+                 if large != small else "")
+    return (
+        f"{title} at tan 0.60, {', '.join(w for w in what if w)} ({runs(len(a))}) against "
+        f"{', '.join(o for o in other if o)} ({runs(len(b))}): surface v_x {span(a, 'v_max')} "
+        f"against {span(b, 'v_max')} ({fmt(z('v_max'), '+.2g')} combined SE), flowing layer "
+        f"{span(a, 'layer')} against {span(b, 'layer')}, decay length {span(a, 'decay')} "
+        f"against {span(b, 'decay')} ({fmt(z('decay'), '+.2g')} combined SE), bulk phi "
+        f"{span(a, 'phi_bulk', '.4f')} against {span(b, 'phi_bulk', '.4f')}; creeping-zone P "
+        f"noise {fmt(ratio('p_noise'), '.2g')}x {first}{box_noise}; median standard error of "
+        f"v_x and P in the dense region {fmt(ratio('v_x_se'), '.2g')}x and "
+        f"{fmt(ratio('P_se'), '.2g')}x {first} (independent samples in box length times window: "
+        f"{fmt(np.sqrt(exposure), '.2g')}x).")
 
 
 def _relative_spread(values) -> float:

@@ -79,17 +79,25 @@ def test_chute_fields_never_mixes_in_another_scale_or_a_second_entry(fields, roo
 
 
 def test_a_chute_in_another_box_is_read_only_when_asked_for(fields, root, tmp_path):
-    """A scale-study chute at tan 0.60 with L_x = 20 d does not compete with the scale's own
-    box for the angle; ``Lx=`` reads it."""
+    """Scale-study chutes at tan 0.60, one with L_x = 20 d and one of stiffer particles, do not
+    compete with the scale's own run for the angle; ``Lx=`` and ``stiffness_number=`` read
+    them."""
     own = catalog.add(run_file(fields["chute"], tmp_path / "a.nc", tan_theta=0.6), root=root)
     long = catalog.add(run_file(fields["chute"], tmp_path / "b.nc", factor=0.5, tan_theta=0.6,
                                 Lx=20.0), root=root)
+    stiff = catalog.add(run_file(fields["chute"], tmp_path / "c.nc", factor=0.25,
+                                 tan_theta=0.6, stiffness_number=5e4), root=root)
     assert long.name == "inclined_chute_t0.60_Lx20" and long.params["Lx"] == 20.0
+    assert stiff.name == "inclined_chute_t0.60_kn50000"
+    assert stiff.params["stiffness_number"] == 5e4
     assert [e.name for e in catalog.chute_entries(root).values()] == [own.name]
     assert [e.name for e in catalog.chute_entries(root, Lx=20.0).values()] == [long.name]
-    got = catalog.chute_fields(root, Lx=20.0)
-    assert float(got["v_x"].max()) == pytest.approx(
-        0.5 * float(catalog.chute_fields(root)["v_x"].max()))
+    assert [e.name for e in catalog.chute_entries(root, stiffness_number=5e4).values()] == [
+        stiff.name]
+    vx_max = float(catalog.chute_fields(root)["v_x"].max())
+    assert float(catalog.chute_fields(root, Lx=20.0)["v_x"].max()) == pytest.approx(0.5 * vx_max)
+    assert float(catalog.chute_fields(root, stiffness_number=5e4)["v_x"].max()) == (
+        pytest.approx(0.25 * vx_max))
     with pytest.raises(CatalogError, match=r"no chute dem_fields for tan\(theta\)"):
         catalog.chute_entries(root, Lx=40.0)
 
@@ -219,8 +227,9 @@ def test_one_naming_function_writes_every_number_one_way():
     assert name_key("simple_shear_V0.2") != name_key("simple_shear_V0.25")
 
 
-def test_a_run_in_another_box_gets_its_own_name_and_parameters():
-    """The quick scale's box lengths are no run parameters; any other box is, and is named."""
+def test_a_run_in_another_box_or_stiffness_gets_its_own_name_and_parameters():
+    """The quick scale's box lengths and stiffness are no run parameters; any other box or
+    stiffness is, and is named."""
     from dataclasses import asdict
 
     from granflow.catalog.naming import entry_name
@@ -243,6 +252,13 @@ def test_a_run_in_another_box_gets_its_own_name_and_parameters():
     chute = asdict(make_scene("inclined_chute", "quick", tan_theta=0.6, Lx=40))
     assert entry_name("inclined_chute", run_params("inclined_chute", "quick", chute)) == (
         "inclined_chute_t0.60_Lx40")
+    # stiffer particles than the scale's k_n/(P d) = 1e4; the paper scale's 1e5 is its own
+    stiff = asdict(make_scene("inclined_chute", "quick", tan_theta=0.6, seed=2,
+                              stiffness_number=5e4))
+    assert run_params("inclined_chute", "quick", stiff)["stiffness_number"] == 5e4
+    assert entry_name("inclined_chute", run_params("inclined_chute", "quick", stiff)) == (
+        "inclined_chute_t0.60_kn50000_seed2")
+    assert "stiffness_number" not in run_params("simple_shear", "paper", paper)
 
 
 @pytest.mark.parametrize("name", ["../escape", "a/b", ".hidden"])

@@ -344,10 +344,10 @@ def test_report_sets_runs_in_two_boxes_side_by_side(synthetic_catalog, tmp_path)
             assert cells[k] == cells[k + 1] and float(cells[k + 2]) == 0.0
 
 
-def test_chute_box_lengths_are_set_side_by_side_with_the_noise_ratio():
-    """SYNTHETIC rows: two L_x = 10 d seeds and one 20 d run at tan 0.60; the line quotes each
-    box's range and the P-noise ratio of the means beside sqrt(10/20); an excluded run and
-    another angle stay out."""
+def test_chute_box_lengths_and_stiffness_are_set_side_by_side_with_the_noise_ratio():
+    """SYNTHETIC rows: two L_x = 10 d seeds, one 20 d run and one run of 5x stiffer particles
+    at tan 0.60; each line quotes its sets' ranges and the P-noise ratio of the means (beside
+    sqrt(10/20) for the box); an excluded run and another angle stay out."""
     from types import SimpleNamespace
 
     keep, drop = SimpleNamespace(excluded=""), SimpleNamespace(excluded="drifts")
@@ -357,11 +357,12 @@ def test_chute_box_lengths_are_set_side_by_side_with_the_noise_ratio():
                 "phi_bulk": 0.6, "p_noise": noise, "v_x_se": se, "P_se": 2 * se,
                 "window": window}
 
-    by_angle = {(0.6, 10.0): [("a", keep, row(3.9, 0.4)), ("b", keep, row(4.1, 0.2, 0.03)),
-                              ("c", drop, row(9.0, 9.0))],
-                (0.6, 20.0): [("d", keep, row(3.0, 0.15, 0.01, 240.0))],
-                (0.5, 20.0): [("e", keep, row(1.0, 5.0))]}
-    text = "\n".join(script("report").box_length_lines(by_angle))
+    by_run = {(0.6, 10.0, 1e4): [("a", keep, row(3.9, 0.4)), ("b", keep, row(4.1, 0.2, 0.03)),
+                                 ("c", drop, row(9.0, 9.0))],
+              (0.6, 20.0, 1e4): [("d", keep, row(3.0, 0.15, 0.01, 240.0))],
+              (0.5, 20.0, 1e4): [("e", keep, row(1.0, 5.0))]}
+    lines = script("report").scale_study_lines(by_run)
+    text = "\n".join(lines)
     assert "runs in the catalog's view give 3-4.1" in text
     assert "L_x = 10 d (2 runs) against 20 d (1 run): surface v_x 3.9-4.1 against 3 (" in text
     # the mean 4.0 +- 0.05 sqrt(2) / 2 against 3.0 +- 0.05; decay unchanged
@@ -371,6 +372,14 @@ def test_chute_box_lengths_are_set_side_by_side_with_the_noise_ratio():
     assert f"longer box alone: {np.sqrt(0.5):.2g}x" in text
     assert f"dense region {0.01 / 0.02:.2g}x and {0.02 / 0.04:.2g}x" in text
     assert f"window: {np.sqrt(300 * 10 / (240 * 20)):.2g}x)" in text
-    one = "\n".join(script("report").box_length_lines({k: v for k, v in by_angle.items()
-                                                       if k[1] == 10.0}))
-    assert "One box length only" in one
+    assert "Stiffness (k_n/(P d) >= 5e4) is not varied." in text
+    stiff = {**by_run, (0.6, 10.0, 5e4): [("f", keep, row(3.5, 0.1, 0.02, 240.0))]}
+    text = "\n".join(script("report").scale_study_lines(stiff))
+    assert ("Stiffness at tan 0.60, k_n/(P d) = 1e4 (2 runs) against 5e4 (1 run): surface "
+            "v_x 3.9-4.1 against 3.5 (") in text
+    assert f"P noise {0.1 / 0.3:.2g}x the softer particles'; median" in text
+    assert f"window: {np.sqrt(300 / 240):.2g}x)" in text
+    assert "20 d (1 run)" in text and "is not varied" not in text
+    one = "\n".join(script("report").scale_study_lines({k: v for k, v in by_run.items()
+                                                        if k[1] == 10.0}))
+    assert "One box length and stiffness only" in one

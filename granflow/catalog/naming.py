@@ -17,8 +17,9 @@ NAME_PARAMS = {
     "tilted_chute": (("P_wall", "P", 0),),
     "concave": (("G_concave", "G", 3),),
 }
-#: Box lengths in the name of a run whose box is not its scale's (they are then run parameters).
-BOX_TAGS = (("Lx", "Lx", 0), ("Ly", "Ly", 0))
+#: Box lengths and stiffness (k_n/(P d)) in the name of a run that sets them otherwise than its
+#: scale (they are then run parameters).
+SCALE_TAGS = (("Lx", "Lx", 0), ("Ly", "Ly", 0), ("stiffness_number", "kn", 0))
 #: Seed of a scene's default realisation (:class:`granflow.scenes.base.Scene`); other seeds are
 #: named, so that independent realisations of one run are separate entries.
 DEFAULT_SEED = 12345
@@ -40,16 +41,18 @@ def number_text(value: float, decimals: int) -> str:
 
 def entry_name(geometry: str, params: dict, kind: str = "dem_fields") -> str:
     """``<geometry>_<tag><value>...`` from the run parameters that name runs of ``geometry``
-    (:data:`NAME_PARAMS`), then the box lengths among ``params`` (:data:`BOX_TAGS`), then
+    (:data:`NAME_PARAMS`), then the box lengths and stiffness among ``params``
+    (:data:`SCALE_TAGS`), then
     ``_seed<N>`` for a realisation other than the default seed, and ``_snapshot`` for a
     snapshot of the run.
 
     Examples: ``inclined_chute_t0.60``, ``simple_shear_V1.0``, ``concave_G0.010``,
-    ``vertical_chute_P8``, ``shear_gravity_V1.0_seed2``, ``tilted_chute_P6_Lx20_Ly16_seed3``.
+    ``vertical_chute_P8``, ``shear_gravity_V1.0_seed2``, ``tilted_chute_P6_Lx20_Ly16_seed3``,
+    ``inclined_chute_t0.60_kn50000_seed2``.
     """
     parts = [geometry or "entry"]
     parts += [f"{tag}{number_text(params[key], decimals)}"
-              for key, tag, decimals in (*NAME_PARAMS.get(geometry, ()), *BOX_TAGS)
+              for key, tag, decimals in (*NAME_PARAMS.get(geometry, ()), *SCALE_TAGS)
               if key in params]
     if int(params.get("seed", DEFAULT_SEED)) != DEFAULT_SEED:
         parts.append(f"seed{int(params['seed'])}")

@@ -38,25 +38,26 @@ UNINDEXED = ("README.md", INDEX_NAME)
 
 #: Scene parameters that tell runs of one geometry apart (the seed: independent realisations).
 RUN_PARAMS = ("tan_theta", "V_wall", "P_wall", "G", "theta_deg", "G_concave", "seed")
-#: Periodic box lengths: run parameters only where they differ from the scale's box.
-BOX_PARAMS = ("Lx", "Ly")
+#: What a scale sets for every run, the periodic box lengths and the particle stiffness: run
+#: parameters only where a run sets them otherwise.
+SCALE_PARAMS = ("Lx", "Ly", "stiffness_number")
 
 
 def run_params(scene: str, scale: str, scene_params: dict) -> dict:
     """The parameters of a run that tell it apart from other runs of ``scene``: those of
-    :data:`RUN_PARAMS` it has, and the box lengths of :data:`BOX_PARAMS` that differ from the
-    default box of ``scene`` at ``scale`` (so a run in the paper's planar box at quick scale is
-    not taken for the quick box's run)."""
+    :data:`RUN_PARAMS` it has, and those of :data:`SCALE_PARAMS` that differ from the
+    defaults of ``scene`` at ``scale`` (so a run in the paper's planar box, or of stiffer
+    particles, at quick scale is not taken for the quick scale's own run)."""
     params = {k: scene_params[k] for k in RUN_PARAMS if k in scene_params}
-    box = [k for k in BOX_PARAMS if k in scene_params]
-    if box:
+    scale_set = [k for k in SCALE_PARAMS if k in scene_params]
+    if scale_set:
         from granflow.scenes import SceneError, make_scene
 
         try:
             default = make_scene(scene, scale)
         except SceneError:  # not a granflow scene: its box cannot be the default one
             default = None
-        params.update({k: scene_params[k] for k in box
+        params.update({k: scene_params[k] for k in scale_set
                        if default is None or float(scene_params[k]) != float(getattr(default, k))})
     return params
 

@@ -8,9 +8,10 @@ parameters -- must be held by one entry: two entries that compete for it are an 
 names both, never a silent choice.  An entry without a ``seed`` is the default realisation
 (:data:`~granflow.catalog.naming.DEFAULT_SEED`); the planar views pool every realisation as a
 run of its own, the chute views read the one realisation of each angle (two compete unless
-``seed=`` picks one) in the scale's own box (a run in another box, with ``Lx`` or ``Ly`` among
-its parameters, is read when ``Lx=`` or ``Ly=`` asks for it).  Entries excluded with a reason (:func:`granflow.catalog.exclude`) are in
-no view.
+``seed=`` picks one) in the scale's own box and stiffness (a run in another box or of other
+particles, with ``Lx``, ``Ly`` or ``stiffness_number`` among its parameters, is read when
+``Lx=``, ``Ly=`` or ``stiffness_number=`` asks for it).  Entries excluded with a reason
+(:func:`granflow.catalog.exclude`) are in no view.
 
 Opening an entry checks that its file exists and has the size the index records (cheap) and,
 with ``verify=True``, its sha256; a failed check raises :class:`CatalogError` naming the entry.
@@ -26,7 +27,7 @@ import xarray as xr
 from granflow.catalog.index import CATALOG_DIR, CatalogError, Entry, load_index, sha256
 from granflow.catalog.labels import CHUTE, label
 from granflow.catalog.naming import DEFAULT_SEED
-from granflow.catalog.store import BOX_PARAMS
+from granflow.catalog.store import SCALE_PARAMS
 
 
 def open_entry(name: str, root: Path = CATALOG_DIR, verify: bool = False,
@@ -129,12 +130,13 @@ def chute_entries(root: Path = CATALOG_DIR, angles=None, scale: str | None = Non
     """The chute entry of ``kind`` (DEM fields or snapshots) of each angle (tan theta, rounded
     to 4 decimals), in the order of ``angles`` (all the catalog's, ascending, if ``None``): one
     scale, one entry per angle, of realisation ``seed`` (``None``: any, so that two seeds of one
-    angle compete), in the scale's box unless ``params`` give ``Lx`` or ``Ly``."""
+    angle compete), in the scale's box and stiffness unless ``params`` give ``Lx``, ``Ly`` or
+    ``stiffness_number``."""
     root = Path(root)
 
     def keep(e: Entry) -> bool:
-        own_box = all(k in params or k not in e.params for k in BOX_PARAMS)
-        return e.kind == kind and e.geometry == CHUTE and own_box
+        own_scale = all(k in params or k not in e.params for k in SCALE_PARAMS)
+        return e.kind == kind and e.geometry == CHUTE and own_scale
 
     found = _select(root, keep, scale, {**params, "seed": seed})
 
