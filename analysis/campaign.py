@@ -129,6 +129,12 @@ RUNS = [
     ("inclined_chute_t0.60_Lx20_seed2", "inclined_chute",
      {"tan_theta": 0.60, "fields": TORQUE, "seed": 2, "frame_dt": 1.5, "n_frames": 160,
       "Lx": 20}),
+    # Chute scale study: tan 0.60 in the quick box with particles 5x stiffer (k_n/(P d) target
+    # 5e4, the ">= 5e4"; the time step falls by sqrt(5)), seed 2 and the 240-unit window
+    # of the L_x = 20 d run; 2 MPI ranks, about an hour.
+    ("inclined_chute_t0.60_kn50000_seed2", "inclined_chute",
+     {"tan_theta": 0.60, "fields": TORQUE, "seed": 2, "frame_dt": 1.5, "n_frames": 160,
+      "stiffness_number": 5e4}),
 ]
 
 
