@@ -6,6 +6,7 @@ registers what they make:
 
 - :func:`pool_catalog_planar` pools the catalog's planar runs, :func:`calibrate_catalog` fits
   them and writes (and with ``register``, adds) the calibration ``calibration_<scale>``;
+  :func:`planar_campaign` lists them in the order they were made, with their core-hours;
 - :func:`solve_case` solves one catalog angle, :func:`solve_to_file` writes (and registers) it,
   :func:`solve_catalog` solves every (angle, granular variant, parameter source, top) the
   catalog lacks or holds stale (what ``make figures`` runs first).
@@ -27,6 +28,7 @@ planar walls' law at the base instead of DEM's base Theta (``theta='closure_wall
 from __future__ import annotations
 
 import dataclasses
+import re
 import tempfile
 from pathlib import Path
 
@@ -57,6 +59,46 @@ def pool_catalog_planar(root: Path = CATALOG_DIR, scale: str | None = None, veri
     # the pool labels points itself: the files as stored, without the entries' scalar labels
     return pool_planar({name: catalog.open_entry(name, root, verify, labelled=False).load()
                         for name in runs})
+
+
+#: The ``history`` line of a DEM session: its start time (UTC) and ``granflow run``.
+_RUN_SESSION = re.compile(r"^(\S+) granflow run\b", re.MULTILINE)
+
+
+def planar_campaign(root: Path = CATALOG_DIR, scale: str | None = None
+                    ) -> list[tuple[str, str, float]]:
+    """The catalog's planar runs in the order they were made, as ``(name, started, core_hours)``.
+
+    ``started`` is the earliest ``granflow run`` session of the file's ``history`` (UTC); the
+    entries' ``git_commit`` (the coarse-graining's) does not order them: several share one and
+    some are not in the repository's history.  Core-hours are the entry's ``wall_time_s`` (the
+    work the trajectory holds, sessions lost to kills not counted) times the file's
+    ``mpi_ranks`` and ``omp_threads`` (default 1), over 3600 s
+    (:func:`granflow.calibrate.campaign.core_hours`).
+
+    Raises
+    ------
+    CatalogError
+        When the catalog has no planar DEM fields, or an entry's history names no
+        ``granflow run`` session (naming it).
+    """
+    from granflow.calibrate.campaign import core_hours
+
+    root = Path(root)
+    runs = catalog.planar_entries(root, scale)
+    if not runs:
+        raise CatalogError(f"the catalog at {root} has no planar DEM fields")
+    out = []
+    for name, entry in runs.items():
+        attrs = catalog.open_entry(name, root, labelled=False).attrs
+        sessions = _RUN_SESSION.findall(str(attrs.get("history", "")))
+        if not sessions:
+            raise CatalogError(f"entry {name!r}: its history names no `granflow run` session, "
+                               "so when the run was made is unknown")
+        out.append((name, min(sessions), core_hours(entry.wall_time_s,
+                                                    int(attrs.get("mpi_ranks", 1)),
+                                                    int(attrs.get("omp_threads", 1)))))
+    return sorted(out, key=lambda run: (run[1], run[0]))
 
 
 def calibration_name(scale: str) -> str:
