@@ -155,25 +155,38 @@ def run(scene, scale, sets, out, resume, overwrite, n_ranks, omp_threads, checkp
 
 
 @main.command(name="plan")
-@click.argument("scene")
+@click.argument("scene", required=False)
 @click.option("--scale", type=click.Choice(SCALES), default="quick", show_default=True)
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="override a scene parameter")
-@click.option("--target", required=True, metavar="QUANTITY_se<VALUE@I=VALUE",
+@click.option("--target", required=True, metavar="QUANTITY_se<VALUE@I=VALUE | p2_se<VALUE",
               help="standard error to reach at an inertial number, e.g. mu_se<0.005@I=1e-3 "
-                   "(QUANTITY: v_x, P, mu, Theta)")
+                   "(QUANTITY: v_x, P, mu, Theta); or of a Theta exponent after a campaign of "
+                   "the catalog's planar mix, e.g. p2_se<0.04 (p1, p2; no SCENE)")
 @click.option("--cores", type=int, default=1, show_default=True, help="cores for the wall time")
 @click.option("--measurements", type=click.Path(dir_okay=False), default=None,
-              help="measured error scalings [default: granflow/data/error_scaling.json]")
+              help="measured error scalings [default: granflow/data/error_scaling.json, for an "
+                   "exponent granflow/data/exponent_scaling.json]")
 def plan(scene, scale, sets, target, cores, measurements):
     """Estimate the averaging time, steps, particles and core-hours a run of SCENE needs to reach
-    --target, from the measured error scalings and throughput, and say what each rests on."""
-    from granflow.planner import load_measurements, parse_target
-    from granflow.planner import plan as estimate
+    --target, or the core-hours a campaign needs for an exponent's, from the measured error
+    scalings and throughput, and say what each rests on."""
+    from granflow import planner
 
-    goal = parse_target(target)
-    sc = make_scene(scene, scale, **_parse_sets(sets))
-    for line in estimate(sc, goal, load_measurements(measurements), cores).lines():
+    goal = planner.parse_target(target)
+    if goal.exponent:
+        if scene is not None:
+            raise click.UsageError(f"--target {target!r} plans a campaign of the catalog's "
+                                   f"planar mix, not a run of one scene: give no SCENE "
+                                   f"(got {scene!r})")
+        estimate = planner.plan_exponent(
+            goal, planner.load_exponent_measurements(measurements), cores)
+    else:
+        if scene is None:
+            raise click.UsageError(f"--target {target!r} needs the SCENE to plan a run of")
+        sc = make_scene(scene, scale, **_parse_sets(sets))
+        estimate = planner.plan(sc, goal, planner.load_measurements(measurements), cores)
+    for line in estimate.lines():
         click.echo(line)
 
 

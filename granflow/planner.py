@@ -21,6 +21,16 @@ most often too small, so the time is a lower bound.  Also reported: a free slope
 :data:`SLOPE_TOLERANCE` from -1/2 (where the error falls slower, the time is too short), a
 basis point more than :data:`FAR_DECADES` from the target in ``log10 I``, another scale, another
 box.
+
+A target on a Theta exponent of Eqs. 16-17, ``p2_se<VALUE`` (or ``p1``), plans a campaign rather
+than a run: it rests on the panel fit refitted as the catalog's planar campaign grew
+(``granflow/data/exponent_scaling.json``, written by ``python -m benchmarks p2_campaign``), with
+``SE = A C^(-1/2)`` in the campaign's core-hours ``C`` fitted where every panel the campaign
+fills is filled.  It asks ``C = (A / s)^2`` core-hours of runs of the catalog's mix, on the
+bootstrap-over-runs error (the one that carries the correlation within a run; the least-squares
+error, a lower bound, is printed beside it).  Where the law's held-back check missed (the
+campaign without its last quarter of core-hours predicting the whole campaign's error), the
+planner refuses and names the measured steps instead.
 """
 
 from __future__ import annotations
@@ -36,48 +46,69 @@ from granflow.scenes import planar
 
 #: The committed measurements the planner reads by default.
 MEASUREMENTS = Path(__file__).resolve().parent / "data" / "error_scaling.json"
+#: The committed campaign measurements of the Theta exponents a p1, p2 target reads.
+EXPONENT_MEASUREMENTS = MEASUREMENTS.with_name("exponent_scaling.json")
+#: The Theta exponents a target may name, and the coefficient each is the exponent of.
+EXPONENTS = {"p1": "mu1", "p2": "mu2"}
 #: A free log-log slope this far from -1/2 at the basis point is reported.
 SLOPE_TOLERANCE = 0.2
 #: A basis point farther than this from the target in log10 I is reported as far.
 FAR_DECADES = 0.5
 
 _TARGET = re.compile(r"^\s*(?P<q>\w+?)_se\s*<=?\s*(?P<se>[^@\s]+)\s*@\s*I\s*=\s*(?P<i>\S+)\s*$")
+_EXPONENT_TARGET = re.compile(r"^\s*(?P<q>p\d)_se\s*<=?\s*(?P<se>[^@\s]+)\s*$")
 
 
 @dataclass(frozen=True)
 class Target:
-    """A target standard error ``se`` of ``quantity`` at inertial number ``inertial``."""
+    """A target standard error ``se`` of ``quantity`` at inertial number ``inertial``, or of a
+    Theta exponent (:data:`EXPONENTS`, then ``inertial`` is None)."""
 
     quantity: str
     se: float
-    inertial: float
+    inertial: float | None = None
+
+    @property
+    def exponent(self) -> bool:
+        """Whether the target is a Theta exponent's, planned as a campaign."""
+        return self.quantity in EXPONENTS
+
+
+def _positive(value: str, what: str, text: str) -> float:
+    try:
+        number = float(value)
+    except ValueError:
+        raise ValueError(f"--target: {text!r} has a value that is not a number") from None
+    if not (number > 0 and math.isfinite(number)):
+        raise ValueError(f"--target: {what} must be positive and finite, got {number}")
+    return number
 
 
 def parse_target(text: str) -> Target:
     """``QUANTITY_se<VALUE@I=VALUE`` (``<=`` too), QUANTITY one of ``v_x``, ``P``, ``mu``,
-    ``Theta``; e.g. ``mu_se<0.005@I=1e-3``.
+    ``Theta``, e.g. ``mu_se<0.005@I=1e-3``; or ``p2_se<VALUE`` (``p1`` too), a Theta exponent's
+    error after a campaign, e.g. ``p2_se<0.04``.
 
     Raises
     ------
     ValueError
         Naming ``--target`` and what is wrong.
     """
+    m = _EXPONENT_TARGET.match(text)
+    if m is not None:
+        if m["q"] not in EXPONENTS:
+            raise ValueError(f"--target: unknown exponent {m['q']!r}; choose from "
+                             f"{', '.join(EXPONENTS)}")
+        return Target(m["q"], _positive(m["se"], "the standard error", text))
     m = _TARGET.match(text)
     if m is None:
-        raise ValueError(f"--target: expected QUANTITY_se<VALUE@I=VALUE (e.g. mu_se<0.005@I=1e-3),"
-                         f" got {text!r}")
+        raise ValueError(f"--target: expected QUANTITY_se<VALUE@I=VALUE (e.g. mu_se<0.005@I=1e-3)"
+                         f" or p2_se<VALUE (e.g. p2_se<0.04), got {text!r}")
     if m["q"] not in QUANTITIES:
         raise ValueError(f"--target: unknown quantity {m['q']!r}; choose from "
                          f"{', '.join(QUANTITIES)}")
-    try:
-        se, inertial = float(m["se"]), float(m["i"])
-    except ValueError:
-        raise ValueError(f"--target: {text!r} has a value that is not a number") from None
-    if not (se > 0 and math.isfinite(se)):
-        raise ValueError(f"--target: the standard error must be positive and finite, got {se}")
-    if not (inertial > 0 and math.isfinite(inertial)):
-        raise ValueError(f"--target: I must be positive and finite, got {inertial}")
-    return Target(m["q"], se, inertial)
+    return Target(m["q"], _positive(m["se"], "the standard error", text),
+                  _positive(m["i"], "I", text))
 
 
 def load_measurements(path=None) -> list[dict]:
@@ -232,3 +263,127 @@ def plan(scene, target: Target, runs: list[dict], n_cores: int = 1) -> Plan:
                         f"section has runs in two boxes)")
     return Plan(run["label"], point["I"], t, steps, particles, core_hours, n_cores, basis,
                 warnings)
+
+
+def load_exponent_measurements(path=None) -> dict:
+    """The campaign measurements of the Theta exponents (default :data:`EXPONENT_MEASUREMENTS`),
+    by exponent.
+
+    Raises
+    ------
+    ValueError
+        If the file holds no ``exponents`` mapping.
+    """
+    path = Path(EXPONENT_MEASUREMENTS if path is None else path)
+    exponents = json.loads(path.read_text()).get("exponents")
+    if not isinstance(exponents, dict) or not exponents:
+        raise ValueError(f"{path}: no measured exponents (an 'exponents' mapping) in the file")
+    return exponents
+
+
+@dataclass(frozen=True)
+class CampaignPlan:
+    """The core-hours a campaign of the catalog's mix needs for an exponent's target
+    (:func:`plan_exponent`), and what the estimate rests on."""
+
+    exponent: str
+    core_hours: float
+    measured_core_hours: float
+    n_cores: int
+    basis: list[str]
+    warnings: list[str]
+
+    def lines(self) -> list[str]:
+        """The estimate as printed by ``granflow plan``."""
+        more = self.core_hours - self.measured_core_hours
+        out = [f"core-hours       {self.core_hours:.4g} (the whole campaign, runs of the "
+               "catalog's mix)",
+               f"more core-hours  {max(more, 0.0):.4g} beyond the catalog's "
+               f"{self.measured_core_hours:.4g}"]
+        if self.n_cores > 1:
+            out.append(f"wall time        {max(more, 0.0) / self.n_cores:.3g} h more on "
+                       f"{self.n_cores} cores")
+        out += ["rests on:"] + [f"  - {b}" for b in self.basis]
+        return out + [f"warning: {w}" for w in self.warnings]
+
+
+def _steps(measured: dict) -> str:
+    """The rows where the campaign filled a panel, as a sentence's list."""
+    rows, last = [], 0
+    for row in measured["steps"]:
+        if row["filled"] > last:
+            rows.append(f"SE {row['boot_se']:.2g} (OLS {row['se']:.2g}) at {row['runs']} runs, "
+                        f"{row['core_hours']:.3g} core-hours, {row['filled']} panels filled")
+            last = row["filled"]
+    return "; ".join(rows)
+
+
+def plan_exponent(target: Target, exponents: dict, n_cores: int = 1) -> CampaignPlan:
+    """Estimate the core-hours of runs of the catalog's mix for ``target`` on a Theta exponent
+    from the measured campaign ``exponents`` (module docstring).
+
+    Raises
+    ------
+    ValueError
+        For ``n_cores < 1``, an exponent not measured, or a law whose held-back check missed
+        (naming the ratios and the measured steps).
+    """
+    if n_cores < 1:
+        raise ValueError(f"--cores: need at least one core, got {n_cores}")
+    if target.quantity not in exponents:
+        raise ValueError(f"exponent {target.quantity!r} was not measured; measured: "
+                         f"{', '.join(sorted(exponents))}")
+    m = exponents[target.quantity]
+    boot, ols = m["boot"], m["ols"]
+    missed = [e["held_back"]["reason"] if "reason" in e["held_back"] else
+              f"{name} predicted {e['held_back']['ratio']:.2f}x the measured {e['se']:.3g}"
+              for name, e in (("bootstrap", boot), ("OLS", ols)) if not e["held_back"]["ok"]]
+    if missed:
+        raise ValueError(
+            f"{target.quantity}_se: no estimate: SE = A C^-1/2 failed its held-back check (from the "
+            f"campaign without its last {m['held_back_fraction']:.0%} of core-hours: "
+            f"{'; '.join(missed)}, tolerance {m['tolerance']:g}x); the error falls in steps as "
+            f"panels fill, measured: {_steps(m)}")
+    hours = (boot["amplitude"] / target.se) ** 2
+    held = boot["held_back"]
+    basis = [f"{target.quantity} = {m['p']:.3g} +- {boot['se']:.3g} (bootstrap over runs; OLS "
+             f"+- {ols['se']:.3g}) from the catalog's {m['runs']} planar runs, "
+             f"{m['core_hours']:.4g} core-hours, in the order they were made",
+             f"law SE = {boot['amplitude']:.3g} C^-1/2 (C in core-hours), fitted from run "
+             f"{m['fit_from_runs']} ({m['fit_from_core_hours']:.3g} core-hours) on, where the "
+             f"{m['filled']} panels the campaign fills are filled; free slope "
+             f"{boot['free_slope']:.2f}, largest row off the law {boot['worst']:.2f}x",
+             f"held-back: the first {held['runs_held']} runs ({held['core_hours_held']:.3g} "
+             f"core-hours) predicted {held['predicted']:.3g}, measured {held['measured']:.3g} "
+             f"({held['ratio']:.2f}x; OLS {ols['held_back']['ratio']:.2f}x)",
+             f"with the OLS error (a lower bound) the law asks {(ols['amplitude'] / target.se) ** 2:.4g}"
+             " core-hours",
+             f"{n_cores} cores: ideal speed-up assumed"]
+    warnings = []
+    if hours <= m["core_hours"]:
+        warnings.append(f"the catalog's campaign already reaches it: SE {boot['se']:.3g} after "
+                        f"{m['core_hours']:.4g} core-hours")
+    for name, e in (("bootstrap", boot), ("OLS", ols)):
+        if abs(e["free_slope"] + 0.5) > SLOPE_TOLERANCE:
+            at_slope = (m["core_hours"] * (target.se / e["se"]) ** (1.0 / e["free_slope"])
+                        if e["free_slope"] < 0 else math.inf)
+            warnings.append(f"the {name} error fell as C^{e['free_slope']:.2f}, not C^-0.5: "
+                            f"at that slope it asks {at_slope:.4g} core-hours")
+    flat = held["span"] ** -0.5
+    if flat >= 1.0 / m["tolerance"]:
+        warnings.append(f"the held-back check extrapolates only {held['span']:.2f}x in "
+                        f"core-hours: an error that did not fall at all would have passed it "
+                        f"too ({flat:.2f}x)")
+    orders = m.get("other_orders")
+    if orders:
+        slope = orders["free_slope_percentiles"]
+        warnings.append(f"in {orders['orders']} random orders of the same runs the held-back "
+                        f"check was possible in {orders['checked']}, passed in "
+                        f"{orders['passed']}, and an error that did not fall at all would have "
+                        f"passed in {orders['flat_would_pass']}; the OLS free slope spread "
+                        f"{slope['10']:.2f} to {slope['90']:.2f} (10 to 90 %)")
+    unfilled = [f"{i:g}" for i, n in zip(m["I_star"], m["count"]) if n < 3]
+    if unfilled:
+        warnings.append(f"panels I* = {', '.join(unfilled)} hold fewer than 3 points: runs "
+                        "that fill one step the error rather than follow the law")
+    return CampaignPlan(target.quantity, hours, m["core_hours"], n_cores, basis, warnings)

@@ -140,3 +140,83 @@ def test_plan_names_a_missing_measurements_file(tmp_path):
 def test_target_accepts_less_or_equal_and_spaces():
     t = parse_target(" Theta_se <= 2e-4 @ I = 3e-3 ")
     assert (t.quantity, t.se, t.inertial) == ("Theta", 2e-4, 3e-3)
+
+
+def campaign_measurement(ok: bool = True, boot_slope: float = -0.5, late: bool = False) -> dict:
+    """A made-up (SYNTHETIC) campaign measurement of p2: 8 core-hours, A = 0.5 (bootstrap)
+    and 0.3 (OLS), steps at 2 and 5 runs, the held-back check passing or not."""
+    def error(se, amplitude, slope, ratio):
+        return {"se": se, "amplitude": amplitude, "free_slope": slope, "worst": 1.2,
+                "held_back": {"runs_held": 6, "core_hours_held": 5.0, "amplitude": amplitude,
+                              "predicted": ratio * se, "measured": se, "ratio": ratio,
+                              "span": 1.6, "ok": 1 / 1.5 <= ratio <= 1.5}}
+    steps = [{"runs": k, "run": f"synthetic_{k}", "core_hours": float(k), "filled": f,
+              "se": se, "boot_se": 1.5 * se}
+             for k, f, se in ((1, 0, float("nan")), (2, 1, 2.0), (5, 3, 0.2), (8, 3, 0.11))]
+    orders = {"orders": 100, "checked": 70, "passed": 60, "flat_would_pass": 65,
+              "free_slope_percentiles": {"10": -1.5, "50": -0.5, "90": 0.1}}
+    ols = error(0.11, 0.3, -0.26, 0.85)
+    if late:
+        ols["held_back"] = {"ok": False, "reason": "SYNTHETIC: the panels fill too late"}
+    return {"p2": {"mu": "mu2", "runs": 8, "other_orders": orders, "core_hours": 8.0, "filled": 3, "fit_from_runs": 5,
+                   "fit_from_core_hours": 5.0, "p": 0.1, "held_back_fraction": 0.25,
+                   "tolerance": 1.5, "I_star": [3e-4, 6e-4, 1.2e-3, 2.4e-3, 4.8e-3],
+                   "count": [1, 2, 5, 9, 8], "steps": steps,
+                   "boot": error(0.17, 0.5, boot_slope, 0.9 if ok else 0.5),
+                   "ols": ols}}
+
+
+@pytest.fixture
+def planted_campaign(tmp_path):
+    def write(**kw):
+        path = tmp_path / "exponents.json"
+        path.write_text(json.dumps({"exponents": campaign_measurement(**kw)}))
+        return path
+    return write
+
+
+def test_plan_p2_asks_the_law_core_hours_of_the_campaign(planted_campaign):
+    res = _plan(["--target", "p2_se<0.05", "--cores", "4"], planted_campaign())
+    assert res.exit_code == 0, res.output
+    assert _value(res.output, "core-hours") == pytest.approx((0.5 / 0.05) ** 2)
+    assert _value(res.output, "more core-hours") == pytest.approx(100 - 8)
+    assert _value(res.output, "wall time") == pytest.approx(92 / 4)
+    assert f"asks {(0.3 / 0.05) ** 2:.4g} core-hours" in res.output       # OLS, a lower bound
+    # OLS slope -0.26: 8 (0.05 / 0.11)^(1 / -0.26) core-hours
+    assert f"{8 * (0.05 / 0.11) ** (1 / -0.26):.4g} core-hours" in res.output
+    assert "bootstrap error fell" not in res.output                       # its slope is -0.5
+    assert "would have passed it too (0.79x)" in res.output               # 1.6^-1/2
+    assert "panels I* = 0.0003, 0.0006 hold fewer than 3 points" in res.output
+    assert "possible in 70, passed in 60" in res.output and "-1.50 to 0.10" in res.output
+
+
+def test_plan_p2_refuses_when_the_held_back_check_missed(planted_campaign):
+    res = _plan(["--target", "p2_se<0.05"], planted_campaign(ok=False))
+    assert res.exit_code == 2, res.output
+    assert "held-back check" in res.output and "bootstrap predicted 0.50x" in res.output
+    assert ("SE 3 (OLS 2) at 2 runs, 2 core-hours, 1 panels filled; SE 0.3 (OLS 0.2) at 5 runs"
+            in res.output)
+    assert "core-hours       " not in res.output
+
+
+def test_plan_p2_refuses_when_no_check_was_possible(planted_campaign):
+    res = _plan(["--target", "p2_se<0.05"], planted_campaign(late=True))
+    assert res.exit_code == 2 and "the panels fill too late" in res.output
+
+
+@pytest.mark.parametrize("args, culprit", [
+    (["simple_shear", "--target", "p2_se<0.05"], "give no SCENE"),
+    (["--target", "mu_se<0.005@I=1e-3"], "needs the SCENE"),
+    (["--target", "p3_se<0.05"], "unknown exponent 'p3'"),
+    (["--target", "p2_se<0"], "positive"),
+    (["--target", "p2_se<0.05", "--cores", "0"], "--cores"),
+])
+def test_plan_p2_refuses_bad_input_naming_the_culprit(planted_campaign, args, culprit):
+    res = _plan(args, planted_campaign())
+    assert res.exit_code == 2, res.output
+    assert culprit in res.output
+
+
+def test_plan_p1_needs_a_measurement_of_p1(planted_campaign):
+    res = _plan(["--target", "p1_se<0.01"], planted_campaign())
+    assert res.exit_code == 2 and "'p1' was not measured" in res.output
