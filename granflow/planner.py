@@ -364,7 +364,7 @@ def plan_exponent(target: Target, exponents: dict, n_cores: int = 1) -> Campaign
         warnings.append(f"the catalog's campaign already reaches it: SE {boot['se']:.3g} after "
                         f"{m['core_hours']:.4g} core-hours")
     for name, e in (("bootstrap", boot), ("OLS", ols)):
-        if abs(e["free_slope"] + 0.5) > SLOPE_TOLERANCE:
+        if abs(e["free_slope"] + 0.5) > SLOPE_TOLERANCE and e["se"] > target.se:
             at_slope = (m["core_hours"] * (target.se / e["se"]) ** (1.0 / e["free_slope"])
                         if e["free_slope"] < 0 else math.inf)
             warnings.append(f"the {name} error fell as C^{e['free_slope']:.2f}, not C^-0.5: "

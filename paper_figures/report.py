@@ -1037,6 +1037,45 @@ def error_budget_section() -> list[str]:
                      f"{fmt(p.basis_inertial, '.3g')} | "
                      f"{fmt(p.averaging_time, '.3g')} | {fmt(p.core_hours, '.3g')} | "
                      f"{'; '.join(p.warnings) or 'none'} |")
+    return lines + [""] + exponent_budget_lines()
+
+
+#: Targets of the campaign-planning lines: (exponent, standard error); p2's 0.04 is issue #15's.
+EXPONENT_TARGETS = (("p2", 0.04), ("p1", 0.01))
+
+
+def exponent_budget_lines() -> list[str]:
+    """What ``granflow plan`` estimates for the Theta exponents' errors from the campaign's
+    growth (``granflow/data/exponent_scaling.json``, written by ``python -m benchmarks
+    p2_campaign``; the table per run in benchmarks/RESULTS.md)."""
+    from granflow.planner import (
+        EXPONENT_MEASUREMENTS,
+        Target,
+        load_exponent_measurements,
+        plan_exponent,
+    )
+
+    if not EXPONENT_MEASUREMENTS.exists():
+        return ["No campaign measurements of the exponents (`python -m benchmarks p2_campaign` "
+                "writes them).", ""]
+    measured = load_exponent_measurements()
+    lines = [("The Theta exponents' errors against the planar campaign's core-hours (the panel "
+              "fit refitted after each run, in the order the runs were made; "
+              "`granflow.calibrate.campaign`, table in benchmarks/RESULTS.md), and what "
+              "`granflow plan --target pN_se<...>` estimates from them with more runs of the "
+              "catalog's mix:"), ""]
+    for exponent, se in EXPONENT_TARGETS:
+        if exponent not in measured:
+            continue
+        try:
+            p = plan_exponent(Target(exponent, se, float("nan")), measured)
+        except ValueError as exc:
+            lines.append(f"- {exponent} SE < {se:g}: {exc}.")
+            continue
+        lines.append(f"- {exponent} SE < {se:g}: {fmt(p.core_hours, '.3g')} core-hours in all "
+                     f"(the catalog holds {fmt(p.measured_core_hours, '.3g')}); rests on: "
+                     + "; ".join(p.basis[:3]) + ". Warnings: "
+                     + ("; ".join(p.warnings) or "none") + ".")
     return lines + [""]
 
 

@@ -220,3 +220,12 @@ def test_plan_p2_refuses_bad_input_naming_the_culprit(planted_campaign, args, cu
 def test_plan_p1_needs_a_measurement_of_p1(planted_campaign):
     res = _plan(["--target", "p1_se<0.01"], planted_campaign())
     assert res.exit_code == 2 and "'p1' was not measured" in res.output
+
+
+def test_plan_p2_met_target_says_so_without_a_slope_extrapolation(planted_campaign):
+    """SYNTHETIC: a target above both measured errors (0.17 bootstrap, 0.11 OLS) is met by the
+    campaign already; the OLS slope's extrapolation would run backwards and is not printed."""
+    res = _plan(["--target", "p2_se<0.2"], planted_campaign())
+    assert res.exit_code == 0, res.output
+    assert "the catalog's campaign already reaches it: SE 0.17" in res.output
+    assert "at that slope" not in res.output
