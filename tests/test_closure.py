@@ -84,6 +84,57 @@ def test_energy_forward_solve_recovers_the_planted_profile():
         np.testing.assert_allclose(solve_energy(PLANTED, p), p.T, rtol=1e-6)
 
 
+def solved_runs():
+    """Three synthetic runs whose T is :func:`solve_energy`'s for PLANTED on made-up work, P
+    and phi (the end T given): the work decays into a creeping zone, Theta down to 3e-11."""
+    z = 0.25 * np.arange(60)
+    runs = []
+    for i, (W0, ell, P0, dphi, T0) in enumerate([(1e-2, 3.0, 1.0, 0.01, 1e-3),
+                                                 (3e-3, 2.0, 5.0, -0.02, 5e-3),
+                                                 (5e-2, 6.0, 2.0, 0.0, 2e-2)]):
+        P, phi = P0 * (1 + 0.02 * z), 0.6 + dphi + 0.01 * np.sin(z / 2.0)
+        p = synthetic_profile(f"run{i}", f"geo{i}", T0 * np.exp(-z / 4), P, phi)
+        p = dataclasses.replace(p, work=W0 * (np.exp(-z / ell) + 0.02 * np.cos(z) ** 2))
+        T = solve_energy(PLANTED, p)
+        runs.append(dataclasses.replace(p, T=T, T_se=0.02 * T, Theta=T / P,
+                                        Theta_se=0.02 * T / P))
+    return runs
+
+
+def test_profile_fit_recovers_planted_coefficients_where_the_balance_fit_misses_them():
+    """On solved profiles the balance fit (step-4 stencil against the step-1 solve) is off by
+    up to 5.8 in ln T on the steep creeping planes; the profile fit started there finds the
+    planted coefficients (to 1e-12 here; asserted to 1e-8) and T."""
+    runs = solved_runs()
+    balance, profile = fit_energy(runs), fit_energy(runs, objective="profile")
+    np.testing.assert_allclose(profile.a + profile.b, PLANTED.a + PLANTED.b, atol=1e-8)
+    for p in runs:
+        np.testing.assert_allclose(solve_energy(profile, p), p.T, rtol=1e-8)
+    assert max(np.max(np.abs(np.log(solve_energy(balance, p) / p.T))) for p in runs) > 1.0
+
+
+def test_profile_fit_names_bad_input():
+    runs = solved_runs()
+    with pytest.raises(ValueError, match="no training runs"):
+        fit_energy([], objective="profile")
+    with pytest.raises(ValueError, match="unknown objective 'output'"):
+        fit_energy(runs, objective="output")
+    with pytest.raises(ValueError, match="needs the flux"):
+        fit_energy(runs, diffusion=False, objective="profile")
+    # a run whose balance cannot be solved (no work on one plane): the error names it
+    work = runs[1].work.copy()
+    work[30] = np.nan
+    broken = dataclasses.replace(runs[1], name="broken", work=work)
+    with pytest.raises(RuntimeError, match="run 'broken': the energy balance did not converge"):
+        fit_energy([runs[0], broken, runs[2]], objective="profile")
+
+
+def test_energy_solve_needs_positive_end_temperatures():
+    p = planted_runs()[0]
+    with pytest.raises(RuntimeError, match="run 'run0': the end planes' T"):
+        solve_energy(PLANTED, dataclasses.replace(p, T=np.r_[p.T[:-1], 0.0]))
+
+
 def test_local_temperature_balances_work_and_dissipation():
     local = EnergyClosure(a=PLANTED.a)
     T = np.array([1e-4, 3e-3, 0.2])
