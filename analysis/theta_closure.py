@@ -10,9 +10,11 @@ Reads the planar DEM fields (simple_shear, shear_gravity, vertical_chute, tilted
 concave; the inclined chute is not planar and takes no part), fits each candidate of
 :data:`granflow.closure.CANDIDATES` on all of them and leave-one-geometry-out, and writes the
 comparison (per geometry: rms of the ln Theta residual in units of its SE, fractions of planes
-within 1 and 2 SE, rms of the ln Theta residual; per run in a second table; the phi laws) as
+within 1 and 2 SE, rms of the ln Theta residual; the same on the creeping planes, DEM Theta
+below :data:`granflow.closure.scoring.CREEPING`; per run in a third table; the phi laws) as
 markdown, atomically, to ``--out``; the same text goes to stdout.  ``--json`` writes the
-per-geometry records, the phi laws' scores, the energy closure's coefficients, the range of
+per-geometry records (``geometries``; the creeping planes' in ``creeping``), the phi laws'
+scores, the energy closure's coefficients (both fits), the range of
 the planar runs' Theta (``theta_range``, the planes clear of the walls) and the planar
 entries read with their sha256 (``inputs``), which ``paper_figures/report_theta_closure.py``
 renders in REPORT.md while they are the catalog's current entries.
@@ -31,6 +33,7 @@ from granflow.catalog.views import planar_entries, planar_fields
 from granflow.closure import evaluate, packing_scores, planar_profile
 from granflow.closure.energy import fit_energy
 from granflow.closure.fluidity import fit_fluidity
+from granflow.closure.scoring import CREEPING
 from granflow.io import check_writable, json_attr, write_text
 
 
@@ -51,6 +54,7 @@ def report(profiles, records) -> str:
     score_keys = ["planes", "rms_z", "within_1se", "within_2se", "rms_log"]
     score_fmt = ["{}", "{:.2f}", "{:.2f}", "{:.2f}", "{:.3f}"]
     pooled = [r for r in records if r["run"] == "all"]
+    creeping = [r for r in records if r["run"] == "creeping" and r["planes"]]
     lines = ["# Theta closures on the planar runs (issue #18)", "",
              f"Runs: {', '.join(p.name for p in profiles)}.", "",
              "Scores on every plane clear of the walls with a finite DEM Theta and SE: rms_z is "
@@ -61,11 +65,16 @@ def report(profiles, records) -> str:
              "## Per geometry", ""]
     lines += _table(pooled, ["candidate", "mode", "geometry"] + score_keys,
                     ["{}", "{}", "{}"] + score_fmt)
+    lines += ["", f"## Creeping planes (DEM Theta < {CREEPING:g})", ""]
+    lines += _table(creeping, ["candidate", "mode", "geometry"] + score_keys,
+                    ["{}", "{}", "{}"] + score_fmt)
     energy = fit_energy(profiles)
+    profile = fit_energy(profiles, objective="profile")
     local = fit_energy(profiles, diffusion=False)
     fluid = fit_fluidity(profiles)
     lines += ["", "## Coefficients fitted on all planar runs", "",
               f"- energy: a = {_values(energy.a)}, b = {_values(energy.b)}",
+              f"- energy, profile fit: a = {_values(profile.a)}, b = {_values(profile.b)}",
               f"- energy, local: a = {_values(local.a)}",
               f"- fluidity: mu_s = {fluid.mu_s:.4f}, b = {fluid.b:.4f}, A = {fluid.A:.4f}, "
               f"ln F coefficients {_values(fluid.c)}",
@@ -74,7 +83,7 @@ def report(profiles, records) -> str:
                     ["law", "mode", "geometry", "planes", "rms", "rms_z", "bias"],
                     ["{}", "{}", "{}", "{}", "{:.4f}", "{:.2f}", "{:+.4f}"])
     lines += ["", "## Per run", ""]
-    lines += _table([r for r in records if r["run"] != "all"],
+    lines += _table([r for r in records if r["run"] not in ("all", "creeping")],
                     ["candidate", "mode", "run"] + score_keys, ["{}", "{}", "{}"] + score_fmt)
     return "\n".join(lines) + "\n"
 
@@ -82,9 +91,13 @@ def report(profiles, records) -> str:
 def table(profiles, records, entries) -> dict:
     """What ``--json`` writes (module doc); ``entries`` the catalog entries of ``profiles``."""
     energy = fit_energy(profiles)
+    profile = fit_energy(profiles, objective="profile")
     return {"geometries": [r for r in records if r["run"] == "all"],
+            "creeping": [r for r in records if r["run"] == "creeping"],
             "packing": packing_scores(profiles),
             "energy": {"a": [float(v) for v in energy.a], "b": [float(v) for v in energy.b]},
+            "energy_profile": {"a": [float(v) for v in profile.a],
+                               "b": [float(v) for v in profile.b]},
             "theta_range": [float(f(np.concatenate([p.Theta[np.isfinite(p.Theta)]
                                                    for p in profiles]))) for f in (np.min, np.max)],
             "inputs": {"planar": {n: {"entry": n, "sha256": e.sha256}

@@ -4,7 +4,9 @@ A candidate is a pair of functions, ``fit(profiles) -> model`` and
 ``theta(model, profile) -> Theta`` on the profile's planes (:data:`CANDIDATES`).  A prediction
 is scored on every plane of a run with a finite DEM Theta and SE by the residual of ln Theta in
 units of its standard error ``Theta_se / Theta``: the rms of that z-score, the fractions of
-planes within 1 and 2 SE, and the plain rms of the ln Theta residual.
+planes within 1 and 2 SE, and the plain rms of the ln Theta residual; on all planes of a
+geometry and on its creeping planes alone (DEM Theta below :data:`CREEPING`), where the
+held-out chute's closure errs most.
 """
 
 from __future__ import annotations
@@ -21,12 +23,15 @@ from granflow.closure.terms import Profile
 
 #: Score names, in table order.
 SCORES = ("planes", "rms_z", "within_1se", "within_2se", "rms_log")
+#: Planes with a DEM Theta below this are the creeping ones (the held-out chute's creeping
+#: zone has DEM Theta 4e-8 ... 5e-6).
+CREEPING = 1e-5
 
 
-def _energy(diffusion: bool, phi_law: str | None = None):
+def _energy(diffusion: bool, phi_law: str | None = None, objective: str = "balance"):
     def fit(profiles):
         law = fit_packing(profiles, phi_law) if phi_law else None
-        return fit_energy(profiles, diffusion=diffusion), law
+        return fit_energy(profiles, diffusion=diffusion, objective=objective), law
 
     def theta(model, p: Profile):
         closure, law = model
@@ -39,6 +44,7 @@ def _energy(diffusion: bool, phi_law: str | None = None):
 #: Candidate closures by name: ``(fit, theta)``.
 CANDIDATES: dict[str, tuple[Callable, Callable]] = {
     "energy": _energy(True),
+    "energy, profile fit": _energy(True, objective="profile"),
     "energy, phi(I)": _energy(True, "I"),
     "energy, local (k = 0)": _energy(False),
     "fluidity (NGF + ZK)": (fit_fluidity, fluidity_theta),
@@ -63,11 +69,13 @@ def _pooled(parts: Sequence[tuple[np.ndarray, np.ndarray]]) -> dict[str, float]:
     return _summary(np.concatenate([a for a, _ in parts]), np.concatenate([b for _, b in parts]))
 
 
-def _residuals(theta, p: Profile):
+def _residuals(theta, p: Profile, planes=None):
+    """ln Theta residuals and z-scores on the planes of ``p`` (those of the mask ``planes``)
+    with a finite z-score."""
     with np.errstate(invalid="ignore", divide="ignore"):
         r = np.log(theta) - np.log(p.Theta)
         zs = r / (p.Theta_se / p.Theta)
-    ok = np.isfinite(zs)
+    ok = np.isfinite(zs) & (True if planes is None else planes)
     return r[ok], zs[ok]
 
 
@@ -91,7 +99,9 @@ def evaluate(profiles: Sequence[Profile], candidates=None) -> list[dict]:
     list of dict
         One record per (candidate, mode, geometry, run): keys ``candidate``, ``mode``
         (``"fit"``: trained on all runs; ``"logo"``: trained without the run's geometry),
-        ``geometry``, ``run`` (``"all"`` for the geometry's pooled planes) and :data:`SCORES`.
+        ``geometry``, ``run`` (``"all"`` for the geometry's pooled planes, ``"creeping"`` for
+        its pooled planes with DEM Theta below :data:`CREEPING`, ``planes`` 0 where it has
+        none) and :data:`SCORES`.
     """
     candidates = CANDIDATES if candidates is None else candidates
     geos = geometries(profiles)
@@ -104,11 +114,14 @@ def evaluate(profiles: Sequence[Profile], candidates=None) -> list[dict]:
         for mode, by_geo in models.items():
             for g in geos:
                 runs = [p for p in profiles if p.geometry == g]
-                parts = [_residuals(theta(by_geo[g], p), p) for p in runs]
+                thetas = [theta(by_geo[g], p) for p in runs]
+                parts = [_residuals(t, p) for t, p in zip(thetas, runs)]
                 base = {"candidate": name, "mode": mode, "geometry": g}
                 records += [base | {"run": p.name} | _summary(*part)
                             for p, part in zip(runs, parts)]
                 records.append(base | {"run": "all"} | _pooled(parts))
+                creeping = [_residuals(t, p, p.Theta < CREEPING) for t, p in zip(thetas, runs)]
+                records.append(base | {"run": "creeping"} | _pooled(creeping))
     return records
 
 
