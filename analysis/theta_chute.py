@@ -5,13 +5,15 @@ Command::
     .venv/bin/python analysis/theta_chute.py --out theta_chute.md [--angles 0.47 0.5 0.55 0.6]
                                              [--params calibration|paper]
                                              [--base dem theta_I robin]
+                                             [--objective profile|balance]
 
-Fits the energy closure and phi(I) on the catalog's planar runs only, then for each chute angle
-solves the cross-section twice on the same grid and parameter functions (``--params``: the
-catalog's calibration, as ``granflow solve`` uses it, or the paper's): with DEM
-phi and Theta (the baseline, :func:`granflow.solver.solve_chute`) and with both predicted
-(:func:`granflow.closure.chute.solve_predictive`, zero flux on the sides and the top), once
-per base condition of ``--base``: ``dem``, Theta held at its DEM value on the base faces;
+Fits the energy closure (``--objective``: the profile or the equation-error fit of
+:func:`granflow.closure.fit_energy`, by default the chute solver's) and phi(I) on the catalog's
+planar runs only, then for each chute angle solves the cross-section twice on the same grid and
+parameter functions (``--params``: the catalog's calibration, as ``granflow solve`` uses it, or
+the paper's): with DEM phi and Theta (the baseline, :func:`granflow.solver.solve_chute`) and
+with both predicted (:func:`granflow.closure.chute.solve_predictive`, zero flux on the sides and
+the top), once per base condition of ``--base``: ``dem``, Theta held at its DEM value on the base faces;
 ``theta_I`` and ``robin``, the wall laws of :mod:`granflow.closure.wall` fitted on the planar
 runs' walls (no DEM chute field).  It also solves the energy balance alone with the DEM shear
 work, P and phi (the closure without the coupling).  Writes, atomically, a markdown table of
@@ -38,6 +40,7 @@ from granflow.closure.chute import (
     solve_predictive,
     theta_on_dem_flow,
 )
+from granflow.closure.energy import CHUTE_OBJECTIVE, OBJECTIVES
 from granflow.io import check_writable, write_text
 from granflow.solver.api import build_problem, run, sample_inputs
 from granflow.solver.metrics import error_metrics
@@ -126,11 +129,14 @@ def main(argv=None) -> str:
     parser.add_argument("--params", choices=("calibration", "paper"), default="calibration")
     parser.add_argument("--base", nargs="+", choices=("dem", "theta_I", "robin"),
                         default=["dem"], help="base conditions of the predictive solve")
+    parser.add_argument("--objective", choices=OBJECTIVES, default=CHUTE_OBJECTIVE,
+                        help="what the energy closure's fit minimises (fit_energy; default "
+                             "the chute solver's)")
     args = parser.parse_args(argv)
     check_writable(args.out)
     runs = {n: ds.load() for n, ds in planar_fields().items()}
     profiles = [planar_profile(n, ds) for n, ds in runs.items()]
-    closure, law = fit_energy(profiles), fit_packing(profiles, "I")
+    closure, law = fit_energy(profiles, objective=args.objective), fit_packing(profiles, "I")
     samples = [s for n, ds in runs.items() for s in wall_samples(n, ds, closure)]
     walls = {b: None if b == "dem" else fit_wall(samples, b) for b in args.base}
     settings, params = SolverSettings(), parameter_functions(args.params)

@@ -14,12 +14,13 @@ within 1 and 2 SE, rms of the ln Theta residual; the same on the creeping planes
 below :data:`granflow.closure.scoring.CREEPING`; per run in a third table; the phi laws) as
 markdown, atomically, to ``--out``; the same text goes to stdout.  ``--json`` writes the
 per-geometry records (``geometries``; the creeping planes' in ``creeping``), the phi laws'
-scores, the energy closure's coefficients (both fits), the range of
+scores, the coefficients of the energy closure the chute uses (``energy``, with its
+``objective``) and of both fits (``energy_fits``), the range of
 the planar runs' Theta (``theta_range``, the planes clear of the walls) and the planar
 entries read with their sha256 (``inputs``), which ``paper_figures/report_theta_closure.py``
 renders in REPORT.md while they are the catalog's current entries.
 
-Cost: about 90 cpu-seconds, under 300 MB.
+Cost: about 20 cpu-seconds, under 300 MB.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 
 from granflow.catalog.views import planar_entries, planar_fields
 from granflow.closure import evaluate, packing_scores, planar_profile
-from granflow.closure.energy import fit_energy
+from granflow.closure.energy import CHUTE_OBJECTIVE, OBJECTIVES, fit_energy
 from granflow.closure.fluidity import fit_fluidity
 from granflow.closure.scoring import CREEPING
 from granflow.io import check_writable, json_attr, write_text
@@ -90,14 +91,14 @@ def report(profiles, records) -> str:
 
 def table(profiles, records, entries) -> dict:
     """What ``--json`` writes (module doc); ``entries`` the catalog entries of ``profiles``."""
-    energy = fit_energy(profiles)
-    profile = fit_energy(profiles, objective="profile")
+    fits = {o: fit_energy(profiles, objective=o) for o in OBJECTIVES}
+    coefficients = {o: {"a": [float(v) for v in c.a], "b": [float(v) for v in c.b]}
+                    for o, c in fits.items()}
     return {"geometries": [r for r in records if r["run"] == "all"],
             "creeping": [r for r in records if r["run"] == "creeping"],
             "packing": packing_scores(profiles),
-            "energy": {"a": [float(v) for v in energy.a], "b": [float(v) for v in energy.b]},
-            "energy_profile": {"a": [float(v) for v in profile.a],
-                               "b": [float(v) for v in profile.b]},
+            "energy": coefficients[CHUTE_OBJECTIVE] | {"objective": CHUTE_OBJECTIVE},
+            "energy_fits": coefficients,
             "theta_range": [float(f(np.concatenate([p.Theta[np.isfinite(p.Theta)]
                                                    for p in profiles]))) for f in (np.min, np.max)],
             "inputs": {"planar": {n: {"entry": n, "sha256": e.sha256}

@@ -175,12 +175,14 @@ def _planar_attr(root: Path) -> str:
 
 def fit_theta_closure(root: Path = CATALOG_DIR):
     """The energy closure (with a conductivity) and phi(I) fitted on every planar run of the
-    catalog (:func:`granflow.closure.fit_energy`, :func:`granflow.closure.fit_packing`)."""
+    catalog (:func:`granflow.closure.fit_energy` by the chute's objective
+    :data:`~granflow.closure.energy.CHUTE_OBJECTIVE`, :func:`granflow.closure.fit_packing`)."""
     from granflow.closure import fit_energy, fit_packing, planar_profile
+    from granflow.closure.energy import CHUTE_OBJECTIVE
 
     closure_planar(root)
     profiles = [planar_profile(n, ds.load()) for n, ds in catalog.planar_fields(root).items()]
-    return fit_energy(profiles), fit_packing(profiles, "I")
+    return fit_energy(profiles, objective=CHUTE_OBJECTIVE), fit_packing(profiles, "I")
 
 
 def fit_wall_law(root: Path = CATALOG_DIR, closure=None):
@@ -208,7 +210,8 @@ def solve_case(angle_tan: float, settings: SolverSettings | None = None,
     ``calibration``, the calibration it used (``calibration_entry``, ``calibration_sha256``).
     With ``theta='closure'`` Theta and phi are predicted (:func:`fit_theta_closure`,
     :func:`granflow.closure.chute.solve_chute_predictive`), with ``theta_source`` and
-    ``closure_planar_sha256`` (JSON: the planar entries fitted on); with
+    ``closure_planar_sha256`` (JSON: the planar entries fitted on) and ``closure_objective``
+    (the fit's, :data:`~granflow.closure.energy.CHUTE_OBJECTIVE`); with
     ``theta='closure_wall'`` the base condition is the planar walls' law (:func:`fit_wall_law`).
 
     Raises
@@ -226,12 +229,14 @@ def solve_case(angle_tan: float, settings: SolverSettings | None = None,
     settings, functions = settings or SolverSettings(), parameter_functions(params, root)
     if theta in ("closure", "closure_wall"):
         from granflow.closure.chute import solve_chute_predictive
+        from granflow.closure.energy import CHUTE_OBJECTIVE
 
         closure, law = fit_theta_closure(root)
         base = {} if theta == "closure" else {"base": fit_wall_law(root, closure)}
         out = solve_chute_predictive(inputs, angle_tan, closure, law, settings, functions,
                                      **base)
-        out.attrs["closure_planar_sha256"] = _planar_attr(root)
+        out.attrs.update(closure_planar_sha256=_planar_attr(root),
+                         closure_objective=CHUTE_OBJECTIVE)
     else:
         out = solve_chute(inputs, angle_tan, settings, functions)
     dem = dem_entry(angle_tan, root)
@@ -271,7 +276,8 @@ def _up_to_date(name: str, angle_tan: float, source: str, root: Path,
                 theta: str = "dem") -> bool:
     """A solver entry exists and was computed with ``source``'s parameters from the catalog's
     current DEM fields and, for ``calibration``, from its current calibration (and, for
-    ``theta='closure'``, with the closure fitted on its current planar runs)."""
+    ``theta='closure'``, with the closure fitted on its current planar runs by the chute's
+    current objective)."""
     if name not in catalog.load_index(root):
         return False
     with catalog.open_entry(name, root, labelled=False) as ds:
@@ -281,7 +287,10 @@ def _up_to_date(name: str, angle_tan: float, source: str, root: Path,
     if source == "calibration":
         current = current and attrs.get("calibration_sha256") == calibration_entry(root).sha256
     if theta in ("closure", "closure_wall"):
-        current = current and attrs.get("closure_planar_sha256") == _planar_attr(root)
+        from granflow.closure.energy import CHUTE_OBJECTIVE
+
+        current = (current and attrs.get("closure_planar_sha256") == _planar_attr(root)
+                   and attrs.get("closure_objective") == CHUTE_OBJECTIVE)
     return current
 
 

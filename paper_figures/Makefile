@@ -75,9 +75,9 @@ free-surface: | $(OUT)  ## the free-surface tables (about 20 cpu-minutes), then 
 	rm -f $(OUT)/REPORT.md
 	$(MAKE) report
 
-# The Theta closures on the planar runs for REPORT.md, on request (about 90 cpu-seconds); the
+# The Theta closures on the planar runs for REPORT.md, on request (about 20 cpu-seconds); the
 # chute table is read from the Theta-closure solver entries.
-theta-closure: | $(OUT)  ## the planar Theta-closure table (about 90 cpu-seconds), then REPORT.md
+theta-closure: | $(OUT)  ## the planar Theta-closure table (about 20 cpu-seconds), then REPORT.md
 	cd .. && $(abspath $(PYTHON)) analysis/theta_closure.py --json paper_figures/$(OUT)/theta_closure.json
 	rm -f $(OUT)/REPORT.md
 	$(MAKE) report

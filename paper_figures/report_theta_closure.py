@@ -1,7 +1,7 @@
 """The Theta-closure section of REPORT.md (issue #18): Theta and phi predicted, not DEM inputs.
 
 :func:`theta_closure_section` renders two tables.  The planar one comes from the JSON that
-``analysis/theta_closure.py --json`` writes (about 90 cpu-seconds, so not part of the
+``analysis/theta_closure.py --json`` writes (about 20 cpu-seconds, so not part of the
 report's own run): per candidate closure and geometry, the rms of ln(Theta_model /
 Theta_DEM) and the share of planes within 2 standard errors, fitted on all planar runs and
 leave-one-geometry-out (LOGO); a table computed from other planar entries than the catalog's
@@ -73,7 +73,7 @@ def _stale(table: dict, index) -> list[str]:
 def planar_lines(table: dict | None, index=None) -> list[str]:
     """The per-geometry table of the candidate closures on the planar runs (module doc)."""
     if table is None:
-        return [f"No planar table: run {COMMAND} (about 90 cpu-seconds).", ""]
+        return [f"No planar table: run {COMMAND} (about 20 cpu-seconds).", ""]
     stale = _stale(table, index)
     if stale:
         return [f"The planar table was computed from other planar entries than the current "
@@ -91,8 +91,21 @@ def planar_lines(table: dict | None, index=None) -> list[str]:
                      f"{_fmt(fit.get('rms_log', np.nan))} | {_fmt(logo.get('rms_log', np.nan))} "
                      f"| {_fmt(100 * fit.get('within_2se', np.nan), '.0f')} % | "
                      f"{_fmt(100 * logo.get('within_2se', np.nan), '.0f')} % |")
+    creeping = [r for r in table.get("creeping", []) if r["planes"]]
+    if creeping:
+        rows = {(r["candidate"], r["geometry"], r["mode"]): r for r in creeping}
+        lines += ["", "Creeping planes alone (DEM Theta below 1e-5, where the held-out chute's "
+                  "closure errs most): rms of ln(Theta_model / Theta_DEM).", "",
+                  "| candidate | geometry | planes | rms ln Theta, fit | rms ln Theta, LOGO |",
+                  "|---|---|---|---|---|"]
+        for cand, geo in dict.fromkeys((c, g) for c, g, _ in rows):
+            fit, logo = rows.get((cand, geo, "fit"), {}), rows.get((cand, geo, "logo"), {})
+            lines.append(f"| {cand} | {geo} | {fit.get('planes', 0)} | "
+                         f"{_fmt(fit.get('rms_log', np.nan))} | "
+                         f"{_fmt(logo.get('rms_log', np.nan))} |")
     a, b = table["energy"]["a"], table["energy"]["b"]
-    lines += ["", "Energy closure on all planar runs (the one the chute uses): Gamma = T^1.5 "
+    fit = f", its {table['energy']['objective']} fit" if "objective" in table["energy"] else ""
+    lines += ["", f"Energy closure on all planar runs (the one the chute uses{fit}): Gamma = T^1.5 "
               f"exp({a[0]:.3f} {a[1]:+.3f} ln Theta {a[2]:+.3f} (phi - 0.6)), k = T^0.5 "
               f"exp({b[0]:.3f} {b[1]:+.3f} ln Theta) (reduced units)."]
     if "theta_range" in table:

@@ -32,3 +32,21 @@ def test_the_flux_term_beats_the_local_balance_in_every_inhomogeneous_geometry(p
         if any(p.geometry == geometry for p in profiles):
             assert (2 * _rms_log(with_flux, profiles, geometry)
                     < _rms_log(local, profiles, geometry)), geometry
+
+
+def test_the_chute_closure_is_the_fit_that_wins_on_the_planar_logo(profiles):
+    """CHUTE_OBJECTIVE's rule: the profile fit's LOGO rms ln Theta is lower in most geometries
+    and on their mean (session 15: 4 of 5, mean 0.199 against 0.216 for the balance fit)."""
+    from granflow.closure.energy import CHUTE_OBJECTIVE
+    from granflow.closure.scoring import CANDIDATES, evaluate
+
+    names = {"balance": "energy", "profile": "energy, profile fit"}
+    rec = evaluate(profiles, {n: CANDIDATES[n] for n in names.values()})
+    logo = {n: {r["geometry"]: r["rms_log"] for r in rec
+                if r["candidate"] == n and r["mode"] == "logo" and r["run"] == "all"}
+            for n in names.values()}
+    chute = names.pop(CHUTE_OBJECTIVE)
+    (other,) = names.values()
+    wins = sum(logo[chute][g] < logo[other][g] for g in logo[chute])
+    assert wins > len(logo[chute]) / 2
+    assert np.mean(list(logo[chute].values())) < np.mean(list(logo[other].values()))

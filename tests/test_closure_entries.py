@@ -1,7 +1,7 @@
 """``granflow solve --theta closure`` (issue #18).
 
 On SYNTHETIC chute fields: how ``--missing`` treats the entries (made once, remade when a planar
-run the closure rests on changes; the predictive solve replaced by a plain one to keep it
+run the closure rests on or the objective of its fit changes; the predictive solve replaced by a plain one to keep it
 cheap) and, slow, the registered entry against a direct :func:`solve_predictive` call with its
 Theta the closure's fixed point on its own flow.  The closure is planted there (the
 coefficients the catalog's planar runs gave, session 12) in place of the fit on the catalog's
@@ -128,6 +128,11 @@ def test_missing_makes_the_closure_entry_and_remakes_it_when_a_planar_run_change
     assert run() == []
     planted["planar_run"] = "1" * 64
     assert run() == ["solver_theta_closure_second_order_t0.60"]
+    # and when the chute's closure is fitted by another objective
+    assert ds.attrs["closure_objective"] == "profile"
+    monkeypatch.setattr("granflow.closure.energy.CHUTE_OBJECTIVE", "balance")
+    assert run() == ["solver_theta_closure_second_order_t0.60"]
+    assert run() == []
     assert solve_catalog(("second_order",), root=root, log=lambda *_: None, settings=cheap,
                          sources=("calibration",), tops=("traction",)) == []  # no "closure"
     assert catalog.verify(root) == []

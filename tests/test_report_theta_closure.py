@@ -20,8 +20,12 @@ def planar_table():
     rec = lambda mode, rms, w2: {"candidate": "energy", "geometry": "concave",  # noqa: E731
                                  "mode": mode, "planes": 161, "rms_log": rms, "rms_z": 1.0,
                                  "run": "all", "within_1se": 0.5, "within_2se": w2}
+    creeping = lambda mode, rms: rec(mode, rms, 0.3) | {  # noqa: E731
+        "geometry": "shear_gravity", "planes": 225, "run": "creeping"}
     return {"geometries": [rec("fit", 0.0962, 0.7453), rec("logo", 0.108, 0.689)],
-            "packing": [], "energy": {"a": [0.486, -0.803, -3.2], "b": [-0.381, -0.958]},
+            "creeping": [creeping("fit", 0.2913), creeping("logo", 0.436)],
+            "packing": [], "energy": {"a": [0.486, -0.803, -3.2], "b": [-0.381, -0.958],
+                                      "objective": "profile"},
             "theta_range": [1e-5, 0.03],
             "inputs": {"planar": {"concave_G0.005": {"entry": "concave_G0.005", "sha256": "p1"}}}}
 
@@ -47,6 +51,8 @@ def test_planar_table_rendered_while_its_entries_are_current(section):
     index = {"concave_G0.005": entry("p1")}
     text = "\n".join(section.planar_lines(planar_table(), index))
     assert "| energy | concave | 161 | 0.0962 | 0.108 | 75 % | 69 % |" in text
+    assert "| energy | shear_gravity | 225 | 0.291 | 0.436 |" in text
+    assert "(the one the chute uses, its profile fit)" in text
     assert "spans 1e-05 to 0.03" in text
 
 

@@ -70,6 +70,10 @@ def _balance(closure: EnergyClosure, p: Profile, T, step: int):
 
 #: What :func:`fit_energy` minimises (module doc).
 OBJECTIVES = ("balance", "profile")
+#: The fit of the closure the predictive chute uses (``granflow solve --theta closure``): the
+#: profile fit, the better of the two on the planar runs left out one geometry at a time
+#: (lower rms ln Theta in 4 of 5 geometries and on their mean, 0.199 against 0.216).
+CHUTE_OBJECTIVE = "profile"
 
 
 def fit_energy(profiles: Sequence[Profile], diffusion: bool = True, step: int = STEP,
