@@ -18,9 +18,9 @@ before the variant (``solver_free_surface_second_order_t0.60``).  A solve with T
 predicted by the energy closure of issue #18 rather than taken from DEM (``theta='closure'``,
 :func:`granflow.closure.chute.solve_chute_predictive`, the closure fitted on the catalog's
 planar runs) is named with ``theta_closure_`` (``solver_theta_closure_second_order_t0.50``) and
-records the planar entries it was fitted on (``closure_planar_sha256``); both together, the fully
-predictive chute of issue #19, ``solver_theta_closure_free_surface_second_order_t0.50``.  With the
-planar walls' law at the base instead of DEM's base Theta (``theta='closure_wall'``,
+records the planar entries it was fitted on (``closure_planar_sha256``) and the fit's objective
+(``closure_objective``); both together, the fully predictive chute of issue #19,
+``solver_theta_closure_free_surface_second_order_t0.50``.  With the planar walls' law at the base instead of DEM's base Theta (``theta='closure_wall'``,
 :func:`fit_wall_law`), ``theta_wall_`` (``solver_theta_wall_second_order_t0.50``).
 """
 

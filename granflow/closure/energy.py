@@ -15,8 +15,8 @@ walls.  ``objective="profile"`` (an output-error fit) chooses the coefficients f
 error of those solved profiles instead, started from the balance fit: the balance fit is
 dominated by the flowing planes, where the terms are large, and says little about how far T
 reaches into a creeping zone, which the ratio of conduction to dissipation at small Theta
-sets.  ``diffusion=False`` drops the flux
-(k = 0): the local closure ``sigma : D = Gamma``, solved by :func:`local_temperature`.
+sets.  ``diffusion=False`` drops the flux (k = 0): the local closure ``sigma : D = Gamma``,
+solved by :func:`local_temperature`.
 
 Reduced units rho_s = d = 1.  The shear work is clipped at zero: sigma : D is non-negative in
 a steady flow, and the measured value is negative only by noise in the creeping zones.
