@@ -867,7 +867,10 @@ def scale_study_lines(by_run: dict) -> list[str]:
               for (box, stiffness), b in others]
     if all(stiffness == soft for box, stiffness in rows):
         lines.append("Stiffness (k_n/(P d) >= 5e4) is not varied.")
-    return lines
+    changed = {", ".join(([f"L_x {box:.3g} d"] if box != small else [])
+                         + ([f"k_n/(P d) {fmt_power(stiffness)}"] if stiffness != soft else [])): b
+               for (box, stiffness), b in others}
+    return lines + [_scale_verdict(a, changed)]
 
 
 def _scale_comparison(a: list, b: list, small: float, large: float, soft: float,
@@ -883,10 +886,7 @@ def _scale_comparison(a: list, b: list, small: float, large: float, soft: float,
         return np.mean([r[k] for r in b]) / np.mean([r[k] for r in a])
 
     def z(k):
-        """The change of the runs' mean between the sets over its combined error."""
-        mean = [np.mean([r[k] for r in runs]) for runs in (a, b)]
-        se = [np.sqrt(np.sum([r[f"{k}_se"] ** 2 for r in runs])) / len(runs) for runs in (a, b)]
-        return (mean[1] - mean[0]) / np.hypot(*se)
+        return _shift(a, b, k)[1]
 
     def runs(n):
         return f"{n} run{'s' if n != 1 else ''}"
@@ -913,6 +913,34 @@ def _scale_comparison(a: list, b: list, small: float, large: float, soft: float,
         f"v_x and P in the dense region {fmt(ratio('v_x_se'), '.2g')}x and "
         f"{fmt(ratio('P_se'), '.2g')}x {first} (independent samples in box length times window: "
         f"{fmt(np.sqrt(exposure), '.2g')}x).")
+
+
+def _shift(a: list, b: list, k: str) -> tuple[float, float]:
+    """The change of the runs' mean of ``k`` from the set ``a`` to the set ``b``, relative to
+    ``a``'s, and over its combined standard error (``<k>_se`` of each run)."""
+    mean = [np.mean([r[k] for r in runs]) for runs in (a, b)]
+    se = [np.sqrt(np.sum([r[f"{k}_se"] ** 2 for r in runs])) / len(runs) for runs in (a, b)]
+    return (mean[1] - mean[0]) / mean[0], (mean[1] - mean[0]) / np.hypot(*se)
+
+
+def _scale_verdict(a: list, changed: dict) -> str:
+    """Which of the quick chute's box length and stiffness moves its surface v_x and decay
+    length beyond 2 combined SE, and how far the surface v_x stays from the paper's.
+
+    ``a`` are the rows of the smallest box and stiffness, ``changed`` maps a label (``"L_x
+    20 d"``) to the rows of the runs that change one of them."""
+    parts = []
+    for label, b in changed.items():
+        moved = []
+        for k, what in (("v_max", "surface v_x"), ("decay", "decay length")):
+            rel, z = _shift(a, b, k)
+            moved.append(f"{what} {fmt(100 * rel, '+.2g')} % ({fmt(z, '+.2g')} SE: "
+                         f"{'beyond' if abs(z) > 2 else 'within'} 2 SE)")
+        parts.append(f"{label}: " + ", ".join(moved))
+    v = np.mean([r["v_max"] for r in a])
+    return (f"Scale study, against the quick box's surface v_x of {fmt(v, '.3g')} (the paper "
+            f"about {PAPER_SURFACE_VX_060}, {fmt(100 * (PAPER_SURFACE_VX_060 / v - 1), '+.2g')} "
+            "%): " + "; ".join(parts) + ".")
 
 
 def _relative_spread(values) -> float:

@@ -380,6 +380,11 @@ def test_chute_box_lengths_and_stiffness_are_set_side_by_side_with_the_noise_rat
     assert f"P noise {0.1 / 0.3:.2g}x the softer particles'; median" in text
     assert f"window: {np.sqrt(300 / 240):.2g}x)" in text
     assert "20 d (1 run)" in text and "is not varied" not in text
+    # the verdict: 4.0 -> 3.5 is -12.5 %, over hypot(0.05 / sqrt(2), 0.05) = 0.061: -8.2 SE
+    assert "against the quick box's surface v_x of 4 (the paper about 2.5, -38 %)" in text
+    assert (f"k_n/(P d) 5e4: surface v_x -12 % ({-0.5 / np.hypot(0.05 / np.sqrt(2), 0.05):+.2g} "
+            "SE: beyond 2 SE), decay length +0 % (+0 SE: within 2 SE)") in text
+    assert "L_x 20 d: surface v_x -25 %" in text
     one = "\n".join(script("report").scale_study_lines({k: v for k, v in by_run.items()
                                                         if k[1] == 10.0}))
     assert "One box length and stiffness only" in one
