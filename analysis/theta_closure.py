@@ -49,9 +49,10 @@ def _values(xs) -> str:
     return "(" + ", ".join(f"{float(x):.4g}" for x in xs) + ")"
 
 
-def report(profiles, records) -> str:
+def report(profiles, records, fits: dict) -> str:
     """The markdown comparison of the closures on ``profiles`` (module doc), ``records`` their
-    scores (:func:`granflow.closure.evaluate`)."""
+    scores (:func:`granflow.closure.evaluate`), ``fits`` the energy closure of each objective
+    fitted on all of them (:func:`energy_fits`)."""
     score_keys = ["planes", "rms_z", "within_1se", "within_2se", "rms_log"]
     score_fmt = ["{}", "{:.2f}", "{:.2f}", "{:.2f}", "{:.3f}"]
     pooled = [r for r in records if r["run"] == "all"]
@@ -69,13 +70,12 @@ def report(profiles, records) -> str:
     lines += ["", f"## Creeping planes (DEM Theta < {CREEPING:g})", ""]
     lines += _table(creeping, ["candidate", "mode", "geometry"] + score_keys,
                     ["{}", "{}", "{}"] + score_fmt)
-    energy = fit_energy(profiles)
-    profile = fit_energy(profiles, objective="profile")
     local = fit_energy(profiles, diffusion=False)
     fluid = fit_fluidity(profiles)
-    lines += ["", "## Coefficients fitted on all planar runs", "",
-              f"- energy: a = {_values(energy.a)}, b = {_values(energy.b)}",
-              f"- energy, profile fit: a = {_values(profile.a)}, b = {_values(profile.b)}",
+    lines += ["", "## Coefficients fitted on all planar runs", ""]
+    lines += [f"- energy, {o} fit{' (the chute uses it)' if o == CHUTE_OBJECTIVE else ''}: "
+              f"a = {_values(c.a)}, b = {_values(c.b)}" for o, c in fits.items()]
+    lines += [
               f"- energy, local: a = {_values(local.a)}",
               f"- fluidity: mu_s = {fluid.mu_s:.4f}, b = {fluid.b:.4f}, A = {fluid.A:.4f}, "
               f"ln F coefficients {_values(fluid.c)}",
@@ -89,9 +89,14 @@ def report(profiles, records) -> str:
     return "\n".join(lines) + "\n"
 
 
-def table(profiles, records, entries) -> dict:
-    """What ``--json`` writes (module doc); ``entries`` the catalog entries of ``profiles``."""
-    fits = {o: fit_energy(profiles, objective=o) for o in OBJECTIVES}
+def energy_fits(profiles) -> dict:
+    """The energy closure fitted on ``profiles`` by each objective of :data:`OBJECTIVES`."""
+    return {o: fit_energy(profiles, objective=o) for o in OBJECTIVES}
+
+
+def table(profiles, records, entries, fits: dict) -> dict:
+    """What ``--json`` writes (module doc); ``entries`` the catalog entries of ``profiles``,
+    ``fits`` those of :func:`energy_fits`."""
     coefficients = {o: {"a": [float(v) for v in c.a], "b": [float(v) for v in c.b]}
                     for o, c in fits.items()}
     return {"geometries": [r for r in records if r["run"] == "all"],
@@ -119,11 +124,13 @@ def main(argv=None) -> str:
     runs = planar_fields(scale=args.scale)
     profiles = [planar_profile(name, ds.load()) for name, ds in runs.items()]
     records = evaluate(profiles)
-    text = report(profiles, records)
+    fits = energy_fits(profiles)
+    text = report(profiles, records, fits)
     if args.out is not None:
         write_text(args.out, text)
     if args.json is not None:
-        write_text(args.json, json_attr(table(profiles, records, planar_entries(scale=args.scale))))
+        write_text(args.json, json_attr(table(profiles, records, planar_entries(scale=args.scale),
+                                                   fits)))
     print(text)
     return text
 

@@ -24,6 +24,7 @@ from pathlib import Path
 
 from granflow.catalog.views import planar_fields
 from granflow.closure import fit_energy, fit_wall, planar_profile, wall_samples, wall_scores
+from granflow.closure.energy import CHUTE_OBJECTIVE
 from granflow.closure.wall import BASE_DISTANCE, FORMS, SLIP_MAX
 from granflow.io import check_writable, json_attr, write_text
 
@@ -73,7 +74,8 @@ def main(argv=None) -> str:
         if path is not None:
             check_writable(path)
     runs = {n: ds.load() for n, ds in planar_fields(scale=args.scale).items()}
-    closure = fit_energy([planar_profile(n, ds) for n, ds in runs.items()])
+    closure = fit_energy([planar_profile(n, ds) for n, ds in runs.items()],
+                         objective=CHUTE_OBJECTIVE)
     samples = {d: [s for n, ds in runs.items() for s in wall_samples(n, ds, closure, d)]
                for d in args.distance}
     scores = {d: wall_scores(s) for d, s in samples.items()}

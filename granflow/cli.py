@@ -175,10 +175,14 @@ def plan(scene, scale, sets, target, cores, measurements):
 
     goal = planner.parse_target(target)
     if goal.exponent:
-        if scene is not None:
+        given = [f"SCENE {scene!r}"] if scene is not None else []
+        given += [f"--set {s}" for s in sets]
+        if click.get_current_context().get_parameter_source("scale").name != "DEFAULT":
+            given.append(f"--scale {scale}")
+        if given:
             raise click.UsageError(f"--target {target!r} plans a campaign of the catalog's "
-                                   f"planar mix, not a run of one scene: give no SCENE "
-                                   f"(got {scene!r})")
+                                   f"planar mix, not a run of one scene: give no SCENE, --set "
+                                   f"or --scale (got {', '.join(given)})")
         estimate = planner.plan_exponent(
             goal, planner.load_exponent_measurements(measurements), cores)
     else:

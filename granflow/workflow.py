@@ -90,7 +90,8 @@ def planar_campaign(root: Path = CATALOG_DIR, scale: str | None = None
         raise CatalogError(f"the catalog at {root} has no planar DEM fields")
     out = []
     for name, entry in runs.items():
-        attrs = catalog.open_entry(name, root, labelled=False).attrs
+        with catalog.open_entry(name, root, labelled=False) as ds:
+            attrs = dict(ds.attrs)
         sessions = _RUN_SESSION.findall(str(attrs.get("history", "")))
         if not sessions:
             raise CatalogError(f"entry {name!r}: its history names no `granflow run` session, "

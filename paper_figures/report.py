@@ -1096,7 +1096,7 @@ def exponent_budget_lines() -> list[str]:
         if exponent not in measured:
             continue
         try:
-            p = plan_exponent(Target(exponent, se, float("nan")), measured)
+            p = plan_exponent(Target(exponent, se), measured)
         except ValueError as exc:
             lines.append(f"- {exponent} SE < {se:g}: {exc}.")
             continue

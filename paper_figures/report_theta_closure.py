@@ -40,6 +40,8 @@ import data
 import numpy as np
 
 from granflow.catalog.labels import CHUTE
+from granflow.closure.energy import CHUTE_OBJECTIVE
+from granflow.closure.scoring import CREEPING
 
 #: The issue's goals: v_x error at most this times the baseline's ...
 VX_FACTOR = 2.0
@@ -78,6 +80,10 @@ def planar_lines(table: dict | None, index=None) -> list[str]:
     if stale:
         return [f"The planar table was computed from other planar entries than the current "
                 f"{', '.join(stale)}: run {COMMAND} again.", ""]
+    if table["energy"].get("objective", "balance") != CHUTE_OBJECTIVE:
+        return [f"The planar table's energy closure is the "
+                f"{table['energy'].get('objective', 'balance')} fit, the chute's is the "
+                f"{CHUTE_OBJECTIVE} fit: run {COMMAND} again.", ""]
     rows = {(r["candidate"], r["geometry"], r["mode"]): r for r in table["geometries"]}
     lines = ["Planar runs (where the closures were fitted): rms of ln(Theta_model / "
              "Theta_DEM) over the planes clear of the walls with a finite DEM Theta and SE, and "
@@ -94,7 +100,7 @@ def planar_lines(table: dict | None, index=None) -> list[str]:
     creeping = [r for r in table.get("creeping", []) if r["planes"]]
     if creeping:
         rows = {(r["candidate"], r["geometry"], r["mode"]): r for r in creeping}
-        lines += ["", "Creeping planes alone (DEM Theta below 1e-5, where the held-out chute's "
+        lines += ["", f"Creeping planes alone (DEM Theta below {CREEPING:g}, where the held-out chute's "
                   "closure errs most): rms of ln(Theta_model / Theta_DEM).", "",
                   "| candidate | geometry | planes | rms ln Theta, fit | rms ln Theta, LOGO |",
                   "|---|---|---|---|---|"]
@@ -439,5 +445,25 @@ def theta_closure_section(root, table: dict | None = None, index=None) -> list[s
         Markdown lines.
     """
     lines = ["## Theta and phi predicted: the energy closure (issue #18)", ""]
-    return (lines + planar_lines(table, index) + chute_lines(chute_rows(root))
-            + predictive_lines(predictive_rows(root)))
+    return (lines + objective_lines(root) + planar_lines(table, index)
+            + chute_lines(chute_rows(root)) + predictive_lines(predictive_rows(root)))
+
+
+def objective_lines(root) -> list[str]:
+    """A warning naming the Theta-closure solver entries whose closure was fitted by another
+    objective than the chute's current :data:`CHUTE_OBJECTIVE` (entries made before the
+    objective was recorded are the balance fit's); empty where all are current."""
+    other = {}
+    for theta in ("closure", "closure_wall"):
+        for top in ("traction", "free_surface"):
+            for (variant, a), sol in data.solver_entries(root, "calibration", top,
+                                                         theta).items():
+                used = sol.attrs.get("closure_objective", "balance")
+                if used != CHUTE_OBJECTIVE:
+                    other.setdefault(used, []).append(f"{theta} {top} {variant} {a:g}")
+    if not other:
+        return []
+    listed = "; ".join(f"the {o} fit: {', '.join(sorted(n))}" for o, n in sorted(other.items()))
+    return [f"Solved with another closure fit than the chute's current {CHUTE_OBJECTIVE} fit "
+            f"(`granflow solve --missing` remakes them; the rows below are of the fit they "
+            f"were solved with): {listed}.", ""]

@@ -23,8 +23,8 @@ from granflow.workflow import planar_campaign
 LAYOUT = {"run_a": [-1, -1, -1], "run_b": [2, 3, 4, 2, 3, 4], "run_c": [2, 3, 4],
           "run_d": [4, 4, -1],
           "run_e": [2, 3, 4, 0], "run_f": [3, 2]}
-#: Runs with no point at all (cut away), and every run's wall time (s) and MPI ranks.
-EMPTY = ("run_empty",)
+#: The campaign's order (run_empty has no point at all: cut away), and every run's wall time
+#: (s) and MPI ranks.
 ORDER = ("run_a", "run_b", "run_empty", "run_c", "run_d", "run_e", "run_f")
 WALL = {"run_a": 3600.0, "run_b": 1800.0, "run_empty": 900.0, "run_c": 7200.0, "run_d": 360.0,
         "run_e": 3600.0, "run_f": 720.0}

@@ -206,6 +206,8 @@ def test_plan_p2_refuses_when_no_check_was_possible(planted_campaign):
 
 @pytest.mark.parametrize("args, culprit", [
     (["simple_shear", "--target", "p2_se<0.05"], "give no SCENE"),
+    (["--target", "p2_se<0.05", "--set", "Lx=20"], "got --set Lx=20"),
+    (["--target", "p2_se<0.05", "--scale", "paper"], "got --scale paper"),
     (["--target", "mu_se<0.005@I=1e-3"], "needs the SCENE"),
     (["--target", "p3_se<0.05"], "unknown exponent 'p3'"),
     (["--target", "p2_se<0"], "positive"),

@@ -65,6 +65,18 @@ def test_planar_table_of_changed_or_missing_entries_is_refused(section):
     assert "analysis/theta_closure.py --json" in text
 
 
+def test_planar_table_of_another_objective_is_refused(section):
+    """A table whose energy closure is not the chute's fit (or predates the objective: the
+    balance fit) names both fits and the command, and shows no row."""
+    index = {"concave_G0.005": entry("p1")}
+    for energy in ({"a": [0.0] * 3, "b": [0.0] * 2, "objective": "balance"},
+                   {"a": [0.0] * 3, "b": [0.0] * 2}):
+        table = planar_table() | {"energy": energy}
+        text = "\n".join(section.planar_lines(table, index))
+        assert "is the balance fit, the chute's is the profile fit" in text
+        assert "| energy |" not in text and "analysis/theta_closure.py --json" in text
+
+
 def test_verdicts_follow_the_issues_thresholds(section):
     # v_x 0.2 / 0.1 = 2.0x: met (at the limit); 0.21: missed; decay 1.5 / 2.0 = -25 %: met,
     # 1.49: missed; vortex 2.0 d: met, 2.1: missed; at 0.47 the v_x goal does not apply

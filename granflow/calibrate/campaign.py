@@ -70,7 +70,7 @@ def exponent_against_campaign(pts: xr.Dataset, runs: Sequence[str],
     ------
     ValueError
         For a run listed twice, a run of ``pts`` not in ``runs``, or a run without finite,
-        non-negative core-hours (naming it).
+        positive core-hours (naming it).
     """
     runs = [str(r) for r in runs]
     twice = sorted({r for r in runs if runs.count(r) > 1})
@@ -82,8 +82,8 @@ def exponent_against_campaign(pts: xr.Dataset, runs: Sequence[str],
         raise ValueError(f"runs with points but not in the campaign's order: {unlisted}")
     for r in runs:
         h = hours.get(r, np.nan)
-        if not (np.isfinite(h) and h >= 0):
-            raise ValueError(f"run {r!r}: core-hours {h!r} are not finite and non-negative")
+        if not (np.isfinite(h) and h > 0):
+            raise ValueError(f"run {r!r}: core-hours {h!r} are not finite and positive")
     fits = []
     for k in range(1, len(runs) + 1):
         sub = pts.isel(point=np.flatnonzero(np.isin(point_run, runs[:k])))
@@ -137,9 +137,10 @@ def held_back_check(hours, se, first: int = 0, fraction: float = 0.25,
                     tolerance: float = 1.5) -> dict:
     """Predict the last row's error from the campaign without its last runs.
 
-    The rows ``first`` onwards whose cumulative core-hours are at most ``1 - fraction`` of the
-    last row's fit ``SE = A C^(-1/2)`` (:func:`se_law`); ``A C_N^(-1/2)`` at the last row's
-    core-hours ``C_N`` is the prediction, within ``tolerance`` of the measured error or not.
+    The rows ``first`` onwards whose cumulative core-hours are at most ``(1 - fraction) C_N``,
+    ``C_N`` the last row's, are fitted with ``SE = A C^(-1/2)`` (:func:`se_law`);
+    ``A C_N^(-1/2)`` is the prediction, within ``tolerance`` of the last row's measured error
+    or not.
 
     Returns
     -------

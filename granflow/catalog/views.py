@@ -6,11 +6,12 @@ arguments (``planar_fields(scale="quick", P_wall=1.0)``).  What they select must
 scale (pass ``scale=`` otherwise), and each slot -- a chute angle, a planar run's geometry and
 parameters -- must be held by one entry: two entries that compete for it are an error that
 names both, never a silent choice.  An entry without a ``seed`` is the default realisation
-(:data:`~granflow.catalog.naming.DEFAULT_SEED`); the planar views pool every realisation as a
-run of its own, the chute views read the one realisation of each angle (two compete unless
-``seed=`` picks one) in the scale's own box and stiffness (a run in another box or of other
-particles, with ``Lx``, ``Ly`` or ``stiffness_number`` among its parameters, is read when
-``Lx=``, ``Ly=`` or ``stiffness_number=`` asks for it).  Entries excluded with a reason
+(:data:`~granflow.catalog.naming.DEFAULT_SEED`); the planar views pool every realisation, box
+and stiffness as a run of its own (the calibration takes them all); the chute views read the
+one realisation of each angle (two compete unless ``seed=`` picks one) in the scale's own box
+and stiffness (a run in another box or of other particles, with ``Lx``, ``Ly`` or
+``stiffness_number`` among its parameters, is read when ``Lx=``, ``Ly=`` or
+``stiffness_number=`` asks for it).  Entries excluded with a reason
 (:func:`granflow.catalog.exclude`) are in no view.
 
 Opening an entry checks that its file exists and has the size the index records (cheap) and,
