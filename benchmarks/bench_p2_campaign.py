@@ -27,6 +27,7 @@ import time
 
 import numpy as np
 
+from granflow import catalog
 from granflow.calibrate import apply_cuts
 from granflow.calibrate.campaign import campaign_summary, exponent_against_campaign
 from granflow.calibrate.pipeline import CalibrationSettings, derived_fields
@@ -101,6 +102,7 @@ def _write(records: dict) -> None:
          "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
          "order": "the catalog's planar runs by the first `granflow run` session of their "
                   "history", "core_hours": "wall_time_s x mpi_ranks x omp_threads / 3600",
+         "inputs": {name: e.sha256 for name, e in catalog.planar_entries().items()},
          "exponents": records}, indent=1) + "\n")
 
 

@@ -1028,7 +1028,7 @@ PLAN_TARGETS = (("simple_shear", "mu", 0.005, 0.1), ("shear_gravity", "mu", 0.00
                 ("tilted_chute", "mu", 0.005, 1e-3), ("inclined_chute", "mu", 0.01, 0.03))
 
 
-def error_budget_section() -> list[str]:
+def error_budget_section(root) -> list[str]:
     """Run time against error: per measured run where the standard error falls as t^-1/2, and
     what ``granflow plan`` estimates for a few targets (``granflow/data/error_scaling.json``,
     written by ``python -m benchmarks convergence``; tables and plot in benchmarks/RESULTS.md)."""
@@ -1065,17 +1065,18 @@ def error_budget_section() -> list[str]:
                      f"{fmt(p.basis_inertial, '.3g')} | "
                      f"{fmt(p.averaging_time, '.3g')} | {fmt(p.core_hours, '.3g')} | "
                      f"{'; '.join(p.warnings) or 'none'} |")
-    return lines + [""] + exponent_budget_lines()
+    return lines + [""] + exponent_budget_lines(root)
 
 
 #: Targets of the campaign-planning lines: (exponent, standard error); p2's 0.04 is issue #15's.
 EXPONENT_TARGETS = (("p2", 0.04), ("p1", 0.01))
 
 
-def exponent_budget_lines() -> list[str]:
+def exponent_budget_lines(root) -> list[str]:
     """What ``granflow plan`` estimates for the Theta exponents' errors from the campaign's
     growth (``granflow/data/exponent_scaling.json``, written by ``python -m benchmarks
-    p2_campaign``; the table per run in benchmarks/RESULTS.md)."""
+    p2_campaign``; the table per run in benchmarks/RESULTS.md), or, where the measurement read
+    other planar entries than the catalog's at ``root`` now, which differ."""
     from granflow.planner import (
         EXPONENT_MEASUREMENTS,
         Target,
@@ -1086,6 +1087,13 @@ def exponent_budget_lines() -> list[str]:
     if not EXPONENT_MEASUREMENTS.exists():
         return ["No campaign measurements of the exponents (`python -m benchmarks p2_campaign` "
                 "writes them).", ""]
+    used = json.loads(EXPONENT_MEASUREMENTS.read_text()).get("inputs", {})
+    now = {n: e.sha256 for n, e in data.catalog.planar_entries(root).items()}
+    differ = sorted(n for n in set(used) | set(now) if used.get(n) != now.get(n))
+    if differ:
+        return [f"The exponents' campaign measurement read other planar entries than the "
+                f"catalog's ({', '.join(differ)}): run `python -m benchmarks p2_campaign` "
+                "again (about 90 s).", ""]
     measured = load_exponent_measurements()
     lines = [("The Theta exponents' errors against the planar campaign's core-hours (the panel "
               "fit refitted after each run, in the order the runs were made; "
@@ -1149,7 +1157,7 @@ def report(root, out=None) -> str:
     lines += free_surface_section(_out_json(out, "free_surface_chute.json"),
                                   _out_json(out, "free_surface_ingredients.json"), index, surfaces)
     lines += theta_closure_section(root, _out_json(out, "theta_closure.json"), index)
-    lines += error_budget_section()
+    lines += error_budget_section(root)
     return "\n".join(lines)
 
 

@@ -10,6 +10,7 @@ figure is byte-identical across two processes; three are compared with stored ba
 from __future__ import annotations
 
 import importlib
+import json
 import os
 import shutil
 import subprocess
@@ -388,3 +389,20 @@ def test_chute_box_lengths_and_stiffness_are_set_side_by_side_with_the_noise_rat
     one = "\n".join(script("report").scale_study_lines({k: v for k, v in by_run.items()
                                                         if k[1] == 10.0}))
     assert "One box length and stiffness only" in one
+
+
+def test_exponent_budget_names_planar_entries_the_measurement_did_not_read(monkeypatch,
+                                                                         tmp_path):
+    """SYNTHETIC: a campaign measurement that read entry a (sha256 s1) beside a catalog whose
+    a changed and that gained b: the REPORT names both and the command, and plans nothing."""
+    from types import SimpleNamespace
+
+    report = script("report")
+    path = tmp_path / "exponent_scaling.json"
+    path.write_text(json.dumps({"inputs": {"a": "s1"}, "exponents": {"p2": {}}}))
+    monkeypatch.setattr("granflow.planner.EXPONENT_MEASUREMENTS", path)
+    monkeypatch.setattr(report.data.catalog, "planar_entries", lambda root: {
+        "a": SimpleNamespace(sha256="s2"), "b": SimpleNamespace(sha256="s3")})
+    text = "\n".join(report.exponent_budget_lines(tmp_path))
+    assert "other planar entries than the catalog's (a, b)" in text
+    assert "python -m benchmarks p2_campaign" in text and "core-hours in all" not in text
