@@ -119,11 +119,17 @@ def load_measurements(path=None) -> list[dict]:
     ValueError
         If the file holds no ``runs`` list.
     """
-    path = Path(MEASUREMENTS if path is None else path)
-    runs = json.loads(path.read_text()).get("runs")
-    if not isinstance(runs, list) or not runs:
-        raise ValueError(f"{path}: no measured runs (a 'runs' list) in the file")
-    return runs
+    return _load(MEASUREMENTS if path is None else path, "runs", list,
+                 "measured runs (a 'runs' list)")
+
+
+def _load(path, key: str, kind: type, what: str):
+    """The non-empty ``key`` of the JSON file ``path``, of type ``kind``; else ValueError
+    saying the file holds no ``what``."""
+    value = json.loads(Path(path).read_text()).get(key)
+    if not isinstance(value, kind) or not value:
+        raise ValueError(f"{path}: no {what} in the file")
+    return value
 
 
 def measurement_record(label: str, result, attrs: dict) -> dict:
@@ -274,11 +280,8 @@ def load_exponent_measurements(path=None) -> dict:
     ValueError
         If the file holds no ``exponents`` mapping.
     """
-    path = Path(EXPONENT_MEASUREMENTS if path is None else path)
-    exponents = json.loads(path.read_text()).get("exponents")
-    if not isinstance(exponents, dict) or not exponents:
-        raise ValueError(f"{path}: no measured exponents (an 'exponents' mapping) in the file")
-    return exponents
+    return _load(EXPONENT_MEASUREMENTS if path is None else path, "exponents", dict,
+                 "measured exponents (an 'exponents' mapping)")
 
 
 @dataclass(frozen=True)
