@@ -29,6 +29,8 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from granflow.scenes.base import DECOMPOSITION
+
 STATE_VERSION = 2
 PHASES = ("settle", "flow", "sample")
 #: The fix of the pair style's contact history, given that pair styles are numbered from zero.
@@ -162,11 +164,13 @@ def _check_complete(out: Path, scene_params: str) -> None:
 def restore_commands(restart: Path, scene, phase: str, sampling: list[str]) -> list[str]:
     """The commands that put a new LAMMPS instance where the checkpoint left the run.
 
-    ``read_restart`` restores atoms, velocities, contact histories, groups and the box; the pair
-    style is re-issued (see the module docstring), then everything a restart file does not keep:
+    ``read_restart`` restores atoms, velocities, contact histories, groups and the box, but not
+    how the box is split across MPI ranks, so the decomposition comes first; the pair style is
+    re-issued (see the module docstring), then everything a restart file does not keep:
     settings, the phase's fixes and monitors, and ``sampling`` (the frame computes).
     """
-    lines = [f"read_restart {restart}", *scene.resolved_material.lammps_pair_commands(),
+    lines = [DECOMPOSITION, f"read_restart {restart}",
+             *scene.resolved_material.lammps_pair_commands(),
              *scene.commands_settings()]
     if phase == "settle":
         return lines + scene.commands_settle()

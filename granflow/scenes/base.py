@@ -19,6 +19,9 @@ SCALES = ("tiny", "quick", "paper")
 INSERTIONS = ("random", "lattice")
 #: Per-particle fields a scene can extract (positions and radii always are); the default leaves
 #: out ``torque``, which only the stress-symmetry check needs.
+#: How LAMMPS splits the box across MPI ranks: in x and y only, never along z, where the chute's
+#: particles fill only the bottom of a tall box (a z split would leave a rank nearly empty).
+DECOMPOSITION = "processors * * 1"
 FIELDS = ("velocity", "stress", "torque")
 DEFAULT_FIELDS = ("velocity", "stress")
 
@@ -277,7 +280,7 @@ class Scene:
             "dimension 3",
             "boundary p p fm",
             "newton off",
-            "processors * * 1",
+            DECOMPOSITION,
             f"region box block 0 {self.Lx:.10g} {ylo:.10g} {ylo + self.Ly:.10g} "
             f"{zlo:.10g} {zhi:.10g} units box",
             f"create_box {n_types} box",
