@@ -143,7 +143,8 @@ def run(scene, scale, sets, out, resume, overwrite, n_ranks, omp_threads, checkp
     try:
         if n_ranks > 1:
             path = run_scene_mpi(sc, out, n_ranks, resume=resume, overwrite=overwrite,
-                                 checkpoint_every=checkpoint_every)
+                                 checkpoint_every=checkpoint_every,
+                                 halt_after_checkpoint=halt_after_checkpoint)
         else:
             path = Runner(sc, out, resume=resume, overwrite=overwrite, omp_threads=omp_threads,
                           checkpoint_every=checkpoint_every,

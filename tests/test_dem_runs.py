@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -182,3 +183,21 @@ def test_two_mpi_ranks_give_a_complete_consistent_trajectory(tmp_path):
     ours = (ds["stress_zz"].values.astype(float) * volume).sum(axis=1)
     assert np.allclose(ours, ds["virial_zz"].values, rtol=1e-5)
     assert float(ds["wall_pressure"].mean()) == pytest.approx(scene.P_wall, rel=0.05)
+
+
+def test_a_resumed_mpi_chute_keeps_its_z_column_on_every_rank(tmp_path):
+    """The chute's particles fill the bottom of a tall box: resumed on 2 ranks it is split in
+    x or y, never along z (LAMMPS's own processor grid, read from its log), as a fresh run is."""
+    out = tmp_path / "chute.nc"
+    run = ["granflow", "run", "inclined_chute", "--scale", "tiny", "--np", "2", "--out",
+           str(out), "--checkpoint-every", "0"]
+    first = subprocess.run([sys.executable, "-m", *run, "--halt-after-checkpoint", "1"],
+                           capture_output=True, text=True)
+    assert first.returncode != 0 and "--resume" in first.stderr, first.stderr
+    again = subprocess.run([sys.executable, "-m", *run, "--resume", "--halt-after-checkpoint",
+                            "2"], capture_output=True, text=True)
+    assert again.returncode != 0, again.stderr
+    log = (out.with_name(out.name + ".work") / "lammps.log").read_text()
+    assert "read_restart" in log
+    grids = re.findall(r"(\d+) by (\d+) by (\d+) MPI processor grid", log)
+    assert len(grids) >= 2 and all(g[2] == "1" and int(g[0]) * int(g[1]) == 2 for g in grids)

@@ -61,7 +61,7 @@ def choose_layout(n_particles: int, cores: int | None = None, load: float | None
 
 
 def run_scene_mpi(scene: Scene, out, n_ranks: int, resume=False, overwrite=False,
-                  checkpoint_every=300.0, progress=None) -> Path:
+                  checkpoint_every=300.0, progress=None, halt_after_checkpoint=None) -> Path:
     """Run ``scene`` on ``n_ranks`` MPI ranks (``mpiexec -n N python -m granflow.dem.worker``).
 
     The output and checkpoint are checked here, once, before ``mpiexec`` starts (see
@@ -74,7 +74,7 @@ def run_scene_mpi(scene: Scene, out, n_ranks: int, resume=False, overwrite=False
         raise RunError(f"--np must be at least 2 for an MPI run, got {n_ranks}")
     state = prepare_output(out, scene_spec(scene), json_attr(scene.resolved()), resume, overwrite)
     spec = {"scene": scene_spec(scene), "out": str(out), "resume": state is not None,
-            "checkpoint_every": checkpoint_every,
+            "checkpoint_every": checkpoint_every, "halt_after_checkpoint": halt_after_checkpoint,
             "progress": sys.stderr.isatty() if progress is None else progress}
     fd, spec_path = tempfile.mkstemp(prefix="granflow-mpi.", suffix=".json")
     with os.fdopen(fd, "w") as fh:

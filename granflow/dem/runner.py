@@ -145,7 +145,7 @@ class Runner:
         Progress bar; ``None`` shows it only on a terminal.
     halt_after_checkpoint : int or None
         Testing aid: end the process abruptly (exit 137) right after that many checkpoints,
-        as a kill would.
+        as a kill would (under MPI rank 0 first).
 
     Raises
     ------
@@ -281,7 +281,9 @@ class Runner:
         self.last_checkpoint = time.monotonic()
         self._log(f"checkpoint {self.state.n_checkpoints}")
         if self.halt_after_checkpoint and self.state.n_checkpoints >= self.halt_after_checkpoint:
-            sys.stdout.flush()
+            sys.stdout.flush()  # as by SIGKILL; other ranks wait for mpiexec to end them
+            if self.rank != 0:  # after rank 0 has written the checkpoint's state
+                time.sleep(30)
             os._exit(137)
 
     def _write_restart(self, path) -> None:

@@ -22,7 +22,8 @@ def main(argv: list[str]) -> int:
     scene = scene_from_spec(spec["scene"])
     try:
         Runner(scene, spec["out"], resume=spec["resume"], overwrite=not spec["resume"],
-               checkpoint_every=spec["checkpoint_every"], progress=spec["progress"]).run()
+               checkpoint_every=spec["checkpoint_every"], progress=spec["progress"],
+               halt_after_checkpoint=spec.get("halt_after_checkpoint")).run()
     except RunError as exc:
         if os.environ.get("PMI_RANK", "0") == "0":
             print(f"error: {exc}", file=sys.stderr)
