@@ -27,7 +27,7 @@ THETA_FIGS  := fig_theta_closure
 FIGS := $(CHUTE_FIGS) $(SNAP_FIGS) $(PLANAR_FIGS) $(CAL_FIGS) $(if $(SOLVERS),$(SOLVER_FIGS) $(THETA_FIGS))
 OUTPUTS := $(foreach f,$(FIGS),$(OUT)/$(f).png $(OUT)/$(f).pdf)
 
-.PHONY: all figures report grid-study free-surface theta-closure help
+.PHONY: all figures report grid-study free-surface theta-closure theta-sensitivity help
 all: $(OUTPUTS) $(OUT)/REPORT.md  ## every figure (PNG and PDF) and REPORT.md
 	@$(if $(SOLVERS),true,echo "paper_figures: no solver entry in $(CATALOG): figures 11-14 and S1 not drawn")
 
@@ -79,6 +79,13 @@ free-surface: | $(OUT)  ## the free-surface tables (about 20 cpu-minutes), then 
 # chute table is read from the Theta-closure solver entries.
 theta-closure: | $(OUT)  ## the planar Theta-closure table (about 20 cpu-seconds), then REPORT.md
 	cd .. && $(abspath $(PYTHON)) analysis/theta_closure.py --json paper_figures/$(OUT)/theta_closure.json
+	rm -f $(OUT)/REPORT.md
+	$(MAKE) report
+
+# The tolerance on Theta for REPORT.md, on request (about 8 cpu-minutes): the DEM-Theta
+# baseline solved again with ln Theta offset, per angle, region and sign.
+theta-sensitivity: | $(OUT)  ## the tolerance on Theta (about 8 cpu-minutes), then REPORT.md
+	cd .. && $(abspath $(PYTHON)) analysis/theta_sensitivity.py --json paper_figures/$(OUT)/theta_sensitivity.json
 	rm -f $(OUT)/REPORT.md
 	$(MAKE) report
 

@@ -19,7 +19,7 @@ free-surface entries and the tables of ``analysis/free_surface_chute.py`` and
 ``analysis/free_surface_ingredients.py`` in ``<out>``, where they are there and current); Theta
 and phi predicted by the energy closure of issue #18 (:mod:`report_theta_closure`: the planar
 table from ``<out>/theta_closure.json``, the chute table from the Theta-closure solver
-entries).  Every
+entries, the tolerance on Theta from ``<out>/theta_sensitivity.json``).  Every
 number is read or computed from the catalog (the solver's metrics are its entries'
 ``dem_metrics``); the paper's numbers are its published fits and its p2 estimate.  No
 timestamps, so the file is reproducible.
@@ -1156,7 +1156,8 @@ def report(root, out=None) -> str:
                           data.solver_entries(root), data.chute(root)[0], index)
     lines += free_surface_section(_out_json(out, "free_surface_chute.json"),
                                   _out_json(out, "free_surface_ingredients.json"), index, surfaces)
-    lines += theta_closure_section(root, _out_json(out, "theta_closure.json"), index)
+    lines += theta_closure_section(root, _out_json(out, "theta_closure.json"), index,
+                                   _out_json(out, "theta_sensitivity.json"))
     lines += error_budget_section(root)
     return "\n".join(lines)
 

@@ -37,7 +37,7 @@ ERROR_FACTOR = 1.5
 DENSITY_TITLES = {"dem": "DEM phi", "uniform": "phi mean over y"}
 
 
-def _stale(table: dict, index) -> list[str]:
+def stale_inputs(table: dict, index) -> list[str]:
     """Entries of ``table``'s inputs that the catalog ``index`` lacks or holds changed."""
     if index is None:
         return []
@@ -98,7 +98,7 @@ def entry_rows(free: dict, flat: dict, dem, index=None) -> list[dict]:
                      "grid": [settings.get("ny", "?"), settings.get("nz", "?")],
                      "dem_bulge": bulge, "dem_low": low, "dem_high": high, "free": free_err,
                      "base": base_err, "time": float(ds.attrs.get("wall_time_s", np.nan)),
-                     "stale": _stale(_entry_inputs(ds), index)})
+                     "stale": stale_inputs(_entry_inputs(ds), index)})
     return rows
 
 
@@ -176,7 +176,7 @@ def first_order_lines(rows: list[dict]) -> list[str]:
 
 def ingredient_lines(study: dict, index=None) -> list[str]:
     """The one-change-at-a-time table of ``free_surface_ingredients.py`` (stale: named)."""
-    stale = _stale(study, index)
+    stale = stale_inputs(study, index)
     if stale:
         return [f"The ingredient table was computed from other catalog entries than the "
                 f"current {', '.join(stale)}: run `python analysis/free_surface_ingredients.py "
@@ -259,9 +259,9 @@ def free_surface_section(table: dict | None, ingredients: dict | None = None,
     if table is None:
         note = [f"No free-surface table of the analysis script: run {command} (about 8 "
                 "cpu-minutes)" + (" for the rows with phi averaged over y." if rows else "."), ""]
-    elif _stale(table, index):
+    elif stale_inputs(table, index):
         note = [f"The free-surface table was computed from other catalog entries than the "
-                f"current {', '.join(_stale(table, index))}: run {command} again.", ""]
+                f"current {', '.join(stale_inputs(table, index))}: run {command} again.", ""]
     else:
         rows += [{"grid": table.get("grid", ["?", "?"]), **r} for r in table["rows"]
                  if not entries or r["density"] != "dem"]

@@ -19,6 +19,11 @@ angle with DEM's Theta there.  It judges the issue's goals: the v_x error within
 baseline's at tan theta >= :data:`VX_FROM`, the vortex centre within :data:`VORTEX_TOLERANCE`
 of the DEM's, the decay length within :data:`DECAY_TOLERANCE` of the DEM's.
 
+How accurate Theta must be (:func:`sensitivity_lines`, from the table
+``analysis/theta_sensitivity.py --json`` writes, about 8 cpu-minutes): per angle, the offset of
+ln Theta in the DEM-Theta baseline at which its v_x error doubles, by region and sign, beside the
+closure's own ln Theta error.
+
 The fully predictive chute (issues #18 and #19 together, the catalog's
 ``solver_theta_closure_free_surface_second_order_t*``, ``granflow solve --missing``): per angle
 beside the DEM-Theta free-surface entry and the Theta-closure entry under the DEM traction, the
@@ -27,9 +32,10 @@ the creeping zone's decay length and the surface v_x against the DEM's
 (:func:`predictive_rows`, :func:`predictive_lines`), judged by the same goals and the free
 surface's bulge tolerance.
 
-Command that makes the planar table::
+Commands that make the planar and the sensitivity tables::
 
     python analysis/theta_closure.py --json paper_figures/out/theta_closure.json
+    python analysis/theta_sensitivity.py --json paper_figures/out/theta_sensitivity.json
 """
 
 from __future__ import annotations
@@ -38,6 +44,7 @@ import json
 
 import data
 import numpy as np
+from report_free_surface import stale_inputs
 
 from granflow.catalog.labels import CHUTE
 from granflow.closure.energy import CHUTE_OBJECTIVE
@@ -54,6 +61,8 @@ DECAY_TOLERANCE = 0.25
 #: Cells within this height (d) of the base count as "at the base" in where-it-fails.
 BASE_BAND = 3.0
 COMMAND = "`python analysis/theta_closure.py --json paper_figures/out/theta_closure.json`"
+SENSITIVITY_COMMAND = ("`python analysis/theta_sensitivity.py --json "
+                       "paper_figures/out/theta_sensitivity.json`")
 
 
 def _fmt(x, spec=".3g") -> str:
@@ -140,10 +149,19 @@ def _closure_alone(d, sol) -> np.ndarray:
                              EnergyClosure(a=tuple(c["a"]), b=tuple(c["b"])), symmetrise)
 
 
-def _rms_log(a, b) -> float:
+def _log_ratio(a, b) -> np.ndarray:
+    """ln(a / b) where it is finite (flattened)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         r = np.log(a / b)
-    return float(np.sqrt(np.mean(r[np.isfinite(r)] ** 2)))
+    return r[np.isfinite(r)]
+
+
+def _rms_log(a, b) -> float:
+    return float(np.sqrt(np.mean(_log_ratio(a, b) ** 2)))
+
+
+def _mean_log(a, b) -> float:
+    return float(np.mean(_log_ratio(a, b)))
 
 
 def chute_rows(root) -> list[dict]:
@@ -159,8 +177,10 @@ def chute_rows(root) -> list[dict]:
         if variant != "second_order" or d is None:
             continue
         on = data.dem_on_cells(d, sol, ("v_x", "v_x_se", "phi", "Theta"))
+        alone = _closure_alone(d, sol)
         row = {"angle": a, "dem_decay": _centre_decay(on["v_x"], on["phi"], sol, on["v_x_se"]),
-               "alone_rms_log": _rms_log(_closure_alone(d, sol), on["Theta"]),
+               "alone_rms_log": _rms_log(alone, on["Theta"]),
+               "alone_mean_log": _mean_log(alone, on["Theta"]),
                "outer": json.loads(sol.attrs.get("theta_closure", "{}")).get("outer"),
                "grid": (sol.sizes["y"], sol.sizes["z"])}
         for name, s in (("closure", sol), ("baseline", baseline.get(("second_order", a))),
@@ -173,6 +193,7 @@ def chute_rows(root) -> list[dict]:
             row[name] = data.metrics(s) | {
                 "decay": _centre_decay(s["v_x"].values, s["rho"].values, s),
                 "theta_rms_log": _rms_log(s["Theta"].values, on["Theta"]),
+                "theta_mean_log": _mean_log(s["Theta"].values, on["Theta"]),
                 "phi_rms": float(np.sqrt(np.nanmean((s["rho"].values - on["phi"]) ** 2))),
                 "wall_time_s": float(s.attrs.get("wall_time_s", np.nan)),
                 "converged": int(s.attrs.get("converged", 0))}
@@ -272,6 +293,78 @@ def chute_lines(rows: list[dict]) -> list[str]:
                      f"{w['height']:.1f} ({where}); rms ln Theta {row['alone_rms_log']:.2f} "
                      f"alone, {row['closure']['theta_rms_log']:.2f} coupled; "
                      f"{row['outer']} outer iterations.")
+    return lines + [""]
+
+
+def _bound(value, sign: str, largest: float) -> str:
+    """A signed tolerance, or beyond the largest offset tried where the error stayed below."""
+    return f"{sign}{value:.2f}" if value is not None else f"beyond {sign}{largest:g}"
+
+
+def _tolerance_cell(t: dict, region: str, largest: float) -> str:
+    return " / ".join(_bound(t[f"{region} {s}"], s, largest) for s in "+-")
+
+
+def sensitivity_lines(table: dict | None, rows: list[dict], index=None) -> list[str]:
+    """How accurate Theta must be for the v_x goal: per angle, the tolerance on a uniform
+    offset of ln Theta in the DEM-Theta baseline (``analysis/theta_sensitivity.py --json``),
+    by region and sign, beside the energy closure's own ln Theta error (``rows``,
+    :func:`chute_rows`); a table of other catalog entries is named, not shown."""
+    head = ["### How accurate Theta must be: the baseline with ln Theta offset", ""]
+    if table is None:
+        return head + [f"No sensitivity table: run {SENSITIVITY_COMMAND} (about 8 cpu-minutes).",
+                       ""]
+    stale = stale_inputs(table, index)
+    if stale:
+        return head + [f"The sensitivity table was computed from other entries than the current "
+                       f"{', '.join(stale)}: run {SENSITIVITY_COMMAND} again.", ""]
+    off, factor, (ny, nz) = table["offsets"], table["factor"], table["grid"]
+    closure = {round(r["angle"], 4): r for r in rows if "closure" in r}
+    lines = head + [
+        f"The baseline (DEM Theta and phi, the catalog's calibration, {ny} x {nz} cells) solved "
+        f"again with ln Theta shifted by +eps or -eps in all cells, in the flowing layer only "
+        f"(DEM v_x above {table['layer_fraction']:.0%} of its largest) or in the creeping zone "
+        f"below it only ({SENSITIVITY_COMMAND}).  Tolerance: the |eps| at which the v_x error "
+        f"reaches {factor:g}x the baseline's (the issue's goal), interpolated between the "
+        f"offsets {', '.join(f'{o:g}' for o in off)}.  Beside it the energy closure's "
+        "ln(Theta / Theta_DEM) on the same cells, mean and rms: alone on DEM's flow and "
+        "coupled.", "",
+        "| tan theta | baseline v_x error | best uniform offset (v_x error) | tolerance, all "
+        "(+ / -) | flowing layer (+ / -) | creeping zone (+ / -) | closure alone, mean / rms "
+        "| coupled, mean / rms |", "|---|---|---|---|---|---|---|---|"]
+    for r in table["rows"]:
+        c = closure.get(round(r["angle"], 4))
+        err = (f"{c['alone_mean_log']:+.2f} / {c['alone_rms_log']:.2f} | "
+               f"{c['closure']['theta_mean_log']:+.2f} / {c['closure']['theta_rms_log']:.2f}"
+               if c else "no entry | no entry")
+        cells = " | ".join(_tolerance_cell(r["tolerance"], g, off[-1])
+                           for g in ("all", "flowing", "creeping"))
+        lines.append(f"| {r['angle']:.2f} | {_fmt(r['baseline'])} | "
+                     f"{r['best']['offset']:+g} ({_fmt(r['best']['error'])}) | {cells} | {err} |")
+    goal = [r for r in table["rows"] if r["angle"] >= VX_FROM - 1e-9]
+    if goal:
+        def bound(region: str, sign: str) -> str:
+            found = [r["tolerance"][f"{region} {sign}"] for r in goal]
+            least = min((t for t in found if t is not None), default=None)
+            return _bound(least, sign, off[-1])
+
+        worst = [closure[k]["closure"]["theta_mean_log"] for k in
+                 (round(r["angle"], 4) for r in goal) if k in closure]
+        lines += ["", f"At tan theta >= {VX_FROM:.2f} the v_x goal allows a uniform error of ln "
+                  f"Theta from {bound('all', '-')} to {bound('all', '+')} (flowing layer "
+                  f"alone: {bound('flowing', '-')} to {bound('flowing', '+')}; creeping zone "
+                  f"alone: {bound('creeping', '-')} to {bound('creeping', '+')}), the least "
+                  "over the angles."
+                  + (f"  The coupled closure's mean error there is {min(worst):+.2f} to "
+                     f"{max(worst):+.2f}." if worst else "")]
+    best = [r["best"]["offset"] for r in table["rows"]]
+    gain = [r["baseline"] / r["best"]["error"] for r in table["rows"] if r["best"]["error"] > 0]
+    if best and gain and all(b == best[0] for b in best) and best[0] != 0:
+        lines += ["", f"The baseline itself comes closest to DEM's v_x, of the offsets tried, "
+                  f"with ln Theta offset by {best[0]:+g} everywhere at every angle (its v_x error {min(gain):.1f}-{max(gain):.1f}x "
+                  f"smaller): under mu1 = f1(I) Theta^-p1, mu2 = f2(I) Theta^-p2, the same as "
+                  f"mu1 {np.exp(-table['p1'] * best[0]) - 1:+.1%} and mu2 "
+                  f"{np.exp(-table['p2'] * best[0]) - 1:+.1%} at DEM's Theta."]
     return lines + [""]
 
 
@@ -427,7 +520,8 @@ def predictive_lines(rows: list[dict]) -> list[str]:
     return lines + [""]
 
 
-def theta_closure_section(root, table: dict | None = None, index=None) -> list[str]:
+def theta_closure_section(root, table: dict | None = None, index=None,
+                          sensitivity: dict | None = None) -> list[str]:
     """The REPORT.md section of issue #18.
 
     Parameters
@@ -438,6 +532,8 @@ def theta_closure_section(root, table: dict | None = None, index=None) -> list[s
         What ``analysis/theta_closure.py --json`` wrote; None: the section says how to make it.
     index : dict, optional
         The catalog index: a planar table of other entries is reported as stale, not shown.
+    sensitivity : dict or None
+        What ``analysis/theta_sensitivity.py --json`` wrote (:func:`sensitivity_lines`).
 
     Returns
     -------
@@ -445,8 +541,10 @@ def theta_closure_section(root, table: dict | None = None, index=None) -> list[s
         Markdown lines.
     """
     lines = ["## Theta and phi predicted: the energy closure (issue #18)", ""]
-    return (lines + objective_lines(root) + planar_lines(table, index)
-            + chute_lines(chute_rows(root)) + predictive_lines(predictive_rows(root)))
+    rows = chute_rows(root)
+    return (lines + objective_lines(root) + planar_lines(table, index) + chute_lines(rows)
+            + sensitivity_lines(sensitivity, rows, index)
+            + predictive_lines(predictive_rows(root)))
 
 
 def objective_lines(root) -> list[str]:
