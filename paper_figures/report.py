@@ -865,6 +865,8 @@ def scale_study_lines(by_run: dict) -> list[str]:
     ((small, soft), a), *others = rows.items()
     lines += [_scale_comparison(a, b, small, box, soft, stiffness)
               for (box, stiffness), b in others]
+    lines += _box_se_lines({box: r for (box, stiffness), r in rows.items() if stiffness == soft},
+                           soft)
     if all(stiffness == soft for box, stiffness in rows):
         lines.append("Stiffness (k_n/(P d) >= 5e4) is not varied.")
     changed = {", ".join(([f"L_x {box:.3g} d"] if box != small else [])
@@ -913,6 +915,23 @@ def _scale_comparison(a: list, b: list, small: float, large: float, soft: float,
         f"v_x and P in the dense region {fmt(ratio('v_x_se'), '.2g')}x and "
         f"{fmt(ratio('P_se'), '.2g')}x {first} (independent samples in box length times window: "
         f"{fmt(np.sqrt(exposure), '.2g')}x).")
+
+
+def _box_se_lines(by_box: dict, stiffness: float) -> list[str]:
+    """Where three box lengths or more share a stiffness: the power of the dense region's
+    median standard errors of v_x and P in the independent samples ``L_x`` times window
+    (least squares on the logs of each box's mean; -1/2 for independent samples)."""
+    if len(by_box) < 3:
+        return []
+    exposure = np.log([box * np.mean([r["window"] for r in runs]) for box, runs in by_box.items()])
+    slope = {k: np.polyfit(exposure, np.log([np.mean([r[k] for r in runs])
+                                             for runs in by_box.values()]), 1)[0]
+             for k in ("v_x_se", "P_se")}
+    boxes = ", ".join(f"{box:.3g}" for box in by_box)
+    return [f"Standard error against box length at tan 0.60, k_n/(P d) = {fmt_power(stiffness)} "
+            f"(L_x = {boxes} d): the dense region's median standard error of v_x goes as "
+            f"(L_x window)^{fmt(slope['v_x_se'], '.2f')}, of P as "
+            f"(L_x window)^{fmt(slope['P_se'], '.2f')} (independent samples: -0.50)."]
 
 
 def _shift(a: list, b: list, k: str) -> tuple[float, float]:

@@ -386,6 +386,16 @@ def test_chute_box_lengths_and_stiffness_are_set_side_by_side_with_the_noise_rat
     assert (f"k_n/(P d) 5e4: surface v_x -12 % ({-0.5 / np.hypot(0.05 / np.sqrt(2), 0.05):+.2g} "
             "SE: beyond 2 SE), decay length +0 % (+0 SE: within 2 SE)") in text
     assert "L_x 20 d: surface v_x -25 %" in text
+    assert "Standard error against box length" not in text  # two box lengths only
+    # a 40 d run whose v_x SE falls as (L_x window)^-1/2 from the 20 d run's, P's not at all
+    wide = {**stiff, (0.6, 40.0, 1e4): [("g", keep, row(3.0, 0.1, 0.01 / np.sqrt(2), 240.0)
+                                             | {"P_se": 0.02})]}
+    text = "\n".join(script("report").scale_study_lines(wide))
+    x = np.log([10 * 300, 20 * 240, 40 * 240])
+    fit = [np.polyfit(x, np.log(se), 1)[0] for se in ([0.02, 0.01, 0.01 / np.sqrt(2)],
+                                                      [0.04, 0.02, 0.02])]
+    assert (f"(L_x = 10, 20, 40 d): the dense region's median standard error of v_x goes as "
+            f"(L_x window)^{fit[0]:.2f}, of P as (L_x window)^{fit[1]:.2f}") in text
     one = "\n".join(script("report").scale_study_lines({k: v for k, v in by_run.items()
                                                         if k[1] == 10.0}))
     assert "One box length and stiffness only" in one
