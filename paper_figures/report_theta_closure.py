@@ -348,15 +348,15 @@ def sensitivity_lines(table: dict | None, rows: list[dict], index=None) -> list[
             least = min((t for t in found if t is not None), default=None)
             return _bound(least, sign, off[-1])
 
-        worst = [closure[k]["closure"]["theta_mean_log"] for k in
+        coupled = [closure[k]["closure"]["theta_mean_log"] for k in
                  (round(r["angle"], 4) for r in goal) if k in closure]
         lines += ["", f"At tan theta >= {VX_FROM:.2f} the v_x goal allows a uniform error of ln "
                   f"Theta from {bound('all', '-')} to {bound('all', '+')} (flowing layer "
                   f"alone: {bound('flowing', '-')} to {bound('flowing', '+')}; creeping zone "
                   f"alone: {bound('creeping', '-')} to {bound('creeping', '+')}), the least "
                   "over the angles."
-                  + (f"  The coupled closure's mean error there is {min(worst):+.2f} to "
-                     f"{max(worst):+.2f}." if worst else "")]
+                  + (f"  The coupled closure's mean error there is {min(coupled):+.2f} to "
+                     f"{max(coupled):+.2f}." if coupled else "")]
     best = [r["best"]["offset"] for r in table["rows"]]
     gain = [r["baseline"] / r["best"]["error"] for r in table["rows"] if r["best"]["error"] > 0]
     if best and gain and all(b == best[0] for b in best) and best[0] != 0:
