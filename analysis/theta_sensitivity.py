@@ -12,14 +12,16 @@ Theta-closure comparison), then the same solve with ``ln Theta`` shifted by ``+-
 offset of ``--offsets``, in one region at a time: ``all`` cells, the ``flowing`` layer (DEM
 ``v_x`` above :data:`LAYER_FRACTION` of its largest value, REPORT.md's flowing layer) or the
 ``creeping`` zone below it.
-Each solve starts from the baseline's solution.  The tolerance of a region and sign is the
-smallest ``|eps|`` at which the v_x error (``vx_rel_l2_flowing``,
+Each solve starts from the baseline's solution; one that diverges counts as an infinite error
+(and is listed in the row's ``diverged``).  The tolerance of a region and sign is the smallest
+``|eps|`` at which the v_x error (``vx_rel_l2_flowing``,
 :func:`granflow.solver.metrics.error_metrics`) reaches ``--factor`` times the baseline's (the
 issue's goal, 2x), linearly interpolated between the offsets; beyond the largest offset it is
-reported as such; the row also gives the offset of ``all`` with the smallest error (the
-baseline's Theta is not the one that fits DEM's v_x best).  A uniform offset is the simplest model of a closure's error: the energy
-closure's errors are smooth in space (REPORT.md, issue #18), and mu1 = f1(I) Theta^(-p1) turns
-an offset of ln Theta into one of ln f1(I) at fixed stress.  ``--json`` writes the rows and the
+reported as such.  The row also gives the offset of ``all`` with the smallest error: the
+baseline's Theta need not be the one that fits DEM's v_x best.  A uniform offset is the
+simplest model of a closure's bias (the coupled closure's ln Theta errors are mostly of one
+sign, REPORT.md), and under mu1 = f1(I) Theta^(-p1) it multiplies mu1 by exp(-p1 eps) at every
+point (mu2 likewise with p2).  ``--json`` writes the rows and the
 catalog entries (with sha256) they were computed from, for REPORT.md
 (``paper_figures/report_theta_closure.py``).  Cost: about 4 s per solve, 100 s per angle.
 """
@@ -39,6 +41,7 @@ from free_surface_chute import provenance
 from granflow import catalog
 from granflow.io import replaced_atomically
 from granflow.solver.api import build_problem, run, sample_inputs
+from granflow.solver.diagnostics import SolverDivergence
 from granflow.solver.metrics import error_metrics
 from granflow.solver.problem import Staggered
 from granflow.solver.settings import SolverSettings
@@ -98,16 +101,20 @@ def solve_angle(inputs, angle: float, params, offsets, factor: float,
     t0 = time.perf_counter()
     u0, _ = run(prob, settings.solver, settings.initial, **settings.solver_options)
     base = vx_error(u0)
-    row = {"angle": angle, "baseline": base, "errors": {}, "tolerance": {}}
+    row = {"angle": angle, "baseline": base, "errors": {}, "tolerance": {}, "diverged": []}
     masks = region_masks(inputs, prob)
     for region in REGIONS:
         for sign in (+1, -1):
             key = f"{region} {'+' if sign > 0 else '-'}"
             errors = [base]
             for eps in offsets:
-                u, _ = run(offset_theta(prob, masks[region], sign * eps), settings.solver, u0,
-                           **settings.solver_options)
-                errors.append(vx_error(u))
+                try:
+                    u, _ = run(offset_theta(prob, masks[region], sign * eps), settings.solver,
+                               u0, **settings.solver_options)
+                    errors.append(vx_error(u))
+                except SolverDivergence as exc:
+                    errors.append(np.inf)
+                    row["diverged"].append(f"{key}{eps:g}: {exc}")
             row["errors"][key] = errors[1:]
             row["tolerance"][key] = tolerance(offsets, errors, factor * base)
     signed = [(s * eps, e) for s in (+1, -1) for eps, e in

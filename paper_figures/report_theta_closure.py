@@ -357,6 +357,9 @@ def sensitivity_lines(table: dict | None, rows: list[dict], index=None) -> list[
                   "over the angles."
                   + (f"  The coupled closure's mean error there is {min(coupled):+.2f} to "
                      f"{max(coupled):+.2f}." if coupled else "")]
+    diverged = [f"tan {r['angle']:.2f} {d}" for r in table["rows"] for d in r.get("diverged", [])]
+    if diverged:
+        lines += ["", f"Diverged (counted as beyond the goal): {'; '.join(diverged)}."]
     best = [r["best"]["offset"] for r in table["rows"]]
     gain = [r["baseline"] / r["best"]["error"] for r in table["rows"] if r["best"]["error"] > 0]
     if best and gain and all(b == best[0] for b in best) and best[0] != 0:

@@ -39,6 +39,8 @@ def test_tolerance_is_the_linear_crossing_of_the_limit(script):
     dip = [0.1, 0.07, 0.05, 0.12, 0.3]
     assert script.tolerance(offsets, dip, 0.2) == pytest.approx(0.2 + 0.2 * 0.08 / 0.18)
     assert script.tolerance(offsets, [0.1, 0.11, 0.12, 0.13, 0.19], 0.2) is None
+    # a diverged solve (infinite error) bounds the tolerance by the last converged offset
+    assert script.tolerance(offsets, [0.1, 0.15, 0.18, np.inf, 0.3], 0.2) == pytest.approx(0.1)
 
 
 @pytest.fixture(scope="module")
@@ -106,6 +108,11 @@ def test_sensitivity_lines_bound_the_goal_angles_and_name_stale_inputs(section):
     assert "creeping zone alone: beyond -0.8 to +0.70" in text
     assert "mean error there is +1.20 to +1.20" in text
     assert f"mu1 {np.exp(0.2 / 6) - 1:+.1%}" in text and "4.0-4.0x smaller" in text
+    assert "Diverged" not in text
+    table = sensitivity_table()
+    table["rows"][1]["diverged"] = ["all +0.8: no convergence"]
+    assert ("Diverged (counted as beyond the goal): tan 0.55 all +0.8: no convergence."
+            in "\n".join(section.sensitivity_lines(table, [closure], index)))
     stale = "\n".join(section.sensitivity_lines(sensitivity_table("c0"), [], index))
     assert "other entries than the current cal" in stale and "| 0.55 |" not in stale
     assert "analysis/theta_sensitivity.py --json" in "\n".join(section.sensitivity_lines(None, []))
