@@ -17,11 +17,11 @@ from granflow.material import Material, sphere_volume
 SCALES = ("tiny", "quick", "paper")
 #: Ways of placing the spheres before settling (:attr:`Scene.insertion`).
 INSERTIONS = ("random", "lattice")
-#: Per-particle fields a scene can extract (positions and radii always are); the default leaves
-#: out ``torque``, which only the stress-symmetry check needs.
 #: How LAMMPS splits the box across MPI ranks: in x and y only, never along z, where the chute's
 #: particles fill only the bottom of a tall box (a z split would leave a rank nearly empty).
 DECOMPOSITION = "processors * * 1"
+#: Per-particle fields a scene can extract (positions and radii always are); the default leaves
+#: out ``torque``, which only the stress-symmetry check needs.
 FIELDS = ("velocity", "stress", "torque")
 DEFAULT_FIELDS = ("velocity", "stress")
 
