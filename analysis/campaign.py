@@ -136,7 +136,7 @@ RUNS = [
      {"tan_theta": 0.60, "fields": TORQUE, "seed": 2, "frame_dt": 1.5, "n_frames": 160,
       "stiffness_number": 5e4}),
     # Chute scale study: tan 0.60 at L_x = 40 d (43,855 particles), the same window; about 3.4
-    # core-hours, so it spans sessions on one core and resumes from its checkpoint.
+    # core-hours, about 1.8 h on 2 MPI ranks (it resumes from its checkpoint).
     ("inclined_chute_t0.60_Lx40_seed2", "inclined_chute",
      {"tan_theta": 0.60, "fields": TORQUE, "seed": 2, "frame_dt": 1.5, "n_frames": 160,
       "Lx": 40}),

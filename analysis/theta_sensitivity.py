@@ -10,7 +10,8 @@ For each catalog chute angle, with the catalog's own calibration (as ``granflow 
 the flat-top solve under the DEM traction with DEM phi and Theta (the baseline of the
 Theta-closure comparison), then the same solve with ``ln Theta`` shifted by ``+-eps`` for each
 offset of ``--offsets``, in one region at a time: ``all`` cells, the ``flowing`` layer (DEM
-``v_x`` above :data:`LAYER_FRACTION` of its largest value, REPORT.md's flowing layer) or the
+``v_x`` above :data:`granflow.profiles.LAYER_FRACTION` of its largest value, REPORT.md's
+flowing layer) or the
 ``creeping`` zone below it.
 Each solve starts from the baseline's solution; one that diverges counts as an infinite error
 (and is listed in the row's ``diverged``).  The tolerance of a region and sign is the smallest
@@ -40,6 +41,7 @@ from free_surface_chute import provenance
 
 from granflow import catalog
 from granflow.io import replaced_atomically
+from granflow.profiles import LAYER_FRACTION
 from granflow.solver.api import build_problem, run, sample_inputs
 from granflow.solver.diagnostics import SolverDivergence
 from granflow.solver.metrics import error_metrics
@@ -49,18 +51,12 @@ from granflow.workflow import chute_angles, parameter_functions
 
 REGIONS = ("all", "flowing", "creeping")
 OFFSETS = (0.05, 0.1, 0.2, 0.4, 0.8)
-#: The flowing layer: DEM v_x above this fraction of its largest value (as in
-#: :func:`granflow.profiles.flowing_layer_thickness`).
-LAYER_FRACTION = 0.1
 
 
 def region_masks(inputs, prob, fraction: float = LAYER_FRACTION) -> dict:
     """Per region, a Staggered of 1.0 inside and 0.0 outside (the flowing zone from DEM v_x)."""
-    g = prob.grid
-    peak = float(np.max(sample_inputs(inputs, ("v_x",), *g.points("c"))["v_x"]))
-    flowing = Staggered(*(
-        (sample_inputs(inputs, ("v_x",), *g.points(w))["v_x"] > fraction * peak).astype(float)
-        for w in ("c", "fy", "fz")))
+    v_x = [sample_inputs(inputs, ("v_x",), *prob.grid.points(w))["v_x"] for w in ("c", "fy", "fz")]
+    flowing = Staggered(*((v > fraction * np.max(v_x[0])).astype(float) for v in v_x))
     ones = Staggered(*(np.ones_like(a) for a in (flowing.c, flowing.fy, flowing.fz)))
     creeping = Staggered(*(1.0 - a for a in (flowing.c, flowing.fy, flowing.fz)))
     return {"all": ones, "flowing": flowing, "creeping": creeping}

@@ -30,6 +30,8 @@ import xarray as xr
 #: Correlation length along z of the fields' noise (d): points closer than this are not
 #: independent samples in the fits (the fields resolve the particle scale, not the grid's).
 CORRELATION_LENGTH = 1.0
+#: The flowing layer ends where v_x falls to this fraction of its largest value.
+LAYER_FRACTION = 0.1
 
 
 def centre_profile(ds: xr.Dataset, name: str) -> xr.DataArray:
@@ -37,7 +39,7 @@ def centre_profile(ds: xr.Dataset, name: str) -> xr.DataArray:
     return ds[name].sel(y=0.0, method="nearest")
 
 
-def creep_decay_length(ds: xr.Dataset, fraction: float = 0.1, min_snr: float = 3.0,
+def creep_decay_length(ds: xr.Dataset, fraction: float = LAYER_FRACTION, min_snr: float = 3.0,
                        phi_surface: float = 0.3) -> dict:
     """Least-squares fit of ``log v_x(y = 0, z) = a + z / l`` in the creeping zone.
 
@@ -100,7 +102,7 @@ def free_surface_height(ds: xr.Dataset, phi_surface: float = 0.3) -> float:
     return float(free_surface(ds, phi_surface).sel(y=0.0, method="nearest"))
 
 
-def flowing_layer_thickness(ds: xr.Dataset, fraction: float = 0.1,
+def flowing_layer_thickness(ds: xr.Dataset, fraction: float = LAYER_FRACTION,
                             phi_surface: float = 0.3) -> dict:
     """Depth below the free surface at which the centre-plane ``v_x`` falls to ``fraction`` of
     its largest value.
@@ -175,7 +177,7 @@ def bulk_packing(ds: xr.Dataset, z_min: float, skin: float = 2.0,
     return float(phi[sel].mean()) if sel.any() else np.nan
 
 
-def creeping_pressure_noise(ds: xr.Dataset, z_min: float, fraction: float = 0.1,
+def creeping_pressure_noise(ds: xr.Dataset, z_min: float, fraction: float = LAYER_FRACTION,
                             phi_surface: float = 0.3, half_width: float = 10.0) -> dict:
     """Scatter of ``P`` about a straight line in ``z`` in the creeping zone.
 

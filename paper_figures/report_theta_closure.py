@@ -320,12 +320,13 @@ def sensitivity_lines(table: dict | None, rows: list[dict], index=None) -> list[
                        f"{', '.join(stale)}: run {SENSITIVITY_COMMAND} again.", ""]
     off, factor, (ny, nz) = table["offsets"], table["factor"], table["grid"]
     closure = {round(r["angle"], 4): r for r in rows if "closure" in r}
+    goal_note = " (the issue's goal)" if factor == VX_FACTOR else ""
     lines = head + [
         f"The baseline (DEM Theta and phi, the catalog's calibration, {ny} x {nz} cells) solved "
         f"again with ln Theta shifted by +eps or -eps in all cells, in the flowing layer only "
         f"(DEM v_x above {table['layer_fraction']:.0%} of its largest) or in the creeping zone "
         f"below it only ({SENSITIVITY_COMMAND}).  Tolerance: the |eps| at which the v_x error "
-        f"reaches {factor:g}x the baseline's (the issue's goal), interpolated between the "
+        f"reaches {factor:g}x the baseline's{goal_note}, interpolated between the "
         f"offsets {', '.join(f'{o:g}' for o in off)}.  Beside it the energy closure's "
         "ln(Theta / Theta_DEM) on the same cells, mean and rms: alone on DEM's flow and "
         "coupled.", "",
@@ -348,8 +349,8 @@ def sensitivity_lines(table: dict | None, rows: list[dict], index=None) -> list[
             least = min((t for t in found if t is not None), default=None)
             return _bound(least, sign, off[-1])
 
-        coupled = [closure[k]["closure"]["theta_mean_log"] for k in
-                 (round(r["angle"], 4) for r in goal) if k in closure]
+        coupled = [closure[k]["closure"]["theta_mean_log"]
+                   for k in (round(r["angle"], 4) for r in goal) if k in closure]
         lines += ["", f"At tan theta >= {VX_FROM:.2f} the v_x goal allows a uniform error of ln "
                   f"Theta from {bound('all', '-')} to {bound('all', '+')} (flowing layer "
                   f"alone: {bound('flowing', '-')} to {bound('flowing', '+')}; creeping zone "
@@ -364,8 +365,8 @@ def sensitivity_lines(table: dict | None, rows: list[dict], index=None) -> list[
     gain = [r["baseline"] / r["best"]["error"] for r in table["rows"] if r["best"]["error"] > 0]
     if best and gain and all(b == best[0] for b in best) and best[0] != 0:
         lines += ["", f"The baseline itself comes closest to DEM's v_x, of the offsets tried, "
-                  f"with ln Theta offset by {best[0]:+g} everywhere at every angle (its v_x error {min(gain):.1f}-{max(gain):.1f}x "
-                  f"smaller): under mu1 = f1(I) Theta^-p1, mu2 = f2(I) Theta^-p2, the same as "
+                  f"with ln Theta offset by {best[0]:+g} everywhere at every angle (its v_x "
+                  f"error {min(gain):.1f}-{max(gain):.1f}x smaller): under mu1 = f1(I) Theta^-p1, mu2 = f2(I) Theta^-p2, the same as "
                   f"mu1 {np.exp(-table['p1'] * best[0]) - 1:+.1%} and mu2 "
                   f"{np.exp(-table['p2'] * best[0]) - 1:+.1%} at DEM's Theta."]
     return lines + [""]

@@ -72,12 +72,12 @@ def test_offset_shifts_ln_theta_in_its_region_only(script, chute_problem):
     ratio = shifted.theta.c / prob.theta.c
     np.testing.assert_allclose(ratio[flowing], np.exp(0.3), rtol=1e-14)
     np.testing.assert_array_equal(ratio[~flowing], 1.0)
-    # mu1 = f1(I) Theta^-p1: the offset is mu1 times exp(-p1 eps) at every I
+    # mu1 = f1(I) Theta^-p1: the offset is mu1 times exp(-p1 eps) at every I in the layer
     I = np.array([1e-3, 1e-2])
-    mu_0 = prob.law.params.mu(I, prob.theta.c[0, 0])[0]
-    mu_1 = prob.law.params.mu(I, shifted.theta.c[0, 0])[0]
-    factor = np.exp(-prob.law.params.p1 * 0.3) if flowing[0, 0] else 1.0
-    np.testing.assert_allclose(mu_1, mu_0 * factor, rtol=1e-12)
+    inside = tuple(np.argwhere(flowing)[0])
+    mu_0 = prob.law.params.mu(I, prob.theta.c[inside])[0]
+    mu_1 = prob.law.params.mu(I, shifted.theta.c[inside])[0]
+    np.testing.assert_allclose(mu_1, mu_0 * np.exp(-prob.law.params.p1 * 0.3), rtol=1e-12)
 
 
 @pytest.fixture(scope="module")
